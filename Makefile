@@ -1,0 +1,47 @@
+# dance_keypose — every entry point creates its environment when needed.
+#   make demo       set up .venv and run Detect Key Poses on the first sample scene
+#   make test       set up .venv (Python 3.13, bpy 5.3.1) and run the whole suite
+#   make test-lts   the same in .venv-lts (Python 3.11, bpy 4.5 LTS)
+#   make bench      benchmarks; writes figures to BENCHMARKS.md's source files in out/bench/
+#   make scenes     regenerate sample_scenes/ (with Blender 4.5 so every version opens them)
+#   make extension  build installable extension zips into dist/
+
+VENV      := .venv
+VENV_LTS  := .venv-lts
+PY        := $(VENV)/bin/python
+PY_LTS    := $(VENV_LTS)/bin/python
+export BLENDER_USER_RESOURCES ?= $(CURDIR)/build/blender-user
+export PIP_DISABLE_PIP_VERSION_CHECK := 1
+
+.PHONY: demo test test-lts bench scenes extension clean
+
+$(VENV)/.stamp: requirements.txt
+	@test -x $(PY) || "$$(tools/find_python.sh 3.13)" -m venv $(VENV)
+	$(PY) -m pip install -q -r requirements.txt
+	@touch $@
+
+$(VENV_LTS)/.stamp: requirements-lts.txt
+	@test -x $(PY_LTS) || "$$(tools/find_python.sh 3.11)" -m venv $(VENV_LTS)
+	$(PY_LTS) -m pip install -q -r requirements-lts.txt
+	@touch $@
+
+test: $(VENV)/.stamp
+	$(PY) -m pytest -q -rs tests
+
+test-lts: $(VENV_LTS)/.stamp
+	$(PY_LTS) -m pytest -q -rs tests
+
+demo: $(VENV)/.stamp
+	$(PY) tools/demo.py
+
+bench: $(VENV)/.stamp
+	$(PY) tools/bench.py
+
+scenes: $(VENV_LTS)/.stamp
+	$(PY_LTS) sample_scenes/make_scenes.py
+
+extension: $(VENV)/.stamp
+	$(PY) tools/build_extension.py
+
+clean:
+	rm -rf build dist out

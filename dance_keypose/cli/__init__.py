@@ -1,0 +1,45 @@
+"""Command line: ``python -m dance_keypose <command> ...``.
+
+Each sub-command lives in its own module with ``add_parser(subparsers)`` and
+``run(args) -> int``. ``beats`` needs no Blender; ``detect`` imports ``bpy``
+lazily. Exit codes: 0 success, 1 a take/file failed, 2 bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from ..core.errors import DanceKeyposeError
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+def build_parser(prog: str = "python -m dance_keypose") -> argparse.ArgumentParser:
+    from . import beats, detect
+
+    parser = argparse.ArgumentParser(
+        prog=prog,
+        description="Beats from the music and key poses from the motion (Shiratori et al., VSMM 2004).",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for module in (beats, detect):
+        module.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None, *, prog: str = "python -m dance_keypose") -> int:
+    parser = build_parser(prog)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: --help (0) or bad usage (2)
+        return int(exc.code or 0)
+    try:
+        return int(args.run(args) or 0)
+    except DanceKeyposeError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_FAILED

@@ -1,0 +1,57 @@
+"""Defaults of every stage, in one place.
+
+The operators' properties, the command-line options and the core functions
+all read their defaults from these frozen dataclasses; a test checks they
+agree. Times are seconds, speeds metres per second, lengths metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+#: Modes of the paper's comparisons (§4.2). ``paper`` is the full method.
+MODES = ("paper", "speed_only", "no_cm", "no_music")
+
+#: Body parts tested at every beat (§3.1).
+PARTS = ("hand_l", "hand_r", "foot_l", "foot_r", "cm")
+
+
+@dataclass(frozen=True)
+class BeatParams:
+    """Parameters of the beat tracker (paper §2).
+
+    The paper's STFT is 1024 samples with a 256-sample hop at 32 kHz; here it
+    is in seconds so it holds at any sample rate.
+    """
+
+    window_s: float = 1024 / 32000  # 32 ms Gaussian window (paper §4.1)
+    hop_s: float = 256 / 32000  # 8 ms hop (paper §4.1)
+    #: Frequency bands in Hz, ``((lo, hi), ...)``; empty = one band over the whole spectrum (eq. 3).
+    bands_hz: tuple[tuple[float, float], ...] = ()
+    tempo_min_bpm: float = 50.0
+    tempo_max_bpm: float = 220.0
+    #: Optional tempo hint; the interval search prefers tempi near it.
+    tempo_hint_bpm: float | None = None
+    #: Half-width of the §2.4 search window around previous beat + interval, as a fraction of the interval.
+    search_fraction: float = 0.15
+    #: ``"robust"`` (default: compressed power, tempo prior, path choice) or ``"paper"`` (as printed).
+    method: str = "robust"
+
+
+@dataclass(frozen=True)
+class KeyPoseParams:
+    """Parameters of the key-pose detector (paper §3)."""
+
+    mode: str = "paper"
+    sigma_s: float = 0.05  # Gaussian smoothing of positions/speeds (§3.2.1)
+    min_speed_mps: float = 0.25  # a stop candidate's speed minimum must be below this (§3.2.2, 1)
+    max_speed_mps: float = 0.6  # speed maximum required between two candidates (§3.2.2, 2)
+    foot_length_m: float = 0.08  # distance a foot must move between rise and decay (§3.2.2)
+    #: Half-width of the window around each beat, as a fraction of the beat interval (§3.2.3).
+    window_fraction: float = 0.25
+    #: Scale the speed thresholds from the take's own speed distribution.
+    auto_thresholds: bool = False
+    #: ``no_music`` / ``speed_only``: candidates of the required parts must coincide within this.
+    coincidence_window_s: float = 0.15
+    #: Minimum number of moving parts (hands, feet) that must stop with the CM (§3.2.3).
+    min_parts: int = 2
