@@ -1,0 +1,30 @@
+"""What one "Detect Key Poses" run is asked to do, shared by the operators and the command line.
+
+Pure Python (no Blender import): the panel's properties, the bpy-module CLI and
+``blender --command`` all build a :class:`RunOptions` and hand it to
+``dance_keypose.blender.run``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from .core.params import BeatParams, KeyPoseParams
+
+#: Where the beats come from: the sound strip's audio, the user's timeline markers, or a file of times.
+BEAT_SOURCES = ("audio", "markers", "file")
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """One run's request. Every field has the default the UI and the CLI show."""
+
+    armature: str | None = None  # object name; None = the active object
+    sound_strip: str | None = None  # strip name; None = the only unmuted sound strip
+    beat_source: str = "audio"  # one of BEAT_SOURCES
+    beat_file: str | None = None  # with beat_source == "file": one time (s) per line, or `beats --json`
+    beat_marker_glob: str = "*"  # with beat_source == "markers": fnmatch pattern over marker names
+    bones: tuple[tuple[str, str], ...] = ()  # role -> bone overrides, e.g. (("hand_l", "LeftHand"),)
+    frame_range: tuple[int, int] | None = None  # inclusive scene frames; None = the whole take
+    beat: BeatParams = field(default_factory=BeatParams)
+    keypose: KeyPoseParams = field(default_factory=KeyPoseParams)
