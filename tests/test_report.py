@@ -1,0 +1,99 @@
+"""Figures are written: non-empty PNGs of the expected size (pixels are not asserted)."""
+
+from __future__ import annotations
+
+import struct
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from dance_keypose import report
+from dance_keypose.core.errors import InvalidInputError
+
+SR = 8000
+FPS = 60.0
+TAKE_S = 6.0
+BEAT_S = 0.5
+AUDIO_T0_S = 0.25  # audio time heard at the take's first frame
+
+
+def _png_size(path) -> tuple[int, int]:
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    width, height = struct.unpack(">II", data[16:24])
+    return width, height
+
+
+def _fake_core(*, with_beats=True):
+    """Results shaped like BeatResult / KeyPoseResult (the figure reads only attributes)."""
+    rng = np.random.default_rng(0)
+    beat_audio_s = np.arange(0.5, TAKE_S + AUDIO_T0_S, BEAT_S)
+    n = int(TAKE_S * FPS)
+    t = np.arange(n) / FPS
+    speeds = {part: np.abs(np.sin(np.pi * (t + AUDIO_T0_S - 0.5) / BEAT_S)) * (1 + 0.1 * k)
+              for k, part in enumerate(("hand_l", "hand_r", "foot_l", "foot_r", "cm"))}
+    take_beats = beat_audio_s - AUDIO_T0_S
+    take_beats = take_beats[(take_beats >= 0) & (take_beats < TAKE_S)]
+    key = take_beats[::2]
+    decisions = tuple(SimpleNamespace(time_s=float(b), key_pose=bool(b in key), stopped=(), not_stopped=(),
+                                      reason="") for b in take_beats)
+    keyposes = SimpleNamespace(
+        key_pose_times_s=key, key_pose_indices=np.round(key * FPS).astype(int), segments=(),
+        beats=decisions, speeds=speeds, candidates={p: take_beats for p in speeds},
+        thresholds={"min_speed_mps": 0.25, "max_speed_mps": 0.6}, fps=FPS, mode="paper",
+        cm_method="de Leva", warnings=())
+    onset_fps = 125.0
+    m = int((TAKE_S + 1) * onset_fps)
+    band = np.zeros((2, m))
+    band[:, np.round(beat_audio_s * onset_fps).astype(int)] = 1.0
+    beats = SimpleNamespace(beat_times_s=beat_audio_s, interval_s=BEAT_S, tempo_bpm=120.0, start_s=0.5,
+                            strength=np.ones(beat_audio_s.size), onset=band.sum(0), onset_fps=onset_fps,
+                            band_onsets=band, bands_hz=((0.0, 1000.0), (1000.0, 4000.0)), warnings=())
+    samples = rng.normal(0, 0.01, int((TAKE_S + 1) * SR))
+    for b in beat_audio_s:
+        i = int(b * SR)
+        samples[i:i + 400] += np.exp(-np.arange(400) / 80.0) * rng.normal(0, 0.5, 400)[: samples[i:i + 400].size]
+    core = {"keyposes": keyposes, "beats": beats if with_beats else None, "frame0": 1.0, "fps": FPS}
+    return core, samples.astype(np.float32), key
+
+
+def test_write_figure_with_audio_and_truth(tmp_path):
+    core, samples, key = _fake_core()
+    out = report.write_figure(core, tmp_path / "sub" / "run.png", truth_key_pose_times_s=key[:-1] + 0.01,
+                              title="fake", audio=(samples, SR))
+    width, height = _png_size(out)
+    assert width == int(report.FIGURE_WIDTH_IN * report.FIGURE_DPI)
+    assert height > 900  # seven panels
+    assert out.stat().st_size > 20_000
+
+
+def test_audio_offset_is_found_from_the_beats():
+    core, _, _ = _fake_core()
+    assert report._audio_t0_s(core, core["beats"], core["keyposes"]) == pytest.approx(AUDIO_T0_S)
+    core["audio_t0_s"] = 0.1
+    assert report._audio_t0_s(core, core["beats"], core["keyposes"]) == 0.1
+
+
+def test_write_figure_without_music_panels(tmp_path):
+    core, _, _ = _fake_core(with_beats=False)
+    out = report.write_figure(core, tmp_path / "nomusic.png")
+    full = report.write_figure(_fake_core()[0], tmp_path / "onset.png")
+    assert _png_size(out)[1] < _png_size(full)[1]  # fewer panels, shorter figure
+
+
+def test_write_figure_needs_key_poses(tmp_path):
+    with pytest.raises(InvalidInputError, match="keyposes"):
+        report.write_figure({"beats": None}, tmp_path / "x.png")
+
+
+def test_write_modes_figure(tmp_path):
+    table = [dict(scenario=s, mode=m, correct=c, undetected=9 - c, mis_detected=e)
+             for s in ("aizu_clean", "aizu_misstep", "jongara_fast")
+             for m, c, e in (("paper", 9, 0), ("speed_only", 7, 5), ("no_cm", 3, 1), ("no_music", 6, 2))]
+    out = report.write_modes_figure(table, tmp_path / "modes.png")
+    width, height = _png_size(out)
+    assert width == pytest.approx(3.6 * 3 * report.FIGURE_DPI, abs=2)
+    assert height == pytest.approx(4.6 * report.FIGURE_DPI, abs=2)
+    with pytest.raises(InvalidInputError, match="lacks"):
+        report.write_modes_figure([{"scenario": "a", "mode": "paper"}], tmp_path / "bad.png")
