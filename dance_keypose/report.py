@@ -229,7 +229,7 @@ def write_figure(core: Mapping, path, *, truth_key_pose_times_s=None, title: str
     ratios = [heights[r] for r in rows]
     fig = _canvas(FIGURE_WIDTH_IN, 1.35 * sum(ratios) + 1.2)
     gs = fig.add_gridspec(len(rows), 1, height_ratios=ratios, hspace=0.12,
-                          left=0.075, right=0.985, top=1 - 0.95 / fig.get_figheight(),
+                          left=0.075, right=0.985, top=1 - 1.15 / fig.get_figheight(),
                           bottom=0.5 / fig.get_figheight())
     axes = {}
     for i, row in enumerate(rows):
@@ -382,8 +382,8 @@ def write_figure(core: Mapping, path, *, truth_key_pose_times_s=None, title: str
                     Line2D([], [], color=_MISS_COLOR, marker="D", markerfacecolor="white",
                            linestyle="none", label="undetected"),
                     Line2D([], [], color=_FALSE_COLOR, marker="X", linestyle="none", label="mis-detected")]
-    fig.legend(handles=handles, loc="upper right", ncol=len(handles), fontsize=8, frameon=False,
-               bbox_to_anchor=(0.985, 1 - 0.1 / fig.get_figheight()))
+    fig.legend(handles=handles, loc="upper left", ncol=len(handles), fontsize=9, frameon=False,
+               bbox_to_anchor=(0.07, 1 - 0.38 / fig.get_figheight()))
     return _save(fig, path)
 
 
