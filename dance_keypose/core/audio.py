@@ -1,0 +1,90 @@
+"""Audio in: read a file through soundfile, mix to mono.
+
+Pure numpy + soundfile; no Blender. Times are seconds, rates in Hz.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from .errors import AudioError, InvalidInputError
+
+#: More channels than this means the array was probably passed as (channels, n).
+MAX_CHANNELS = 64
+
+
+def load_audio(path) -> tuple[np.ndarray, int]:
+    """Read an audio file (WAV, FLAC, OGG, MP3, whatever libsndfile reads).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+
+    Returns
+    -------
+    samples : np.ndarray [shape=(n,) or (n, channels), dtype=float32]
+        Samples in -1..1, channels as read.
+    sr : int > 0
+        Sample rate of the file (Hz).
+
+    Raises
+    ------
+    AudioError
+        The file is missing, is not a file, or libsndfile cannot decode it.
+    """
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise AudioError(f"audio file not found: {path!r}")
+    if not os.path.isfile(path):
+        raise AudioError(f"audio path is not a file: {path!r}")
+    try:
+        import soundfile
+    except ImportError as exc:  # pragma: no cover - soundfile ships with the extension
+        raise AudioError(f"cannot read {path!r}: the soundfile package is missing ({exc})") from exc
+    try:
+        samples, sr = soundfile.read(path, dtype="float32", always_2d=False)
+    except Exception as exc:  # soundfile raises LibsndfileError / RuntimeError / TypeError
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise AudioError(f"cannot read audio file {path!r}: {msg}") from exc
+    if samples.size == 0:
+        raise AudioError(f"audio file {path!r} holds no samples")
+    return np.ascontiguousarray(samples, dtype=np.float32), int(sr)
+
+
+def to_mono(samples) -> np.ndarray:
+    """Mix to one channel.
+
+    Parameters
+    ----------
+    samples : array_like [shape=(n,) or (n, channels)]
+        Integer samples are scaled to -1..1 by their type's range; floats are kept.
+
+    Returns
+    -------
+    mono : np.ndarray [shape=(n,), dtype=float32]
+        The mean over channels.
+
+    Raises
+    ------
+    InvalidInputError
+        Not numeric, more than two dimensions, or no samples.
+    """
+    x = np.asarray(samples)
+    if x.dtype == bool or not (np.issubdtype(x.dtype, np.integer) or np.issubdtype(x.dtype, np.floating)):
+        raise InvalidInputError(f"samples must be int or float numbers, got dtype {x.dtype}")
+    if x.ndim not in (1, 2):
+        raise InvalidInputError(f"samples must have shape (n,) or (n, channels), got shape {x.shape}")
+    if x.size == 0:
+        raise InvalidInputError(f"samples are empty (shape {x.shape})")
+    if x.ndim == 2 and x.shape[1] > MAX_CHANNELS:
+        raise InvalidInputError(f"samples of shape {x.shape} have more than {MAX_CHANNELS} channels: "
+                                "pass (n, channels), not (channels, n)")
+    if np.issubdtype(x.dtype, np.integer):
+        info = np.iinfo(x.dtype)
+        scale = np.float32(1.0 / max(abs(int(info.min)), int(info.max)))
+        x = x.astype(np.float32) * scale
+    if x.ndim == 2:
+        x = x.mean(axis=1, dtype=np.float32) if x.shape[1] > 1 else x[:, 0]
+    return np.ascontiguousarray(x, dtype=np.float32)

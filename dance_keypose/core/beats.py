@@ -1,0 +1,458 @@
+"""Beat tracking (paper §2): interval by autocorrelation (eq. 4), start by pulse
+cross-correlation (eq. 5), then local-maximum tracking (§2.4).
+
+Two methods share that structure (``BeatParams.method``):
+
+``"paper"``
+    As printed: D(t) from the raw power (eqs. 1-3), the highest peak of the
+    autocorrelation R_DD in the tempo range (integer lags, eq. 4), the phase
+    with the highest R_DP over the whole piece (eq. 5), and each next beat the
+    local maximum of D(t) in ``t_i + interval +- search_fraction * interval``
+    (§2.4), forward to the end.
+``"robust"`` (default)
+    The same steps with measured improvements: log-compressed power
+    ``log(1 + c p)`` so quiet notes count; with the default band, a low band
+    (20-250 Hz, drums and bass) added with equal weight for phase and
+    tracking; a mean-removed, unbiased R_DD weighted by a log-normal tempo prior
+    (110 BPM, 0.7 octave; the hint narrows it) with a check of the faster octave
+    (up to 180 BPM)
+    and a sub-frame interval; phase candidates from R_DP over the first bars,
+    each tracked over the whole piece and the best-scoring path kept; a mild
+    preference for the predicted time inside the window, coasting over pauses
+    on the predicted grid, a slowly adapting interval; tracking backwards from
+    the start and stopping where the music stops.
+
+All times are seconds from the first sample.
+"""
+
+from __future__ import annotations
+
+import warnings as _warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.fft
+import scipy.signal
+
+from .audio import to_mono
+from .errors import InvalidInputError
+from .onsets import INTERNAL_SR, band_bins, bin_frequencies, onset_bands, stft_sizes
+from .params import BeatParams
+
+METHODS = ("paper", "robust")
+#: Tempo range any user setting must stay inside (BPM).
+TEMPO_LIMITS_BPM = (20.0, 400.0)
+#: Robust: ``log(1 + c * p)`` with p of the peak-normalised signal (c = 1e4: knee ~40 dB below full scale).
+ROBUST_COMPRESSION = 1.0e4
+#: Robust: extra band (Hz) for the phase and the tracking when the user kept the default band.
+LOW_BAND_HZ = (20.0, 250.0)
+#: Robust: log-normal tempo prior, centre (BPM) and width (octaves); a hint narrows it to HINT_STD.
+PRIOR_CENTER_BPM = 110.0
+PRIOR_STD_OCTAVES = 0.7
+HINT_STD_OCTAVES = 0.3
+#: Robust: take the faster octave when its autocorrelation is at least this fraction of the chosen
+#: one (a click track is as periodic at 2 intervals as at 1) and it is not faster than the cap.
+FASTER_OCTAVE_RATIO = 0.9
+FASTER_OCTAVE_MAX_BPM = 180.0
+#: Robust: phase candidates are taken from R_DP over this many intervals from the first onset.
+PHASE_INTERVALS = 8
+#: Robust: number of phase candidates tracked in full.
+N_PHASE_CANDIDATES = 4
+#: Robust: a window whose maximum is below this fraction of the piece's level holds no onset (coast).
+ONSET_FLOOR_FRACTION = 0.05
+#: Robust: the music is "on" where D exceeds this fraction of its level (start / end of tracking).
+ACTIVE_FRACTION = 0.05
+#: Robust: weight of each new measured interval in the running interval, and its allowed swing.
+INTERVAL_ADAPT = 0.2
+INTERVAL_SWING = 0.1
+#: Robust: width of the preference for the predicted time, in window half-widths.
+PREDICTION_WIDTH = 0.7
+#: Fewest onset peaks for a rhythm (a single hit is degenerate).
+MIN_ONSETS = 3
+
+
+def _frozen(a, dtype=np.float64) -> np.ndarray:
+    arr = np.array(a, dtype=dtype)
+    arr.setflags(write=False)
+    return arr
+
+
+@dataclass(frozen=True)
+class BeatResult:
+    """Beats of one piece of music.
+
+    Attributes
+    ----------
+    beat_times_s : np.ndarray [shape=(n_beats,)]
+        Beat times, seconds from the first sample, increasing.
+    interval_s, tempo_bpm : float or None
+        Average beat interval (eq. 4) and ``60 / interval_s``; None when no beat was found.
+    start_s : float or None
+        Beat start of eq. (5) (backward tracking may add earlier beats).
+    strength : np.ndarray [shape=(n_beats,)]
+        D(t) at each beat divided by the piece's maximum of D, 0..1 (a confidence).
+    onset : np.ndarray [shape=(n_frames,)]
+        D(t) summed over the bands (eq. 3); frame t is at ``t / onset_fps`` seconds.
+    onset_fps : float
+        Frames per second of ``onset`` (0 when there is none).
+    band_onsets : np.ndarray [shape=(n_bands, n_frames)]
+        D(t) of each band, for figures like the paper's Fig. 8.
+    bands_hz : tuple of (float, float)
+        The bands as used (Hz).
+    warnings : tuple of str
+        What the user should know (degenerate input, tempo at the range's edge, ...).
+    method : str
+        ``"paper"`` or ``"robust"``.
+    """
+
+    beat_times_s: np.ndarray
+    interval_s: float | None
+    tempo_bpm: float | None
+    start_s: float | None
+    strength: np.ndarray
+    onset: np.ndarray
+    onset_fps: float
+    band_onsets: np.ndarray
+    bands_hz: tuple[tuple[float, float], ...]
+    warnings: tuple[str, ...] = ()
+    method: str = "robust"
+
+    def __post_init__(self):
+        for name in ("beat_times_s", "strength", "onset", "band_onsets"):
+            object.__setattr__(self, name, _frozen(getattr(self, name),
+                                                   np.float32 if "onset" in name else np.float64))
+        object.__setattr__(self, "warnings", tuple(self.warnings))
+
+    @property
+    def n_beats(self) -> int:
+        return int(self.beat_times_s.size)
+
+    @classmethod
+    def empty(cls, *, warnings=(), onset=None, onset_fps: float = 0.0, band_onsets=None,
+              bands_hz=(), method: str = "robust") -> "BeatResult":
+        """A result with no beat (degenerate input); ``warnings`` says why."""
+        onset = np.zeros(0, np.float32) if onset is None else onset
+        if band_onsets is None:
+            band_onsets = np.zeros((0, np.size(onset)), np.float32)
+        return cls(np.zeros(0), None, None, None, np.zeros(0), onset, float(onset_fps), band_onsets,
+                   tuple(bands_hz), tuple(warnings), method)
+
+
+# ----------------------------------------------------------------------------- validation
+
+def _check_params(params: BeatParams) -> None:
+    if params.method not in METHODS:
+        raise InvalidInputError(f"method must be one of {METHODS}, got {params.method!r}")
+    lo_lim, hi_lim = TEMPO_LIMITS_BPM
+    for name in ("tempo_min_bpm", "tempo_max_bpm"):
+        v = getattr(params, name)
+        if not (isinstance(v, (int, float)) and np.isfinite(v) and lo_lim <= v <= hi_lim):
+            raise InvalidInputError(f"{name}={v!r} is outside {lo_lim:g}-{hi_lim:g} BPM")
+    if params.tempo_min_bpm >= params.tempo_max_bpm:
+        raise InvalidInputError(f"tempo range {params.tempo_min_bpm:g}-{params.tempo_max_bpm:g} BPM "
+                                "is empty or inverted (need tempo_min_bpm < tempo_max_bpm)")
+    hint = params.tempo_hint_bpm
+    if hint is not None and not (np.isfinite(hint) and params.tempo_min_bpm <= hint <= params.tempo_max_bpm):
+        raise InvalidInputError(f"tempo_hint_bpm={hint!r} is outside the tempo range "
+                                f"{params.tempo_min_bpm:g}-{params.tempo_max_bpm:g} BPM")
+    n_window, _ = stft_sizes(window_s=params.window_s, hop_s=params.hop_s)
+    band_bins(params.bands_hz, bin_frequencies(n_window))  # raises on empty / inverted bands
+    sf = params.search_fraction
+    if not (np.isfinite(sf) and 0 < sf <= 0.5):
+        raise InvalidInputError(f"search_fraction={sf!r} must be in (0, 0.5] (fraction of the interval)")
+
+
+def _check_sr(sr) -> float:
+    if isinstance(sr, bool) or not isinstance(sr, (int, float, np.integer, np.floating)):
+        raise InvalidInputError(f"sr must be a number of Hz, got {sr!r}")
+    if not (np.isfinite(sr) and sr > 0):
+        raise InvalidInputError(f"sr must be > 0 Hz, got {sr!r}")
+    return float(sr)
+
+
+def _mono_checked(samples) -> np.ndarray:
+    x = to_mono(samples)
+    if not np.isfinite(x).all():
+        bad = np.flatnonzero(~np.isfinite(x))
+        raise InvalidInputError(f"samples hold {bad.size} NaN/inf values (first at index {int(bad[0])})")
+    return x
+
+
+# ----------------------------------------------------------------------------- eq. (4)
+
+def autocorrelation(d: np.ndarray, max_lag: int) -> np.ndarray:
+    """R_DD(tau) = 1/T sum_t D(t) D(t + tau) for tau = 0 .. max_lag (eq. 4), by FFT."""
+    n = d.size
+    n_fft = scipy.fft.next_fast_len(n + max_lag + 1, real=True)
+    spec = scipy.fft.rfft(d.astype(np.float64), n_fft)
+    r = scipy.fft.irfft(spec.real ** 2 + spec.imag ** 2, n_fft)[:max_lag + 1]
+    return r / n
+
+
+def _parabolic(y: np.ndarray, i: int) -> float:
+    """Sub-sample position of the peak of ``y`` at ``i`` (parabola through i-1, i, i+1)."""
+    if 0 < i < y.size - 1:
+        a, b, c = y[i - 1], y[i], y[i + 1]
+        den = a - 2 * b + c
+        if den < 0:
+            return i + float(np.clip(0.5 * (a - c) / den, -0.5, 0.5))
+    return float(i)
+
+
+def _interval_paper(d: np.ndarray, lag_lo: int, lag_hi: int) -> float:
+    """Eq. (4) as printed: the highest peak of R_DD inside the lag range (integer frames)."""
+    r = autocorrelation(d, lag_hi + 1)
+    peaks, _ = scipy.signal.find_peaks(r[:lag_hi + 2])
+    peaks = peaks[(peaks >= lag_lo) & (peaks <= lag_hi)]
+    if peaks.size == 0:
+        return float(lag_lo + np.argmax(r[lag_lo:lag_hi + 1]))
+    return float(peaks[np.argmax(r[peaks])])
+
+
+def _prior(lags: np.ndarray, fps: float, center_bpm: float, std_oct: float) -> np.ndarray:
+    bpm = 60.0 * fps / np.maximum(lags, 1e-9)
+    return np.exp(-0.5 * (np.log2(bpm / center_bpm) / std_oct) ** 2)
+
+
+def _interval_robust(d: np.ndarray, lag_lo: int, lag_hi: int, fps: float,
+                     hint_bpm: float | None) -> float:
+    """Eq. (4) with a mean-removed, unbiased R_DD, a tempo prior and a faster-octave check."""
+    n = d.size
+    dc = d - d.mean()
+    r = autocorrelation(dc, lag_hi + 1) * n
+    r /= (n - np.arange(r.size))  # unbiased: each lag averages its own overlap
+    center, std = (hint_bpm, HINT_STD_OCTAVES) if hint_bpm else (PRIOR_CENTER_BPM, PRIOR_STD_OCTAVES)
+    peaks, _ = scipy.signal.find_peaks(r[:lag_hi + 2])
+    peaks = peaks[(peaks >= lag_lo) & (peaks <= lag_hi) & (r[np.minimum(peaks, r.size - 1)] > 0)]
+    if peaks.size == 0:
+        return float(lag_lo + np.argmax(r[lag_lo:lag_hi + 1]))
+    score = r[peaks] * _prior(peaks.astype(float), fps, center, std)
+    best = int(peaks[np.argmax(score)])
+    # faster octave: a peak near best/2 nearly as strong means the pulse really is that fast
+    half = best / 2.0
+    near = peaks[np.abs(peaks - half) <= max(1.0, 0.06 * half)]
+    if near.size and half >= lag_lo and hint_bpm is None and 60.0 * fps / half <= FASTER_OCTAVE_MAX_BPM:
+        cand = int(near[np.argmax(r[near])])
+        if r[cand] >= FASTER_OCTAVE_RATIO * r[best]:
+            best = cand
+    return _parabolic(r, best)
+
+
+# ----------------------------------------------------------------------------- eq. (5)
+
+def pulse_correlation(d: np.ndarray, interval: float, *, start: int = 0, stop: int | None = None) -> np.ndarray:
+    """R_DP(phi) for phi = 0 .. ceil(interval)-1 (eq. 5): mean of D at ``start + phi + k * interval``.
+
+    The paper's P(t) is a pulse train of period ``interval``; a phase ``phi``
+    scores the D(t) its pulses fall on. Returned as a function of the first
+    pulse's offset from ``start`` (frames).
+    """
+    stop = d.size if stop is None else min(stop, d.size)
+    n_phase = max(int(np.ceil(interval)), 1)
+    k = np.arange(int(np.ceil((stop - start) / interval)) + 1)
+    pos = start + np.arange(n_phase)[:, None] + np.round(k * interval).astype(int)[None, :]
+    valid = pos < stop
+    vals = np.where(valid, d[np.minimum(pos, d.size - 1)], 0.0)
+    return vals.sum(axis=1) / max(d.size, 1)
+
+
+# ----------------------------------------------------------------------------- §2.4
+
+def _track_paper(d: np.ndarray, start: int, interval: float, half: int) -> list[int]:
+    """§2.4 as printed: each next beat is the local maximum of D around previous + interval."""
+    beats = [start]
+    n = d.size
+    while True:
+        pred = int(round(beats[-1] + interval))
+        if pred >= n:
+            break
+        lo, hi = max(pred - half, beats[-1] + 1), min(pred + half + 1, n)
+        win = d[lo:hi]
+        beats.append(lo + int(np.argmax(win)) if win.size and win.max() > 0 else pred)
+    return beats
+
+
+def _track_robust(d: np.ndarray, anchor: int, interval: float, half: int, floor: float,
+                  first: int, last: int) -> tuple[list[int], int]:
+    """§2.4 forward from ``anchor`` to the music's end, then backward to its start.
+
+    Returns the beat frames (increasing) and how many of them were coasted
+    (no onset in the window: the predicted time is kept).
+    """
+    n = d.size
+    offsets = np.arange(-half, half + 1)
+    pref = np.exp(-0.5 * (offsets / (PREDICTION_WIDTH * max(half, 1))) ** 2)
+    coasted = 0
+
+    def walk(direction: int) -> list[int]:
+        nonlocal coasted
+        out, t, ival = [], float(anchor), interval
+        while True:
+            pred = t + direction * ival
+            p = int(round(pred))
+            if (direction > 0 and p > last + half) or (direction < 0 and p < first - half) or not 0 <= p < n:
+                break
+            lo, hi = max(p - half, 0), min(p + half + 1, n)
+            win = d[lo:hi]
+            if win.size == 0 or win.max() < floor:
+                new, coasted = pred, coasted + 1
+            else:
+                new = float(lo + int(np.argmax(win * pref[lo - p + half:hi - p + half])))
+                step = abs(new - t)
+                ival = float(np.clip((1 - INTERVAL_ADAPT) * ival + INTERVAL_ADAPT * step,
+                                     (1 - INTERVAL_SWING) * interval, (1 + INTERVAL_SWING) * interval))
+            if direction * (new - t) < 0.5 * ival:  # never fold back onto the previous beat
+                new = pred
+            out.append(int(round(new)))
+            t = new
+        return out
+
+    fwd = walk(+1)
+    bwd = walk(-1)
+    return bwd[::-1] + [anchor] + fwd, coasted
+
+
+def _active_range(d: np.ndarray, level: float) -> tuple[int, int]:
+    on = np.flatnonzero(d >= ACTIVE_FRACTION * level)
+    return (int(on[0]), int(on[-1])) if on.size else (0, d.size - 1)
+
+
+def _robust_phase(dt: np.ndarray, interval: float, half: int, floor: float,
+                  first: int, last: int) -> tuple[int, list[int], int]:
+    """Phase candidates from R_DP over the first bars; the best-scoring full path wins."""
+    stop = min(first + int(PHASE_INTERVALS * interval) + 1, dt.size)
+    smooth = _smooth(dt, max(half / 3.0, 1.0))
+    r = pulse_correlation(smooth, interval, start=first, stop=stop)
+    circ = np.concatenate([r[-1:], r, r[:1]])
+    peaks, _ = scipy.signal.find_peaks(circ)
+    peaks = peaks - 1
+    peaks = peaks[(peaks >= 0) & (peaks < r.size)]
+    if peaks.size == 0:
+        peaks = np.array([int(np.argmax(r))])
+    peaks = peaks[np.argsort(r[peaks])[::-1][:N_PHASE_CANDIDATES]]
+    best = None
+    for phi in peaks:
+        anchor = first + int(phi)
+        lo, hi = max(anchor - half, 0), min(anchor + half + 1, dt.size)
+        anchor = lo + int(np.argmax(dt[lo:hi]))  # snap the start onto its onset
+        path, coasted = _track_robust(dt, anchor, interval, half, floor, first, last)
+        score = float(dt[path].mean())
+        if best is None or score > best[0]:
+            best = (score, anchor, path, coasted)
+    return best[1], best[2], best[3]
+
+
+def _smooth(d: np.ndarray, sigma: float) -> np.ndarray:
+    radius = int(np.ceil(3 * sigma))
+    k = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
+    return np.convolve(d, k / k.sum(), mode="same")
+
+
+# ----------------------------------------------------------------------------- public
+
+def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None) -> BeatResult:
+    """Beats of a piece of music (paper §2).
+
+    Parameters
+    ----------
+    samples : array_like [shape=(n,) or (n, channels)], int or float
+        The music; channels are averaged, integers scaled to -1..1.
+    sr : float > 0
+        Sample rate (Hz), keyword-only. Results do not depend on it (resampled to 32 kHz).
+    params : BeatParams
+        Window/hop (s), bands (Hz), tempo range and hint (BPM), search window, method.
+    progress : callable(float) or None
+        Called with the fraction done, 0..1.
+
+    Returns
+    -------
+    BeatResult
+        Empty, with a warning, for silence, a single hit or music shorter than two beat intervals.
+
+    Raises
+    ------
+    InvalidInputError
+        NaN/inf or empty samples, ``sr <= 0``, empty or inverted bands, a tempo range outside
+        20-400 BPM or inverted, a bad method or search fraction; the message names the value.
+    """
+    sr = _check_sr(sr)
+    _check_params(params)
+    x = _mono_checked(samples)
+    robust = params.method == "robust"
+    user_bands = tuple(params.bands_hz or ())
+    extra = (LOW_BAND_HZ,) if robust and not user_bands else ()
+    # with the robust low band added, the default whole-spectrum band must be spelt out
+    user_bands_req = ((0.0, INTERNAL_SR / 2.0),) if extra else user_bands
+    n_user = max(len(user_bands_req), 1)
+
+    def empty(msg, ob=None):
+        _warnings.warn(msg, RuntimeWarning, stacklevel=3)
+        if ob is None:
+            return BeatResult.empty(warnings=(msg,), method=params.method)
+        bo = ob.band_onsets[:n_user]
+        return BeatResult.empty(warnings=(msg,), onset=bo.sum(axis=0), onset_fps=ob.fps, band_onsets=bo,
+                                bands_hz=ob.bands_hz[:n_user], method=params.method)
+
+    if not np.any(x):
+        return empty("the audio is silent: no beat")
+    sub = None if progress is None else (lambda f: progress(0.8 * f))
+    ob = onset_bands(x, sr=sr, window_s=params.window_s, hop_s=params.hop_s,
+                     bands_hz=user_bands_req + extra, compression=ROBUST_COMPRESSION if robust else None,
+                     progress=sub)
+    fps = ob.fps
+    band_onsets = ob.band_onsets[:n_user]
+    d = band_onsets.sum(axis=0)  # eq. (3), bands summed
+    n = d.size
+    level = float(d.max())
+    if level <= 0:
+        return empty("no onset in the audio (no rise of spectral power): no beat", ob)
+    lag_lo = max(int(np.floor(fps * 60.0 / params.tempo_max_bpm)), 1)
+    lag_hi = int(np.ceil(fps * 60.0 / params.tempo_min_bpm))
+    if n < 2 * lag_lo + 3:
+        return empty(f"the audio ({x.size / sr:.2f} s) is shorter than two beat intervals at "
+                     f"{params.tempo_max_bpm:g} BPM: no beat", ob)
+    lag_hi = min(lag_hi, (n - 3) // 2)
+    onset_peaks, _ = scipy.signal.find_peaks(d, height=0.1 * level, distance=max(lag_lo // 2, 1))
+    if onset_peaks.size < MIN_ONSETS:
+        return empty(f"only {onset_peaks.size} onset(s) in the audio: no rhythm to track", ob)
+
+    warns: list[str] = []
+    if robust:
+        dt = d / d.mean()
+        if extra:
+            low = ob.band_onsets[n_user]
+            if low.mean() > 0:
+                dt = dt + low / low.mean()
+        interval = _interval_robust(dt, lag_lo, lag_hi, fps, params.tempo_hint_bpm)
+    else:
+        dt = d
+        interval = _interval_paper(d, lag_lo, lag_hi)
+    half = max(int(round(params.search_fraction * interval)), 1)
+    if robust:
+        dlevel = float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
+        first, last = _active_range(dt, dlevel)
+        start, frames, coasted = _robust_phase(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel,
+                                               first, last)
+        if coasted:
+            warns.append(f"{coasted} beat(s) fell where the music has no onset (a pause?): "
+                         "kept on the predicted grid")
+    else:
+        r = pulse_correlation(d, interval)  # eq. (5)
+        start = int(np.argmax(r))
+        frames = _track_paper(d, start, interval, half)
+    frames_arr = np.asarray(frames, dtype=int)
+    frames_arr = frames_arr[(frames_arr >= 0) & (frames_arr < n)]
+    if frames_arr.size < 2:
+        return empty("fewer than two beats could be tracked", ob)
+    nb = np.maximum(frames_arr - 1, 0), frames_arr, np.minimum(frames_arr + 1, n - 1)
+    strength = np.maximum.reduce([d[i] for i in nb]) / level
+    interval_s = interval / fps
+    tempo = 60.0 / interval_s
+    if tempo <= params.tempo_min_bpm * 1.02 or tempo >= params.tempo_max_bpm * 0.98:
+        warns.append(f"tempo {tempo:.1f} BPM is at the edge of the range "
+                     f"{params.tempo_min_bpm:g}-{params.tempo_max_bpm:g} BPM: widen it or give a hint")
+    if progress is not None:
+        progress(1.0)
+    return BeatResult(frames_arr / fps, float(interval_s), float(tempo), start / fps,
+                      np.clip(strength, 0.0, 1.0), d, fps, band_onsets, ob.bands_hz[:n_user],
+                      tuple(warns), params.method)

@@ -1,0 +1,279 @@
+"""Onset components of the music (paper §2.2): spectrum, d(t, f) (eqs. 1-2), D(t) (eq. 3).
+
+Everything runs at one internal rate (:data:`INTERNAL_SR`, the paper's 32 kHz):
+the input is resampled first, so the spectrum has the same bins, the same
+window and the same hop whatever the file's rate. The spectrogram is computed
+in blocks of frames and reduced to per-band D(t) at once, so a long piece never
+holds its whole spectrogram in memory.
+
+Conventions: frame ``t`` is centred on internal sample ``t * hop`` (the signal
+is padded by half a window at both ends), so its time is ``t / fps`` seconds.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import gcd
+
+import numpy as np
+import scipy.fft
+import scipy.signal
+
+from .errors import InvalidInputError
+
+#: Internal sample rate (Hz): the paper recorded at 32 kHz (§4).
+INTERNAL_SR = 32000
+#: Standard deviation of the Gaussian window as a fraction of its length (±3 sigma inside the window).
+GAUSS_STD_FRACTION = 1.0 / 6.0
+#: Frames per block of the streamed spectrogram (about 2 MB of float32 per array at 513 bins).
+BLOCK_FRAMES = 2048
+#: Half-length of the anti-aliasing filter of the resampler, in periods of the larger rate factor.
+RESAMPLE_HALF_PERIODS = 3
+
+
+@dataclass(frozen=True)
+class OnsetBands:
+    """Per-band onset components D(t) (eq. 3) of one piece.
+
+    Attributes
+    ----------
+    band_onsets : np.ndarray [shape=(n_bands, n_frames), dtype=float32]
+        D(t) of each band.
+    fps : float
+        Frames per second (internal rate / hop).
+    bands_hz : tuple of (float, float)
+        The bands as used, Hz, ``[lo, hi)``.
+    n_window, n_hop : int
+        Window and hop in internal samples.
+    """
+
+    band_onsets: np.ndarray
+    fps: float
+    bands_hz: tuple[tuple[float, float], ...]
+    n_window: int
+    n_hop: int
+
+
+def to_internal_rate(mono: np.ndarray, *, sr: float) -> np.ndarray:
+    """Resample a mono signal to :data:`INTERNAL_SR` (polyphase, scipy.signal.resample_poly).
+
+    Parameters
+    ----------
+    mono : np.ndarray [shape=(n,)]
+    sr : float > 0
+        Rate of ``mono`` in Hz. Rates that are not whole numbers are rounded to 1 Hz.
+
+    Returns
+    -------
+    np.ndarray [shape=(round(n * INTERNAL_SR / sr),), dtype=float32]
+    """
+    sr_int = int(round(sr))
+    x = np.asarray(mono, dtype=np.float32)
+    if sr_int == INTERNAL_SR:
+        return x
+    g = gcd(INTERNAL_SR, sr_int)
+    up, down = INTERNAL_SR // g, sr_int // g
+    if up > 2000 or down > 2000:  # an odd rate: go through a 1-Hz-grid-free FFT resampler instead
+        n_out = int(round(x.size * INTERNAL_SR / sr))
+        return scipy.signal.resample(x, n_out).astype(np.float32)
+    m = max(up, down)
+    taps = scipy.signal.firwin(2 * RESAMPLE_HALF_PERIODS * m + 1, 1.0 / m, window=("kaiser", 5.0))
+    return scipy.signal.resample_poly(x, up, down, window=(taps * up).astype(np.float32)).astype(
+        np.float32, copy=False)
+
+
+def stft_sizes(*, window_s: float, hop_s: float) -> tuple[int, int]:
+    """Window and hop in internal samples (1024 and 256 for the paper's 32 ms and 8 ms)."""
+    if not (np.isfinite(window_s) and window_s > 0):
+        raise InvalidInputError(f"window_s must be > 0 seconds, got {window_s!r}")
+    if not (np.isfinite(hop_s) and hop_s > 0):
+        raise InvalidInputError(f"hop_s must be > 0 seconds, got {hop_s!r}")
+    n_window = max(int(round(window_s * INTERNAL_SR)), 8)
+    n_hop = max(int(round(hop_s * INTERNAL_SR)), 1)
+    if n_hop > n_window:
+        raise InvalidInputError(f"hop_s={hop_s!r} is longer than window_s={window_s!r}")
+    return n_window, n_hop
+
+
+def gaussian_window(n_window: int) -> np.ndarray:
+    """Gaussian window (§4.1) of ``n_window`` samples, std = n/6, scaled to sum 1 (float32)."""
+    w = scipy.signal.windows.gaussian(n_window, std=n_window * GAUSS_STD_FRACTION, sym=False)
+    return (w / w.sum()).astype(np.float32)
+
+
+def bin_frequencies(n_window: int) -> np.ndarray:
+    """Centre frequency (Hz) of each rfft bin of an ``n_window``-sample frame at the internal rate."""
+    return np.fft.rfftfreq(n_window, d=1.0 / INTERNAL_SR)
+
+
+def band_bins(bands_hz, freqs_hz: np.ndarray) -> tuple[tuple[tuple[float, float], ...], list[slice]]:
+    """Validate bands and map each ``(lo, hi)`` Hz to the bins with ``lo <= f < hi``.
+
+    An empty ``bands_hz`` is one band over the whole spectrum (eq. 3 default).
+    The top band edge includes the Nyquist bin when ``hi`` reaches it.
+
+    Raises
+    ------
+    InvalidInputError
+        A band that is not two finite numbers, is inverted or empty, or holds no bin.
+    """
+    nyquist = float(freqs_hz[-1])
+    if bands_hz is None or len(bands_hz) == 0:
+        return ((0.0, nyquist),), [slice(0, freqs_hz.size)]
+    used, slices = [], []
+    for band in bands_hz:
+        try:
+            lo, hi = (float(v) for v in band)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"a band must be (lo_hz, hi_hz), got {band!r}") from None
+        if not (np.isfinite(lo) and np.isfinite(hi)) or lo < 0:
+            raise InvalidInputError(f"band {band!r}: edges must be finite and >= 0 Hz")
+        if hi <= lo:
+            raise InvalidInputError(f"band {band!r} is empty or inverted (need lo < hi, Hz)")
+        if lo >= nyquist:
+            raise InvalidInputError(f"band {band!r} starts at or above {nyquist:g} Hz, the analysis Nyquist")
+        i0 = int(np.searchsorted(freqs_hz, lo, side="left"))
+        i1 = freqs_hz.size if hi >= nyquist else int(np.searchsorted(freqs_hz, hi, side="left"))
+        if i1 <= i0:
+            raise InvalidInputError(f"band {band!r} holds no spectral bin (bins are "
+                                    f"{freqs_hz[1]:g} Hz apart): widen it")
+        used.append((lo, min(hi, nyquist)))
+        slices.append(slice(i0, i1))
+    return tuple(used), slices
+
+
+def _frames(x: np.ndarray, n_window: int, n_hop: int) -> np.ndarray:
+    """Strided view (n_frames, n_window) of ``x`` padded by half a window at both ends."""
+    half = n_window // 2
+    xp = np.concatenate([np.zeros(half, np.float32), x, np.zeros(n_window - half, np.float32)])
+    return np.lib.stride_tricks.sliding_window_view(xp, n_window)[::n_hop]
+
+
+def _power_block(frames: np.ndarray, window: np.ndarray) -> np.ndarray:
+    """p(t, f) of a block of frames: |rfft(frame * window)|^2, float32 (n, n_bins)."""
+    spec = scipy.fft.rfft(frames * window, axis=1)
+    p = spec.real * spec.real
+    p += spec.imag * spec.imag
+    return p
+
+
+def power_spectrogram(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float):
+    """Gaussian-window power spectrogram p(t, f) at the internal rate (for figures).
+
+    Parameters
+    ----------
+    samples : np.ndarray [shape=(n,)]
+        Mono samples.
+    sr : float > 0
+        Sample rate of ``samples`` (Hz).
+    window_s, hop_s : float > 0
+        Window length and hop (seconds).
+
+    Returns
+    -------
+    p : np.ndarray [shape=(n_frames, n_bins), dtype=float32]
+    freqs_hz : np.ndarray [shape=(n_bins,)]
+    fps : float
+        Frames per second.
+    """
+    n_window, n_hop = stft_sizes(window_s=window_s, hop_s=hop_s)
+    x = to_internal_rate(np.asarray(samples, np.float32), sr=sr)
+    frames = _frames(x, n_window, n_hop)
+    window = gaussian_window(n_window)
+    p = np.concatenate([_power_block(frames[i:i + BLOCK_FRAMES], window)
+                        for i in range(0, frames.shape[0], BLOCK_FRAMES)])
+    return p, bin_frequencies(n_window), INTERNAL_SR / n_hop
+
+
+def onset_components(p: np.ndarray) -> np.ndarray:
+    """d(t, f), the rise of spectral power over PrevPow (eqs. 1-2).
+
+    ``PrevPow = max(p(t-1, f), p(t-1, f-1), p(t-1, f+1))`` (eq. 2; at the spectrum's
+    edges only the neighbours that exist) and
+    ``d = max(p(t, f), p(t+1, f)) - PrevPow`` where ``min(p(t, f), p(t+1, f)) >= PrevPow``,
+    else 0 (eq. 1): the rise must hold over both t and t+1. The first and the
+    last frame have no t-1 / t+1 and get d = 0.
+
+    Parameters
+    ----------
+    p : np.ndarray [shape=(n_frames, n_bins)]
+        Spectral power (any monotone compression of it works the same way).
+
+    Returns
+    -------
+    d : np.ndarray [shape=(n_frames, n_bins)], same dtype as ``p``
+    """
+    p = np.asarray(p)
+    d = np.zeros_like(p)
+    if p.shape[0] >= 3:
+        d[1:-1] = _rise(p)
+    return d
+
+
+def _rise(p: np.ndarray) -> np.ndarray:
+    """Eqs. (1)-(2) for the frames 1 .. n-2 of ``p`` (n-2 rows)."""
+    prev = p[:-2]
+    prev_pow = prev.copy()  # eq. (2): max over f-1, f, f+1 at t-1
+    if p.shape[1] > 1:
+        np.maximum(prev_pow[:, 1:], prev[:, :-1], out=prev_pow[:, 1:])
+        np.maximum(prev_pow[:, :-1], prev[:, 1:], out=prev_pow[:, :-1])
+    cur, nxt = p[1:-1], p[2:]
+    d = np.maximum(cur, nxt)
+    d -= prev_pow  # eq. (1), first case
+    d *= np.minimum(cur, nxt) >= prev_pow  # eq. (1): 0 unless the rise holds at t and t+1
+    return d
+
+
+def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float, bands_hz=(),
+                compression: float | None = None, progress=None) -> OnsetBands:
+    """Per-band onset components D(t) (eq. 3) of a mono signal, streamed in blocks.
+
+    Parameters
+    ----------
+    samples : np.ndarray [shape=(n,)]
+        Mono samples, finite.
+    sr : float > 0
+        Sample rate (Hz); the signal is resampled to :data:`INTERNAL_SR`.
+    window_s, hop_s : float > 0
+        Gaussian window length and hop (seconds); the paper's are 1024 and 256 samples at 32 kHz.
+    bands_hz : sequence of (lo, hi)
+        Bands in Hz summed by eq. (3); empty = the whole spectrum.
+    compression : float > 0 or None
+        ``None`` uses p(t, f) as printed; a number ``c`` uses ``log(1 + c * p)`` with ``p``
+        of the peak-normalised signal (robust variant: quiet notes count too).
+    progress : callable(float) or None
+        Called with the fraction done (0..1) after each block.
+
+    Returns
+    -------
+    OnsetBands
+    """
+    n_window, n_hop = stft_sizes(window_s=window_s, hop_s=hop_s)
+    freqs = bin_frequencies(n_window)
+    bands_used, slices = band_bins(bands_hz, freqs)
+    x = to_internal_rate(np.asarray(samples, np.float32), sr=sr)
+    if compression is not None:
+        peak = float(np.max(np.abs(x))) if x.size else 0.0
+        if peak > 0:
+            x = x * np.float32(1.0 / peak)
+    frames = _frames(x, n_window, n_hop)
+    n_frames = frames.shape[0]
+    window = gaussian_window(n_window)
+    out = np.zeros((len(slices), n_frames), np.float32)
+    lo_bin = min(s.start for s in slices)
+    hi_bin = max(s.stop for s in slices)
+    for b0 in range(1, n_frames - 1, BLOCK_FRAMES):
+        b1 = min(b0 + BLOCK_FRAMES, n_frames - 1)  # d for frames b0 .. b1-1 needs p at b0-1 .. b1
+        p = _power_block(frames[b0 - 1:b1 + 1], window)
+        # only the bins the bands use, plus one on each side for PrevPow's f +- 1 (eq. 2)
+        e0, e1 = max(lo_bin - 1, 0), min(hi_bin + 1, p.shape[1])
+        p = p[:, e0:e1]
+        if compression is not None:
+            p *= np.float32(compression)
+            np.log1p(p, out=p)
+        d = _rise(p)
+        for k, sl in enumerate(slices):  # eq. (3): D(t) = sum over the band's bins
+            out[k, b0:b1] = d[:, sl.start - e0:sl.stop - e0].sum(axis=1)
+        if progress is not None:
+            progress(b1 / n_frames)
+    return OnsetBands(out, INTERNAL_SR / n_hop, bands_used, n_window, n_hop)

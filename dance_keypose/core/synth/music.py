@@ -1,0 +1,160 @@
+"""Seeded synthetic music on a known beat grid (the answers of the beat tests).
+
+Styles
+------
+``"folk"``
+    Japanese-folk-like: a taiko-style low drum on every beat (accented on the
+    downbeat of each bar), plucked shamisen-like notes on a pentatonic scale on
+    the beats and on some off-beats, quieter. Rubato comes from the grid itself
+    (:func:`dance_keypose.core.synth.grid.beat_grid` with ``rubato``/``drift``).
+``"kick_hat"``
+    A kick drum on the beat and a louder hi-hat on the off-beat: a tracker that
+    follows the loudest onsets locks to the off-beat.
+``"click"``
+    Short clicks on the beats.
+
+The same arguments and seed give the same samples, bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InvalidInputError
+
+STYLES = ("folk", "kick_hat", "click")
+#: Peak amplitude of every rendering.
+PEAK = 0.5
+#: Beats per bar for the downbeat accent.
+BEATS_PER_BAR = 4
+#: Miyako-bushi pentatonic scale (semitones above E3) for the shamisen-like notes.
+_MIYAKO = np.array([0, 1, 5, 7, 8, 12, 13, 17, 19])
+_E3_HZ = 164.81
+
+
+def _decay(n: int, sr: float, tau_s: float) -> np.ndarray:
+    return np.exp(-np.arange(n) / (tau_s * sr))
+
+
+def _click(sr: float) -> np.ndarray:
+    n = int(0.01 * sr)
+    t = np.arange(n) / sr
+    return np.sin(2 * np.pi * 2000.0 * t) * _decay(n, sr, 0.0015)
+
+
+def _kick(sr: float) -> np.ndarray:
+    n = int(0.25 * sr)
+    t = np.arange(n) / sr
+    f = 50.0 + 100.0 * np.exp(-t / 0.03)  # pitch drop 150 -> 50 Hz
+    phase = 2 * np.pi * np.cumsum(f) / sr
+    return np.sin(phase) * _decay(n, sr, 0.08)
+
+
+def _hat(sr: float, rng: np.random.Generator) -> np.ndarray:
+    n = int(0.06 * sr)
+    noise = rng.standard_normal(n)
+    hp = np.diff(np.diff(noise, prepend=0.0), prepend=0.0)  # crude high-pass: second difference
+    return hp / np.max(np.abs(hp)) * _decay(n, sr, 0.012)
+
+
+def _taiko(sr: float, rng: np.random.Generator) -> np.ndarray:
+    n = int(0.5 * sr)
+    t = np.arange(n) / sr
+    f = 70.0 + 50.0 * np.exp(-t / 0.05)
+    body = np.sin(2 * np.pi * np.cumsum(f) / sr) * _decay(n, sr, 0.15)
+    body += 0.4 * np.sin(2 * np.pi * 2.3 * np.cumsum(f) / sr) * _decay(n, sr, 0.06)
+    skin = rng.standard_normal(n) * _decay(n, sr, 0.008) * 0.5  # the stick's slap
+    return body + skin
+
+
+def _pluck(sr: float, freq_hz: float, rng: np.random.Generator) -> np.ndarray:
+    """Shamisen-like pluck: bright harmonics with a fast decay and a buzzing attack (sawari)."""
+    n = int(0.4 * sr)
+    t = np.arange(n) / sr
+    out = np.zeros(n)
+    for h in range(1, 9):
+        if h * freq_hz >= 0.45 * sr:
+            break
+        out += np.sin(2 * np.pi * h * freq_hz * t + rng.uniform(0, 2 * np.pi)) / h * _decay(n, sr, 0.25 / h)
+    buzz = rng.standard_normal(n) * _decay(n, sr, 0.004) * 0.3
+    return out + buzz
+
+
+def _add(y: np.ndarray, event: np.ndarray, time_s: float, sr: float, gain: float) -> None:
+    i = int(round(time_s * sr))
+    if i >= y.size or i + event.size <= 0:
+        return
+    j0 = max(0, -i)
+    j1 = min(event.size, y.size - i)
+    y[i + j0:i + j1] += gain * event[j0:j1]
+
+
+def _offbeats(beats: np.ndarray) -> np.ndarray:
+    """Midpoints between beats, plus one half-interval after the last beat."""
+    if beats.size == 0:
+        return beats
+    if beats.size == 1:
+        return beats[:0]
+    mids = 0.5 * (beats[1:] + beats[:-1])
+    return np.append(mids, beats[-1] + 0.5 * (beats[-1] - beats[-2]))
+
+
+def render_music(beat_times_s, *, sr, duration_s, style: str = "folk", seed: int = 0) -> np.ndarray:
+    """Render music whose beats are ``beat_times_s``.
+
+    Parameters
+    ----------
+    beat_times_s : array_like [shape=(n_beats,)]
+        Beat times (s), e.g. from :func:`~dance_keypose.core.synth.grid.beat_grid`.
+    sr : float > 0
+        Sample rate (Hz).
+    duration_s : float > 0
+        Length of the rendering (s); events past it are cut.
+    style : {"folk", "kick_hat", "click"}
+    seed : int
+        Seed of every random choice (notes, noise).
+
+    Returns
+    -------
+    np.ndarray [shape=(round(duration_s * sr),), dtype=float32]
+        Mono samples, peak amplitude :data:`PEAK` (silence stays zeros).
+    """
+    if style not in STYLES:
+        raise InvalidInputError(f"style must be one of {STYLES}, got {style!r}")
+    if not (np.isfinite(sr) and sr > 0):
+        raise InvalidInputError(f"sr must be > 0 Hz, got {sr!r}")
+    if not (np.isfinite(duration_s) and duration_s > 0):
+        raise InvalidInputError(f"duration_s must be > 0 seconds, got {duration_s!r}")
+    beats = np.sort(np.asarray(beat_times_s, dtype=float).ravel())
+    if not np.all(np.isfinite(beats)):
+        raise InvalidInputError("beat_times_s holds NaN/inf")
+    rng = np.random.default_rng(seed)
+    y = np.zeros(int(round(duration_s * sr)))
+    if style == "click":
+        click = _click(sr)
+        for b in beats:
+            _add(y, click, b, sr, 1.0)
+    elif style == "kick_hat":
+        kick = _kick(sr)
+        hats = [_hat(sr, rng) for _ in range(4)]
+        for b in beats:
+            _add(y, kick, b, sr, 0.5)
+        for k, o in enumerate(_offbeats(beats)):
+            _add(y, hats[k % 4], o, sr, 1.0)  # louder than the kick
+    else:
+        drums = [_taiko(sr, rng) for _ in range(3)]
+        notes = {int(s): _pluck(sr, _E3_HZ * 2 ** (s / 12.0), rng) for s in _MIYAKO}
+        degree = 4
+        off = _offbeats(beats)
+        for k, b in enumerate(beats):
+            accent = 1.0 if k % BEATS_PER_BAR == 0 else 0.7
+            _add(y, drums[k % 3], b, sr, accent)
+            degree = int(np.clip(degree + rng.integers(-2, 3), 0, _MIYAKO.size - 1))
+            _add(y, notes[int(_MIYAKO[degree])], b, sr, 0.35)
+            if k < off.size and rng.random() < 0.4:  # an off-beat note now and then, quieter
+                degree = int(np.clip(degree + rng.integers(-1, 2), 0, _MIYAKO.size - 1))
+                _add(y, notes[int(_MIYAKO[degree])], off[k], sr, 0.2)
+    peak = np.max(np.abs(y))
+    if peak > 0:
+        y *= PEAK / peak
+    return y.astype(np.float32)

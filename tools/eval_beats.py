@@ -1,0 +1,104 @@
+"""Beat tracking on real music with human annotations, next to librosa, in one run.
+
+Usage::
+
+    .venv/bin/python tools/eval_beats.py [--data DIR] [--json OUT]
+
+For every folder of ``../shared/data/music`` holding one audio file and one
+``*.beats`` annotation (``time_s position`` per line), runs our tracker with
+``method="robust"`` and ``method="paper"`` and ``librosa.beat.beat_track`` on the
+same decoded samples, and scores each with mir_eval (F-measure at ±70 ms,
+CMLt, AMLt; the first 5 s trimmed as mir_eval's evaluator does). Prints a
+markdown table; exits 0 with a note when the data folder is absent.
+librosa and mir_eval are dev-only dependencies.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from dance_keypose.core.audio import load_audio, to_mono  # noqa: E402
+from dance_keypose.core.beats import track_beats  # noqa: E402
+from dance_keypose.core.params import BeatParams  # noqa: E402
+
+DEFAULT_DATA = ROOT.parent / "shared" / "data" / "music"
+AUDIO_EXT = (".wav", ".flac", ".ogg", ".mp3")
+
+
+def find_items(data: Path) -> list[tuple[str, Path, Path]]:
+    items = []
+    for folder in sorted(p for p in data.iterdir() if p.is_dir()):
+        audio = [p for p in sorted(folder.iterdir()) if p.suffix.lower() in AUDIO_EXT]
+        ann = sorted(folder.glob("*.beats"))
+        if audio and ann:
+            items.append((folder.name, audio[0], ann[0]))
+    return items
+
+
+def score(reference: np.ndarray, estimated: np.ndarray) -> dict[str, float]:
+    import mir_eval
+
+    ref = mir_eval.beat.trim_beats(reference)
+    est = mir_eval.beat.trim_beats(np.asarray(estimated, dtype=float))
+    _, cmlt, _, amlt = mir_eval.beat.continuity(ref, est)
+    return {"F": float(mir_eval.beat.f_measure(ref, est)), "CMLt": float(cmlt), "AMLt": float(amlt)}
+
+
+def run_librosa(mono: np.ndarray, sr: int) -> tuple[np.ndarray, float]:
+    import librosa
+
+    tempo, beats = librosa.beat.beat_track(y=mono, sr=sr, units="time")
+    return np.asarray(beats, dtype=float), float(np.atleast_1d(tempo)[0])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--data", type=Path, default=DEFAULT_DATA)
+    ap.add_argument("--json", type=Path, default=None, help="also write the scores here")
+    args = ap.parse_args(argv)
+    if not args.data.is_dir():
+        print(f"skipped: real music not available ({args.data} is absent)")
+        return 0
+    items = find_items(args.data)
+    if not items:
+        print(f"skipped: no audio + .beats pairs in {args.data}")
+        return 0
+    rows, out = [], {}
+    for name, audio, ann in items:
+        reference = np.loadtxt(ann, usecols=0, ndmin=1)
+        samples, sr = load_audio(audio)
+        mono = to_mono(samples)
+        results = {}
+        for method in ("robust", "paper"):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                res = track_beats(samples, sr=sr, params=BeatParams(method=method))
+            results[f"ours {method}"] = (res.beat_times_s, res.tempo_bpm or float("nan"))
+        results["librosa"] = run_librosa(mono, sr)
+        out[name] = {}
+        ref_tempo = 60.0 / float(np.median(np.diff(reference)))
+        for label, (beats, tempo) in results.items():
+            s = score(reference, beats)
+            out[name][label] = dict(s, tempo_bpm=tempo, n_beats=int(len(beats)))
+            rows.append(f"| {name} | {ref_tempo:.1f} | {label} | {tempo:.1f} | {s['F']:.3f} | "
+                        f"{s['CMLt']:.3f} | {s['AMLt']:.3f} |")
+    print("| file | annotated BPM | method | BPM | F (±70 ms) | CMLt | AMLt |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
+    print("\n".join(rows))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(out, indent=2) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
