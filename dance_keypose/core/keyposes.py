@@ -1,0 +1,434 @@
+"""Key poses and primitive motions from part speeds and beats (paper §3.2.2-§3.2.3, §4.2).
+
+Pipeline: positions -> smoothed speeds (:mod:`.body`) -> candidates per part (§3.2.2) ->
+refinement at each beat (§3.2.3) -> key poses -> segments. The paper's comparisons (§4.2) are
+modes of the same function (``KeyPoseParams.mode``):
+
+=============  =====================================  ============================================
+mode           parts                                  rule
+=============  =====================================  ============================================
+``paper``      hands, feet, CM, beats                 CM stopped AND >= ``min_parts`` moving parts
+                                                      stopped within the window around the beat
+``no_cm``      hands, feet, beats (§4.2.2)            >= ``min_parts`` moving parts stopped
+``no_music``   hands, feet, CM (§4.2.3)               candidates coinciding within
+                                                      ``coincidence_window_s``: CM AND >= ``min_parts``
+``speed_only`` hands, feet (§4.2.1)                   coinciding candidates: >= ``min_parts``
+=============  =====================================  ============================================
+
+Candidates of hands and CM (§3.2.2, Fig. 5): local speed minima below ``min_speed_mps``, with a
+speed maximum above ``max_speed_mps`` between successive candidates (minima without such a
+maximum between them belong to one stop and are merged). A stop in which noise makes several
+minima is one candidate, placed in the middle of the run of samples below ``min_speed_mps`` that
+holds the deepest minimum. A part "stops" at a beat when its speed drops below ``min_speed_mps``
+inside the beat's window, i.e. when a sample of one of its candidate stops lies in the window.
+
+Candidates of a foot (§3.2.2, Fig. 6): the rise and decay points of its speed (crossing
+``min_speed_mps`` up and down) whose area between them -- the distance moved -- exceeds
+``foot_length_m``. A foot is stopped inside a planted interval (after a decay and before the next
+rise, including a foot planted for the whole take) or within the window of a rise or decay point.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
+
+from . import body
+from .errors import InvalidInputError
+from .params import MODES, PARTS, KeyPoseParams
+
+MOVING_PARTS = ("hand_l", "hand_r", "foot_l", "foot_r")
+_HAND_LIKE = ("hand_l", "hand_r", "cm")
+_FEET = ("foot_l", "foot_r")
+MUSIC_MODES = ("paper", "no_cm")
+
+#: ``auto_thresholds``: the 75th percentile of hand speed (m/s) that the default thresholds suit.
+REFERENCE_HAND_P75_MPS = 0.9
+#: ``auto_thresholds``: bounds of the scale factor applied to the speed and length thresholds.
+AUTO_SCALE_RANGE = (0.2, 5.0)
+
+
+@dataclass(frozen=True)
+class BeatDecision:
+    """The refinement's verdict at one beat (§3.2.3)."""
+
+    time_s: float
+    key_pose: bool
+    stopped: tuple
+    not_stopped: tuple
+    reason: str
+
+
+@dataclass(frozen=True)
+class KeyPoseResult:
+    """Key poses, segments and the evidence behind them (see ``docs/ARCHITECTURE.md``).
+
+    Attributes
+    ----------
+    key_pose_times_s : np.ndarray [shape=(n_key,)], seconds from frame 0
+    key_pose_indices : np.ndarray [shape=(n_key,), int], nearest sample index
+    segments : tuple of (start, end) inclusive sample ranges covering the take, each ending at a
+        key pose except the last, which ends at the last sample
+    beats : tuple[BeatDecision, ...], one per beat given (empty without beats)
+    speeds : dict part -> np.ndarray [shape=(n_frames,)], smoothed speed in m/s
+    candidates : dict part -> np.ndarray, candidate times in s (feet: rise and decay points)
+    thresholds : dict name -> float, effective thresholds after auto scaling
+    fps : float
+    mode : str
+    cm_method : str
+    warnings : tuple[str, ...]
+    """
+
+    key_pose_times_s: np.ndarray
+    key_pose_indices: np.ndarray
+    segments: tuple
+    beats: tuple
+    speeds: Mapping[str, np.ndarray]
+    candidates: Mapping[str, np.ndarray]
+    thresholds: Mapping[str, float]
+    fps: float
+    mode: str
+    cm_method: str
+    warnings: tuple = field(default_factory=tuple)
+
+
+# --------------------------------------------------------------------------------------- checks
+def _check_params(params: KeyPoseParams) -> None:
+    if params.mode not in MODES:
+        raise InvalidInputError(f"mode must be one of {MODES}, got {params.mode!r}")
+    checks = (
+        ("sigma_s", params.sigma_s, params.sigma_s >= 0),
+        ("min_speed_mps", params.min_speed_mps, params.min_speed_mps > 0),
+        ("max_speed_mps", params.max_speed_mps, params.max_speed_mps > 0),
+        ("foot_length_m", params.foot_length_m, params.foot_length_m >= 0),
+        ("window_fraction", params.window_fraction, 0 < params.window_fraction <= 0.5),
+        ("coincidence_window_s", params.coincidence_window_s, params.coincidence_window_s > 0),
+        ("min_parts", params.min_parts, 1 <= params.min_parts <= len(MOVING_PARTS)),
+    )
+    for name, value, ok in checks:
+        if not (np.isfinite(value) and ok):
+            raise InvalidInputError(f"KeyPoseParams.{name} is out of range: {value!r}")
+    if params.max_speed_mps <= params.min_speed_mps:
+        raise InvalidInputError(
+            f"KeyPoseParams.max_speed_mps ({params.max_speed_mps}) must exceed min_speed_mps "
+            f"({params.min_speed_mps}): a stop is a minimum below the low threshold between maxima above the high one")
+
+
+def _check_beats(beat_times_s, duration_s: float) -> np.ndarray:
+    beats = np.asarray(beat_times_s, dtype=np.float64).reshape(-1)
+    if not np.all(np.isfinite(beats)):
+        raise InvalidInputError("beat_times_s contains NaN or inf")
+    if beats.size > 1 and np.any(np.diff(beats) <= 0):
+        raise InvalidInputError("beat_times_s must be strictly increasing")
+    return beats
+
+
+# ---------------------------------------------------------------------------------- candidates
+def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end (inclusive) indices of the runs of True in ``mask``."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1) - 1
+    return starts, ends
+
+
+def stop_candidates(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
+                    max_speed_mps: float) -> np.ndarray:
+    """Candidate stops of a hand or the CM (§3.2.2, criteria 1 and 2), as sample indices.
+
+    Runs of samples below ``min_speed_mps`` hold the local minima below the threshold
+    (criterion 1); successive runs without a maximum above ``max_speed_mps`` between them are one
+    stop (criterion 2). Each stop's candidate is the middle of the run holding its deepest minimum.
+
+    Parameters
+    ----------
+    speed_mps : np.ndarray [shape=(n,)], m/s
+    fps : float > 0
+    min_speed_mps, max_speed_mps : float, m/s
+
+    Returns
+    -------
+    np.ndarray [shape=(n_candidates,), int]
+    """
+    del fps  # indices only
+    starts, ends = _runs(speed_mps < min_speed_mps)
+    if starts.size == 0:
+        return np.zeros(0, dtype=int)
+    run_min = np.minimum.reduceat(speed_mps, starts)
+    gap_is_big = _max_between_runs(speed_mps, starts, ends) > max_speed_mps
+    group_id = np.concatenate([[0], np.cumsum(gap_is_big)])
+    n_groups = int(group_id[-1]) + 1
+    # deepest run of each group
+    order = np.lexsort((run_min, group_id))
+    first = np.concatenate([[True], np.diff(group_id[order]) != 0])
+    best = order[first][:n_groups]
+    return ((starts[best] + ends[best]) // 2).astype(int)
+
+
+def _max_between_runs(x: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """Maximum of ``x`` strictly between run ``i`` (ending at ``ends[i]``) and run ``i+1``."""
+    if starts.size < 2:
+        return np.zeros(0)
+    # [lo_0, hi_0, lo_1, hi_1, ...] ascends: runs are separated by at least one sample
+    idx = np.stack([ends[:-1] + 1, starts[1:]], axis=1).reshape(-1)
+    return np.maximum.reduceat(x, idx)[0::2]
+
+
+def foot_events(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
+                foot_length_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rise and decay points of a foot and its planted samples (§3.2.2, Fig. 6).
+
+    A step runs from a rise (speed crosses ``min_speed_mps`` upwards) to the next decay; it counts
+    when the distance moved, the area under the speed curve between them, exceeds
+    ``foot_length_m``. Everything outside the counted steps is planted.
+
+    Returns
+    -------
+    rises, decays : np.ndarray [int], sample indices of the counted steps
+    planted : np.ndarray [shape=(n,), bool]
+    """
+    starts, ends = _runs(speed_mps >= min_speed_mps)
+    planted = np.ones(speed_mps.size, dtype=bool)
+    if starts.size == 0:
+        return starts, ends, planted
+    cum = np.concatenate([[0.0], np.cumsum(speed_mps)]) / fps  # m/s * s = m
+    area_m = cum[ends + 1] - cum[starts]
+    keep = area_m > foot_length_m
+    starts, ends = starts[keep], ends[keep]
+    marks = np.zeros(speed_mps.size + 1, dtype=np.int64)
+    np.add.at(marks, starts, 1)
+    np.add.at(marks, ends + 1, -1)
+    planted = np.cumsum(marks[:-1]) == 0
+    return starts, ends, planted
+
+
+def _any_in_windows(mask: np.ndarray, centres_s: np.ndarray, half_s: np.ndarray, fps: float) -> np.ndarray:
+    """For each window ``centre ± half`` (s), whether ``mask`` is True at a sample inside it."""
+    cs = np.concatenate([[0], np.cumsum(mask, dtype=np.int64)])
+    n = mask.size
+    i0 = np.clip(np.ceil((centres_s - half_s) * fps - 1e-9).astype(np.int64), 0, n)
+    i1 = np.clip(np.floor((centres_s + half_s) * fps + 1e-9).astype(np.int64) + 1, 0, n)
+    return (cs[np.maximum(i1, i0)] - cs[i0]) > 0
+
+
+# -------------------------------------------------------------------------------- thresholds
+def _effective_thresholds(params: KeyPoseParams, speeds: Mapping[str, np.ndarray]) -> dict:
+    scale = 1.0
+    if params.auto_thresholds:
+        hands = np.concatenate([speeds["hand_l"], speeds["hand_r"]])
+        p75 = float(np.percentile(hands, 75))
+        scale = float(np.clip(p75 / REFERENCE_HAND_P75_MPS, *AUTO_SCALE_RANGE))
+    return {
+        "min_speed_mps": params.min_speed_mps * scale,
+        "max_speed_mps": params.max_speed_mps * scale,
+        "foot_length_m": params.foot_length_m * scale,
+        "coincidence_window_s": params.coincidence_window_s,
+        "window_fraction": params.window_fraction,
+        "scale": scale,
+    }
+
+
+# ----------------------------------------------------------------------------------- the API
+def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s=None,
+                     params: KeyPoseParams = KeyPoseParams(),
+                     progress: Callable[[float], None] | None = None) -> KeyPoseResult:
+    """Detect key poses (stops of the whole body on the beat) and segment the take (§3.2).
+
+    Parameters
+    ----------
+    positions : mapping role -> np.ndarray [shape=(n_frames, 3)]
+        World positions in metres, z up, time 0 at frame 0. Required roles
+        :data:`dance_keypose.core.body.REQUIRED_ROLES`; optional :data:`~.body.CM_ROLES` refine
+        the centre of mass.
+    fps : float > 0
+        Frame rate of ``positions``.
+    beat_times_s : array-like [shape=(n_beats,)], optional
+        Beat times in seconds; required by the ``paper`` and ``no_cm`` modes, reported on (but not
+        used for the decision) by ``no_music`` and ``speed_only``.
+    params : KeyPoseParams
+    progress : callable(fraction), optional
+        Called with 0..1 as the stages finish.
+
+    Returns
+    -------
+    KeyPoseResult
+
+    Raises
+    ------
+    InvalidInputError
+        NaN or inf, fewer than two frames, a missing role, ``fps <= 0``, contradicting thresholds,
+        a music mode without beats, beats not increasing.
+    """
+    _check_params(params)
+    arrays, n_frames = body.validate_positions(positions, fps=fps)
+    fps = float(fps)
+    mode = params.mode
+    if mode in MUSIC_MODES and beat_times_s is None:
+        raise InvalidInputError(f"mode {mode!r} refines with the music and needs beat_times_s; "
+                                f"use mode 'no_music' or 'speed_only' without beats")
+    beats = np.zeros(0) if beat_times_s is None else _check_beats(beat_times_s, n_frames / fps)
+    warnings: list[str] = []
+
+    speeds, cm_method = body.part_speeds(arrays, fps=fps, sigma_s=params.sigma_s)  # §3.2.1
+    if progress:
+        progress(0.5)
+    thr = _effective_thresholds(params, speeds)
+    lo, hi = thr["min_speed_mps"], thr["max_speed_mps"]
+
+    # §3.2.2 candidates
+    cand_idx: dict[str, np.ndarray] = {}
+    stop_mask: dict[str, np.ndarray] = {}
+    for part in _HAND_LIKE:
+        cand_idx[part] = stop_candidates(speeds[part], fps=fps, min_speed_mps=lo, max_speed_mps=hi)
+        stop_mask[part] = speeds[part] < lo
+    rise_decay: dict[str, np.ndarray] = {}
+    for part in _FEET:
+        rises, decays, planted = foot_events(speeds[part], fps=fps, min_speed_mps=lo,
+                                             foot_length_m=thr["foot_length_m"])
+        rise_decay[part] = np.sort(np.concatenate([rises, decays]))
+        stop_mask[part] = planted
+        cand_idx[part] = rise_decay[part]
+    candidates = {p: cand_idx[p] / fps for p in PARTS}
+
+    # beat windows (§3.2.3): a fraction of the local beat interval
+    if beats.size >= 2:
+        iv = np.diff(beats)
+        local_iv = np.concatenate([[iv[0]], 0.5 * (iv[:-1] + iv[1:]), [iv[-1]]])
+        half_s = params.window_fraction * local_iv
+        thr["window_s"] = float(np.median(half_s))
+    else:
+        half_s = np.full(beats.size, params.coincidence_window_s)
+        thr["window_s"] = float(params.coincidence_window_s)
+        if beats.size == 1:
+            warnings.append("only one beat: the beat window falls back to coincidence_window_s")
+
+    stopped_at_beat = {p: _any_in_windows(stop_mask[p], beats, half_s, fps) for p in PARTS}
+    # rise/decay points of a foot within the window also count as stopped
+    for p in _FEET:
+        pts = candidates[p]
+        if pts.size and beats.size:
+            j = np.searchsorted(pts, beats)
+            near = np.full(beats.size, np.inf)
+            for k in (j - 1, j):
+                ok = (k >= 0) & (k < pts.size)
+                near[ok] = np.minimum(near[ok], np.abs(pts[k[ok]] - beats[ok]))
+            stopped_at_beat[p] |= near <= half_s
+
+    if mode in MUSIC_MODES:
+        key_times, decisions = _refine_with_beats(beats, stopped_at_beat, mode, params.min_parts)
+    else:
+        key_times = _coincidences(candidates, stop_mask, mode, params.min_parts,
+                                  params.coincidence_window_s, fps, n_frames)
+        decisions = _report_beats(beats, half_s, stopped_at_beat, key_times, mode)
+    if progress:
+        progress(0.9)
+
+    if beats.size == 0 and mode in MUSIC_MODES:
+        warnings.append("no beats given: no key poses can be placed")
+    if key_times.size == 0:
+        moving = max(float(np.max(speeds[p])) for p in PARTS)
+        if moving < hi:
+            warnings.append(f"the body never moves faster than max_speed_mps={hi:.3g} m/s: no key poses")
+        else:
+            warnings.append("no key poses: the body never stops as a whole"
+                            + (" on a beat" if mode in MUSIC_MODES else ""))
+    key_idx = np.clip(np.rint(key_times * fps).astype(int), 0, n_frames - 1)
+    key_idx, first = np.unique(key_idx, return_index=True)
+    key_times = key_times[first]
+    if progress:
+        progress(1.0)
+    return KeyPoseResult(
+        key_pose_times_s=key_times, key_pose_indices=key_idx, segments=segments_from_keys(key_idx, n_frames),
+        beats=decisions, speeds=speeds, candidates=candidates, thresholds=thr, fps=fps, mode=mode,
+        cm_method=cm_method, warnings=tuple(warnings))
+
+
+def _refine_with_beats(beats, stopped_at_beat, mode, min_parts):
+    """§3.2.3: a beat is a key pose when the CM stops AND >= ``min_parts`` moving parts stop."""
+    decisions = []
+    keys = []
+    use_cm = mode == "paper"
+    tested = MOVING_PARTS + (("cm",) if use_cm else ())
+    for i, t in enumerate(beats):
+        stopped = tuple(p for p in tested if stopped_at_beat[p][i])
+        not_stopped = tuple(p for p in tested if not stopped_at_beat[p][i])
+        n_moving = sum(p in stopped for p in MOVING_PARTS)
+        if use_cm and "cm" not in stopped:
+            ok, reason = False, "the centre of mass did not stop"
+        elif n_moving < min_parts:
+            ok, reason = False, f"{n_moving} moving part(s) stopped, {min_parts} needed"
+        else:
+            ok = True
+            reason = ("CM and " if use_cm else "") + f"{n_moving} moving parts stopped"
+        if ok:
+            keys.append(t)
+        decisions.append(BeatDecision(time_s=float(t), key_pose=ok, stopped=stopped,
+                                      not_stopped=not_stopped, reason=reason))
+    return np.asarray(keys, dtype=float), tuple(decisions)
+
+
+def _coincidences(candidates, stop_mask, mode, min_parts, window_s, fps, n_frames):
+    """Without music: key poses where candidates coincide within ``window_s``, at their median.
+
+    Clusters start at the earliest unused candidate of a hand (and of the CM in ``no_music``) and
+    take every such candidate up to ``window_s`` later. A foot counts as stopped when it is planted
+    at the cluster's median time or has a rise/decay point within ``window_s`` of it.
+    """
+    anchor_parts = ("hand_l", "hand_r") + (("cm",) if mode == "no_music" else ())
+    times = np.concatenate([candidates[p] for p in anchor_parts])
+    labels = np.concatenate([np.full(candidates[p].size, i) for i, p in enumerate(anchor_parts)])
+    order = np.argsort(times, kind="stable")
+    times, labels = times[order], labels[order]
+    keys = []
+    i = 0
+    while i < times.size:
+        j = int(np.searchsorted(times, times[i] + window_s, side="right"))
+        members = set(anchor_parts[k] for k in labels[i:j])
+        t_med = float(np.median(times[i:j]))
+        idx = min(max(int(round(t_med * fps)), 0), n_frames - 1)
+        for p in _FEET:
+            pts = candidates[p]
+            if stop_mask[p][idx] or (pts.size and np.min(np.abs(pts - t_med)) <= window_s):
+                members.add(p)
+        n_moving = sum(p in members for p in MOVING_PARTS)
+        if n_moving >= min_parts and (mode != "no_music" or "cm" in members):
+            keys.append(t_med)
+        i = j
+    return np.asarray(keys, dtype=float)
+
+
+def _report_beats(beats, half_s, stopped_at_beat, key_times, mode):
+    """Per-beat report for the modes that do not use the music (the decision is not the beat's)."""
+    decisions = []
+    for i, t in enumerate(beats):
+        near = key_times.size and np.min(np.abs(key_times - t)) <= half_s[i]
+        stopped = tuple(p for p in PARTS if stopped_at_beat[p][i])
+        not_stopped = tuple(p for p in PARTS if not stopped_at_beat[p][i])
+        reason = (f"mode {mode!r} ignores the music; "
+                  + ("a key pose lies within the window" if near else "no key pose within the window"))
+        decisions.append(BeatDecision(time_s=float(t), key_pose=bool(near), stopped=stopped,
+                                      not_stopped=not_stopped, reason=reason))
+    return tuple(decisions)
+
+
+def segments_from_keys(key_indices: np.ndarray, n_frames: int) -> tuple:
+    """Inclusive ``(start, end)`` sample ranges covering ``0..n_frames-1``, ending at each key pose.
+
+    >>> segments_from_keys(np.array([3, 7]), 10)
+    ((0, 3), (4, 7), (8, 9))
+    """
+    bounds = [int(k) for k in np.unique(key_indices) if 0 <= k < n_frames]
+    segs = []
+    start = 0
+    for k in bounds:
+        segs.append((start, k))
+        start = k + 1
+    if start <= n_frames - 1:
+        segs.append((start, n_frames - 1))
+    return tuple(segs)
+
+
+__all__ = ["detect_key_poses", "KeyPoseResult", "BeatDecision", "stop_candidates", "foot_events",
+           "segments_from_keys", "MOVING_PARTS", "MUSIC_MODES"]

@@ -1,0 +1,311 @@
+"""A seeded synthetic dancer with known key poses: a BVH-like skeleton driven by joint angles.
+
+The skeleton is CMU-like (25 joints, ``Hips`` root), offsets in metres with z up, the dancer facing
+-y with its left side at +x. Joint angles move smoothly between random poses (cubic Hermite
+splines: zero velocity where the dancer holds still, non-zero through the poses passed on the way)
+and HOLD STILL around the chosen beats, which are the true key poses. The root travels and bobs
+between holds. A little smooth noise (defined in continuous time, so every frame rate samples the
+same motion) stands in for tremor and marker noise.
+
+Rotations are Euler angles in degrees in BVH channel order ``Zrotation Xrotation Yrotation``
+(``ROTATION_ORDER = "ZXY"``, as in CMU BVH files): ``R_local = Rz @ Rx @ Ry``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline, CubicSpline
+
+#: BVH channel order of the rotations (``rotations_euler_deg[..., 0]`` is Z, ``1`` X, ``2`` Y).
+ROTATION_ORDER = "ZXY"
+
+#: (name, parent, offset from the parent in metres, z up). Dancer faces -y, left is +x.
+SKELETON = (
+    ("Hips", None, (0.0, 0.0, 0.0)),
+    ("LHipJoint", "Hips", (0.05, 0.0, -0.05)),
+    ("LeftUpLeg", "LHipJoint", (0.04, 0.0, 0.0)),
+    ("LeftLeg", "LeftUpLeg", (0.0, 0.0, -0.42)),
+    ("LeftFoot", "LeftLeg", (0.0, 0.0, -0.40)),
+    ("LeftToeBase", "LeftFoot", (0.0, -0.12, -0.06)),
+    ("RHipJoint", "Hips", (-0.05, 0.0, -0.05)),
+    ("RightUpLeg", "RHipJoint", (-0.04, 0.0, 0.0)),
+    ("RightLeg", "RightUpLeg", (0.0, 0.0, -0.42)),
+    ("RightFoot", "RightLeg", (0.0, 0.0, -0.40)),
+    ("RightToeBase", "RightFoot", (0.0, -0.12, -0.06)),
+    ("Spine", "Hips", (0.0, 0.0, 0.10)),
+    ("Spine1", "Spine", (0.0, 0.0, 0.22)),
+    ("Neck", "Spine1", (0.0, 0.0, 0.20)),
+    ("Head", "Neck", (0.0, 0.0, 0.10)),
+    ("LeftShoulder", "Spine1", (0.03, 0.0, 0.17)),
+    ("LeftArm", "LeftShoulder", (0.15, 0.0, 0.0)),
+    ("LeftForeArm", "LeftArm", (0.28, 0.0, 0.0)),
+    ("LeftHand", "LeftForeArm", (0.25, 0.0, 0.0)),
+    ("LeftHandIndex1", "LeftHand", (0.08, 0.0, 0.0)),
+    ("RightShoulder", "Spine1", (-0.03, 0.0, 0.17)),
+    ("RightArm", "RightShoulder", (-0.15, 0.0, 0.0)),
+    ("RightForeArm", "RightArm", (-0.28, 0.0, 0.0)),
+    ("RightHand", "RightForeArm", (-0.25, 0.0, 0.0)),
+    ("RightHandIndex1", "RightHand", (-0.08, 0.0, 0.0)),
+)
+
+#: End sites (BVH ``End Site``) of the leaf joints, metres.
+END_SITES = {
+    "LeftToeBase": (0.0, -0.05, 0.0), "RightToeBase": (0.0, -0.05, 0.0),
+    "Head": (0.0, 0.0, 0.15),
+    "LeftHandIndex1": (0.04, 0.0, 0.0), "RightHandIndex1": (-0.04, 0.0, 0.0),
+}
+
+#: Body role -> joint of :data:`SKELETON` (roles of :mod:`dance_keypose.core.body`).
+ROLE_JOINTS = {
+    "waist": "Hips", "hip_l": "LeftUpLeg", "hip_r": "RightUpLeg",
+    "hand_l": "LeftHand", "hand_r": "RightHand", "foot_l": "LeftFoot", "foot_r": "RightFoot",
+    "head": "Head", "neck": "Neck", "chest": "Spine1",
+    "shoulder_l": "LeftArm", "shoulder_r": "RightArm", "elbow_l": "LeftForeArm", "elbow_r": "RightForeArm",
+    "knee_l": "LeftLeg", "knee_r": "RightLeg", "toe_l": "LeftToeBase", "toe_r": "RightToeBase",
+}
+
+#: Standing height of the Hips joint, metres.
+HIPS_HEIGHT_M = 0.95
+
+_AXIS = {"x": 0, "y": 1, "z": 2}
+
+#: Groups of degrees of freedom moved together: (joint, axis, low_deg, high_deg).
+GROUPS = {
+    "arm_l": (("LeftArm", "y", 5, 85), ("LeftArm", "z", -75, 25), ("LeftArm", "x", -30, 30),
+              ("LeftForeArm", "z", -110, 0), ("LeftHand", "y", -25, 25)),
+    "arm_r": (("RightArm", "y", -85, -5), ("RightArm", "z", -25, 75), ("RightArm", "x", -30, 30),
+              ("RightForeArm", "z", 0, 110), ("RightHand", "y", -25, 25)),
+    "leg_l": (("LeftUpLeg", "x", -35, 10), ("LeftUpLeg", "y", -20, 5), ("LeftLeg", "x", 0, 50),
+              ("LeftFoot", "x", -15, 15)),
+    "leg_r": (("RightUpLeg", "x", -35, 10), ("RightUpLeg", "y", -5, 20), ("RightLeg", "x", 0, 50),
+              ("RightFoot", "x", -15, 15)),
+    "trunk": (("Spine", "x", -12, 12), ("Spine", "y", -8, 8), ("Spine1", "z", -20, 20),
+              ("Neck", "x", -10, 10), ("Head", "z", -25, 25)),
+    "root_r": (("Hips", "z", -45, 45), ("Hips", "x", -5, 5)),
+}
+
+#: Typical speed (norm over the group's degrees of freedom, deg/s) while passing a pose on the way.
+GROUP_SPEED_DPS = {"arm_l": 120.0, "arm_r": 120.0, "leg_l": 45.0, "leg_r": 45.0, "trunk": 25.0,
+                   "root_r": 30.0}
+#: Typical root translation speed (m/s) while passing a pose on the way.
+ROOT_SPEED_MPS = 0.7
+
+
+@dataclass(frozen=True)
+class SynthTake:
+    """One synthetic take: skeleton, per-frame rotations and root translation.
+
+    Attributes
+    ----------
+    fps : float
+    joint_names : tuple[str, ...]  (J,)
+    parents : tuple[int, ...]  (J,), -1 for the root
+    offsets_m : np.ndarray [shape=(J, 3)], metres, z up
+    rotations_euler_deg : np.ndarray [shape=(T, J, 3)], degrees, channel order ``rotation_order``
+    root_positions_m : np.ndarray [shape=(T, 3)], metres (position of the root joint)
+    role_joints : dict role -> joint name
+    rotation_order : str, ``"ZXY"``: ``R_local = Rz @ Rx @ Ry``
+    end_sites_m : dict joint name -> end-site offset (metres)
+    """
+
+    fps: float
+    joint_names: tuple
+    parents: tuple
+    offsets_m: np.ndarray
+    rotations_euler_deg: np.ndarray
+    root_positions_m: np.ndarray
+    role_joints: dict = field(default_factory=lambda: dict(ROLE_JOINTS))
+    rotation_order: str = ROTATION_ORDER
+    end_sites_m: dict = field(default_factory=lambda: dict(END_SITES))
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.root_positions_m.shape[0])
+
+    @property
+    def duration_s(self) -> float:
+        return self.n_frames / self.fps
+
+    def joint_positions(self) -> np.ndarray:
+        """World positions of every joint by forward kinematics, ``(T, J, 3)`` metres."""
+        return forward_kinematics(self.offsets_m, self.parents, self.rotations_euler_deg,
+                                  self.root_positions_m)
+
+    def positions(self) -> dict:
+        """World positions per body role, ``role -> (T, 3)`` metres, z up."""
+        pos = self.joint_positions()
+        index = {n: i for i, n in enumerate(self.joint_names)}
+        return {role: pos[:, index[j]].copy() for role, j in self.role_joints.items()}
+
+
+def euler_zxy_to_matrix(euler_deg: np.ndarray) -> np.ndarray:
+    """``(..., 3)`` angles (Z, X, Y) in degrees -> ``(..., 3, 3)`` matrices ``Rz @ Rx @ Ry``."""
+    a = np.deg2rad(euler_deg)
+    cz, sz = np.cos(a[..., 0]), np.sin(a[..., 0])
+    cx, sx = np.cos(a[..., 1]), np.sin(a[..., 1])
+    cy, sy = np.cos(a[..., 2]), np.sin(a[..., 2])
+    m = np.empty(a.shape[:-1] + (3, 3))
+    m[..., 0, 0] = cz * cy - sz * sx * sy
+    m[..., 0, 1] = -sz * cx
+    m[..., 0, 2] = cz * sy + sz * sx * cy
+    m[..., 1, 0] = sz * cy + cz * sx * sy
+    m[..., 1, 1] = cz * cx
+    m[..., 1, 2] = sz * sy - cz * sx * cy
+    m[..., 2, 0] = -cx * sy
+    m[..., 2, 1] = sx
+    m[..., 2, 2] = cx * cy
+    return m
+
+
+def forward_kinematics(offsets_m: np.ndarray, parents, rotations_euler_deg: np.ndarray,
+                       root_positions_m: np.ndarray) -> np.ndarray:
+    """Joint world positions ``(T, J, 3)`` from BVH-style local rotations (parents before children)."""
+    local = euler_zxy_to_matrix(rotations_euler_deg)  # (T, J, 3, 3)
+    n_frames, n_joints = local.shape[:2]
+    glob = np.empty_like(local)
+    pos = np.empty((n_frames, n_joints, 3))
+    for j, p in enumerate(parents):
+        if p < 0:
+            glob[:, j] = local[:, j]
+            pos[:, j] = root_positions_m + offsets_m[j]
+        else:
+            glob[:, j] = np.einsum("tab,tbc->tac", glob[:, p], local[:, j])
+            pos[:, j] = pos[:, p] + np.einsum("tab,b->ta", glob[:, p], offsets_m[j])
+    return pos
+
+
+@dataclass(frozen=True)
+class DancePlan:
+    """How a take is danced; every time in seconds.
+
+    Attributes
+    ----------
+    beat_times_s : (n_beats,) beats of the music
+    key_beats : (n_key,) indices into ``beat_times_s`` of the true key poses
+    hold_s : duration of the stillness centred on each key pose
+    duration_s : length of the take
+    stagger_s : per key pose and group, the group's stop is shifted by U(-stagger_s, stagger_s)
+    drift : {key index: group} groups that keep drifting slowly through that key pose (missteps)
+    false_stops : {beat index: hold seconds} non-key beats where arms and trunk stop while the
+        root keeps travelling (the CM moves)
+    dips : times where both arms pass a pose with (almost) zero speed while the body moves on
+    noise_deg, noise_m : standard deviation of the smooth noise on angles and on the root
+    """
+
+    beat_times_s: np.ndarray
+    key_beats: np.ndarray
+    hold_s: float
+    duration_s: float
+    stagger_s: float = 0.0
+    drift: dict = field(default_factory=dict)
+    false_stops: dict = field(default_factory=dict)
+    dips: tuple = ()
+    noise_deg: float = 0.12
+    noise_m: float = 0.0012
+    #: speed of a drifting group (deg/s in its degrees of freedom)
+    drift_speed: dict = field(default_factory=lambda: {"arm_l": 45.0, "arm_r": 45.0, "leg_l": 30.0,
+                                                       "leg_r": 30.0})
+
+
+def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, speed: float,
+                 rng: np.random.Generator, offsets: np.ndarray):
+    """Knot times, values and velocities of one group (values in the group's units).
+
+    Velocities are chosen first -- zero where the group holds still, a slowly turning direction
+    of about ``speed`` where it passes a pose on the way -- and the values follow by the
+    trapezoid rule, which makes the Hermite velocity linear between knots: no accidental stops.
+    """
+    beats = plan.beat_times_s
+    key_set = {int(k): i for i, k in enumerate(plan.key_beats)}
+    arm_like = group in ("arm_l", "arm_r", "trunk")
+    specs: list[tuple[float, str]] = [(0.0, "via")]
+    for b, t_b in enumerate(beats):
+        if b in key_set:
+            k = key_set[b]
+            c = t_b + offsets[k]
+            kind = "drift" if plan.drift.get(k) == group else "stop"
+            specs += [(c - plan.hold_s / 2, kind), (c + plan.hold_s / 2, kind)]
+        elif arm_like and b in plan.false_stops:
+            h2 = plan.false_stops[b] / 2
+            specs += [(t_b - h2, "stop"), (t_b + h2, "stop")]
+        else:
+            specs.append((t_b, "via"))
+    if group in ("arm_l", "arm_r"):
+        specs += [(float(t), "stop") for t in plan.dips]
+    specs.append((plan.duration_s, "via"))
+    specs.sort(key=lambda kn: kn[0])
+    kept = [specs[0]]
+    for kn in specs[1:]:
+        if kn[0] - kept[-1][0] > 1e-3:
+            kept.append(kn)
+    dims = lo.size
+    centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    t = np.array([kn[0] for kn in kept])
+    y = np.zeros((t.size, dims))
+    v = np.zeros((t.size, dims))
+    y[0] = lo + (hi - lo) * rng.random(dims)
+    direction = rng.normal(size=dims)
+    direction /= np.linalg.norm(direction)
+    for i, (_t, kind) in enumerate(kept):
+        if i > 0:
+            pull = -(y[i - 1] - centre) / half
+            direction = direction + 0.9 * rng.normal(size=dims) / np.sqrt(dims) + 0.6 * pull
+            direction /= np.linalg.norm(direction)
+        if kind == "via":
+            v[i] = direction * speed * rng.uniform(0.85, 1.25)
+        elif kind == "drift":
+            v[i] = v[i - 1] if i > 0 and kept[i - 1][1] == "drift" else direction * plan.drift_speed[group]
+        if i > 0:
+            y[i] = y[i - 1] + 0.5 * (v[i - 1] + v[i]) * (t[i] - t[i - 1])  # trapezoid rule
+    return t, y, v
+
+
+def _smooth_noise(rng: np.random.Generator, times_s: np.ndarray, duration_s: float, dims: int,
+                  std: float, rate_hz: float = 12.0) -> np.ndarray:
+    """Smooth noise sampled at ``times_s``: cubic spline through N(0, std) values at ``rate_hz``."""
+    n = int(np.ceil(duration_s * rate_hz)) + 2
+    grid = np.arange(n) / rate_hz
+    values = rng.normal(0.0, std, size=(n, dims))
+    return CubicSpline(grid, values, axis=0)(times_s)
+
+
+def dance(plan: DancePlan, *, fps: float, seed: int = 0) -> SynthTake:
+    """Render ``plan`` at ``fps`` frames per second into a :class:`SynthTake`.
+
+    The motion is defined in continuous time from ``seed`` alone, so different ``fps`` sample the
+    same dance.
+    """
+    rng = np.random.default_rng(seed)
+    names = tuple(s[0] for s in SKELETON)
+    index = {n: i for i, n in enumerate(names)}
+    parents = tuple(-1 if s[1] is None else index[s[1]] for s in SKELETON)
+    offsets = np.array([s[2] for s in SKELETON], dtype=float)
+    n_frames = int(round(plan.duration_s * fps))
+    times = np.arange(n_frames) / fps
+    n_key = len(plan.key_beats)
+
+    rot_xyz = np.zeros((n_frames, len(names), 3))
+    for group in ("arm_l", "arm_r", "leg_l", "leg_r", "trunk", "root_r"):
+        dofs = GROUPS[group]
+        lo = np.array([d[2] for d in dofs], dtype=float)
+        hi = np.array([d[3] for d in dofs], dtype=float)
+        offsets_k = rng.uniform(-plan.stagger_s, plan.stagger_s, n_key) if plan.stagger_s > 0 else np.zeros(n_key)
+        t, y, v = _group_knots(plan, group, lo, hi, GROUP_SPEED_DPS[group], rng, offsets_k)
+        values = CubicHermiteSpline(t, y, v, axis=0)(times)
+        values += _smooth_noise(rng, times, plan.duration_s, len(dofs), plan.noise_deg)
+        for i, (joint, axis, _lo, _hi) in enumerate(dofs):
+            rot_xyz[:, index[joint], _AXIS[axis]] = values[:, i]
+
+    # root translation: travels within a 1.2 m disc, bobs by a few centimetres
+    lo = np.array([-1.2, -1.2, HIPS_HEIGHT_M - 0.05])
+    hi = np.array([1.2, 1.2, HIPS_HEIGHT_M])
+    offsets_k = rng.uniform(-plan.stagger_s, plan.stagger_s, n_key) if plan.stagger_s > 0 else np.zeros(n_key)
+    t, y, v = _group_knots(plan, "root_t", lo, hi, ROOT_SPEED_MPS, rng, offsets_k)
+    root = CubicHermiteSpline(t, y, v, axis=0)(times)
+    root += _smooth_noise(rng, times, plan.duration_s, 3, plan.noise_m)
+
+    rotations = rot_xyz[..., [2, 0, 1]]  # (x, y, z) -> BVH channel order Z, X, Y
+    return SynthTake(fps=float(fps), joint_names=names, parents=parents, offsets_m=offsets,
+                     rotations_euler_deg=rotations, root_positions_m=root)

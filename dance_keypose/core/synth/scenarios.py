@@ -1,0 +1,128 @@
+"""Named synthetic scenarios mirroring the paper's three takes (§4.2), plus tempo drift.
+
+- ``clean`` (Aizu-bandaisan, female): clear stops on the key-pose beats; between them continuous
+  motion, with both hands passing poses at (almost) zero speed between beats, so speed alone
+  over-segments.
+- ``misstep`` (Aizu-bandaisan, male): at some key poses one hand or foot keeps drifting while the
+  body and the CM stop; on some non-key beats the arms stop while the body travels on (the CM moves).
+- ``fast`` (Jongara-bushi): ~108 BPM, short stops, limbs not stopping in perfect unison.
+- ``drift``: like ``clean`` with the tempo swinging by ±3 %.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dancer import DancePlan, SynthTake, dance
+from .grid import beat_grid
+
+SCENARIOS = ("clean", "misstep", "fast", "drift")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A synthetic take with its music and the known answers.
+
+    Attributes
+    ----------
+    name : str
+    take : SynthTake
+    samples : np.ndarray [shape=(n,)], float32 music (empty when rendered with ``with_music=False``)
+    sr : int, Hz
+    beat_times_s : np.ndarray, the true beats (s)
+    key_pose_times_s : np.ndarray, the true key poses (s), a subset of the beats
+    tempo_bpm : float, the starting tempo
+    """
+
+    name: str
+    take: SynthTake
+    samples: np.ndarray
+    sr: int
+    beat_times_s: np.ndarray
+    key_pose_times_s: np.ndarray
+    tempo_bpm: float
+
+
+def _key_beats(rng: np.random.Generator, n_beats: int, gaps: tuple, first: int = 2) -> np.ndarray:
+    keys = []
+    b = first
+    while b < n_beats - 1:
+        keys.append(b)
+        b += int(rng.choice(gaps))
+    return np.array(keys, dtype=int)
+
+
+def _plan(name: str, seed: int, n_beats: int | None) -> tuple[DancePlan, float]:
+    rng = np.random.default_rng([seed, 7919])
+    if name in ("clean", "drift", "misstep"):
+        tempo = 85.0
+        n = n_beats or 40
+        beats = beat_grid(tempo_bpm=tempo, n_beats=n, drift=0.03 if name == "drift" else 0.0,
+                          start_s=0.6, seed=seed)
+        keys = _key_beats(rng, n, (2, 3, 3, 4))
+        dips = []
+        false_stops = {}
+        drift = {}
+        for k0, k1 in zip(keys[:-1], keys[1:]):
+            inner = np.arange(k0 + 1, k1)
+            if name == "misstep":
+                if len(inner) >= 2:
+                    false_stops[int(rng.choice(inner))] = 0.2
+            elif len(inner) >= 2:
+                j = int(rng.integers(len(inner) - 1))
+                dips.append(0.5 * (beats[inner[j]] + beats[inner[j + 1]]))
+        if name == "misstep":
+            groups = ("arm_l", "arm_r", "leg_l", "leg_r")
+            for k in rng.choice(len(keys), size=len(keys) // 2, replace=False):
+                drift[int(k)] = groups[int(rng.integers(len(groups)))]
+        plan = DancePlan(beat_times_s=beats, key_beats=keys, hold_s=0.42,
+                         duration_s=float(beats[-1] + 0.7), dips=tuple(dips),
+                         false_stops=false_stops, drift=drift)
+        return plan, tempo
+    if name == "fast":
+        tempo = 108.0
+        n = n_beats or 48
+        beats = beat_grid(tempo_bpm=tempo, n_beats=n, start_s=0.6, seed=seed)
+        keys = _key_beats(rng, n, (1, 2, 2, 3))
+        plan = DancePlan(beat_times_s=beats, key_beats=keys, hold_s=0.16,
+                         duration_s=float(beats[-1] + 0.6), stagger_s=0.09)
+        return plan, tempo
+    raise ValueError(f"unknown scenario {name!r}; choose one of {SCENARIOS}")
+
+
+def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 32000,
+                  with_music: bool = True, n_beats: int | None = None) -> Scenario:
+    """Build the scenario ``name`` (one of :data:`SCENARIOS`).
+
+    Parameters
+    ----------
+    name : str
+    seed : int
+        The same seed gives the same motion (at any ``fps``) and the same music.
+    fps : float > 0, motion frame rate
+    sr : int > 0, audio sample rate (Hz)
+    with_music : bool
+        Render the music with :func:`dance_keypose.core.synth.music.render_music`; ``False`` leaves
+        ``samples`` empty (motion-only tests).
+    n_beats : int, optional
+        Length of the take in beats (default 40, 48 for ``fast``).
+    """
+    from ..errors import InvalidInputError
+
+    if name not in SCENARIOS:
+        raise InvalidInputError(f"unknown scenario {name!r}; choose one of {SCENARIOS}")
+    if not (np.isfinite(fps) and fps > 0):
+        raise InvalidInputError(f"fps must be > 0, got {fps!r}")
+    plan, tempo = _plan(name, seed, n_beats)
+    take = dance(plan, fps=fps, seed=seed)
+    if with_music:
+        from .music import render_music  # lazy: written by the audio side
+
+        samples = np.asarray(render_music(plan.beat_times_s, sr=sr, duration_s=plan.duration_s,
+                                          style="folk", seed=seed))
+    else:
+        samples = np.zeros(0, dtype=np.float32)
+    return Scenario(name=name, take=take, samples=samples, sr=int(sr), beat_times_s=plan.beat_times_s,
+                    key_pose_times_s=plan.beat_times_s[plan.key_beats], tempo_bpm=tempo)
