@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from .core.errors import InvalidInputError
+from .core.evaluate import match_times
 
 #: Figure width (inches) and resolution; 16 in x 110 dpi = 1760 px wide.
 FIGURE_WIDTH_IN = 16.0
@@ -36,7 +37,7 @@ WAVEFORM_COLUMNS = 2400
 MATCH_FRACTION = 0.25
 MATCH_FALLBACK_S = 0.15
 #: Width of the band that marks a detected key pose (s).
-KEY_SPAN_S = 0.07
+KEY_SPAN_S = 0.12
 
 _PART_STYLE = {
     "hand_l": ("left hand", "#1f77b4"),
@@ -124,24 +125,20 @@ def _audio_t0_s(core: Mapping, beats, keyposes) -> float:
 
 
 def _spectrogram(x: np.ndarray, *, sr: float, window_s: float, hop_s: float):
-    """Gaussian-window power spectrogram in dB, as the beat tracker sees it (§2.2, §4.1).
+    """The beat tracker's Gaussian-window power spectrogram (§2.2, §4.1) in dB, up to 8 kHz.
 
-    Returns ``(times_s (m,), freqs_hz (k,), power_db (k, m))``.
+    Returns ``(times_s (m,), freqs_hz (k,), power_db (k, m))``; frame ``i`` is
+    centred on ``i / fps`` seconds.
     """
-    from scipy.signal import stft
+    from .core.onsets import power_spectrogram
 
-    n_fft = max(16, int(round(window_s * sr)))  # 1024 samples at 32 kHz
-    hop = max(1, int(round(hop_s * sr)))  # 256 samples at 32 kHz
-    if x.size < n_fft:
-        x = np.pad(x, (0, n_fft - x.size))
-    window = ("gaussian", n_fft / 6.0)  # std in samples: the window's edges sit at ±3 sigma
-    freqs, times, z = stft(x, fs=sr, window=window, nperseg=n_fft, noverlap=n_fft - hop,
-                           boundary=None, padded=False)
-    keep = freqs <= min(SPECTROGRAM_MAX_HZ, sr / 2)
-    power = np.abs(z[keep]) ** 2
-    db = 10.0 * np.log10(power + 1e-12 * max(power.max(), 1e-30))
-    db = np.maximum(db, db.max() - SPECTROGRAM_RANGE_DB)
-    return times, freqs[keep], db
+    p, freqs, spec_fps = power_spectrogram(x.astype(np.float32), sr=sr, window_s=window_s, hop_s=hop_s)
+    keep = freqs <= SPECTROGRAM_MAX_HZ
+    power = p[:, keep].T.astype(np.float64)
+    top = float(power.max()) if power.size else 1.0
+    db = 10.0 * np.log10(power + 1e-12 * max(top, 1e-30))
+    db = np.maximum(db, db.max() - SPECTROGRAM_RANGE_DB) if db.size else db
+    return np.arange(power.shape[1]) / float(spec_fps), freqs[keep], db
 
 
 def _vlines(ax, times, **style):
@@ -154,22 +151,6 @@ def _key_spans(ax, key_s: np.ndarray) -> None:
     """Detected key poses as pale bands ``KEY_SPAN_S`` wide, behind the curves."""
     for t in key_s:
         ax.axvspan(t - KEY_SPAN_S / 2, t + KEY_SPAN_S / 2, color=_KEY_COLOR, alpha=0.25, linewidth=0, zorder=0)
-
-
-def _match(true_s: np.ndarray, found_s: np.ndarray, *, window_s: float):
-    """One-to-one matching of true and found times (greedy by distance).
-
-    Returns ``(matched_true (bool per true), matched_found (bool per found))``.
-    Only for colouring the figure; the scores come from ``core.evaluate``.
-    """
-    pairs = [(abs(t - f), i, j) for i, t in enumerate(true_s) for j, f in enumerate(found_s)
-             if abs(t - f) <= window_s]
-    used_t = np.zeros(true_s.size, bool)
-    used_f = np.zeros(found_s.size, bool)
-    for _, i, j in sorted(pairs):
-        if not used_t[i] and not used_f[j]:
-            used_t[i] = used_f[j] = True
-    return used_t, used_f
 
 
 # --------------------------------------------------------------------------- one run
@@ -236,7 +217,7 @@ def write_figure(core: Mapping, path, *, truth_key_pose_times_s=None, title: str
         axes[row] = fig.add_subplot(gs[i, 0], sharex=axes[rows[0]] if i else None)
 
     audio_beats_take = None if beats is None else np.asarray(beats.beat_times_s, dtype=float) - t0
-    beat_style = dict(color=_BEAT_COLOR, linewidth=0.8, alpha=0.7)
+    beat_style = dict(color=_BEAT_COLOR, linewidth=0.7, alpha=0.55)
 
     # -- waveform (Fig. 8 top)
     if snd is not None:
@@ -332,7 +313,10 @@ def write_figure(core: Mapping, path, *, truth_key_pose_times_s=None, title: str
                   (beat_is_key if beat_is_key.size == beat_take_s.size else np.zeros(beat_take_s.size, bool))]
         ax.scatter(beat_take_s, np.full(beat_take_s.size, 2.0), s=14, c=colors, marker="|", linewidths=1.5)
     if truth is not None:
-        hit_t, hit_f = _match(truth, key_s, window_s=window)
+        hit_t = np.zeros(truth.size, bool)
+        hit_f = np.zeros(key_s.size, bool)
+        for i, j in match_times(truth, key_s, tolerance_s=window):  # the scoring's own matching
+            hit_t[i] = hit_f[j] = True
         ax.scatter(truth[hit_t], np.zeros(int(hit_t.sum())), marker="D", s=30, c=_TRUE_COLOR, zorder=3)
         ax.scatter(truth[~hit_t], np.zeros(int((~hit_t).sum())), marker="D", s=36, facecolors="white",
                    edgecolors=_MISS_COLOR, linewidths=1.5, zorder=3)

@@ -68,6 +68,22 @@ def test_write_figure_with_audio_and_truth(tmp_path):
     assert out.stat().st_size > 20_000
 
 
+def test_write_figure_from_the_core_results(tmp_path):
+    from dance_keypose.core.beats import track_beats
+    from dance_keypose.core.keyposes import detect_key_poses
+    from dance_keypose.core.synth import make_scenario
+
+    s = make_scenario("fast", fps=60.0, sr=16000, n_beats=16)
+    beats = track_beats(s.samples, sr=s.sr)
+    keyposes = detect_key_poses(s.take.positions(), fps=s.take.fps, beat_times_s=beats.beat_times_s)
+    core = {"beats": beats, "keyposes": keyposes, "frame0": 1.0, "fps": s.take.fps}
+    out = report.write_figure(core, tmp_path / "fast.png", audio=(s.samples, s.sr),
+                              truth_key_pose_times_s=s.key_pose_times_s)
+    assert _png_size(out)[0] == int(report.FIGURE_WIDTH_IN * report.FIGURE_DPI)
+    # the music starts with the take here, so the two beat clocks agree
+    assert report._audio_t0_s(core, beats, keyposes) == pytest.approx(0.0, abs=1e-9)
+
+
 def test_audio_offset_is_found_from_the_beats():
     core, _, _ = _fake_core()
     assert report._audio_t0_s(core, core["beats"], core["keyposes"]) == pytest.approx(AUDIO_T0_S)
