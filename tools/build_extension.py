@@ -3,13 +3,13 @@
 Steps:
 
 1. stage ``blender_manifest.toml`` and the ``dance_keypose`` package (without tests and caches)
-   into ``build/extension/``;
+   into ``build/extension/<platform>/``, one folder per platform;
 2. download the wheels of the bundled libraries (scipy, soundfile and what soundfile needs) for
    every platform and every Python that Blender 4.5 and newer use, with ``pip download
    --only-binary=:all: --no-deps`` into ``build/wheels/`` (a cache: present wheels are reused;
    numpy is never bundled, Blender ships it);
-3. add the ``wheels`` list (and, in quick mode, the chosen ``platforms``) to the STAGED manifest
-   only, and write the bundled libraries' licence texts into ``THIRD_PARTY_LICENSES/``;
+3. in the STAGED manifest only, add that platform's ``wheels`` and narrow ``platforms`` to it;
+   write the licence texts of the bundled libraries into ``THIRD_PARTY_LICENSES/``;
 4. validate the staged folder and run Blender's own builder
    (``<bpy>/<X.Y>/scripts/addons_core/bl_pkg/cli/blender_ext.py build --split-platforms``),
    which writes ``dist/dance_keypose-<version>-<platform>.zip``; validate every zip.
@@ -31,7 +31,7 @@ import subprocess
 import sys
 import tomllib
 import zipfile
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -324,43 +324,44 @@ def build(
     if extra:
         raise BuildError(f"{MANIFEST.name} does not declare platform(s) {sorted(extra)}")
 
-    wheel_files: list[Path] = []
+    dist_dir.mkdir(parents=True, exist_ok=True)
+    built = []
     for name in platforms:
         plat = PLATFORMS[name]
         chosen = [py for py in (pythons or plat.pythons) if py in plat.pythons]
         if not chosen:
             raise BuildError(f"{name} has no Blender 4.5+ release with Python {', '.join(pythons or ())}")
+        wheels: dict[str, Path] = {}  # pure-Python wheels are shared by both Pythons
         for py in chosen:
             files = download_wheels(plat, py, wheels_dir=wheels_dir, offline=offline)
             log(f"wheels {name} / Python {py} ({BLENDER_PYTHONS[py]}): {', '.join(f.name for f in files)}")
-            wheel_files += files
-    unique = {f.name: f for f in wheel_files}  # pure-Python wheels are shared by every platform
+            wheels.update((f.name, f) for f in files)
+        built.append(_build_platform(name, wheels, stage_dir=stage_dir / name, dist_dir=dist_dir,
+                                     manifest=manifest, log=log))
+    return built
 
-    narrowed = None if list(platforms) == list(manifest["platforms"]) else list(platforms)
-    stage_package(stage_dir, manifest_text=staged_manifest(sorted(unique), narrowed))
+
+def _build_platform(name: str, wheels: Mapping[str, Path], *, stage_dir: Path, dist_dir: Path,
+                    manifest: Mapping, log) -> Path:
+    """Stage one platform (manifest narrowed to it, its wheels, their licences) and build its zip.
+
+    One platform per staging folder, so every zip carries exactly the licences of the wheels it
+    bundles; ``--split-platforms`` gives the zip Blender's platform-suffixed name.
+    """
+    stage_package(stage_dir, manifest_text=staged_manifest(sorted(wheels), [name]))
     (stage_dir / "wheels").mkdir()
-    for name, path in unique.items():
-        shutil.copy2(path, stage_dir / "wheels" / name)
-    licences = write_licences(unique.values(), stage_dir / "THIRD_PARTY_LICENSES")
-    log(f"staged {stage_dir} ({len(unique)} wheels, {len(licences)} licence files)")
-    log(validate(stage_dir))
-
-    dist_dir.mkdir(parents=True, exist_ok=True)
-    version = manifest["version"]
-    expected = [dist_dir / f"{manifest['id']}-{version}-{p.replace('-', '_')}.zip" for p in platforms]
-    for path in expected:
-        path.unlink(missing_ok=True)
+    for filename, path in wheels.items():
+        shutil.copy2(path, stage_dir / "wheels" / filename)
+    licences = write_licences(wheels.values(), stage_dir / "THIRD_PARTY_LICENSES")
+    log(f"staged {stage_dir} ({len(wheels)} wheels, {len(licences)} licence files): {validate(stage_dir)}")
+    zip_path = dist_dir / f"{manifest['id']}-{manifest['version']}-{name.replace('-', '_')}.zip"
+    zip_path.unlink(missing_ok=True)
     proc = blender_ext("build", "--source-dir", stage_dir, "--output-dir", dist_dir, "--split-platforms")
-    if proc.returncode != 0:
-        raise BuildError(f"Blender's builder failed: {(proc.stdout + proc.stderr).strip()}")
-    missing = [p for p in expected if not p.exists()]
-    if missing:
-        raise BuildError(f"Blender's builder did not write {[p.name for p in missing]}: {proc.stdout.strip()}")
-    for path in expected:
-        validate(path)
-        log(f"built {path.relative_to(ROOT) if path.is_relative_to(ROOT) else path} "
-            f"({path.stat().st_size / 1e6:.1f} MB, validated)")
-    return expected
+    if proc.returncode != 0 or not zip_path.exists():
+        raise BuildError(f"Blender's builder did not write {zip_path.name}: {(proc.stdout + proc.stderr).strip()}")
+    log(f"built {zip_path.relative_to(ROOT) if zip_path.is_relative_to(ROOT) else zip_path} "
+        f"({zip_path.stat().st_size / 1e6:.1f} MB): {validate(zip_path)}")
+    return zip_path
 
 
 def main(argv: Sequence[str] | None = None) -> int:
