@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Mapping
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 
 from .errors import InvalidInputError
@@ -20,6 +21,9 @@ REQUIRED_ROLES = ("waist", "hip_l", "hip_r", "hand_l", "hand_r", "foot_l", "foot
 CM_ROLES = ("head", "neck", "chest", "shoulder_l", "shoulder_r", "elbow_l", "elbow_r",
             "knee_l", "knee_r", "toe_l", "toe_r")
 ALL_ROLES = REQUIRED_ROLES + CM_ROLES
+
+#: Speeds of takes below this frame rate are analysed on a finer grid (Hz), see :func:`part_speeds`.
+ANALYSIS_RATE_HZ = 100.0
 
 #: de Leva (1996), J. Biomech. 29(9):1223-1230, Table 4 (male): segment mass as a fraction of body
 #: mass, and the CM position along the segment as a fraction from the proximal end point.
@@ -202,43 +206,61 @@ def centre_of_mass(arrays: Mapping[str, np.ndarray]) -> tuple[np.ndarray, str]:
     return cm, method
 
 
-def smooth(x: np.ndarray, *, sigma_s: float, fps: float) -> np.ndarray:
-    """Gaussian smoothing along axis 0 with a sigma in seconds (§3.2.1); ``sigma_s = 0`` is a no-op."""
-    sigma_frames = sigma_s * fps  # s * frames/s = frames
-    if sigma_frames <= 0:
-        return x
-    return gaussian_filter1d(x, sigma_frames, axis=0, mode="nearest")
+def velocity(points: np.ndarray, *, fps: float) -> np.ndarray:
+    """Velocity ``(n_frames, 3)`` in m/s of a trajectory ``(n_frames, 3)`` in metres (central differences)."""
+    return np.gradient(points, axis=0) * fps  # m/frame * frames/s = m/s
 
 
-def speed(points: np.ndarray, *, fps: float) -> np.ndarray:
-    """Speed ``(n_frames,)`` in m/s of a trajectory ``(n_frames, 3)`` in metres (central differences)."""
-    vel = np.gradient(points, axis=0) * fps  # m/frame * frames/s = m/s
-    return np.linalg.norm(vel, axis=1)
+def upsample_factor(fps: float, *, min_rate_hz: float = ANALYSIS_RATE_HZ) -> int:
+    """Integer factor that lifts ``fps`` to at least ``min_rate_hz`` (1 when it already is)."""
+    return max(1, int(np.ceil(min_rate_hz / fps - 1e-9)))
 
 
-def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float) -> tuple[dict, str]:
+def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float,
+                upsample: int = 1) -> tuple[dict, str]:
     """Smoothed speeds of the parts of :data:`dance_keypose.core.params.PARTS` (§3.2.1).
 
     Positions are Gaussian-smoothed (sigma ``sigma_s`` seconds) before differentiation. Hands are
     measured in the body-local frame, feet and CM in world space.
 
+    Parameters
+    ----------
+    arrays : mapping role -> np.ndarray [shape=(n_frames, 3)], metres
+    fps : float > 0
+    sigma_s : float >= 0, seconds
+    upsample : int >= 1
+        Evaluate the speeds on a grid ``upsample`` times finer (cubic interpolation of the
+        velocities), so that minima and threshold crossings of a low-frame-rate take land where a
+        high-frame-rate take of the same motion puts them. Sample ``k * upsample`` of the result is
+        input frame ``k``.
+
     Returns
     -------
-    speeds : dict part -> np.ndarray [shape=(n_frames,)], m/s
+    speeds : dict part -> np.ndarray [shape=((n_frames - 1) * upsample + 1,)], m/s
         Parts ``hand_l, hand_r, foot_l, foot_r, cm``.
     cm_method : str
     """
-    roles = list(arrays)
-    stacked = np.stack([arrays[r] for r in roles], axis=1)  # (T, R, 3)
-    stacked = smooth(stacked, sigma_s=sigma_s, fps=fps)
-    sm = {r: stacked[:, i] for i, r in enumerate(roles)}
+    cm, method = centre_of_mass(arrays)  # linear in the positions: smoothing commutes with it
+    roles = REQUIRED_ROLES
+    # (K, T) contiguous rows: filtering along the last axis is the fast path
+    rows = np.concatenate([arrays[r].T for r in roles] + [cm.T], axis=0)
+    sigma_frames = sigma_s * fps  # s * frames/s = frames
+    if sigma_frames > 0:
+        rows = gaussian_filter1d(rows, sigma_frames, axis=-1, mode="nearest")
+    sm = {r: rows[3 * i:3 * i + 3].T for i, r in enumerate(roles)}
+    cm = rows[-3:].T
     rot = body_frame(sm["waist"], sm["hip_l"], sm["hip_r"])
-    cm, method = centre_of_mass(sm)
-    speeds = {
-        "hand_l": speed(to_local(sm["hand_l"], sm["waist"], rot), fps=fps),
-        "hand_r": speed(to_local(sm["hand_r"], sm["waist"], rot), fps=fps),
-        "foot_l": speed(sm["foot_l"], fps=fps),
-        "foot_r": speed(sm["foot_r"], fps=fps),
-        "cm": speed(cm, fps=fps),
-    }
-    return speeds, method
+    vel = np.stack([
+        velocity(to_local(sm["hand_l"], sm["waist"], rot), fps=fps),
+        velocity(to_local(sm["hand_r"], sm["waist"], rot), fps=fps),
+        velocity(sm["foot_l"], fps=fps),
+        velocity(sm["foot_r"], fps=fps),
+        velocity(cm, fps=fps),
+    ], axis=1)  # (T, 5, 3)
+    if upsample > 1 and vel.shape[0] >= 4:
+        frames = np.arange(vel.shape[0])
+        fine = np.arange((vel.shape[0] - 1) * upsample + 1) / upsample
+        vel = CubicSpline(frames, vel, axis=0)(fine)
+    spd = np.linalg.norm(vel, axis=2)
+    parts = ("hand_l", "hand_r", "foot_l", "foot_r", "cm")
+    return {p: spd[:, i] for i, p in enumerate(parts)}, method

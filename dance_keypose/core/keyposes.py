@@ -271,7 +271,11 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     beats = np.zeros(0) if beat_times_s is None else _check_beats(beat_times_s, n_frames / fps)
     warnings: list[str] = []
 
-    speeds, cm_method = body.part_speeds(arrays, fps=fps, sigma_s=params.sigma_s)  # §3.2.1
+    # §3.2.1; low frame rates are analysed on a finer grid so every fps gives the same answer
+    up = body.upsample_factor(fps)
+    fine, cm_method = body.part_speeds(arrays, fps=fps, sigma_s=params.sigma_s, upsample=up)
+    speeds = {p: s[::up] for p, s in fine.items()}
+    afps = fps * up  # analysis rate
     if progress:
         progress(0.5)
     thr = _effective_thresholds(params, speeds)
@@ -281,16 +285,16 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     cand_idx: dict[str, np.ndarray] = {}
     stop_mask: dict[str, np.ndarray] = {}
     for part in _HAND_LIKE:
-        cand_idx[part] = stop_candidates(speeds[part], fps=fps, min_speed_mps=lo, max_speed_mps=hi)
-        stop_mask[part] = speeds[part] < lo
+        cand_idx[part] = stop_candidates(fine[part], fps=afps, min_speed_mps=lo, max_speed_mps=hi)
+        stop_mask[part] = fine[part] < lo
     rise_decay: dict[str, np.ndarray] = {}
     for part in _FEET:
-        rises, decays, planted = foot_events(speeds[part], fps=fps, min_speed_mps=lo,
+        rises, decays, planted = foot_events(fine[part], fps=afps, min_speed_mps=lo,
                                              foot_length_m=thr["foot_length_m"])
         rise_decay[part] = np.sort(np.concatenate([rises, decays]))
         stop_mask[part] = planted
         cand_idx[part] = rise_decay[part]
-    candidates = {p: cand_idx[p] / fps for p in PARTS}
+    candidates = {p: cand_idx[p] / afps for p in PARTS}
 
     # beat windows (§3.2.3): a fraction of the local beat interval
     if beats.size >= 2:
@@ -304,7 +308,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         if beats.size == 1:
             warnings.append("only one beat: the beat window falls back to coincidence_window_s")
 
-    stopped_at_beat = {p: _any_in_windows(stop_mask[p], beats, half_s, fps) for p in PARTS}
+    stopped_at_beat = {p: _any_in_windows(stop_mask[p], beats, half_s, afps) for p in PARTS}
     # rise/decay points of a foot within the window also count as stopped
     for p in _FEET:
         pts = candidates[p]
@@ -320,7 +324,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         key_times, decisions = _refine_with_beats(beats, stopped_at_beat, mode, params.min_parts)
     else:
         key_times = _coincidences(candidates, stop_mask, mode, params.min_parts,
-                                  params.coincidence_window_s, fps, n_frames)
+                                  params.coincidence_window_s, afps, stop_mask["cm"].size)
         decisions = _report_beats(beats, half_s, stopped_at_beat, key_times, mode)
     if progress:
         progress(0.9)
