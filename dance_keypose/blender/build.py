@@ -1,0 +1,224 @@
+"""Build scenes: BVH import with unit detection, a music strip, a whole synthetic dancer scene.
+
+Used by the tests, the sample scenes and the command line's ``--bvh/--audio`` path.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from ..core.errors import InvalidInputError, SceneError
+from . import timing
+
+#: Typical standing height of a human (metres) that unit detection aims at.
+HUMAN_HEIGHT_M = 1.7
+#: Candidate BVH units -> metres per unit.
+BVH_UNITS_M = {"m": 1.0, "dm": 0.1, "cm": 0.01, "mm": 0.001, "inch": 0.0254, "foot": 0.3048}
+
+
+def bvh_skeleton_span(text: str) -> float:
+    """Longest joint-to-joint path through a BVH hierarchy, in the file's units.
+
+    The path length (sum of bone lengths) between the two farthest joints — head to foot or
+    hand to hand — is about a person's height whatever the rest pose (T-pose, bones along
+    x, ...). End sites count as joints.
+
+    Parameters
+    ----------
+    text : str
+        BVH file content (only the HIERARCHY part is read).
+    """
+    hierarchy = text.split("MOTION", 1)[0]
+    parents: list[int] = []
+    lengths: list[float] = []
+    stack: list[int] = []
+    pending = False
+    for raw in hierarchy.splitlines():
+        line = raw.strip()
+        if not line:
+            continue
+        word = line.split()[0].upper()
+        if word in ("ROOT", "JOINT", "END"):
+            parents.append(stack[-1] if stack else -1)
+            lengths.append(0.0)
+            pending = True
+        elif word == "{":
+            if pending:
+                stack.append(len(parents) - 1)
+                pending = False
+        elif word == "}":
+            if stack:
+                stack.pop()
+        elif word == "OFFSET" and parents:
+            values = [float(v) for v in line.split()[1:4]]
+            lengths[-1] = math.sqrt(sum(v * v for v in values))
+    if not parents:
+        raise InvalidInputError("not a BVH file: no ROOT/JOINT found in the HIERARCHY section")
+    # tree diameter with edge weights: depth of the two deepest subtrees through each joint
+    n = len(parents)
+    best_down = [0.0] * n
+    diameter = 0.0
+    for j in range(n - 1, -1, -1):  # children come after parents in file order
+        p = parents[j]
+        if p >= 0:
+            through = best_down[j] + lengths[j]
+            diameter = max(diameter, best_down[p] + through)
+            best_down[p] = max(best_down[p], through)
+    return diameter
+
+
+def detect_bvh_scale(text: str) -> float:
+    """Metres per BVH unit (one of :data:`BVH_UNITS_M`) that makes the skeleton human-sized."""
+    span = bvh_skeleton_span(text)
+    if not span > 0:
+        raise InvalidInputError("BVH skeleton has zero size: cannot detect its units; give scale=")
+    # pick the unit whose height is nearest 1.7 m on a log scale
+    return min(BVH_UNITS_M.values(), key=lambda m: abs(math.log(span * m / HUMAN_HEIGHT_M)))
+
+
+def _context_override(scene):
+    window = bpy.context.window or (bpy.context.window_manager.windows[0]
+                                    if bpy.context.window_manager.windows else None)
+    kwargs = {"scene": scene, "view_layer": scene.view_layers[0]}
+    if window is not None:
+        kwargs["window"] = window
+    return bpy.context.temp_override(**kwargs)
+
+
+def import_bvh(path, *, scene=None, scale: float | None = None):
+    """Import a BVH file with Blender's own importer.
+
+    Parameters
+    ----------
+    path : str or Path
+    scene : bpy.types.Scene, optional
+        Default: the context scene. Its fps and frame range follow the file.
+    scale : float > 0, optional
+        Metres per BVH unit. None = detect from the skeleton's size (m, cm, mm, inches, ...).
+
+    Returns
+    -------
+    bpy.types.Object
+        The new armature object (also the active object).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"BVH file not found: {str(path)!r}")
+    if scale is None:
+        scale = detect_bvh_scale(path.read_text(errors="replace"))
+    elif not scale > 0:
+        raise InvalidInputError(f"scale must be > 0 metres per unit, got {scale!r}")
+    scene = scene or bpy.context.scene
+    before = set(bpy.data.objects)
+    with _context_override(scene):
+        bpy.ops.import_anim.bvh(filepath=str(path), global_scale=float(scale) / scene.unit_settings.scale_length,
+                                update_scene_fps=True, update_scene_duration=True)
+    new = [o for o in bpy.data.objects if o not in before and o.type == "ARMATURE"]
+    if not new:
+        raise SceneError(f"the BVH importer made no armature from {str(path)!r}")
+    return new[0]
+
+
+def _free_channel(scene) -> int:
+    se = scene.sequence_editor
+    strips = list(se.strips_all if hasattr(se, "strips_all") else se.sequences_all)
+    return max((s.channel for s in strips), default=0) + 1
+
+
+def add_sound_strip(scene, audio_path, *, audio_offset_s: float = 0.0, frame: int | None = None,
+                    name: str = "Music"):
+    """Add a sound strip so that music time ``audio_offset_s`` plays at scene ``frame``.
+
+    Parameters
+    ----------
+    scene : bpy.types.Scene
+    audio_path : str or Path
+    audio_offset_s : float
+        Music time (seconds from the file's first sample) that lands on ``frame``; positive
+        skips the start of the music, negative delays it.
+    frame : int, optional
+        Default: ``scene.frame_start``.
+    name : str
+
+    Returns
+    -------
+    bpy.types.SoundStrip
+    """
+    audio_path = Path(audio_path)
+    if not audio_path.is_file():
+        raise InvalidInputError(f"audio file not found: {str(audio_path)!r}")
+    frame = scene.frame_start if frame is None else int(frame)
+    se = scene.sequence_editor or scene.sequence_editor_create()
+    strips = se.strips if hasattr(se, "strips") else se.sequences
+    strip = strips.new_sound(name, str(audio_path), _free_channel(scene), frame)
+    fps = timing.fps_eff(scene)
+    # frame = start - trim + (t + sound_offset) * fps with t = audio_offset_s  =>
+    strip.sound_offset = (frame - timing.strip_content_start(strip) + timing.strip_trim_start(strip)) / fps \
+        - float(audio_offset_s)
+    return strip
+
+
+def _safe_name(name: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name) or "take"
+
+
+def set_scene_fps(scene, fps: float) -> None:
+    """Set ``render.fps``/``fps_base`` so that :func:`timing.fps_eff` equals ``fps`` (frames/s)."""
+    if not fps > 0:
+        raise InvalidInputError(f"fps must be > 0, got {fps!r}")
+    whole = max(1, int(round(fps)))
+    scene.render.fps = whole
+    scene.render.fps_base = whole / float(fps)
+
+
+def build_scene_from_scenario(scenario, *, workdir, scene=None, name: str = "Dancer"):
+    """Turn a synthetic scenario into a Blender scene: BVH dancer + FLAC music strip.
+
+    Take frame 0 and music time 0 both land on ``scene.frame_start`` (1 in a new file), so
+    scene frame ``f`` shows motion sample ``f - frame_start`` at ``(f - frame_start) / fps`` s.
+
+    Parameters
+    ----------
+    scenario : dance_keypose.core.synth.Scenario
+        Its ``take`` (SynthTake, metres), ``samples`` and ``sr``.
+    workdir : str or Path
+        Folder for ``<name>.bvh`` and ``<name>.flac`` (created when missing).
+    scene : bpy.types.Scene, optional
+        Default: the context scene.
+    name : str
+        Name of the armature object and the files.
+
+    Returns
+    -------
+    (bpy.types.Object, bpy.types.SoundStrip)
+    """
+    import soundfile as sf
+
+    from ..core.synth.bvh import to_bvh
+
+    scene = scene or bpy.context.scene
+    workdir = Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    stem = _safe_name(name)
+    bvh_path = workdir / f"{stem}.bvh"
+    bvh_path.write_text(to_bvh(scenario.take))
+    audio_path = workdir / f"{stem}.flac"
+    samples = np.asarray(scenario.samples, dtype=np.float32)
+    peak = float(np.max(np.abs(samples))) if samples.size else 0.0
+    if peak > 1.0:
+        samples = samples / peak
+    sf.write(str(audio_path), samples, int(scenario.sr), subtype="PCM_24")
+    scene.frame_start = 1
+    armature = import_bvh(bvh_path, scene=scene, scale=1.0)
+    armature.name = name
+    set_scene_fps(scene, float(scenario.take.fps))
+    n_frames = int(np.asarray(scenario.take.root_positions_m).shape[0])
+    scene.frame_start = 1
+    scene.frame_end = n_frames
+    strip = add_sound_strip(scene, audio_path, frame=scene.frame_start, name=f"{name} music")
+    return armature, strip

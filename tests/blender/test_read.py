@@ -1,0 +1,375 @@
+"""Reading the scene: joint positions (fast vs exact), armature choice, sound strips, markers."""
+
+from __future__ import annotations
+
+import math
+
+import bpy
+import numpy as np
+import pytest
+import soundfile as sf
+from bpy_extras import anim_utils
+
+from dance_keypose.blender import bones, build, read
+from dance_keypose.core.errors import AudioError, InvalidInputError, SceneError
+from tests.conftest import shared_data
+
+from .conftest import add_fcurve, new_action
+
+#: Fast and exact paths must agree this well (metres).
+AGREE_M = 1e-5
+REAL_BVH = ("mocap", "dataset-1_dance-short_normal_001.bvh")
+
+
+def _keys(obj) -> list[np.ndarray]:
+    bag = anim_utils.action_get_channelbag_for_slot(obj.animation_data.action, obj.animation_data.action_slot)
+    out = []
+    for fc in bag.fcurves:
+        co = np.empty(2 * len(fc.keyframe_points), dtype=np.float32)
+        fc.keyframe_points.foreach_get("co", co)
+        hl = np.empty_like(co)
+        fc.keyframe_points.foreach_get("handle_left", hl)
+        out.append(np.concatenate([co, hl]))
+    return out
+
+
+def _max_diff(a: read.Take, b: read.Take) -> float:
+    assert set(a.positions) == set(b.positions)
+    return max(float(np.abs(a.positions[r] - b.positions[r]).max()) for r in a.positions)
+
+
+def _all_bones(rig) -> dict[str, str]:
+    return {b.name: b.name for b in rig.data.bones}
+
+
+# ----------------------------------------------------------------------------- fast vs exact
+
+
+def test_real_bvh_fast_and_exact_agree(fresh_blend):
+    path = shared_data(*REAL_BVH)
+    rig = build.import_bvh(path)
+    mapping = bones.map_bones(rig)
+    fast = read.read_take(fresh_blend, rig, mapping, frame_range=(1, 300))
+    exact = read.read_take(fresh_blend, rig, mapping, frame_range=(1, 300), method="exact")
+    assert fast.method == "fast" and exact.method == "exact"
+    assert fast.positions["hand_l"].shape == (300, 3)
+    np.testing.assert_array_equal(fast.frames, np.arange(1, 301))
+    assert _max_diff(fast, exact) < AGREE_M
+    # metres, z up: a standing dancer's head is 1.2-2 m above the feet
+    height = fast.positions["head"][:, 2] - np.minimum(fast.positions["foot_l"][:, 2], fast.positions["foot_r"][:, 2])
+    assert 1.2 < np.median(height) < 2.0
+    assert fast.fps == pytest.approx(30.0, rel=1e-4)
+
+
+def _transform_object(rig, *, unit_scale: float):
+    rig.location = (1.5, -0.7, 0.3)
+    rig.rotation_mode = "XYZ"
+    rig.rotation_euler = (0.3, -0.2, 1.1)
+    rig.scale = (1.7, 1.7, 1.7)
+    rig.delta_location = (0.0, 0.2, 0.0)
+    bpy.context.scene.unit_settings.scale_length = unit_scale
+
+
+@pytest.mark.parametrize("interpolation", ["BEZIER", "LINEAR", "CONSTANT", "SINE"])
+def test_keyed_rig_with_transformed_object_fast_and_exact_agree(make_rig, interpolation):
+    rig = make_rig(interpolation=interpolation)
+    scene = bpy.context.scene
+    _transform_object(rig, unit_scale=0.37)
+    mapping = _all_bones(rig)
+    fast = read.read_take(scene, rig, mapping, frame_range=(-3, 50))  # before and after the keys
+    exact = read.read_take(scene, rig, mapping, frame_range=(-3, 50), method="exact")
+    assert fast.method == "fast", fast.reason
+    assert _max_diff(fast, exact) < AGREE_M
+    # the agreement covers a connected bone with location keys (which Blender ignores)
+    assert rig.data.bones["Spine"].use_connect
+
+
+def test_unit_scale_and_object_scale_give_metres(make_rig):
+    rig = make_rig()
+    scene = bpy.context.scene
+    mapping = {"waist": "Hips", "hand_l": "LeftHand"}
+    base = read.read_take(scene, rig, mapping)
+    scene.unit_settings.scale_length = 0.01  # 1 Blender unit = 1 cm
+    cm = read.read_take(scene, rig, mapping)
+    np.testing.assert_allclose(cm.positions["hand_l"], base.positions["hand_l"] * 0.01, atol=1e-12)
+    rig.scale = (2.0, 2.0, 2.0)
+    doubled = read.read_take(scene, rig, mapping)
+    np.testing.assert_allclose(doubled.positions["hand_l"], cm.positions["hand_l"] * 2.0, atol=1e-9)
+
+
+def test_linear_keys_off_integer_frames_and_linear_extrapolation(fresh_blend):
+    obj = bpy.data.objects.new("Probe", None)
+    fresh_blend.collection.objects.link(obj)
+    bag = new_action(obj)
+    fc = add_fcurve(bag, "location", 0, [1.5, 4.25, 9.0, 9.5], [0.0, 2.0, -1.0, 3.0], interpolation="LINEAR")
+    fc.keyframe_points[2].interpolation = "CONSTANT"
+    frames = np.arange(-2.0, 14.0, 0.5)
+    want = np.array([fc.evaluate(f) for f in frames])
+    np.testing.assert_allclose(read.evaluate_fcurve(fc, frames), want, atol=1e-6)
+    fc.extrapolation = "LINEAR"
+    want = np.array([fc.evaluate(f) for f in frames])
+    np.testing.assert_allclose(read.evaluate_fcurve(fc, frames), want, atol=1e-6)
+
+
+def _add_constraint(rig):
+    c = rig.pose.bones["LeftForeArm"].constraints.new("COPY_ROTATION")
+    c.target = rig
+    c.subtarget = "RightForeArm"
+    return "COPY_ROTATION"
+
+
+def _add_ik(rig):
+    c = rig.pose.bones["LeftHand"].constraints.new("IK")
+    c.chain_count = 2
+    return "IK"
+
+
+def _add_object_constraint(rig):
+    empty = bpy.data.objects.new("Target", None)
+    bpy.context.scene.collection.objects.link(empty)
+    c = rig.constraints.new("CHILD_OF")
+    c.target = empty
+    return "constraints"
+
+
+def _add_driver(rig):
+    fc = rig.pose.bones["LeftArm"].driver_add("location", 0)
+    fc.driver.expression = "frame / 100"
+    return "drivers"
+
+
+def _add_nla(rig):
+    action = rig.animation_data.action
+    track = rig.animation_data.nla_tracks.new()
+    track.strips.new("Strip", 1, action)
+    return "NLA"
+
+
+def _add_modifier(rig):
+    bag = anim_utils.action_get_channelbag_for_slot(rig.animation_data.action, rig.animation_data.action_slot)
+    bag.fcurves[0].modifiers.new("NOISE")
+    return "modifiers"
+
+
+def _no_inherit_rotation(rig):
+    rig.data.bones["LeftForeArm"].use_inherit_rotation = False
+    return "does not inherit rotation"
+
+
+def _inherit_scale(rig):
+    rig.data.bones["LeftHand"].inherit_scale = "NONE"
+    return "inherits scale as NONE"
+
+
+def _animated_parent(rig):
+    parent = bpy.data.objects.new("Mover", None)
+    bpy.context.scene.collection.objects.link(parent)
+    rig.parent = parent
+    parent.keyframe_insert("location", frame=1)
+    parent.location = (1.0, 2.0, 0.0)
+    parent.keyframe_insert("location", frame=30)
+    return "parent object 'Mover' is animated"
+
+
+def _bone_parent(rig):
+    other = bpy.data.objects.new("Other", bpy.data.armatures.new("Other"))
+    bpy.context.scene.collection.objects.link(other)
+    rig.parent = other
+    rig.parent_type = "OBJECT"
+    return None  # a static plain parent stays fast
+
+
+@pytest.mark.parametrize("change", [_add_constraint, _add_ik, _add_object_constraint, _add_driver, _add_nla,
+                                    _add_modifier, _no_inherit_rotation, _inherit_scale, _animated_parent,
+                                    _bone_parent], ids=lambda f: f.__name__.strip("_"))
+def test_auto_picks_exact_when_the_rig_is_not_plain(make_rig, change):
+    rig = make_rig(n_keys=3)
+    scene = bpy.context.scene
+    mapping = {"waist": "Hips", "hand_l": "LeftHand", "hand_r": "RightHand"}
+    before = read.read_take(scene, rig, mapping, frame_range=(1, 20))
+    assert before.method == "fast"
+    expect = change(rig)
+    take = read.read_take(scene, rig, mapping, frame_range=(1, 20))
+    if expect is None:
+        assert take.method == "fast", take.reason
+        exact = read.read_take(scene, rig, mapping, frame_range=(1, 20), method="exact")
+        assert _max_diff(take, exact) < AGREE_M
+    else:
+        assert take.method == "exact"
+        assert expect in take.reason
+
+
+def test_exact_path_matches_the_depsgraph_with_a_constraint(make_rig):
+    rig = make_rig(n_keys=3)
+    scene = bpy.context.scene
+    _add_constraint(rig)
+    take = read.read_take(scene, rig, {"hand_l": "LeftHand"}, frame_range=(5, 5))
+    scene.frame_set(5)
+    want = np.array(rig.matrix_world @ rig.pose.bones["LeftHand"].head)
+    np.testing.assert_allclose(take.positions["hand_l"][0], want, atol=1e-6)
+
+
+# ----------------------------------------------------------------------------- read-only
+
+
+@pytest.mark.parametrize("method", ["fast", "exact"])
+def test_reading_modifies_nothing_and_restores_the_frame(make_rig, method):
+    rig = make_rig()
+    scene = bpy.context.scene
+    mesh = bpy.data.objects.new("Body", bpy.data.meshes.new("Body"))
+    scene.collection.objects.link(mesh)
+    mod = mesh.modifiers.new("Armature", "ARMATURE")
+    mod.object = rig
+    scene.frame_set(17, subframe=0.25)
+    keys = _keys(rig)
+    pose = [tuple(pb.location) + tuple(pb.rotation_euler) for pb in rig.pose.bones]
+    seen = []
+    take = read.read_take(scene, rig, _all_bones(rig), method=method, progress=seen.append)
+    assert take.method == method
+    assert scene.frame_current == 17 and scene.frame_subframe == pytest.approx(0.25)
+    assert not mesh.hide_viewport
+    for a, b in zip(keys, _keys(rig)):
+        np.testing.assert_array_equal(a, b)
+    assert pose == [tuple(pb.location) + tuple(pb.rotation_euler) for pb in rig.pose.bones]
+    assert seen and seen[-1] == 1.0 and all(0.0 <= f <= 1.0 for f in seen)
+    assert all(b >= a for a, b in zip(seen, seen[1:]))
+
+
+def test_take_frame_range_and_default_range(make_rig):
+    rig = make_rig(n_keys=4, key_step=5)  # keys 1, 6, 11, 16
+    assert read.take_frame_range(rig) == (1, 16)
+    take = read.read_take(bpy.context.scene, rig, {"waist": "Hips"})
+    np.testing.assert_array_equal(take.frames, np.arange(1, 17))
+
+
+def test_armature_without_animation_is_a_scene_error(fresh_blend):
+    arm = bpy.data.objects.new("Still", bpy.data.armatures.new("Still"))
+    fresh_blend.collection.objects.link(arm)
+    with pytest.raises(SceneError, match="'Still' has no animation"):
+        read.read_take(fresh_blend, arm, {})
+    with pytest.raises(SceneError, match="'Still' has no animation"):
+        read.take_frame_range(arm)
+    arm.animation_data_create()
+    arm.animation_data.action = bpy.data.actions.new("Unslotted")
+    with pytest.raises(SceneError, match="no animation|no slot"):
+        read.read_take(fresh_blend, arm, {})
+
+
+def test_bad_arguments(make_rig):
+    rig = make_rig(n_keys=2)
+    scene = bpy.context.scene
+    with pytest.raises(InvalidInputError, match="'fastest'"):
+        read.read_take(scene, rig, {"waist": "Hips"}, method="fastest")
+    with pytest.raises(InvalidInputError, match="10..5"):
+        read.read_take(scene, rig, {"waist": "Hips"}, frame_range=(10, 5))
+    with pytest.raises(SceneError, match="no bone 'Tail'"):
+        read.read_take(scene, rig, {"waist": "Tail"})
+
+
+def test_get_armature(make_rig):
+    rig = make_rig(n_keys=2)
+    scene = bpy.context.scene
+    assert read.get_armature(scene) == rig  # active
+    assert read.get_armature(scene, "Rig") == rig
+    cube = scene.objects["Cube"]
+    assert read.get_armature(scene, active=cube) == rig  # the only armature
+    with pytest.raises(SceneError, match=r"no object 'Dancer'; armatures: 'Rig'"):
+        read.get_armature(scene, "Dancer")
+    with pytest.raises(SceneError, match=r"'Cube' is a mesh, not an armature"):
+        read.get_armature(scene, "Cube")
+    second = bpy.data.objects.new("Rig2", bpy.data.armatures.new("Rig2"))
+    scene.collection.objects.link(second)
+    with pytest.raises(SceneError, match=r"active object 'Cube' is not an armature.*'Rig', 'Rig2'"):
+        read.get_armature(scene, active=cube)
+
+
+# ----------------------------------------------------------------------------- sound
+
+
+@pytest.fixture
+def wav(tmp_path):
+    sr = 16000
+    t = np.arange(sr) / sr
+    x = np.column_stack([0.5 * np.sin(2 * np.pi * 220 * t), 0.25 * np.sin(2 * np.pi * 330 * t)]).astype(np.float32)
+    path = tmp_path / "music.wav"
+    sf.write(str(path), x, sr, subtype="FLOAT")
+    return path, x, sr
+
+
+def test_sound_strip_selection_errors_name_the_strips(fresh_blend, wav):
+    path, _, _ = wav
+    with pytest.raises(SceneError, match="has no sound strip"):
+        read.find_sound_strip(fresh_blend)
+    a = build.add_sound_strip(fresh_blend, path, name="Song")
+    assert read.find_sound_strip(fresh_blend) == a
+    b = build.add_sound_strip(fresh_blend, path, name="Click")
+    with pytest.raises(SceneError, match=r"several unmuted sound strips: 'Song', 'Click'|'Click', 'Song'"):
+        read.find_sound_strip(fresh_blend)
+    assert read.find_sound_strip(fresh_blend, "Click") == b
+    with pytest.raises(SceneError, match=r"no sound strip 'Drums'; sound strips: .*'Song'"):
+        read.find_sound_strip(fresh_blend, "Drums")
+    b.mute = True
+    assert read.find_sound_strip(fresh_blend) == a
+    a.mute = True
+    with pytest.raises(SceneError, match=r"every sound strip .* is muted: .*'Song' \(muted\)"):
+        read.find_sound_strip(fresh_blend)
+
+
+def test_read_strip_audio_file_and_packed(fresh_blend, wav):
+    path, x, sr = wav
+    strip = build.add_sound_strip(fresh_blend, path, name="Song")
+    got = read.read_strip_audio(fresh_blend, strip)
+    assert got.sr == sr and got.samples.dtype == np.float32 and got.samples.shape == x.shape
+    np.testing.assert_allclose(got.samples, x, atol=1e-7)
+    assert got.audible_s == pytest.approx((0.0, 1.0), abs=1.0 / 24)
+    strip.sound.pack()
+    path.unlink()
+    packed = read.read_strip_audio(fresh_blend, strip)
+    assert packed.path.startswith("<packed>")
+    np.testing.assert_allclose(packed.samples, x, atol=1e-7)
+
+
+def test_read_strip_audio_missing_file(fresh_blend, wav):
+    path, _, _ = wav
+    strip = build.add_sound_strip(fresh_blend, path, name="Song")
+    path.unlink()
+    with pytest.raises(AudioError, match="missing.*music.wav"):
+        read.read_strip_audio(fresh_blend, strip)
+
+
+def test_read_strip_audio_falls_back_to_aud(fresh_blend, wav, monkeypatch):
+    path, x, sr = wav
+    strip = build.add_sound_strip(fresh_blend, path, name="Song")
+
+    def refuse(*args, **kwargs):
+        raise RuntimeError("libsndfile says no")
+
+    monkeypatch.setattr(sf, "read", refuse)
+    got = read.read_strip_audio(fresh_blend, strip)
+    assert got.sr == sr and got.samples.shape[0] == pytest.approx(x.shape[0], abs=sr // 100)
+    n = min(got.samples.shape[0], x.shape[0])
+    np.testing.assert_allclose(got.samples[:n, 0], x[:n, 0], atol=1e-3)
+
+
+# ----------------------------------------------------------------------------- markers
+
+
+def test_read_beat_markers_pattern_and_exclusions(fresh_blend):
+    for name, frame in (("beat_1", 30), ("beat_2", 10), ("dkp_beat_000", 20), ("camera", 5), ("beat_x", 40)):
+        fresh_blend.timeline_markers.new(name, frame=frame)
+    np.testing.assert_array_equal(read.read_beat_markers(fresh_blend, "beat_?"), [10, 30, 40])
+    np.testing.assert_array_equal(read.read_beat_markers(fresh_blend, exclude_names={"dkp_beat_000"}),
+                                  [5, 10, 30, 40])
+    assert read.read_beat_markers(fresh_blend, "nothing*").shape == (0,)
+
+
+def test_euler_orders_match_mathutils():
+    from mathutils import Euler
+
+    rng = np.random.default_rng(3)
+    angles = rng.uniform(-math.pi, math.pi, (5, 3))
+    for order in ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"):
+        got = read.euler_to_matrix(angles, order)
+        for a, m in zip(angles, got):
+            want = np.array(Euler(a, order).to_matrix())
+            np.testing.assert_allclose(m, want, atol=1e-6)
