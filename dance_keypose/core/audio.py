@@ -86,5 +86,12 @@ def to_mono(samples) -> np.ndarray:
         scale = np.float32(1.0 / max(abs(int(info.min)), int(info.max)))
         x = x.astype(np.float32) * scale
     if x.ndim == 2:
-        x = x.mean(axis=1, dtype=np.float32) if x.shape[1] > 1 else x[:, 0]
+        if x.shape[1] == 1:
+            x = x[:, 0]
+        else:  # column by column: much faster than a mean over a short last axis
+            mono = x[:, 0].astype(np.float32)
+            for c in range(1, x.shape[1]):
+                mono += x[:, c]
+            mono *= np.float32(1.0 / x.shape[1])
+            return mono
     return np.ascontiguousarray(x, dtype=np.float32)

@@ -36,7 +36,7 @@ import scipy.signal
 
 from .audio import to_mono
 from .errors import InvalidInputError
-from .onsets import INTERNAL_SR, band_bins, bin_frequencies, onset_bands, stft_sizes
+from .onsets import INTERNAL_SR, band_bins, bin_frequencies, onset_bands, stft_sizes, to_internal_rate
 from .params import BeatParams
 
 METHODS = ("paper", "robust")
@@ -140,7 +140,8 @@ class BeatResult:
 
 # ----------------------------------------------------------------------------- validation
 
-def _check_params(params: BeatParams) -> None:
+def check_params(params: BeatParams) -> None:
+    """Raise :class:`InvalidInputError` naming the first bad field of ``params``."""
     if params.method not in METHODS:
         raise InvalidInputError(f"method must be one of {METHODS}, got {params.method!r}")
     lo_lim, hi_lim = TEMPO_LIMITS_BPM
@@ -172,7 +173,7 @@ def _check_sr(sr) -> float:
 
 def _mono_checked(samples) -> np.ndarray:
     x = to_mono(samples)
-    if not np.isfinite(x).all():
+    if not np.isfinite(np.sum(x, dtype=np.float64)) and not np.isfinite(x).all():
         bad = np.flatnonzero(~np.isfinite(x))
         raise InvalidInputError(f"samples hold {bad.size} NaN/inf values (first at index {int(bad[0])})")
     return x
@@ -376,7 +377,7 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
         20-400 BPM or inverted, a bad method or search fraction; the message names the value.
     """
     sr = _check_sr(sr)
-    _check_params(params)
+    check_params(params)
     x = _mono_checked(samples)
     robust = params.method == "robust"
     user_bands = tuple(params.bands_hz or ())
@@ -395,8 +396,10 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
 
     if not np.any(x):
         return empty("the audio is silent: no beat")
+    duration_s = x.size / sr
+    x = to_internal_rate(x, sr=sr)  # rebinding frees the mono mix early (memory)
     sub = None if progress is None else (lambda f: progress(0.8 * f))
-    ob = onset_bands(x, sr=sr, window_s=params.window_s, hop_s=params.hop_s,
+    ob = onset_bands(x, sr=INTERNAL_SR, window_s=params.window_s, hop_s=params.hop_s,
                      bands_hz=user_bands_req + extra, compression=ROBUST_COMPRESSION if robust else None,
                      progress=sub)
     fps = ob.fps
@@ -409,7 +412,7 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     lag_lo = max(int(np.floor(fps * 60.0 / params.tempo_max_bpm)), 1)
     lag_hi = int(np.ceil(fps * 60.0 / params.tempo_min_bpm))
     if n < 2 * lag_lo + 3:
-        return empty(f"the audio ({x.size / sr:.2f} s) is shorter than two beat intervals at "
+        return empty(f"the audio ({duration_s:.2f} s) is shorter than two beat intervals at "
                      f"{params.tempo_max_bpm:g} BPM: no beat", ob)
     lag_hi = min(lag_hi, (n - 3) // 2)
     onset_peaks, _ = scipy.signal.find_peaks(d, height=0.1 * level, distance=max(lag_lo // 2, 1))

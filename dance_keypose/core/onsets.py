@@ -142,10 +142,11 @@ def band_bins(bands_hz, freqs_hz: np.ndarray) -> tuple[tuple[tuple[float, float]
     return tuple(used), slices
 
 
-def _frames(x: np.ndarray, n_window: int, n_hop: int) -> np.ndarray:
-    """Strided view (n_frames, n_window) of ``x`` padded by half a window at both ends."""
+def _frames(x: np.ndarray, n_window: int, n_hop: int, scale: float = 1.0) -> np.ndarray:
+    """Strided view (n_frames, n_window) of ``scale * x`` padded by half a window at both ends."""
     half = n_window // 2
-    xp = np.concatenate([np.zeros(half, np.float32), x, np.zeros(n_window - half, np.float32)])
+    xp = np.zeros(x.size + n_window, np.float32)
+    np.multiply(x, np.float32(scale), out=xp[half:half + x.size])
     return np.lib.stride_tricks.sliding_window_view(xp, n_window)[::n_hop]
 
 
@@ -252,11 +253,12 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
     freqs = bin_frequencies(n_window)
     bands_used, slices = band_bins(bands_hz, freqs)
     x = to_internal_rate(np.asarray(samples, np.float32), sr=sr)
+    scale = 1.0
     if compression is not None:
-        peak = float(np.max(np.abs(x))) if x.size else 0.0
-        if peak > 0:
-            x = x * np.float32(1.0 / peak)
-    frames = _frames(x, n_window, n_hop)
+        peak = max(float(x.max(initial=0.0)), -float(x.min(initial=0.0)))
+        scale = 1.0 / peak if peak > 0 else 1.0
+    frames = _frames(x, n_window, n_hop, scale)
+    del x
     n_frames = frames.shape[0]
     window = gaussian_window(n_window)
     out = np.zeros((len(slices), n_frames), np.float32)

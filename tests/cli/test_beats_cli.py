@@ -1,0 +1,136 @@
+"""The `beats` command: formats, JSON schema, exit codes, defaults from BeatParams."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+
+import mir_eval
+import numpy as np
+import pytest
+import soundfile
+
+from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, beats as beats_cli
+from dance_keypose.core.params import BeatParams
+from dance_keypose.core.synth.grid import beat_grid
+from dance_keypose.core.synth.music import render_music
+from tests.conftest import ROOT
+
+SR = 32000
+TRUTH = beat_grid(tempo_bpm=100, n_beats=24)
+KEYS = ["tempo_bpm", "interval_s", "start_s", "beats_s", "strength", "warnings"]
+
+
+def parser() -> argparse.ArgumentParser:
+    """A parser holding only our sub-command (the dispatcher's other commands are not needed)."""
+    p = argparse.ArgumentParser(prog="dkp")
+    beats_cli.add_parser(p.add_subparsers(dest="command", required=True))
+    return p
+
+
+def run(argv, capsys):
+    try:
+        args = parser().parse_args(argv)
+    except SystemExit as exc:
+        code = int(exc.code or 0)
+    else:
+        code = args.run(args)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def music():
+    return render_music(TRUTH, sr=SR, duration_s=TRUTH[-1] + 1.0, style="folk", seed=5)
+
+
+@pytest.mark.parametrize("fmt, subtype", [("WAV", "PCM_16"), ("FLAC", "PCM_16"), ("OGG", "VORBIS"),
+                                          ("MP3", "MPEG_LAYER_III")])
+def test_json_for_each_format(tmp_path, capsys, music, fmt, subtype):
+    if fmt not in soundfile.available_formats():
+        pytest.skip(f"this libsndfile cannot write {fmt}")
+    path = tmp_path / f"music.{fmt.lower()}"
+    soundfile.write(path, np.stack([music, music], axis=1), SR, format=fmt, subtype=subtype)
+    code, out, err = run(["beats", "--json", str(path)], capsys)
+    assert code == EXIT_OK, err
+    data = json.loads(out)
+    assert list(data) == KEYS
+    assert data["tempo_bpm"] == pytest.approx(100.0, rel=0.02)
+    assert data["interval_s"] == pytest.approx(60.0 / data["tempo_bpm"], rel=1e-5)
+    assert len(data["beats_s"]) == len(data["strength"])
+    # MP3 encoders delay the audio a little; ±70 ms still holds
+    assert mir_eval.beat.f_measure(TRUTH, np.array(data["beats_s"])) >= 0.98
+    assert all(0 <= s <= 1 for s in data["strength"])
+
+
+def test_text_output(tmp_path, capsys, music):
+    path = tmp_path / "m.wav"
+    soundfile.write(path, music, SR)
+    code, out, _ = run(["beats", str(path)], capsys)
+    assert code == EXIT_OK
+    lines = out.splitlines()
+    assert lines[0].startswith("tempo ") and "BPM" in lines[0]
+    assert len(lines) == 2 + len(TRUTH)
+
+
+def test_silence_gives_nulls_and_a_warning(tmp_path, capsys):
+    path = tmp_path / "silence.wav"
+    soundfile.write(path, np.zeros(SR * 3, np.float32), SR)
+    code, out, err = run(["beats", "--json", str(path)], capsys)
+    assert code == EXIT_OK and err == ""
+    data = json.loads(out)
+    assert data["tempo_bpm"] is None and data["interval_s"] is None and data["start_s"] is None
+    assert data["beats_s"] == [] and data["strength"] == [] and data["warnings"]
+
+
+def test_missing_or_unreadable_file_exits_1_with_one_line(tmp_path, capsys):
+    bad = tmp_path / "bad.wav"
+    bad.write_text("not audio")
+    for path in (tmp_path / "missing.wav", bad, tmp_path):
+        code, out, err = run(["beats", "--json", str(path)], capsys)
+        assert code == EXIT_FAILED, path
+        assert out == "" and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+        assert str(path) in err
+
+
+@pytest.mark.parametrize("argv", [
+    ["--tempo-min", "10"],
+    ["--tempo-max", "1000"],
+    ["--tempo-min", "fast"],
+    ["--tempo-min", "150", "--tempo-max", "100"],
+    ["--bands", "400-100"],
+    ["--bands", "low"],
+    ["--bands", "20000-30000"],
+    ["--method", "magic"],
+    ["--no-such-option"],
+])
+def test_bad_options_exit_2(tmp_path, capsys, argv):
+    path = tmp_path / "m.wav"
+    soundfile.write(path, np.zeros(SR, np.float32), SR)
+    code, out, err = run(["beats", *argv, str(path)], capsys)
+    assert code == EXIT_USAGE, (argv, err)
+    assert "Traceback" not in err and err.strip()
+
+
+def test_defaults_come_from_beat_params():
+    args = parser().parse_args(["beats", "x.wav"])
+    assert beats_cli.params_from_args(args) == BeatParams()
+    args = parser().parse_args(["beats", "x.wav", "--bands", "0-200,200-4000", "--tempo-min", "60",
+                                "--tempo-max", "180", "--tempo-hint", "90", "--method", "paper"])
+    assert beats_cli.params_from_args(args) == BeatParams(
+        bands_hz=((0.0, 200.0), (200.0, 4000.0)), tempo_min_bpm=60.0, tempo_max_bpm=180.0,
+        tempo_hint_bpm=90.0, method="paper")
+
+
+def test_python_dash_m_end_to_end(tmp_path, music):
+    path = tmp_path / "m.flac"
+    soundfile.write(path, music, SR)
+    proc = subprocess.run([sys.executable, "-m", "dance_keypose", "beats", "--json", str(path)],
+                          cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == EXIT_OK, proc.stderr
+    assert list(json.loads(proc.stdout)) == KEYS
+    proc = subprocess.run([sys.executable, "-m", "dance_keypose", "beats", str(tmp_path / "none.wav")],
+                          cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == EXIT_FAILED and len(proc.stderr.strip().splitlines()) == 1
