@@ -30,7 +30,7 @@ rise, including a foot planted for the whole take) or within the window of a ris
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable, Mapping
 
 import numpy as np
@@ -331,13 +331,15 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
 
     if beats.size == 0 and mode in MUSIC_MODES:
         warnings.append("no beats given: no key poses can be placed")
-    if key_times.size == 0:
-        moving = max(float(np.max(speeds[p])) for p in PARTS)
-        if moving < hi:
-            warnings.append(f"the body never moves faster than max_speed_mps={hi:.3g} m/s: no key poses")
-        else:
-            warnings.append("no key poses: the body never stops as a whole"
-                            + (" on a beat" if mode in MUSIC_MODES else ""))
+    fastest = max(float(np.max(fine[p])) for p in PARTS)
+    if fastest <= hi:  # nothing ever moves: stillness is no stop (§3.2.2, criterion 2)
+        key_times = np.zeros(0)
+        decisions = tuple(replace(d, key_pose=False, reason="the body never moves faster than max_speed_mps")
+                          for d in decisions)
+        warnings.append(f"the body never moves faster than max_speed_mps={hi:.3g} m/s: no key poses")
+    elif key_times.size == 0:
+        warnings.append("no key poses: the body never stops as a whole"
+                        + (" on a beat" if mode in MUSIC_MODES else ""))
     key_idx = np.clip(np.rint(key_times * fps).astype(int), 0, n_frames - 1)
     key_idx, first = np.unique(key_idx, return_index=True)
     key_times = key_times[first]

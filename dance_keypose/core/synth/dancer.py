@@ -205,8 +205,8 @@ class DancePlan:
     noise_deg: float = 0.12
     noise_m: float = 0.0012
     #: speed of a drifting group (deg/s in its degrees of freedom)
-    drift_speed: dict = field(default_factory=lambda: {"arm_l": 45.0, "arm_r": 45.0, "leg_l": 30.0,
-                                                       "leg_r": 30.0})
+    drift_speed: dict = field(default_factory=lambda: {"arm_l": 90.0, "arm_r": 90.0, "leg_l": 60.0,
+                                                       "leg_r": 60.0})
 
 
 def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, speed: float,
@@ -219,7 +219,7 @@ def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, sp
     """
     beats = plan.beat_times_s
     key_set = {int(k): i for i, k in enumerate(plan.key_beats)}
-    arm_like = group in ("arm_l", "arm_r", "trunk")
+    upper_body = group in ("arm_l", "arm_r", "trunk", "root_r")  # hands still in the body frame
     specs: list[tuple[float, str]] = [(0.0, "via")]
     for b, t_b in enumerate(beats):
         if b in key_set:
@@ -227,7 +227,7 @@ def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, sp
             c = t_b + offsets[k]
             kind = "drift" if plan.drift.get(k) == group else "stop"
             specs += [(c - plan.hold_s / 2, kind), (c + plan.hold_s / 2, kind)]
-        elif arm_like and b in plan.false_stops:
+        elif upper_body and b in plan.false_stops:
             h2 = plan.false_stops[b] / 2
             specs += [(t_b - h2, "stop"), (t_b + h2, "stop")]
         else:

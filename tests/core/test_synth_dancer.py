@@ -1,0 +1,213 @@
+"""The synthetic dancer: FK, determinism, frame-rate independence, holds, BVH text."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+from scipy.ndimage import gaussian_filter1d
+from scipy.spatial.transform import Rotation
+
+from dance_keypose.core.errors import InvalidInputError
+from dance_keypose.core.params import KeyPoseParams
+from dance_keypose.core.synth import SCENARIOS, Scenario, SynthTake, beat_grid, make_scenario
+from dance_keypose.core.synth.bvh import Z_UP_TO_Y_UP, matrix_to_euler_zxy, to_bvh
+from dance_keypose.core.synth.dancer import SKELETON, euler_zxy_to_matrix, forward_kinematics
+
+SMALL = dict(with_music=False, n_beats=16)
+POS_TOL_M = 1e-4  # BVH text keeps 5-6 decimals
+
+
+@pytest.fixture(scope="module")
+def clean():
+    return make_scenario("clean", seed=3, fps=60.0, **SMALL)
+
+
+def test_euler_zxy_matches_scipy_intrinsic_zxy():
+    rng = np.random.default_rng(0)
+    angles = rng.uniform(-170, 170, size=(50, 3))  # (Z, X, Y)
+    ours = euler_zxy_to_matrix(angles)
+    ref = Rotation.from_euler("ZXY", angles, degrees=True).as_matrix()
+    np.testing.assert_allclose(ours, ref, atol=1e-12)
+    back = matrix_to_euler_zxy(ours)
+    np.testing.assert_allclose(euler_zxy_to_matrix(back), ours, atol=1e-12)
+
+
+def test_rest_pose_fk_is_the_sum_of_offsets():
+    names = [s[0] for s in SKELETON]
+    parents = [-1 if s[1] is None else names.index(s[1]) for s in SKELETON]
+    offsets = np.array([s[2] for s in SKELETON])
+    root = np.array([[1.0, 2.0, 0.95]])
+    pos = forward_kinematics(offsets, parents, np.zeros((1, len(names), 3)), root)
+    hand = names.index("LeftHand")
+    expected = root[0] + offsets[names.index("LeftHand")] + offsets[names.index("LeftForeArm")] \
+        + offsets[names.index("LeftArm")] + offsets[names.index("LeftShoulder")] \
+        + offsets[names.index("Spine1")] + offsets[names.index("Spine")]
+    np.testing.assert_allclose(pos[0, hand], expected)
+
+
+def test_take_shape_roles_and_constant_bone_lengths(clean):
+    take = clean.take
+    assert isinstance(take, SynthTake) and isinstance(clean, Scenario)
+    assert 20 <= len(take.joint_names) <= 25 and take.joint_names[0] == "Hips"
+    assert take.rotation_order == "ZXY"
+    assert take.rotations_euler_deg.shape == (take.n_frames, len(take.joint_names), 3)
+    pos = take.joint_positions()
+    for j, p in enumerate(take.parents):
+        if p >= 0:
+            length = np.linalg.norm(pos[:, j] - pos[:, p], axis=1)
+            np.testing.assert_allclose(length, np.linalg.norm(take.offsets_m[j]), atol=1e-9)
+    roles = take.positions()
+    from dance_keypose.core.body import ALL_ROLES
+    assert set(roles) == set(ALL_ROLES)
+    assert all(a.shape == (take.n_frames, 3) for a in roles.values())
+    # z up: head above hips above feet
+    assert np.all(roles["head"][:, 2] > roles["waist"][:, 2])
+    assert np.all(roles["waist"][:, 2] > roles["foot_l"][:, 2])
+
+
+def test_same_seed_same_bytes_other_seed_differs():
+    a = make_scenario("misstep", seed=5, fps=30.0, **SMALL)
+    b = make_scenario("misstep", seed=5, fps=30.0, **SMALL)
+    c = make_scenario("misstep", seed=6, fps=30.0, **SMALL)
+    assert to_bvh(a.take) == to_bvh(b.take)
+    np.testing.assert_array_equal(a.key_pose_times_s, b.key_pose_times_s)
+    assert not np.array_equal(a.take.rotations_euler_deg, c.take.rotations_euler_deg)
+
+
+@pytest.mark.parametrize("coarse", [24.0, 30.0, 60.0])
+def test_every_fps_samples_the_same_motion(coarse):
+    fine = make_scenario("fast", seed=1, fps=240.0, **SMALL).take.positions()
+    low = make_scenario("fast", seed=1, fps=coarse, **SMALL).take.positions()
+    step = int(round(240.0 / coarse))
+    n = min(len(low["hand_l"]), len(fine["hand_l"][::step]))
+    for role in ("hand_l", "foot_r", "waist"):
+        np.testing.assert_allclose(low[role][:n], fine[role][::step][:n], atol=1e-9)
+
+
+def _speed(x, fps):
+    """Speed (m/s) after the detector's default Gaussian smoothing (sigma 0.05 s)."""
+    x = gaussian_filter1d(x, KeyPoseParams().sigma_s * fps, axis=0, mode="nearest")
+    return np.linalg.norm(np.gradient(x, axis=0), axis=1) * fps
+
+
+@pytest.mark.parametrize("name", ["clean", "drift", "fast"])
+def test_dancer_holds_still_on_the_key_poses_and_moves_between(name):
+    sc = make_scenario(name, seed=2, fps=120.0, **SMALL)
+    pos = sc.take.positions()
+    fps = sc.take.fps
+    still = KeyPoseParams().min_speed_mps / 2
+    for t in sc.key_pose_times_s:
+        i = int(round(t * fps))
+        for role in ("waist", "hand_l", "hand_r", "foot_l", "foot_r"):
+            if name == "fast":  # staggered short stops: each part stops near (not exactly on) the beat
+                w = slice(i - int(0.1 * fps), i + int(0.1 * fps))
+                assert np.min(_speed(pos[role], fps)[w]) < still, (t, role)
+            else:
+                assert _speed(pos[role], fps)[i - 3:i + 4].max() < still, (t, role)
+    key_set = set(np.round(sc.key_pose_times_s, 6))
+    other = [t for t in sc.beat_times_s if round(t, 6) not in key_set and 0.5 < t < sc.take.duration_s - 0.5]
+    assert other
+    for t in other:
+        i = int(round(t * fps))
+        assert _speed(pos["waist"], fps)[i] > 0.3, t  # the root travels through non-key beats
+
+
+def test_misstep_has_drifting_parts_and_false_stops():
+    sc = make_scenario("misstep", seed=0, fps=120.0, with_music=False)
+    pos = sc.take.positions()
+    fps = sc.take.fps
+    from dance_keypose.core.body import body_frame, to_local
+    rot = body_frame(pos["waist"], pos["hip_l"], pos["hip_r"])
+    speeds = {r: _speed(pos[r], fps) for r in ("foot_l", "foot_r", "waist")}
+    for r in ("hand_l", "hand_r"):
+        speeds[r] = _speed(to_local(pos[r], pos["waist"], rot), fps)
+    drifting = 0
+    for t in sc.key_pose_times_s:
+        i = int(round(t * fps))
+        assert speeds["waist"][i] < 0.05  # the body stops
+        if max(speeds[r][i] for r in ("hand_l", "hand_r", "foot_l", "foot_r")) > 0.3:
+            drifting += 1
+    assert drifting >= 3
+    # non-key beats where both hands stop (in the body frame) while the body travels on
+    key_set = set(np.round(sc.key_pose_times_s, 6))
+    false_stops = [t for t in sc.beat_times_s if round(t, 6) not in key_set
+                   and speeds["hand_l"][int(round(t * fps))] < 0.1 and speeds["hand_r"][int(round(t * fps))] < 0.1]
+    assert len(false_stops) >= 3
+    assert all(speeds["waist"][int(round(t * fps))] > 0.3 for t in false_stops)
+
+
+def test_scenario_tempi_and_drift():
+    fast = make_scenario("fast", seed=0, **SMALL)
+    assert fast.tempo_bpm >= 104
+    np.testing.assert_allclose(np.median(np.diff(fast.beat_times_s)), 60 / fast.tempo_bpm, rtol=1e-6)
+    drift = make_scenario("drift", seed=0, with_music=False)
+    iv = np.diff(drift.beat_times_s)
+    assert 0.025 < (iv.max() - iv.min()) / iv.mean() < 0.04  # ±3 % swing of the tempo
+    clean = make_scenario("clean", seed=0, with_music=False)
+    np.testing.assert_allclose(clean.beat_times_s, beat_grid(tempo_bpm=85.0, n_beats=40, start_s=0.6))
+    assert np.all(np.isin(clean.key_pose_times_s, clean.beat_times_s))
+    assert clean.samples.size == 0
+
+
+def test_unknown_scenario_and_bad_fps_raise():
+    with pytest.raises(InvalidInputError, match="unknown scenario 'tango'"):
+        make_scenario("tango")
+    with pytest.raises(InvalidInputError, match="fps"):
+        make_scenario("clean", fps=0.0)
+    assert set(SCENARIOS) >= {"clean", "misstep", "fast", "drift"}
+
+
+def test_scenario_with_music_renders_the_whole_take():
+    pytest.importorskip("dance_keypose.core.synth.music", reason="synth.music not written yet")
+    sc = make_scenario("fast", seed=0, fps=30.0, sr=8000, n_beats=8)
+    assert sc.sr == 8000
+    assert abs(sc.samples.shape[0] / sc.sr - sc.take.duration_s) < 0.05
+    assert np.all(np.isfinite(sc.samples)) and np.max(np.abs(sc.samples)) > 0
+
+
+def _parse_bvh(text):
+    """Minimal BVH reader: joint names, parents, offsets, channels and the motion table."""
+    names, parents, offsets, channels, stack = [], [], [], [], []
+    lines = iter(text.splitlines())
+    for line in lines:
+        tok = line.split()
+        if not tok:
+            continue
+        if tok[0] in ("ROOT", "JOINT"):
+            names.append(tok[1])
+            parents.append(stack[-1] if stack else -1)
+            stack.append(len(names) - 1)
+        elif tok[0] == "End":
+            stack.append(None)
+        elif tok[0] == "OFFSET" and stack[-1] is not None:
+            offsets.append([float(v) for v in tok[1:4]])
+        elif tok[0] == "CHANNELS":
+            channels.append(tok[2:])
+        elif tok[0] == "}":
+            stack.pop()
+        elif tok[0] == "MOTION":
+            break
+    n_frames = int(next(lines).split()[1])
+    frame_time = float(next(lines).split()[2])
+    table = np.array([[float(v) for v in ln.split()] for ln in lines if ln.strip()])
+    assert table.shape[0] == n_frames
+    return names, parents, np.array(offsets), channels, frame_time, table
+
+
+def test_bvh_text_round_trips_to_the_same_positions(clean):
+    take = clean.take
+    text = to_bvh(take)
+    assert text.startswith("HIERARCHY\nROOT Hips") and "\nMOTION\n" in text
+    assert re.search(r"Frame Time: 0\.01666667", text)
+    names, parents, offsets, channels, frame_time, table = _parse_bvh(text)
+    assert channels[0] == ["Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation"]
+    assert all(c == ["Zrotation", "Xrotation", "Yrotation"] for c in channels[1:])
+    assert len(names) == len(take.joint_names) and table.shape[1] == 3 + 3 * len(names)
+    root = table[:, :3]
+    euler = table[:, 3:].reshape(len(table), len(names), 3)
+    pos_y = forward_kinematics(offsets, parents, euler, root)  # y-up
+    pos_z = pos_y @ Z_UP_TO_Y_UP  # back to z-up: C^T p
+    order = [take.joint_names.index(n) for n in names]
+    np.testing.assert_allclose(pos_z, take.joint_positions()[:, order], atol=POS_TOL_M)
