@@ -1,0 +1,155 @@
+"""Building scenes: BVH unit detection and import, sound strip placement, the synthetic dancer scene."""
+
+from __future__ import annotations
+
+import bpy
+import numpy as np
+import pytest
+import soundfile as sf
+
+from dance_keypose.blender import bones, build, read, timing
+from dance_keypose.core.errors import InvalidInputError
+from tests.conftest import shared_data
+
+#: Written BVH values have 5-6 decimals: positions agree with the synthetic FK this well (metres).
+SYNTH_AGREE_M = 2e-4
+
+
+def _bvh(scale: float, *, along_x: bool = False) -> str:
+    """A 1.75 m stick figure (hips 0.95 m up), in units of ``scale`` metres, y up, 2 frames."""
+    def off(x, y, z):
+        if along_x:  # rest pose with every bone along x (as in the Bandai Namco files)
+            x, y = y, x
+        return f"OFFSET {x / scale:.6f} {y / scale:.6f} {z / scale:.6f}"
+    text = f"""HIERARCHY
+ROOT Hips
+{{
+  {off(0, 0.95, 0)}
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT Spine
+  {{
+    {off(0, 0.3, 0)}
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    JOINT Head
+    {{
+      {off(0, 0.3, 0)}
+      CHANNELS 3 Zrotation Xrotation Yrotation
+      End Site
+      {{
+        {off(0, 0.2, 0)}
+      }}
+    }}
+  }}
+  JOINT LeftUpLeg
+  {{
+    {off(0.1, 0, 0)}
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    JOINT LeftLeg
+    {{
+      {off(0, -0.45, 0)}
+      CHANNELS 3 Zrotation Xrotation Yrotation
+      JOINT LeftFoot
+      {{
+        {off(0, -0.45, 0)}
+        CHANNELS 3 Zrotation Xrotation Yrotation
+        End Site
+        {{
+          {off(0, -0.05, 0.1)}
+        }}
+      }}
+    }}
+  }}
+}}
+MOTION
+Frames: 2
+Frame Time: 0.04
+"""
+    zero = " ".join(["0"] * 21)  # 6 root channels + 5 joints x 3
+    return text + f"0 {0.95 / scale:.6f} 0 " + " ".join(["0"] * 18) + "\n" + zero + "\n"
+
+
+@pytest.mark.parametrize("unit, scale", [("m", 1.0), ("cm", 0.01), ("mm", 0.001), ("inch", 0.0254)])
+@pytest.mark.parametrize("along_x", [False, True])
+def test_detect_bvh_scale(unit, scale, along_x):
+    text = _bvh(scale, along_x=along_x)
+    assert build.detect_bvh_scale(text) == build.BVH_UNITS_M[unit]
+    assert build.bvh_skeleton_span(text) * scale == pytest.approx(0.2 + 0.6 + 0.1 + 0.9 + np.hypot(0.05, 0.1),
+                                                                  rel=1e-4)
+
+
+def test_detect_bvh_scale_rejects_non_bvh():
+    with pytest.raises(InvalidInputError, match="not a BVH"):
+        build.detect_bvh_scale("hello")
+
+
+def test_real_bvh_imports_in_metres(fresh_blend):
+    path = shared_data("mocap", "dataset-1_dance-short_normal_001.bvh")
+    assert build.detect_bvh_scale(path.read_text()) == 0.01
+    rig = build.import_bvh(path)
+    assert rig.type == "ARMATURE" and bpy.context.view_layer.objects.active == rig
+    assert timing.fps_eff(fresh_blend) == pytest.approx(30.0, rel=1e-4)
+    assert read.take_frame_range(rig) == (1, 1901)
+    mapping = bones.map_bones(rig)
+    assert mapping["hand_l"] == "Hand_L" and mapping["waist"] == "Hips" and mapping["hip_r"] == "UpperLeg_R"
+    take = read.read_take(fresh_blend, rig, {"head": "Head", "foot_l": "Foot_L"}, frame_range=(1, 1))
+    assert 1.2 < take.positions["head"][0, 2] - take.positions["foot_l"][0, 2] < 2.0
+
+
+def test_import_bvh_honours_scale_and_unit_scale(fresh_blend, tmp_path):
+    path = tmp_path / "stick.bvh"
+    path.write_text(_bvh(0.01))
+    fresh_blend.unit_settings.scale_length = 0.5  # 1 Blender unit = 0.5 m
+    rig = build.import_bvh(path)
+    take = read.read_take(fresh_blend, rig, {"head": "Head", "waist": "Hips"}, frame_range=(1, 1))
+    assert take.positions["head"][0, 2] - take.positions["waist"][0, 2] == pytest.approx(0.6, abs=1e-5)
+    rig2 = build.import_bvh(path, scale=0.02)  # told: the file is in units of 2 cm
+    take2 = read.read_take(fresh_blend, rig2, {"head": "Head", "waist": "Hips"}, frame_range=(1, 1))
+    assert take2.positions["head"][0, 2] - take2.positions["waist"][0, 2] == pytest.approx(1.2, abs=1e-5)
+    with pytest.raises(InvalidInputError, match="scale must be > 0"):
+        build.import_bvh(path, scale=0.0)
+    with pytest.raises(InvalidInputError, match="not found"):
+        build.import_bvh(tmp_path / "missing.bvh")
+
+
+@pytest.mark.parametrize("audio_offset_s, frame, fps_base", [(0.0, None, 1.0), (1.3, 40, 1.0), (-0.45, 7, 1.001),
+                                                              (0.013, 1, 1.0)])
+def test_add_sound_strip_places_music_time_on_the_frame(fresh_blend, tmp_path, audio_offset_s, frame, fps_base):
+    fresh_blend.render.fps_base = fps_base
+    fresh_blend.frame_start = 3
+    path = tmp_path / "a.wav"
+    sf.write(str(path), np.zeros(16000 * 3, dtype=np.float32), 16000)
+    strip = build.add_sound_strip(fresh_blend, path, audio_offset_s=audio_offset_s, frame=frame)
+    want = fresh_blend.frame_start if frame is None else frame
+    # sound_offset is stored as float32: 1e-4 frames is a few microseconds
+    assert timing.audio_time_to_frame(fresh_blend, strip, audio_offset_s) == pytest.approx(want, abs=1e-4)
+    assert strip.name == "Music" and strip.channel == 1
+    second = build.add_sound_strip(fresh_blend, path, name="Other")
+    assert second.channel == 2
+
+
+def test_set_scene_fps():
+    scene = bpy.context.scene
+    for fps in (120.0, 29.97, 25.0, 0.5):
+        build.set_scene_fps(scene, fps)
+        assert timing.fps_eff(scene) == pytest.approx(fps, rel=1e-6)
+
+
+def test_synth_scene_reads_back_the_synthetic_positions(synth_dancer_scene):
+    s = synth_dancer_scene
+    take = s.scenario.take
+    assert timing.fps_eff(s.scene) == pytest.approx(take.fps)
+    assert (s.scene.frame_start, s.scene.frame_end) == (1, take.n_frames)
+    assert s.armature.name == "Dancer"
+    mapping = bones.map_bones(s.armature)
+    assert mapping == {role: joint for role, joint in take.role_joints.items()}
+    got = read.read_take(s.scene, s.armature, mapping)
+    assert got.method == "fast"
+    want = take.positions()
+    for role in mapping:
+        assert got.positions[role].shape == want[role].shape
+        np.testing.assert_allclose(got.positions[role], want[role], atol=SYNTH_AGREE_M, err_msg=role)
+    # music time 0 plays at the first frame, and the strip holds the scenario's samples
+    assert timing.audio_time_to_frame(s.scene, s.strip, 0.0) == pytest.approx(s.scene.frame_start)
+    audio = read.read_strip_audio(s.scene, s.strip)
+    assert audio.sr == s.scenario.sr
+    np.testing.assert_allclose(audio.samples[:, 0], s.scenario.samples, atol=1e-5)
