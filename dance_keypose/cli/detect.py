@@ -1,0 +1,729 @@
+"""``detect``: beats and key poses of one take or a batch of takes, headless.
+
+One take::
+
+    python -m dance_keypose detect SCENE.blend [options]
+    python -m dance_keypose detect --bvh TAKE.bvh --audio MUSIC [--audio-offset S] [--bvh-scale F] [options]
+    blender -b SCENE.blend --command dance_keypose detect [options]     (the open file)
+
+Batch: several ``.blend`` files and/or folders (every ``*.blend`` inside, our own
+``*_keyposes.blend`` results excepted), run in ``--jobs`` worker processes; one
+result file and one report per take plus ``summary.json``; a take that fails is
+reported and the others still run.
+
+Every take goes through :func:`dance_keypose.blender.run.detect_key_poses_in_scene`,
+the same function as the add-on's operator. ``bpy`` is imported only when a take
+runs, so ``--help`` and bad usage need no Blender. Exit codes: 0 success, 1 a take
+or a file failed, 2 bad usage.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from ..core.errors import DanceKeyposeError, InvalidInputError
+from ..core.params import MODES, BeatParams, KeyPoseParams
+from ..options import RunOptions
+from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+
+#: Suffix of the result file and report written beside (or for) each input.
+RESULT_SUFFIX = "_keyposes"
+_BEAT = BeatParams()
+_KEY = KeyPoseParams()
+_RUN = RunOptions()
+
+
+class UsageError(Exception):
+    """The command line contradicts itself or names a bad value (exit 2)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Job:
+    """One take to run: where it comes from, what to write, and the run's options.
+
+    Exactly one source: ``blend`` (a file to open), ``bvh`` (+ ``audio``) to build a
+    scene from, or neither (the file already open in Blender).
+    """
+
+    label: str
+    options: RunOptions
+    blend: str | None = None
+    bvh: str | None = None
+    audio: str | None = None
+    audio_offset_s: float = 0.0
+    bvh_scale: float | None = None
+    scene: str | None = None
+    output: str | None = None  # .blend to save; None = do not save
+    report: str | None = None  # JSON report to write
+    figure: str | None = None  # PNG to draw
+    debug: bool = False
+
+
+# --------------------------------------------------------------------------------------------
+# Parser
+
+
+def _roles_epilog() -> str:
+    from ..core.body import CM_ROLES, REQUIRED_ROLES
+
+    try:
+        from ..blender.bones import ROLE_HELP
+    except Exception:  # noqa: BLE001 - descriptions are a nicety; the names are what matter
+        ROLE_HELP = {}
+    width = max(len(r) for r in REQUIRED_ROLES + CM_ROLES)
+    lines = ["roles for --bone ROLE=BONE (a role's joint is the HEAD of the bone):",
+             "  required (mapped automatically when the names are common, else give them):"]
+    lines += [f"    {r:<{width}}  {ROLE_HELP.get(r, '')}".rstrip() for r in REQUIRED_ROLES]
+    lines.append("  centre of mass (mapped when found; the CM falls back to fewer segments without them):")
+    lines += [f"    {r:<{width}}  {ROLE_HELP.get(r, '')}".rstrip() for r in CM_ROLES]
+    lines += [
+        "",
+        "batch: give several .blend files and/or folders; each take writes <name>_keyposes.blend and",
+        "<name>_keyposes.json (into --out-dir, else beside the input) and the batch writes summary.json.",
+        "exit status: 0 success, 1 a take or a file failed, 2 bad usage.",
+    ]
+    return "\n".join(lines)
+
+
+def _positive(text: str) -> float:
+    value = _float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return value
+
+
+def _non_negative(text: str) -> float:
+    value = _float(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
+    return value
+
+
+def _float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
+def _jobs(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
+    return value
+
+
+def parse_bands(text: str) -> tuple[tuple[float, float], ...]:
+    """``"0-200,200-400"`` -> ``((0.0, 200.0), (200.0, 400.0))`` (Hz); ``""`` -> ``()``.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        Naming the malformed band.
+    """
+    bands = []
+    for part in filter(None, (p.strip() for p in text.split(","))):
+        lo, sep, hi = part.partition("-")
+        try:
+            band = (float(lo), float(hi))
+        except ValueError:
+            band = None
+        if not sep or band is None or not (0 <= band[0] < band[1] and math.isfinite(band[1])):
+            raise argparse.ArgumentTypeError(f"bad band {part!r}: want LO-HI in Hz with 0 <= LO < HI, e.g. 0-200")
+        bands.append(band)
+    return tuple(bands)
+
+
+def _bands_text(bands: tuple[tuple[float, float], ...]) -> str:
+    return ",".join(f"{lo:g}-{hi:g}" for lo, hi in bands) or "one band over the whole spectrum"
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Add the ``detect`` sub-command; every default is read from RunOptions / BeatParams / KeyPoseParams."""
+    from .beats import METHODS as beat_methods  # the beats options mean the same as in `beats`
+
+    p = subparsers.add_parser(
+        "detect",
+        help="beats and key poses of a take (a .blend, a BVH + music, or a batch); needs bpy",
+        description="Detect the beats of the music and the key poses of the dance (Shiratori et al. 2004) "
+                    "in a Blender scene, write beat/key-pose markers, pose assets and segments into a copy "
+                    "of the scene, and a JSON report.",
+        epilog=_roles_epilog(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    src = p.add_argument_group("input")
+    src.add_argument("inputs", nargs="*", metavar="SCENE.blend",
+                     help="scene file(s) or folder(s) of .blend files; several = batch; none inside Blender "
+                          "(or a script that imported bpy) = the file already open")
+    src.add_argument("--bvh", metavar="TAKE.bvh", help="build the scene from a BVH take (Blender's importer)")
+    src.add_argument("--audio", metavar="MUSIC", help="with --bvh: the music (wav, flac, ogg, mp3)")
+    src.add_argument("--audio-offset", type=_float, default=0.0, metavar="SECONDS", dest="audio_offset_s",
+                     help="with --bvh: music time (s) that plays at the take's first frame (default: %(default)s)")
+    src.add_argument("--bvh-scale", type=_positive, default=None, metavar="FACTOR",
+                     help="with --bvh: BVH units -> metres (default: detected from the skeleton's height)")
+    src.add_argument("--scene", metavar="NAME", help="scene to analyse (default: the file's active scene)")
+    src.add_argument("--armature", metavar="NAME", default=_RUN.armature,
+                     help="armature object (default: the active object, else the only armature)")
+    src.add_argument("--sound-strip", metavar="NAME", default=_RUN.sound_strip,
+                     help="sound strip with the music (default: the only unmuted sound strip)")
+    src.add_argument("--bone", action="append", default=[], metavar="ROLE=BONE",
+                     help="map a body role to a bone (repeatable; roles below)")
+    src.add_argument("--frame-range", type=int, nargs=2, metavar=("START", "END"), default=_RUN.frame_range,
+                     help="inclusive scene frames to analyse (default: the whole take)")
+
+    beats = p.add_argument_group("beats (paper §2)")
+    beats.add_argument("--beats", default=_RUN.beat_source, metavar="audio|markers|FILE",
+                       help="where the beats come from: the sound strip's audio, existing timeline markers, "
+                            "or a FILE of times (one second value per line, or `beats --json` output; "
+                            "audio time when the scene has a sound strip) (default: %(default)s)")
+    beats.add_argument("--beat-markers", default=_RUN.beat_marker_glob, metavar="GLOB",
+                       help="with --beats markers: marker names to use, never ours (default: %(default)s)")
+    beats.add_argument("--bands", type=parse_bands, default=_BEAT.bands_hz, metavar="LO-HI,...",
+                       help=f"frequency bands in Hz for D(t), eq. (3) (default: {_bands_text(_BEAT.bands_hz)})")
+    beats.add_argument("--tempo-min", type=_positive, default=_BEAT.tempo_min_bpm, metavar="BPM",
+                       help="slowest tempo considered (default: %(default)s)")
+    beats.add_argument("--tempo-max", type=_positive, default=_BEAT.tempo_max_bpm, metavar="BPM",
+                       help="fastest tempo considered (default: %(default)s)")
+    beats.add_argument("--tempo-hint", type=_positive, default=_BEAT.tempo_hint_bpm, metavar="BPM",
+                       help="prefer tempi near this one (default: none)")
+    beats.add_argument("--beat-method", dest="method", choices=beat_methods, default=_BEAT.method,
+                       help="'robust' or the paper's tracker as printed (default: %(default)s)")
+
+    keys = p.add_argument_group("key poses (paper §3)")
+    keys.add_argument("--mode", choices=MODES, default=_KEY.mode,
+                      help="full method or one of the §4.2 comparisons (default: %(default)s)")
+    keys.add_argument("--min-speed", type=_positive, default=_KEY.min_speed_mps, metavar="M_PER_S",
+                      help="a stop's speed minimum must be below this, m/s (default: %(default)s)")
+    keys.add_argument("--max-speed", type=_positive, default=_KEY.max_speed_mps, metavar="M_PER_S",
+                      help="speed maximum required between two stops, m/s (default: %(default)s)")
+    keys.add_argument("--foot-length", type=_non_negative, default=_KEY.foot_length_m, metavar="M",
+                      help="distance a foot must travel between two stops, m (default: %(default)s)")
+    keys.add_argument("--sigma", type=_positive, default=_KEY.sigma_s, metavar="S",
+                      help="Gaussian smoothing of positions and speeds, s (default: %(default)s)")
+    keys.add_argument("--window", type=_positive, default=_KEY.window_fraction, metavar="BEAT_FRACTION",
+                      help="half-width of the window around each beat, fraction of the beat interval "
+                           "(default: %(default)s)")
+    keys.add_argument("--auto-thresholds", action=argparse.BooleanOptionalAction, default=_KEY.auto_thresholds,
+                      help="scale the speed thresholds from the take's own speeds (default: %(default)s)")
+    keys.add_argument("--coincidence-window", type=_positive, default=_KEY.coincidence_window_s, metavar="S",
+                      help="no_music/speed_only: candidates must coincide within this, s (default: %(default)s)")
+    keys.add_argument("--min-parts", type=int, default=_KEY.min_parts, metavar="N",
+                      help="hands/feet that must stop with the CM (default: %(default)s)")
+
+    out = p.add_argument_group("output")
+    out.add_argument("--output", metavar="OUT.blend",
+                     help=f"result file (default: <input>{RESULT_SUFFIX}.blend beside the input; the input is "
+                          "overwritten only when named here)")
+    out.add_argument("--report", metavar="REPORT.json", help="write the JSON report")
+    out.add_argument("--figure", metavar="PNG", help="draw the run (needs matplotlib)")
+    out.add_argument("--out-dir", metavar="DIR", help="batch: folder for results, reports and summary.json "
+                                                      "(default: beside each input)")
+    out.add_argument("--figures", action="store_true", help=f"batch: also draw <name>{RESULT_SUFFIX}.png per take")
+    out.add_argument("--jobs", type=_jobs, default=1, metavar="N", help="batch: worker processes (default: 1)")
+    out.add_argument("--debug", action="store_true", help="print the traceback of unexpected errors")
+    p.set_defaults(run=run)
+    return p
+
+
+# --------------------------------------------------------------------------------------------
+# Arguments -> jobs
+
+
+def options_from_args(args: argparse.Namespace) -> RunOptions:
+    """The :class:`RunOptions` the command line asks for.
+
+    Raises
+    ------
+    UsageError
+        For a malformed ``--bone``, an unknown role, contradictory thresholds or frame range.
+    """
+    from ..core.body import ALL_ROLES
+
+    bones: dict[str, str] = {}
+    for item in args.bone:
+        role, sep, bone = item.partition("=")
+        role, bone = role.strip(), bone.strip()
+        if not sep or not role or not bone:
+            raise UsageError(f"--bone wants ROLE=BONE, got {item!r}")
+        if role not in ALL_ROLES:
+            raise UsageError(f"--bone: unknown role {role!r}; roles: {', '.join(ALL_ROLES)}")
+        if role in bones and bones[role] != bone:
+            raise UsageError(f"--bone: role {role!r} given twice ({bones[role]!r} and {bone!r})")
+        bones[role] = bone
+    if args.frame_range is not None and args.frame_range[0] > args.frame_range[1]:
+        raise UsageError(f"--frame-range: START {args.frame_range[0]} is after END {args.frame_range[1]}")
+    if args.tempo_min >= args.tempo_max:
+        raise UsageError(f"--tempo-min {args.tempo_min:g} must be below --tempo-max {args.tempo_max:g}")
+    if args.min_speed >= args.max_speed:
+        raise UsageError(f"--min-speed {args.min_speed:g} m/s must be below --max-speed {args.max_speed:g} m/s")
+    if args.min_parts < 0:
+        raise UsageError(f"--min-parts must be >= 0, got {args.min_parts}")
+
+    if args.beats in ("audio", "markers"):
+        source, beat_file = args.beats, None
+    else:
+        source, beat_file = "file", os.path.abspath(args.beats)
+    from .beats import params_from_args  # one mapping of the beat options, shared with `beats`
+
+    beat = params_from_args(args)
+    keypose = dataclasses.replace(
+        _KEY, mode=args.mode, sigma_s=args.sigma, min_speed_mps=args.min_speed, max_speed_mps=args.max_speed,
+        foot_length_m=args.foot_length, window_fraction=args.window, auto_thresholds=args.auto_thresholds,
+        coincidence_window_s=args.coincidence_window, min_parts=args.min_parts,
+    )
+    return dataclasses.replace(
+        _RUN, armature=args.armature, sound_strip=args.sound_strip, beat_source=source, beat_file=beat_file,
+        beat_marker_glob=args.beat_markers, bones=tuple(bones.items()),
+        frame_range=tuple(args.frame_range) if args.frame_range is not None else None,
+        beat=beat, keypose=keypose,
+    )
+
+
+def _result_path(source: str | os.PathLike, out_dir: str | None, ext: str) -> str:
+    src = Path(source)
+    folder = Path(out_dir) if out_dir else src.parent
+    return str((folder / f"{src.stem}{RESULT_SUFFIX}{ext}").absolute())
+
+
+def expand_inputs(inputs: Sequence[str]) -> tuple[list[str], bool]:
+    """Files as given, folders -> their ``*.blend`` (sorted, our results excepted).
+
+    Returns
+    -------
+    (paths, is_batch) : tuple[list[str], bool]
+        Absolute paths (missing files kept: they fail as takes); batch when more than one input or a folder.
+    """
+    paths: list[str] = []
+    batch = len(inputs) > 1
+    for item in inputs:
+        path = Path(item)
+        if path.is_dir():
+            batch = True
+            found = sorted(p for p in path.glob("*.blend") if not p.stem.endswith(RESULT_SUFFIX))
+            if not found:
+                raise UsageError(f"folder {item!r} holds no .blend files")
+            paths += [str(p.absolute()) for p in found]
+        else:
+            paths.append(str(path.absolute()))
+    return paths, batch
+
+
+def jobs_from_args(args: argparse.Namespace, options: RunOptions) -> tuple[list[Job], bool]:
+    """The takes to run and whether this is a batch.
+
+    Raises
+    ------
+    UsageError
+        For contradictory inputs (``--bvh`` with scene files, batch with ``--output``, ...).
+    """
+    bvh_only = [name for name, value in (("--audio", args.audio), ("--bvh-scale", args.bvh_scale)) if value]
+    if args.audio_offset_s:
+        bvh_only.append("--audio-offset")
+    common = dict(options=options, scene=args.scene, debug=args.debug)
+    if args.bvh:
+        if args.inputs:
+            raise UsageError("give either SCENE.blend input(s) or --bvh, not both")
+        if not args.audio and options.beat_source != "file":
+            raise UsageError("--bvh needs --audio MUSIC (or --beats FILE)")
+        if options.beat_source == "markers":
+            raise UsageError("--beats markers: a scene built from --bvh has no markers")
+        _no_batch_options(args)
+        job = Job(label=os.path.basename(args.bvh), bvh=os.path.abspath(args.bvh),
+                  audio=os.path.abspath(args.audio) if args.audio else None, audio_offset_s=args.audio_offset_s,
+                  bvh_scale=args.bvh_scale, output=_abs(args.output) or _result_path(args.bvh, None, ".blend"),
+                  report=_abs(args.report), figure=_abs(args.figure), **common)
+        return [job], False
+    if bvh_only:
+        raise UsageError(f"{', '.join(bvh_only)} only go with --bvh")
+    if not args.inputs:
+        if "bpy" not in sys.modules:
+            raise UsageError("no input: give SCENE.blend (or folders for a batch), or --bvh TAKE.bvh --audio MUSIC")
+        _no_batch_options(args)
+        import bpy
+
+        current = bpy.data.filepath
+        output = _abs(args.output) or (_result_path(current, None, ".blend") if current else None)
+        label = os.path.basename(current) if current else "(unsaved file)"
+        return [Job(label=label, output=output, report=_abs(args.report), figure=_abs(args.figure), **common)], False
+
+    paths, batch = expand_inputs(args.inputs)
+    if not batch:
+        _no_batch_options(args)
+        job = Job(label=os.path.basename(paths[0]), blend=paths[0],
+                  output=_abs(args.output) or _result_path(paths[0], None, ".blend"),
+                  report=_abs(args.report), figure=_abs(args.figure), **common)
+        return [job], False
+
+    for flag, value in (("--output", args.output), ("--report", args.report), ("--figure", args.figure)):
+        if value:
+            raise UsageError(f"{flag} names one file: a batch writes <name>{RESULT_SUFFIX}.* per take "
+                             f"(use --out-dir{' and --figures' if flag == '--figure' else ''})")
+    jobs, taken = [], set()
+    for path in paths:
+        stem = Path(path).stem
+        out_dir = args.out_dir or str(Path(path).parent)
+        base, n = Path(out_dir) / stem, 2
+        while str(base) in taken:  # the same name from two folders into one --out-dir
+            base, n = Path(out_dir) / f"{stem}_{n}", n + 1
+        taken.add(str(base))
+        target = base.with_name(base.name + ".blend")
+        jobs.append(Job(
+            label=os.path.basename(path), blend=path,
+            output=_result_path(target, None, ".blend"), report=_result_path(target, None, ".json"),
+            figure=_result_path(target, None, ".png") if args.figures else None, **common))
+    clash = {j.output for j in jobs} & set(paths)
+    if clash:
+        raise UsageError(f"a result would overwrite an input: {sorted(clash)[0]} (rename it or use --out-dir)")
+    return jobs, True
+
+
+def _no_batch_options(args: argparse.Namespace) -> None:
+    if args.out_dir or args.figures or args.jobs != 1:
+        raise UsageError("--out-dir, --figures and --jobs are for a batch (several inputs or a folder)")
+
+
+def _abs(path: str | None) -> str | None:
+    return os.path.abspath(path) if path else None
+
+
+# --------------------------------------------------------------------------------------------
+# One take
+
+
+def check_files(job: Job) -> None:
+    """Fail early, with the path, when an input file is missing.
+
+    Raises
+    ------
+    InvalidInputError
+    """
+    named = [("scene file", job.blend), ("BVH file", job.bvh), ("audio file", job.audio),
+             ("beats file", job.options.beat_file)]
+    for what, path in named:
+        if path and not os.path.isfile(path):
+            raise InvalidInputError(f"{what} not found: {path}")
+
+
+def run_job(job: Job) -> dict:
+    """Run one take: open or build its scene, detect, save, write report and figure.
+
+    Returns
+    -------
+    dict
+        The take's outcome for the progress line and ``summary.json``: ``input, output, report,
+        figure, ok, error, scene, armature, n_beats, n_key_poses, tempo_bpm, warnings, seconds``.
+
+    Raises
+    ------
+    DanceKeyposeError
+        For what the user can fix (missing file, no armature, unmappable bones, ...).
+    """
+    start = time.perf_counter()
+    check_files(job)
+    if job.figure:
+        _figure_module()
+    import bpy
+
+    from ..blender import run as blender_run
+
+    if job.blend:
+        bpy.ops.wm.open_mainfile(filepath=job.blend, load_ui=False)
+    options = job.options
+    if job.bvh:
+        options = _build_bvh_scene(job)
+    scene = _pick_scene(job.scene)
+    full = blender_run.detect_key_poses_in_scene(scene, options)
+    report = {k: v for k, v in full.items() if k != "_core"}
+    if job.output:
+        Path(job.output).parent.mkdir(parents=True, exist_ok=True)
+        bpy.ops.wm.save_as_mainfile(filepath=job.output, check_existing=False, copy=True)
+    if job.report:
+        write_report(report, job.report)
+    if job.figure:
+        core = full.get("_core")
+        if core is None and hasattr(blender_run, "last_results"):
+            core = blender_run.last_results(scene)
+        _figure_module().write_figure(core, job.figure, title=job.label)
+    tempo = report.get("tempo_bpm")
+    return dict(
+        input=job.blend or job.bvh or bpy.data.filepath or None, output=job.output, report=job.report,
+        figure=job.figure, ok=True, error=None, scene=report.get("scene"), armature=report.get("armature"),
+        n_beats=len(report.get("beats", ())), n_key_poses=len(report.get("key_poses", ())),
+        tempo_bpm=None if tempo is None else float(tempo), warnings=[str(w) for w in report.get("warnings", ())],
+        seconds=round(time.perf_counter() - start, 3),
+    )
+
+
+def _build_bvh_scene(job: Job) -> RunOptions:
+    """An empty file, the BVH imported, the music placed at the take's first frame; return the options."""
+    import bpy
+
+    from ..blender import build, read
+
+    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
+    scene = bpy.context.scene
+    armature = build.import_bvh(job.bvh, scene=scene, scale=job.bvh_scale)
+    if job.audio:
+        first = int(read.take_frame_range(armature)[0])
+        build.add_sound_strip(scene, job.audio, audio_offset_s=job.audio_offset_s, frame=first)
+    if job.options.armature is None:
+        return dataclasses.replace(job.options, armature=armature.name)
+    return job.options
+
+
+def _pick_scene(name: str | None):
+    import bpy
+
+    from ..core.errors import SceneError
+
+    if name is None:
+        return bpy.context.scene
+    scene = bpy.data.scenes.get(name)
+    if scene is None:
+        raise SceneError(f"no scene named {name!r}; scenes: {', '.join(s.name for s in bpy.data.scenes)}")
+    window = getattr(bpy.context, "window", None)
+    if window is not None:
+        window.scene = scene
+    return scene
+
+
+def _figure_module():
+    """``dance_keypose.report``, imported only for ``--figure`` (it needs matplotlib)."""
+    try:
+        from .. import report
+    except ImportError as exc:
+        raise DanceKeyposeError(f"--figure needs dance_keypose.report and matplotlib, which cannot be "
+                                f"imported here ({exc}); install matplotlib or drop --figure") from None
+    return report
+
+
+def write_report(report: Mapping, path: str | os.PathLike) -> Path:
+    """Write the report dict as JSON (numpy values converted, NaN/inf as null)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(_jsonable(report), indent=2, allow_nan=False)
+    path.write_text(text + "\n", encoding="utf-8")
+    return path
+
+
+def _jsonable(value):
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if hasattr(value, "tolist"):  # numpy arrays and scalars
+        return _jsonable(value.tolist())
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, (str, int, float, bool)) or value is None:
+        return value
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    return str(value)
+
+
+def _error_text(exc: BaseException) -> str:
+    """One line: a project error as its message, anything else with its type."""
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if isinstance(exc, DanceKeyposeError) else f"{type(exc).__name__}: {text}"
+
+
+def _failed(job: Job, exc: BaseException, start: float) -> dict:
+    return dict(input=job.blend or job.bvh, output=None, report=None, figure=None, ok=False,
+                error=_error_text(exc), seconds=round(time.perf_counter() - start, 3))
+
+
+def _describe(outcome: Mapping) -> str:
+    if not outcome["ok"]:
+        return f"FAILED: {outcome['error']}"
+    tempo = f" at {outcome['tempo_bpm']:.1f} BPM" if outcome.get("tempo_bpm") else ""
+    where = f" -> {outcome['output']}" if outcome.get("output") else " (not saved: give --output)"
+    return (f"{outcome['n_beats']} beats{tempo}, {outcome['n_key_poses']} key poses{where} "
+            f"({outcome['seconds']:.1f} s)")
+
+
+# --------------------------------------------------------------------------------------------
+# Batch
+
+
+def _worker(job: Job, conn, python_path: Sequence[str]) -> None:
+    """Worker process body (spawned): import bpy here, run one take, send its outcome back.
+
+    ``python_path`` is the parent's ``sys.path`` without the folders an imported bpy added
+    (its ``scripts/modules`` holds Blender's internal ``bpy`` package, which would shadow the
+    bpy module in a fresh process).
+    """
+    start = time.perf_counter()
+    sys.path[:] = python_path
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, 1)  # Blender's "Read blend:" chatter would garble the progress lines
+        outcome = run_job(job)
+    except BaseException as exc:  # noqa: BLE001 - every failure is this take's, reported to the parent
+        outcome = _failed(job, exc, start)
+        if job.debug:
+            import traceback
+
+            traceback.print_exc()
+    conn.send(outcome)
+    conn.close()
+
+
+def run_batch(jobs: Sequence[Job], *, n_jobs: int, log=print) -> list[dict]:
+    """Run every take, at most ``n_jobs`` at a time, each in a fresh spawned process.
+
+    A take that fails (or whose worker dies) is reported and the others go on. Inside a
+    real Blender (not the bpy module) the takes run one after another in this process:
+    a worker there could not import bpy.
+    """
+    outcomes: list[dict | None] = [None] * len(jobs)
+    done = 0
+
+    def finish(i: int, outcome: dict) -> None:
+        nonlocal done
+        done += 1
+        outcomes[i] = outcome
+        log(f"[{done}/{len(jobs)}] {jobs[i].label}: {_describe(outcome)}", flush=True)
+
+    pending = []
+    for i, job in enumerate(jobs):
+        start = time.perf_counter()
+        try:
+            check_files(job)
+            pending.append(i)
+        except DanceKeyposeError as exc:
+            finish(i, _failed(job, exc, start))
+
+    if _inside_blender():
+        for i in pending:
+            start = time.perf_counter()
+            try:
+                finish(i, run_job(jobs[i]))
+            except Exception as exc:  # noqa: BLE001 - reported, the batch goes on
+                finish(i, _failed(jobs[i], exc, start))
+        return outcomes
+
+    import multiprocessing
+    from multiprocessing.connection import wait
+
+    ctx = multiprocessing.get_context("spawn")
+    python_path = _python_path_without_blender()
+    running: dict = {}  # sentinel -> (index, process, connection, start)
+    queue = list(pending)
+    while queue or running:
+        while queue and len(running) < n_jobs:
+            i = queue.pop(0)
+            receive, send = ctx.Pipe(duplex=False)
+            proc = ctx.Process(target=_worker, args=(jobs[i], send, python_path), name=f"dance_keypose-{i}")
+            proc.start()
+            send.close()
+            running[proc.sentinel] = (i, proc, receive, time.perf_counter())
+        for sentinel in wait(list(running)):
+            i, proc, receive, start = running.pop(sentinel)
+            outcome = None
+            try:
+                if receive.poll():
+                    outcome = receive.recv()
+            except (EOFError, OSError):
+                outcome = None
+            proc.join()
+            receive.close()
+            if outcome is None:
+                outcome = _failed(jobs[i], RuntimeError(f"worker process died (exit code {proc.exitcode})"), start)
+            finish(i, outcome)
+    return outcomes
+
+
+def _python_path_without_blender() -> list[str]:
+    """``sys.path`` less the script folders of an already imported bpy module."""
+    bpy = sys.modules.get("bpy")
+    if bpy is None:
+        return list(sys.path)
+    roots = [os.path.abspath(r) for r in (bpy.utils.resource_path(k) for k in ("LOCAL", "SYSTEM", "USER")) if r]
+
+    def blender_owned(entry: str) -> bool:
+        path = os.path.abspath(entry) if entry else ""
+        return bool(path) and any(path == r or path.startswith(r + os.sep) for r in roots)
+
+    return [p for p in sys.path if not blender_owned(p)]
+
+
+def _inside_blender() -> bool:
+    bpy = sys.modules.get("bpy")
+    return bpy is not None and not getattr(bpy.app, "module", True)
+
+
+def write_summary(outcomes: Sequence[Mapping], path: str | os.PathLike) -> Path:
+    """``summary.json``: every take's outcome and the counts."""
+    n_ok = sum(1 for o in outcomes if o["ok"])
+    summary = {"schema": 1, "n_takes": len(outcomes), "n_ok": n_ok, "n_failed": len(outcomes) - n_ok,
+               "takes": list(outcomes)}
+    return write_report(summary, path)
+
+
+def _summary_path(args: argparse.Namespace, jobs: Sequence[Job]) -> str:
+    if args.out_dir:
+        return str(Path(args.out_dir).absolute() / "summary.json")
+    folders = {os.path.dirname(j.blend) for j in jobs}
+    return str(Path(os.path.commonpath(sorted(folders))) / "summary.json")
+
+
+# --------------------------------------------------------------------------------------------
+# Entry
+
+
+def run(args: argparse.Namespace) -> int:
+    """The ``detect`` sub-command. Returns the exit status (0, 1 or 2)."""
+    try:
+        options = options_from_args(args)
+        jobs, batch = jobs_from_args(args, options)
+    except UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if any(j.figure for j in jobs):
+        try:
+            _figure_module()
+        except DanceKeyposeError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return EXIT_FAILED
+
+    if not batch:
+        job = jobs[0]
+        start = time.perf_counter()
+        try:
+            outcome = run_job(job)
+        except Exception as exc:  # noqa: BLE001 - one line per error; --debug shows the traceback
+            if job.debug:
+                raise
+            print(f"error: {job.label}: {_failed(job, exc, start)['error']}", file=sys.stderr)
+            return EXIT_FAILED
+        for warning in outcome["warnings"]:
+            print(f"warning: {warning}", file=sys.stderr)
+        print(f"{job.label}: {_describe(outcome)}", flush=True)
+        if job.report:
+            print(f"report: {job.report}")
+        if job.figure:
+            print(f"figure: {job.figure}")
+        return EXIT_OK
+
+    if args.out_dir:
+        Path(args.out_dir).mkdir(parents=True, exist_ok=True)
+    outcomes = run_batch(jobs, n_jobs=args.jobs)
+    summary = write_summary(outcomes, _summary_path(args, jobs))
+    n_failed = sum(1 for o in outcomes if not o["ok"])
+    print(f"{len(jobs) - n_failed} of {len(jobs)} takes done, {n_failed} failed; summary: {summary}", flush=True)
+    return EXIT_FAILED if n_failed else EXIT_OK

@@ -1,0 +1,330 @@
+"""``detect`` on the command line: single take, --bvh/--audio, batch, blender --command, usage errors.
+
+Real bpy: a synthetic dancer scene is built once (BVH + FLAC through ``blender.build``), saved
+to a temporary .blend, and analysed by ``python -m dance_keypose detect`` in a subprocess and by
+``cli.main`` in-process. Every path must give the same report.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.conftest import ROOT
+
+bpy = pytest.importorskip("bpy", reason="the bpy module is not installed")
+
+from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main  # noqa: E402
+from dance_keypose.cli import detect  # noqa: E402
+from dance_keypose.core.body import ALL_ROLES, CM_ROLES, REQUIRED_ROLES  # noqa: E402
+from dance_keypose.options import RunOptions  # noqa: E402
+
+#: Scenario of the test takes: short so building and detecting stay fast.
+SCENARIO = {"name": "clean", "seed": 0, "fps": 30.0, "sr": 16000, "n_beats": 12}
+#: Tempo tolerance of the known-answer check (house style: ±2 %).
+TEMPO_TOL = 0.02
+REPORT_KEYS = {"schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
+               "key_poses", "segments", "warnings"}
+
+
+def _needs_blender_side():
+    pytest.importorskip("dance_keypose.blender.run", reason="blender/run.py (detect_key_poses_in_scene) not landed")
+    pytest.importorskip("dance_keypose.core.synth.bvh", reason="core/synth/bvh.py (BVH writer) not landed")
+
+
+def _sha(path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
+    return env
+
+
+def _cli(*args, cwd=None) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "dance_keypose", *map(str, args)], capture_output=True, text=True,
+                          env=_env(), cwd=cwd or ROOT, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def takes(tmp_path_factory):
+    """take.blend (a synthetic dancer with music), its BVH + FLAC, and a scene without an armature."""
+    _needs_blender_side()
+    from dance_keypose.blender import build
+    from dance_keypose.core.synth import make_scenario
+
+    folder = tmp_path_factory.mktemp("takes")
+    spec = dict(SCENARIO)
+    scenario = make_scenario(spec.pop("name"), **spec)
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+    build.build_scene_from_scenario(scenario, workdir=folder / "media", name="Dancer")
+    take = folder / "take.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(take))
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+    empty = folder / "no_armature.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(empty))
+    return {"folder": folder, "take": take, "empty": empty, "scenario": scenario,
+            "bvh": folder / "media" / "Dancer.bvh", "audio": folder / "media" / "Dancer.flac"}
+
+
+@pytest.fixture(scope="module")
+def subprocess_report(takes):
+    """``python -m dance_keypose detect take.blend --report r.json`` (default output)."""
+    before = _sha(takes["take"])
+    report_path = takes["folder"] / "sub_report.json"
+    proc = _cli("detect", takes["take"], "--report", report_path)
+    return {"proc": proc, "report_path": report_path, "input_sha_before": before}
+
+
+def check_report(report: dict, *, fps: float) -> None:
+    """The issue-5 report schema, and what its fields must agree on."""
+    assert REPORT_KEYS <= set(report), REPORT_KEYS - set(report)
+    assert "_core" not in report
+    assert report["schema"] == 1
+    assert isinstance(report["scene"], str) and isinstance(report["armature"], str)
+    assert report["fps"] == pytest.approx(fps)
+    assert report["mode"] == "paper"
+    assert set(REQUIRED_ROLES) <= set(report["bones"])
+    assert report["tempo_bpm"] is None or report["tempo_bpm"] > 0
+    for beat in report["beats"]:
+        assert isinstance(beat["frame"], float)
+        assert beat["audio_s"] is None or isinstance(beat["audio_s"], float)
+        assert isinstance(beat["marker"], str) and isinstance(beat["key_pose"], bool)
+        assert set(beat["stopped"]) <= {"hand_l", "hand_r", "foot_l", "foot_r", "cm"}
+    frames = [b["frame"] for b in report["beats"]]
+    assert frames == sorted(frames)
+    # a key pose is its beat's nearest frame, and its segment ends there
+    assert [k["frame"] for k in report["key_poses"]] == [round(b["frame"]) for b in report["beats"] if b["key_pose"]]
+    for key in report["key_poses"]:
+        assert isinstance(key["frame"], int) and key["segment"][1] == key["frame"]
+        assert isinstance(key["asset"], str)
+        assert key["segment"] in report["segments"]
+    # segments: contiguous, inclusive, one more than the key poses (the motion after the last)
+    segs = report["segments"]
+    assert len(segs) == len(report["key_poses"]) + 1
+    assert all(a <= b for a, b in segs)
+    assert all(nxt[0] == prev[1] + 1 for prev, nxt in zip(segs, segs[1:]))
+
+
+# ----------------------------------------------------------------------------------- parser
+
+
+def test_defaults_come_from_the_dataclasses():
+    """No option given -> exactly RunOptions() (BeatParams() and KeyPoseParams() inside)."""
+    parser = detect.add_parser(__import__("argparse").ArgumentParser().add_subparsers())
+    args = parser.parse_args(["take.blend"])
+    assert detect.options_from_args(args) == RunOptions()
+
+
+def test_options_reach_run_options():
+    parser = detect.add_parser(__import__("argparse").ArgumentParser().add_subparsers())
+    args = parser.parse_args(
+        ["t.blend", "--mode", "no_cm", "--bone", "hand_l=Wrist.L", "--bone", "toe_r=Toe.R", "--min-speed", "0.2",
+         "--max-speed", "0.9", "--foot-length", "0.1", "--sigma", "0.03", "--window", "0.2", "--auto-thresholds",
+         "--bands", "0-200,200-4000", "--tempo-min", "60", "--tempo-max", "180", "--frame-range", "5", "90",
+         "--beats", "markers", "--beat-markers", "beat*", "--armature", "Dancer", "--sound-strip", "Music"])
+    opts = detect.options_from_args(args)
+    assert opts.bones == (("hand_l", "Wrist.L"), ("toe_r", "Toe.R"))
+    assert (opts.armature, opts.sound_strip, opts.frame_range) == ("Dancer", "Music", (5, 90))
+    assert (opts.beat_source, opts.beat_marker_glob, opts.beat_file) == ("markers", "beat*", None)
+    assert opts.beat.bands_hz == ((0.0, 200.0), (200.0, 4000.0))
+    assert (opts.beat.tempo_min_bpm, opts.beat.tempo_max_bpm) == (60.0, 180.0)
+    k = opts.keypose
+    assert (k.mode, k.min_speed_mps, k.max_speed_mps, k.foot_length_m, k.sigma_s, k.window_fraction,
+            k.auto_thresholds) == ("no_cm", 0.2, 0.9, 0.1, 0.03, 0.2, True)
+    args = parser.parse_args(["t.blend", "--beats", "beats.txt"])
+    opts = detect.options_from_args(args)
+    assert opts.beat_source == "file" and opts.beat_file == os.path.abspath("beats.txt")
+
+
+def test_help_lists_every_role(capsys):
+    assert main(["detect", "--help"]) == EXIT_OK
+    out = capsys.readouterr().out
+    for role in REQUIRED_ROLES + CM_ROLES:
+        assert f"    {role} " in out, role
+    assert set(ALL_ROLES) == set(REQUIRED_ROLES + CM_ROLES)
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["detect", "a.blend", "--bone", "hand_l"], "ROLE=BONE"),
+        (["detect", "a.blend", "--bone", "tail=Tail"], "unknown role 'tail'"),
+        (["detect", "a.blend", "--bone", "hand_l=A", "--bone", "hand_l=B"], "given twice"),
+        (["detect", "a.blend", "--mode", "fast"], "invalid choice"),
+        (["detect", "a.blend", "--min-speed", "-1"], "must be > 0"),
+        (["detect", "a.blend", "--min-speed", "0.7"], "must be below --max-speed"),
+        (["detect", "a.blend", "--tempo-min", "200", "--tempo-max", "100"], "must be below --tempo-max"),
+        (["detect", "a.blend", "--frame-range", "10", "5"], "START 10 is after END 5"),
+        (["detect", "a.blend", "--bands", "200-100"], "bad band '200-100'"),
+        (["detect", "a.blend", "--jobs", "0"], "must be >= 1"),
+        (["detect", "a.blend", "--jobs", "2"], "are for a batch"),
+        (["detect", "a.blend", "--audio", "m.wav"], "only go with --bvh"),
+        (["detect", "--bvh", "t.bvh"], "--bvh needs --audio"),
+        (["detect", "a.blend", "--bvh", "t.bvh", "--audio", "m.wav"], "not both"),
+        (["detect", "a.blend", "b.blend", "--output", "o.blend"], "--output names one file"),
+        (["detect", "a.blend", "b.blend", "--figure", "o.png"], "--figures"),
+        (["nonsense"], "invalid choice"),
+    ],
+)
+def test_bad_usage_exits_2_with_one_line(argv, message, capsys):
+    assert main(argv) == EXIT_USAGE
+    err = capsys.readouterr().err
+    error_lines = [line for line in err.splitlines() if "error" in line]
+    assert len(error_lines) == 1 and message in error_lines[0], err
+
+
+def test_no_input_outside_blender_is_bad_usage():
+    proc = _cli("detect")
+    assert proc.returncode == EXIT_USAGE, proc.stderr
+    assert proc.stderr.strip().splitlines() == [
+        "error: no input: give SCENE.blend (or folders for a batch), or --bvh TAKE.bvh --audio MUSIC"]
+
+
+def test_missing_file_exits_1_with_one_line(tmp_path):
+    missing = tmp_path / "nowhere.blend"
+    proc = _cli("detect", missing)
+    assert proc.returncode == EXIT_FAILED
+    assert proc.stderr.strip().splitlines() == [f"error: nowhere.blend: scene file not found: {missing}"]
+    assert "Traceback" not in proc.stderr + proc.stdout
+
+
+def test_figure_without_report_module_is_one_clear_error(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "dance_keypose.report", None)  # import -> ImportError
+    code = main(["detect", str(tmp_path / "a.blend"), "--figure", str(tmp_path / "f.png")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == EXIT_FAILED
+    assert len(err) == 1 and "--figure needs dance_keypose.report and matplotlib" in err[0]
+
+
+# ----------------------------------------------------------------------------------- one take
+
+
+def test_subprocess_writes_result_beside_input_and_keeps_input(takes, subprocess_report):
+    proc = subprocess_report["proc"]
+    assert proc.returncode == EXIT_OK, proc.stderr
+    assert "Traceback" not in proc.stderr
+    result = takes["folder"] / "take_keyposes.blend"
+    assert result.exists()
+    assert _sha(takes["take"]) == subprocess_report["input_sha_before"]  # input never overwritten
+    report = json.loads(subprocess_report["report_path"].read_text())
+    check_report(report, fps=SCENARIO["fps"])
+    assert report["armature"] == "Dancer"
+    assert report["key_poses"], "the clean scenario has key poses"
+    truth = takes["scenario"].tempo_bpm
+    assert report["tempo_bpm"] == pytest.approx(truth, rel=TEMPO_TOL)
+    assert f"take.blend: {len(report['beats'])} beats" in proc.stdout
+
+    # the saved result holds the markers the report names
+    bpy.ops.wm.open_mainfile(filepath=str(result))
+    names = {m.name for s in bpy.data.scenes for m in s.timeline_markers}
+    assert {b["marker"] for b in report["beats"] if b["marker"]} <= names
+
+
+def test_in_process_and_current_file_and_blender_command_agree(takes, subprocess_report, tmp_path, capsys):
+    reference = json.loads(subprocess_report["report_path"].read_text())
+
+    out = tmp_path / "inproc.blend"
+    assert main(["detect", str(takes["take"]), "--output", str(out), "--report", str(tmp_path / "a.json")]) == 0
+    assert out.exists()
+    assert json.loads((tmp_path / "a.json").read_text()) == reference
+
+    # no SCENE.blend with bpy imported = the open file (what `blender -b take.blend --command ...` sees)
+    from dance_keypose.cli import blender_command
+
+    bpy.ops.wm.open_mainfile(filepath=str(takes["take"]))
+    code = blender_command.command(["detect", "--report", str(tmp_path / "b.json"), "--output", str(tmp_path / "b.blend")])
+    assert code == EXIT_OK
+    assert json.loads((tmp_path / "b.json").read_text()) == reference
+    assert (tmp_path / "b.blend").exists()
+    assert blender_command.command(["detect", "--bone", "nose=Nose"]) == EXIT_USAGE
+    assert "unknown role 'nose'" in capsys.readouterr().err
+
+    blender_command.register()
+    blender_command.register()  # idempotent: one handle
+    blender_command.unregister()
+    assert blender_command._handle is None
+
+
+def test_blender_command_help_uses_blender_prog(capsys):
+    from dance_keypose.cli import blender_command
+
+    assert blender_command.command(["detect", "--help"]) == EXIT_OK
+    assert capsys.readouterr().out.startswith("usage: blender --command dance_keypose detect")
+
+
+def test_bvh_and_audio_build_the_same_scene(takes, subprocess_report, tmp_path):
+    """--bvh/--audio builds the scene with Blender's importer; same take -> same beats and key poses."""
+    reference = json.loads(subprocess_report["report_path"].read_text())
+    bvh = tmp_path / "dance.bvh"
+    shutil.copy(takes["bvh"], bvh)
+    report_path = tmp_path / "bvh.json"
+    assert main(["detect", "--bvh", str(bvh), "--audio", str(takes["audio"]), "--report", str(report_path)]) == 0
+    assert (tmp_path / "dance_keyposes.blend").exists()  # default output beside the BVH
+    report = json.loads(report_path.read_text())
+    check_report(report, fps=SCENARIO["fps"])
+    assert [k["frame"] for k in report["key_poses"]] == [k["frame"] for k in reference["key_poses"]]
+    assert [b["frame"] for b in report["beats"]] == pytest.approx([b["frame"] for b in reference["beats"]], abs=1e-3)
+
+    # music time 0.5 s at the first frame: the same beats land 0.5 s (15 frames) earlier
+    shifted = tmp_path / "shifted.json"
+    assert main(["detect", "--bvh", str(bvh), "--audio", str(takes["audio"]), "--audio-offset", "0.5",
+                 "--output", str(tmp_path / "shifted.blend"), "--report", str(shifted)]) == 0
+    beats = json.loads(shifted.read_text())["beats"]
+    ref = {round(b["audio_s"], 3): b["frame"] for b in reference["beats"]}
+    common = [(b["frame"], ref[round(b["audio_s"], 3)]) for b in beats if round(b["audio_s"], 3) in ref]
+    assert len(common) >= 5
+    for frame, ref_frame in common:
+        assert frame == pytest.approx(ref_frame - 0.5 * SCENARIO["fps"], abs=1e-3)
+
+
+def test_figure_is_written(takes, tmp_path):
+    pytest.importorskip("matplotlib", reason="matplotlib is needed for --figure")
+    png = tmp_path / "run.png"
+    assert main(["detect", str(takes["take"]), "--output", str(tmp_path / "o.blend"), "--figure", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ----------------------------------------------------------------------------------- batch
+
+
+def test_batch_reports_the_failing_take_and_runs_the_others(takes, tmp_path, capsys):
+    folder = tmp_path / "in"
+    shutil.copytree(takes["folder"] / "media", folder / "media")  # the scene's relative sound path
+    for name in ("a.blend", "b.blend"):
+        shutil.copy(takes["take"], folder / name)
+    shutil.copy(takes["empty"], folder / "c_empty.blend")
+    (folder / "a_keyposes.blend").write_bytes(b"an old result: never an input")
+    missing = tmp_path / "missing.blend"
+    out_dir = tmp_path / "out"
+
+    code = main(["detect", str(folder), str(missing), "--jobs", "2", "--out-dir", str(out_dir)])
+    out = capsys.readouterr().out
+    assert code == EXIT_FAILED
+    progress = [line for line in out.splitlines() if line.startswith("[")]
+    assert sorted(line.split("]")[0] for line in progress) == ["[1/4", "[2/4", "[3/4", "[4/4"]
+    summary = json.loads((out_dir / "summary.json").read_text())
+    assert (summary["n_takes"], summary["n_ok"], summary["n_failed"]) == (4, 2, 2)
+    by_name = {Path(t["input"]).name: t for t in summary["takes"]}
+    assert set(by_name) == {"a.blend", "b.blend", "c_empty.blend", "missing.blend"}
+    assert "not found" in by_name["missing.blend"]["error"]
+    assert not by_name["c_empty.blend"]["ok"] and "armature" in by_name["c_empty.blend"]["error"].lower()
+    reference = None
+    for name in ("a", "b"):
+        take = by_name[f"{name}.blend"]
+        assert take["ok"] and take["output"] == str(out_dir / f"{name}_keyposes.blend")
+        assert Path(take["output"]).exists()
+        report = json.loads(Path(take["report"]).read_text())
+        check_report(report, fps=SCENARIO["fps"])
+        assert take["n_key_poses"] == len(report["key_poses"]) > 0
+        reference = reference or report
+        assert report["key_poses"] == reference["key_poses"]
+    assert any("c_empty.blend: FAILED:" in line for line in progress)
