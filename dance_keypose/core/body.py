@@ -47,7 +47,7 @@ DE_LEVA_1996_MALE = (
 
 #: Stand-ins for a missing optional role, tried in order; a tuple of two roles means their midpoint.
 _FALLBACKS: dict[str, tuple] = {
-    "neck": ("chest", ("shoulder_l", "shoulder_r"), "head"),
+    "neck": ("chest", "head"),
     "head": ("neck",),
     "chest": ("neck",),
     "shoulder_l": ("neck", "chest"),
@@ -146,28 +146,14 @@ def to_local(points: np.ndarray, waist: np.ndarray, rot: np.ndarray) -> np.ndarr
     return np.einsum("tji,tj->ti", rot, points - waist)
 
 
-def _role_or_fallback(arrays: Mapping[str, np.ndarray], role: str, notes: list[str]) -> np.ndarray | None:
-    if role in arrays:
-        return arrays[role]
-    for alt in _FALLBACKS.get(role, ()):
-        if isinstance(alt, tuple):
-            if alt[0] in arrays and alt[1] in arrays:
-                notes.append(f"{role}=mid({alt[0]},{alt[1]})")
-                return 0.5 * (arrays[alt[0]] + arrays[alt[1]])
-        elif alt in arrays:
-            notes.append(f"{role}={alt}")
-            return arrays[alt]
-    return None
-
-
 def centre_of_mass(arrays: Mapping[str, np.ndarray]) -> tuple[np.ndarray, str]:
     """Whole-body centre of mass from the de Leva (1996) segment table over the roles present.
 
     Each segment's CM lies on the line from its proximal to its distal role at the tabulated
     fraction. A missing optional role is replaced by a stand-in (``_FALLBACKS``: e.g. a missing
     elbow by the shoulder-hand midpoint, a missing knee by the hip-foot midpoint, a missing neck by
-    the chest or the shoulders' midpoint); with no upper-body role at all the head and trunk mass
-    sits at the waist. The stand-ins used are reported.
+    the chest or the head; stand-ins of stand-ins are allowed); with no upper-body role at all the
+    top of the trunk sits at the waist. The stand-ins used are reported.
 
     Parameters
     ----------
@@ -184,9 +170,20 @@ def centre_of_mass(arrays: Mapping[str, np.ndarray]) -> tuple[np.ndarray, str]:
     cache: dict[str, np.ndarray] = {}
 
     def get(role: str) -> np.ndarray:
+        if role in arrays:
+            return arrays[role]
         if role not in cache:
-            found = _role_or_fallback(arrays, role, notes)
-            if found is None:  # no upper-body role: head and trunk top at the waist
+            found = None
+            for alt in _FALLBACKS.get(role, ()):
+                if isinstance(alt, tuple):  # midpoint; its ends may be stand-ins themselves
+                    found = 0.5 * (get(alt[0]) + get(alt[1]))
+                    notes.append(f"{role}=mid({alt[0]},{alt[1]})")
+                    break
+                if alt in arrays:
+                    found = arrays[alt]
+                    notes.append(f"{role}={alt}")
+                    break
+            if found is None:  # no upper-body role at all: the top of the trunk is the waist
                 notes.append(f"{role}=waist")
                 found = arrays["waist"]
             cache[role] = found

@@ -1,0 +1,162 @@
+"""Body roles, validation, the waist frame, the de Leva centre of mass and speeds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dance_keypose.core import body
+from dance_keypose.core.errors import InvalidInputError
+from dance_keypose.core.synth import make_scenario
+
+FPS = 60.0
+
+
+def _standing(n=10):
+    """A symmetric standing pose (metres, z up, facing -y), constant over ``n`` frames."""
+    pts = {
+        "waist": (0, 0, 0.95), "hip_l": (0.09, 0, 0.90), "hip_r": (-0.09, 0, 0.90),
+        "knee_l": (0.09, 0, 0.48), "knee_r": (-0.09, 0, 0.48),
+        "foot_l": (0.09, 0, 0.08), "foot_r": (-0.09, 0, 0.08),
+        "toe_l": (0.09, -0.12, 0.02), "toe_r": (-0.09, -0.12, 0.02),
+        "chest": (0, 0, 1.27), "neck": (0, 0, 1.47), "head": (0, 0, 1.57),
+        "shoulder_l": (0.18, 0, 1.44), "shoulder_r": (-0.18, 0, 1.44),
+        "elbow_l": (0.2, 0, 1.16), "elbow_r": (-0.2, 0, 1.16),
+        "hand_l": (0.2, 0, 0.91), "hand_r": (-0.2, 0, 0.91),
+    }
+    return {k: np.tile(np.asarray(v, float), (n, 1)) for k, v in pts.items()}
+
+
+def test_role_lists():
+    assert body.REQUIRED_ROLES == ("waist", "hip_l", "hip_r", "hand_l", "hand_r", "foot_l", "foot_r")
+    assert set(body.CM_ROLES) == {"head", "neck", "chest", "shoulder_l", "shoulder_r", "elbow_l",
+                                  "elbow_r", "knee_l", "knee_r", "toe_l", "toe_r"}
+    assert body.ALL_ROLES == body.REQUIRED_ROLES + body.CM_ROLES
+
+
+def _drop(role):
+    def f(p):
+        del p[role]
+    return f
+
+
+def _set(role, value):
+    def f(p):
+        p[role] = value
+    return f
+
+
+def _nan(p):
+    p["hand_r"][3, 1] = np.nan
+
+
+@pytest.mark.parametrize("mutate, fps, match", [
+    (_drop("hand_l"), FPS, r"lack the required role\(s\) \['hand_l'\]"),
+    (_nan, FPS, r"positions\['hand_r'\] contains NaN or inf \(first at frame 3\)"),
+    (_set("foot_l", np.zeros((10, 2))), FPS, r"positions\['foot_l'\] must have shape \(n_frames, 3\), got \(10, 2\)"),
+    (_set("head", np.zeros((9, 3))), FPS, r"positions\['head'\] has 9 frames, other roles have 10"),
+    (None, 0.0, r"fps must be a finite number > 0, got 0.0"),
+    (None, float("nan"), r"fps must be a finite number > 0"),
+    (None, "fast", r"fps must be a number > 0, got 'fast'"),
+])
+def test_invalid_positions_raise_naming_the_problem(mutate, fps, match):
+    pos = _standing()
+    if mutate:
+        mutate(pos)
+    with pytest.raises(InvalidInputError, match=match):
+        body.validate_positions(pos, fps=fps)
+
+
+def test_fewer_than_two_frames_raises():
+    with pytest.raises(InvalidInputError, match="at least two frames, got 1"):
+        body.validate_positions(_standing(1), fps=FPS)
+
+
+def test_de_leva_masses_sum_to_one_and_cm_of_standing_pose():
+    assert sum(s[1] for s in body.DE_LEVA_1996_MALE) == pytest.approx(1.0, abs=1e-9)
+    arrays, _ = body.validate_positions(_standing(), fps=FPS)
+    cm, method = body.centre_of_mass(arrays)
+    assert method == "de Leva 1996 (male), 14 segments"
+    assert cm[0, 0] == pytest.approx(0.0, abs=1e-12)  # left-right symmetric
+    assert 0.95 < cm[0, 2] < 1.15  # a standing adult's CM sits just above the hips (~55-58 % of height)
+
+
+def test_cm_fallbacks_are_reported_and_close():
+    arrays, _ = body.validate_positions(_standing(), fps=FPS)
+    full, _ = body.centre_of_mass(arrays)
+    partial = {k: v for k, v in arrays.items() if k not in ("elbow_l", "elbow_r", "knee_l", "neck")}
+    cm, method = body.centre_of_mass(partial)
+    assert "stand-ins:" in method
+    for note in ("elbow_l=mid(shoulder_l,hand_l)", "knee_l=mid(hip_l,foot_l)", "neck=chest"):
+        assert note in method
+    assert np.linalg.norm(cm - full, axis=1).max() < 0.06  # neck=chest lowers the trunk CM by ~5 cm
+    minimal = {k: arrays[k] for k in body.REQUIRED_ROLES}
+    cm_min, method_min = body.centre_of_mass(minimal)
+    assert "neck=waist" in method_min and "elbow_l=mid(shoulder_l,hand_l)" in method_min
+    assert np.all(np.isfinite(cm_min))
+
+
+def test_body_frame_axes():
+    arrays, _ = body.validate_positions(_standing(), fps=FPS)
+    rot = body.body_frame(arrays["waist"], arrays["hip_l"], arrays["hip_r"])
+    np.testing.assert_allclose(rot[0] @ rot[0].T, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(rot[0][:, 0], [-1, 0, 0])  # x along the waist (left hip -> right hip)
+    np.testing.assert_allclose(rot[0][:, 2], [0, 0, 1])  # z vertical
+    local = body.to_local(arrays["hand_l"], arrays["waist"], rot)
+    np.testing.assert_allclose(local[0], [-0.2, 0.0, -0.04], atol=1e-12)
+
+
+def _rigid_motion(pos, n):
+    """Turn the whole body about z and carry it along x, as a rigid body."""
+    t = np.arange(n) / FPS
+    yaw = 0.8 * t  # rad
+    c, s = np.cos(yaw), np.sin(yaw)
+    shift = np.stack([0.9 * t, 0.2 * t, 0 * t], axis=1)
+    out = {}
+    for k, p in pos.items():
+        x, y, z = p[:, 0], p[:, 1], p[:, 2]
+        out[k] = np.stack([c * x - s * y, s * x + c * y, z], axis=1) + shift
+    return out
+
+
+def test_hands_are_still_in_the_body_frame_when_the_body_moves_rigidly():
+    n = 120
+    pos = _rigid_motion(_standing(n), n)
+    arrays, _ = body.validate_positions(pos, fps=FPS)
+    speeds, _ = body.part_speeds(arrays, fps=FPS, sigma_s=0.05)
+    inner = slice(20, -20)  # away from the smoothing's edge effects
+    assert speeds["hand_l"][inner].max() < 1e-6 and speeds["hand_r"][inner].max() < 1e-6
+    assert speeds["foot_l"][inner].min() > 0.8  # feet and CM: world space
+    assert speeds["cm"][inner].min() == pytest.approx(np.hypot(0.9, 0.2), rel=1e-3)
+
+
+def test_speed_of_a_straight_line_and_upsampling():
+    n = 60
+    pos = _standing(n)
+    t = np.arange(n) / FPS
+    pos["hand_l"] = pos["hand_l"] + np.stack([0 * t, 1.5 * t, 0 * t], axis=1)  # 1.5 m/s forward
+    arrays, _ = body.validate_positions(pos, fps=FPS)
+    speeds, _ = body.part_speeds(arrays, fps=FPS, sigma_s=0.05)
+    assert speeds["hand_l"][15:-15] == pytest.approx(1.5, rel=1e-6)
+    fine, _ = body.part_speeds(arrays, fps=FPS, sigma_s=0.05, upsample=4)
+    assert fine["hand_l"].size == (n - 1) * 4 + 1
+    np.testing.assert_allclose(fine["hand_l"][::4], speeds["hand_l"], atol=1e-12)
+    assert body.upsample_factor(24.0) == 5 and body.upsample_factor(120.0) == 1
+
+
+def test_left_right_swap_swaps_the_speeds():
+    sc = make_scenario("clean", seed=1, fps=30.0, with_music=False, n_beats=12)
+    pos = sc.take.positions()
+    swapped = {}
+    for k, v in pos.items():
+        if k.endswith("_l"):
+            swapped[k[:-2] + "_r"] = v
+        elif k.endswith("_r"):
+            swapped[k[:-2] + "_l"] = v
+        else:
+            swapped[k] = v
+    a, _ = body.part_speeds(body.validate_positions(pos, fps=30.0)[0], fps=30.0, sigma_s=0.05)
+    b, _ = body.part_speeds(body.validate_positions(swapped, fps=30.0)[0], fps=30.0, sigma_s=0.05)
+    for side in ("hand", "foot"):
+        np.testing.assert_allclose(a[f"{side}_l"], b[f"{side}_r"], atol=1e-9)
+    np.testing.assert_allclose(a["cm"], b["cm"], atol=1e-9)
