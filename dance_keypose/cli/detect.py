@@ -317,6 +317,9 @@ def expand_inputs(inputs: Sequence[str]) -> tuple[list[str], bool]:
             if not found:
                 raise UsageError(f"folder {item!r} holds no .blend files")
             paths += [str(p.absolute()) for p in found]
+        elif path.suffix.lower() != ".blend":
+            hint = " (a BVH take goes with --bvh TAKE.bvh --audio MUSIC)" if path.suffix.lower() == ".bvh" else ""
+            raise UsageError(f"{item!r} is not a .blend file{hint}")
         else:
             paths.append(str(path.absolute()))
     return paths, batch

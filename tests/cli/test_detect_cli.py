@@ -172,6 +172,7 @@ def test_help_lists_every_role(capsys):
         (["detect", "a.blend", "--bvh", "t.bvh", "--audio", "m.wav"], "not both"),
         (["detect", "a.blend", "b.blend", "--output", "o.blend"], "--output names one file"),
         (["detect", "a.blend", "b.blend", "--figure", "o.png"], "--figures"),
+        (["detect", "take.bvh"], "not a .blend file (a BVH take goes with --bvh"),
         (["nonsense"], "invalid choice"),
     ],
 )
