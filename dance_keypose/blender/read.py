@@ -336,6 +336,9 @@ def evaluate_fcurve(fc, frames: np.ndarray) -> np.ndarray:
     if simple and (fc.extrapolation == "CONSTANT" or inside) and np.all(np.diff(x) > 0):
         if n == 1:
             return np.full(frames.shape, y[0])
+        if x[0] == round(x[0]) and np.all(np.diff(x) == 1.0) and np.all(frames == np.round(frames)):
+            # one key per frame (mocap): the value at an integer frame is its key's value
+            return y[np.clip(frames - x[0], 0, n - 1).astype(np.intp)]
         seg = np.clip(np.searchsorted(x, frames, side="right") - 1, 0, n - 2)
         u = np.clip((frames - x[seg]) / (x[seg + 1] - x[seg]), 0.0, 1.0)
         values = y[seg] + u * (y[seg + 1] - y[seg])
@@ -377,26 +380,22 @@ def _channel(curves: Mapping[tuple[str, str], Mapping[int, object]], bone: str, 
     return values
 
 
-def _axis_rotation(axis: str, angle: np.ndarray) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    m = np.zeros(angle.shape + (3, 3))
-    i = "XYZ".index(axis)
-    j, k = (i + 1) % 3, (i + 2) % 3
-    m[..., i, i] = 1.0
-    m[..., j, j] = c
-    m[..., k, k] = c
-    m[..., j, k] = -s
-    m[..., k, j] = s
-    return m
-
-
 def euler_to_matrix(angles: np.ndarray, order: str) -> np.ndarray:
     """Rotation matrices (T, 3, 3) of Euler angles (T, 3) in radians, Blender order.
 
     Order 'XYZ' applies X first: ``R = Rz @ Ry @ Rx``; angles[:, 0] is always the X angle.
     """
-    mats = [_axis_rotation(a, angles[:, "XYZ".index(a)]) for a in order]
-    return mats[2] @ mats[1] @ mats[0]
+    t = angles.shape[0]
+    m = np.zeros((3, 3, t))  # rows first, frames last: each row update is contiguous
+    m[0, 0] = m[1, 1] = m[2, 2] = 1.0
+    for axis in order:  # R_axis(a) @ m mixes rows j and k only
+        i = "XYZ".index(axis)
+        j, k = (i + 1) % 3, (i + 2) % 3
+        c, s = np.cos(angles[:, i]), np.sin(angles[:, i])
+        row_j, row_k = m[j].copy(), m[k]
+        m[j] = c * row_j - s * row_k
+        m[k] = s * row_j + c * row_k
+    return np.moveaxis(m, 2, 0)
 
 
 def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -562,8 +561,8 @@ def _strip_muted(scene, strip) -> bool:
     if strip.mute:
         return True
     channels = getattr(scene.sequence_editor, "channels", None)
-    if channels is not None and 0 < strip.channel <= len(channels):
-        return bool(channels[strip.channel - 1].mute)
+    if channels is not None and 0 <= strip.channel < len(channels):  # channels[i] is channel i
+        return bool(channels[strip.channel].mute)
     return False
 
 

@@ -223,9 +223,16 @@ def test_reading_modifies_nothing_and_restores_the_frame(make_rig, method):
     scene.frame_set(17, subframe=0.25)
     keys = _keys(rig)
     pose = [tuple(pb.location) + tuple(pb.rotation_euler) for pb in rig.pose.bones]
-    seen = []
-    take = read.read_take(scene, rig, _all_bones(rig), method=method, progress=seen.append)
+    seen, hidden = [], []
+
+    def progress(fraction):
+        seen.append(fraction)
+        hidden.append(mesh.hide_viewport)
+
+    take = read.read_take(scene, rig, _all_bones(rig), method=method, progress=progress)
     assert take.method == method
+    if method == "exact":  # the skinned mesh is hidden while sampling, shown again after
+        assert hidden[0] is True
     assert scene.frame_current == 17 and scene.frame_subframe == pytest.approx(0.25)
     assert not mesh.hide_viewport
     for a, b in zip(keys, _keys(rig)):
@@ -308,6 +315,9 @@ def test_sound_strip_selection_errors_name_the_strips(fresh_blend, wav):
     assert read.find_sound_strip(fresh_blend, "Click") == b
     with pytest.raises(SceneError, match=r"no sound strip 'Drums'; sound strips: .*'Song'"):
         read.find_sound_strip(fresh_blend, "Drums")
+    fresh_blend.sequence_editor.channels[b.channel].mute = True  # a muted channel mutes its strips
+    assert read.find_sound_strip(fresh_blend) == a
+    fresh_blend.sequence_editor.channels[b.channel].mute = False
     b.mute = True
     assert read.find_sound_strip(fresh_blend) == a
     a.mute = True
