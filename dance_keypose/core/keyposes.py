@@ -116,7 +116,7 @@ def _check_params(params: KeyPoseParams) -> None:
             f"({params.min_speed_mps}): a stop is a minimum below the low threshold between maxima above the high one")
 
 
-def _check_beats(beat_times_s, duration_s: float) -> np.ndarray:
+def _check_beats(beat_times_s) -> np.ndarray:
     beats = np.asarray(beat_times_s, dtype=np.float64).reshape(-1)
     if not np.all(np.isfinite(beats)):
         raise InvalidInputError("beat_times_s contains NaN or inf")
@@ -268,7 +268,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     if mode in MUSIC_MODES and beat_times_s is None:
         raise InvalidInputError(f"mode {mode!r} refines with the music and needs beat_times_s; "
                                 f"use mode 'no_music' or 'speed_only' without beats")
-    beats = np.zeros(0) if beat_times_s is None else _check_beats(beat_times_s, n_frames / fps)
+    beats = np.zeros(0) if beat_times_s is None else _check_beats(beat_times_s)
     warnings: list[str] = []
 
     # §3.2.1; low frame rates are analysed on a finer grid so every fps gives the same answer
@@ -321,7 +321,8 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
             stopped_at_beat[p] |= near <= half_s
 
     if mode in MUSIC_MODES:
-        key_times, decisions = _refine_with_beats(beats, stopped_at_beat, mode, params.min_parts)
+        key_times, decisions = _refine_with_beats(beats, stopped_at_beat, mode, params.min_parts,
+                                                  (n_frames - 1) / fps)
     else:
         key_times = _coincidences(candidates, stop_mask, mode, params.min_parts,
                                   params.coincidence_window_s, afps, stop_mask["cm"].size)
@@ -351,7 +352,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         cm_method=cm_method, warnings=tuple(warnings))
 
 
-def _refine_with_beats(beats, stopped_at_beat, mode, min_parts):
+def _refine_with_beats(beats, stopped_at_beat, mode, min_parts, last_s):
     """§3.2.3: a beat is a key pose when the CM stops AND >= ``min_parts`` moving parts stop."""
     decisions = []
     keys = []
@@ -361,7 +362,9 @@ def _refine_with_beats(beats, stopped_at_beat, mode, min_parts):
         stopped = tuple(p for p in tested if stopped_at_beat[p][i])
         not_stopped = tuple(p for p in tested if not stopped_at_beat[p][i])
         n_moving = sum(p in stopped for p in MOVING_PARTS)
-        if use_cm and "cm" not in stopped:
+        if not 0.0 <= t <= last_s:
+            ok, reason = False, f"the beat lies outside the take (0..{last_s:.3f} s)"
+        elif use_cm and "cm" not in stopped:
             ok, reason = False, "the centre of mass did not stop"
         elif n_moving < min_parts:
             ok, reason = False, f"{n_moving} moving part(s) stopped, {min_parts} needed"

@@ -254,3 +254,12 @@ def test_result_is_frozen_and_progress_is_reported(scenarios):
     assert seen == sorted(seen) and seen[-1] == 1.0
     with pytest.raises(dataclasses.FrozenInstanceError):
         res.mode = "no_cm"
+
+
+def test_beats_outside_the_take_are_never_key_poses(scenarios):
+    sc = scenarios("clean")
+    beats = np.concatenate([[-1.0], sc.beat_times_s, [sc.take.duration_s + 1.0]])
+    res = detect_key_poses(sc.take.positions(), fps=sc.take.fps, beat_times_s=beats)
+    assert not res.beats[0].key_pose and "outside the take" in res.beats[0].reason
+    assert not res.beats[-1].key_pose and "outside the take" in res.beats[-1].reason
+    np.testing.assert_array_equal(res.key_pose_times_s, _detect(sc).key_pose_times_s)
