@@ -329,3 +329,17 @@ def test_batch_reports_the_failing_take_and_runs_the_others(takes, tmp_path, cap
         reference = reference or report
         assert report["key_poses"] == reference["key_poses"]
     assert any("c_empty.blend: FAILED:" in line for line in progress)
+
+
+def test_batch_inside_blender_runs_in_this_process(takes, tmp_path, monkeypatch, capsys):
+    """In a real Blender (bpy.app.module False) a worker could not import bpy: takes run in turn here."""
+    monkeypatch.setattr(detect, "_inside_blender", lambda: True)
+    import multiprocessing
+
+    monkeypatch.setattr(multiprocessing, "get_context", None)  # no worker may be started
+    code = main(["detect", str(takes["take"]), str(takes["empty"]), "--jobs", "3", "--out-dir", str(tmp_path)])
+    assert code == EXIT_FAILED
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert [t["ok"] for t in summary["takes"]] == [True, False]
+    assert (tmp_path / "take_keyposes.blend").exists() and (tmp_path / "take_keyposes.json").exists()
+    assert "[2/2]" in capsys.readouterr().out
