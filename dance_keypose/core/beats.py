@@ -11,16 +11,17 @@ Two methods share that structure (``BeatParams.method``):
     (§2.4), forward to the end.
 ``"robust"`` (default)
     The same steps with measured improvements: log-compressed power
-    ``log(1 + c p)`` so quiet notes count; with the default band, a low band
-    (20-250 Hz, drums and bass) added with equal weight for phase and
-    tracking; a mean-removed, unbiased R_DD weighted by a log-normal tempo prior
-    (110 BPM, 0.7 octave; the hint narrows it) with a check of the faster octave
-    (up to 180 BPM)
-    and a sub-frame interval; phase candidates from R_DP over the first bars,
-    each tracked over the whole piece and the best-scoring path kept; a mild
-    preference for the predicted time inside the window, coasting over pauses
-    on the predicted grid, a slowly adapting interval; tracking backwards from
-    the start and stopping where the music stops.
+    ``log(1 + c p)`` so quiet notes count; a mean-removed, unbiased R_DD of a
+    lightly smoothed D weighted by a log-normal tempo prior (120 BPM, 0.7
+    octave; a hint re-centres and narrows it), which makes the octave choice,
+    and a sub-frame interval; with the default band, a low band (20-250 Hz,
+    drums and bass) added with equal weight for the phase and the tracking (a
+    louder off-beat hi-hat does not win); phase candidates from R_DP over a
+    few bars at the start, middle and end, each tracked over the whole piece
+    and the best-scoring path kept; a mild preference for the predicted time
+    inside the window, coasting over pauses on the predicted grid, a slowly
+    adapting interval; tracking backwards from the start and stopping where
+    the music stops.
 
 All times are seconds from the first sample.
 """
@@ -47,24 +48,23 @@ ROBUST_COMPRESSION = 1.0e4
 #: Robust: extra band (Hz) for the phase and the tracking when the user kept the default band.
 LOW_BAND_HZ = (20.0, 250.0)
 #: Robust: log-normal tempo prior, centre (BPM) and width (octaves); a hint narrows it to HINT_STD.
-PRIOR_CENTER_BPM = 110.0
+PRIOR_CENTER_BPM = 120.0
 PRIOR_STD_OCTAVES = 0.7
 HINT_STD_OCTAVES = 0.3
-#: Robust: take the faster octave when its autocorrelation is at least this fraction of the chosen
-#: one (a click track is as periodic at 2 intervals as at 1) and it is not faster than the cap.
-FASTER_OCTAVE_RATIO = 0.9
-FASTER_OCTAVE_MAX_BPM = 180.0
-#: Robust: phase candidates are taken from R_DP over this many intervals from the first onset.
+#: Robust: Gaussian smoothing (frames, sigma) of D before the autocorrelation.
+TEMPO_SMOOTH_FRAMES = 2.0
+#: Robust: R_DP is taken over PHASE_INTERVALS intervals in PHASE_SEGMENTS places (start, ..., end).
 PHASE_INTERVALS = 8
-#: Robust: number of phase candidates tracked in full.
-N_PHASE_CANDIDATES = 4
+PHASE_SEGMENTS = 3
+#: Robust: number of phase candidates per place tracked in full.
+N_PHASE_CANDIDATES = 3
 #: Robust: a window whose maximum is below this fraction of the piece's level holds no onset (coast).
 ONSET_FLOOR_FRACTION = 0.05
 #: Robust: the music is "on" where D exceeds this fraction of its level (start / end of tracking).
 ACTIVE_FRACTION = 0.05
 #: Robust: weight of each new measured interval in the running interval, and its allowed swing.
-INTERVAL_ADAPT = 0.2
-INTERVAL_SWING = 0.1
+INTERVAL_ADAPT = 0.1
+INTERVAL_SWING = 0.05
 #: Robust: width of the preference for the predicted time, in window half-widths.
 PREDICTION_WIDTH = 0.7
 #: Fewest onset peaks for a rhythm (a single hit is degenerate).
@@ -217,7 +217,7 @@ def _prior(lags: np.ndarray, fps: float, center_bpm: float, std_oct: float) -> n
 
 def _interval_robust(d: np.ndarray, lag_lo: int, lag_hi: int, fps: float,
                      hint_bpm: float | None) -> float:
-    """Eq. (4) with a mean-removed, unbiased R_DD, a tempo prior and a faster-octave check."""
+    """Eq. (4) with a mean-removed, unbiased R_DD weighted by a log-normal tempo prior (octave choice)."""
     n = d.size
     dc = d - d.mean()
     r = autocorrelation(dc, lag_hi + 1) * n
@@ -229,13 +229,6 @@ def _interval_robust(d: np.ndarray, lag_lo: int, lag_hi: int, fps: float,
         return float(lag_lo + np.argmax(r[lag_lo:lag_hi + 1]))
     score = r[peaks] * _prior(peaks.astype(float), fps, center, std)
     best = int(peaks[np.argmax(score)])
-    # faster octave: a peak near best/2 nearly as strong means the pulse really is that fast
-    half = best / 2.0
-    near = peaks[np.abs(peaks - half) <= max(1.0, 0.06 * half)]
-    if near.size and half >= lag_lo and hint_bpm is None and 60.0 * fps / half <= FASTER_OCTAVE_MAX_BPM:
-        cand = int(near[np.argmax(r[near])])
-        if r[cand] >= FASTER_OCTAVE_RATIO * r[best]:
-            best = cand
     return _parabolic(r, best)
 
 
@@ -320,26 +313,28 @@ def _active_range(d: np.ndarray, level: float) -> tuple[int, int]:
 
 def _robust_phase(dt: np.ndarray, interval: float, half: int, floor: float,
                   first: int, last: int) -> tuple[int, list[int], int]:
-    """Phase candidates from R_DP over the first bars; the best-scoring full path wins."""
-    stop = min(first + int(PHASE_INTERVALS * interval) + 1, dt.size)
+    """Phase candidates from R_DP (eq. 5) over a few bars at the start, middle and end of the
+    music; each is tracked over the whole piece and the best-scoring path wins."""
+    seg = int(PHASE_INTERVALS * interval) + 1
     smooth = _smooth(dt, max(half / 3.0, 1.0))
-    r = pulse_correlation(smooth, interval, start=first, stop=stop)
-    circ = np.concatenate([r[-1:], r, r[:1]])
-    peaks, _ = scipy.signal.find_peaks(circ)
-    peaks = peaks - 1
-    peaks = peaks[(peaks >= 0) & (peaks < r.size)]
-    if peaks.size == 0:
-        peaks = np.array([int(np.argmax(r))])
-    peaks = peaks[np.argsort(r[peaks])[::-1][:N_PHASE_CANDIDATES]]
+    span = max(last - first - seg, 0)
+    starts = sorted({first + int(round(j * span / max(PHASE_SEGMENTS - 1, 1))) for j in range(PHASE_SEGMENTS)})
     best = None
-    for phi in peaks:
-        anchor = first + int(phi)
-        lo, hi = max(anchor - half, 0), min(anchor + half + 1, dt.size)
-        anchor = lo + int(np.argmax(dt[lo:hi]))  # snap the start onto its onset
-        path, coasted = _track_robust(dt, anchor, interval, half, floor, first, last)
-        score = float(dt[path].mean())
-        if best is None or score > best[0]:
-            best = (score, anchor, path, coasted)
+    for s0 in starts:
+        r = pulse_correlation(smooth, interval, start=s0, stop=min(s0 + seg, dt.size))
+        circ = np.concatenate([r[-1:], r, r[:1]])
+        peaks = scipy.signal.find_peaks(circ)[0] - 1
+        peaks = peaks[(peaks >= 0) & (peaks < r.size)]
+        if peaks.size == 0:
+            peaks = np.array([int(np.argmax(r))])
+        for phi in peaks[np.argsort(r[peaks])[::-1][:N_PHASE_CANDIDATES]]:
+            anchor = s0 + int(phi)
+            lo, hi = max(anchor - half, 0), min(anchor + half + 1, dt.size)
+            anchor = lo + int(np.argmax(dt[lo:hi]))  # snap the start onto its onset
+            path, coasted = _track_robust(dt, anchor, interval, half, floor, first, last)
+            score = float(dt[path].mean())
+            if best is None or score > best[0]:
+                best = (score, anchor, path, coasted)
     return best[1], best[2], best[3]
 
 
@@ -426,7 +421,9 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
             low = ob.band_onsets[n_user]
             if low.mean() > 0:
                 dt = dt + low / low.mean()
-        interval = _interval_robust(dt, lag_lo, lag_hi, fps, params.tempo_hint_bpm)
+        # tempo from the whole-spectrum D, lightly smoothed (timing jitter blurs R_DD's peaks)
+        interval = _interval_robust(_smooth(d / d.mean(), TEMPO_SMOOTH_FRAMES), lag_lo, lag_hi, fps,
+                                    params.tempo_hint_bpm)
     else:
         dt = d
         interval = _interval_paper(d, lag_lo, lag_hi)
