@@ -19,6 +19,8 @@ from . import timing
 HUMAN_HEIGHT_M = 1.7
 #: Candidate BVH units -> metres per unit.
 BVH_UNITS_M = {"m": 1.0, "dm": 0.1, "cm": 0.01, "mm": 0.001, "inch": 0.0254, "foot": 0.3048}
+#: Longest joint-to-joint path (head to foot, hand to hand) a standard unit may give, metres.
+PLAUSIBLE_SPAN_M = (1.0, 2.6)
 
 
 def bvh_skeleton_span(text: str) -> float:
@@ -73,12 +75,20 @@ def bvh_skeleton_span(text: str) -> float:
 
 
 def detect_bvh_scale(text: str) -> float:
-    """Metres per BVH unit (one of :data:`BVH_UNITS_M`) that makes the skeleton human-sized."""
+    """Metres per BVH unit that make the skeleton human-sized.
+
+    The standard unit (:data:`BVH_UNITS_M`: m, cm, mm, inches, ...) nearest to a 1.7 m span on a
+    log scale, when it gives a plausible span (:data:`PLAUSIBLE_SPAN_M`); otherwise a file in
+    some other unit (CMU's cgspeed files use 1/0.45 inch) is scaled to a 1.7 m span exactly.
+    """
     span = bvh_skeleton_span(text)
     if not span > 0:
         raise InvalidInputError("BVH skeleton has zero size: cannot detect its units; give scale=")
-    # pick the unit whose height is nearest 1.7 m on a log scale
-    return min(BVH_UNITS_M.values(), key=lambda m: abs(math.log(span * m / HUMAN_HEIGHT_M)))
+    unit = min(BVH_UNITS_M.values(), key=lambda m: abs(math.log(span * m / HUMAN_HEIGHT_M)))
+    low, high = PLAUSIBLE_SPAN_M
+    if low <= span * unit <= high:
+        return unit
+    return HUMAN_HEIGHT_M / span
 
 
 def _context_override(scene):
@@ -195,7 +205,8 @@ def build_scene_from_scenario(scenario, *, workdir, scene=None, name: str = "Dan
 
     Returns
     -------
-    (bpy.types.Object, bpy.types.SoundStrip)
+    (bpy.types.Object, bpy.types.SoundStrip or None)
+        The strip is None when the scenario has no music (``with_music=False``).
     """
     import soundfile as sf
 
@@ -207,12 +218,6 @@ def build_scene_from_scenario(scenario, *, workdir, scene=None, name: str = "Dan
     stem = _safe_name(name)
     bvh_path = workdir / f"{stem}.bvh"
     bvh_path.write_text(to_bvh(scenario.take))
-    audio_path = workdir / f"{stem}.flac"
-    samples = np.asarray(scenario.samples, dtype=np.float32)
-    peak = float(np.max(np.abs(samples))) if samples.size else 0.0
-    if peak > 1.0:
-        samples = samples / peak
-    sf.write(str(audio_path), samples, int(scenario.sr), subtype="PCM_24")
     scene.frame_start = 1
     armature = import_bvh(bvh_path, scene=scene, scale=1.0)
     armature.name = name
@@ -220,5 +225,13 @@ def build_scene_from_scenario(scenario, *, workdir, scene=None, name: str = "Dan
     n_frames = int(np.asarray(scenario.take.root_positions_m).shape[0])
     scene.frame_start = 1
     scene.frame_end = n_frames
+    samples = np.asarray(scenario.samples, dtype=np.float32)
+    if samples.size == 0:  # a motion-only scenario (with_music=False)
+        return armature, None
+    peak = float(np.max(np.abs(samples)))
+    if peak > 1.0:
+        samples = samples / peak
+    audio_path = workdir / f"{stem}.flac"
+    sf.write(str(audio_path), samples, int(scenario.sr), subtype="PCM_24")
     strip = add_sound_strip(scene, audio_path, frame=scene.frame_start, name=f"{name} music")
     return armature, strip

@@ -8,7 +8,7 @@ import pytest
 import soundfile as sf
 
 from dance_keypose.blender import bones, build, read, timing
-from dance_keypose.core.errors import InvalidInputError
+from dance_keypose.core.errors import InvalidInputError, SceneError
 from tests.conftest import shared_data
 
 #: Written BVH values have 5-6 decimals: positions agree with the synthetic FK this well (metres).
@@ -75,6 +75,13 @@ def test_detect_bvh_scale(unit, scale, along_x):
     assert build.detect_bvh_scale(text) == build.BVH_UNITS_M[unit]
     assert build.bvh_skeleton_span(text) * scale == pytest.approx(0.2 + 0.6 + 0.1 + 0.9 + np.hypot(0.05, 0.1),
                                                                   rel=1e-4)
+
+
+def test_detect_bvh_scale_other_units_scale_to_a_human_span():
+    cmu = 0.0254 / 0.45  # CMU (cgspeed) files: 1 unit = 1/0.45 inch
+    text = _bvh(cmu)
+    span_m = build.bvh_skeleton_span(text) * build.detect_bvh_scale(text)
+    assert span_m == pytest.approx(build.HUMAN_HEIGHT_M)
 
 
 def test_detect_bvh_scale_rejects_non_bvh():
@@ -153,3 +160,14 @@ def test_synth_scene_reads_back_the_synthetic_positions(synth_dancer_scene):
     audio = read.read_strip_audio(s.scene, s.strip)
     assert audio.sr == s.scenario.sr
     np.testing.assert_allclose(audio.samples[:, 0], s.scenario.samples, atol=1e-5)
+
+
+@pytest.mark.parametrize("synth_dancer_scene", [{"name": "fast", "fps": 30.0, "n_beats": 8, "with_music": False}],
+                         indirect=True)
+def test_synth_scene_without_music_has_no_strip(synth_dancer_scene):
+    s = synth_dancer_scene
+    assert s.strip is None
+    with pytest.raises(SceneError, match="no sound strip"):
+        read.find_sound_strip(s.scene)
+    assert timing.fps_eff(s.scene) == pytest.approx(30.0)
+    assert read.take_frame_range(s.armature) == (1, s.scenario.take.n_frames)
