@@ -44,8 +44,9 @@ _HAND_LIKE = ("hand_l", "hand_r", "cm")
 _FEET = ("foot_l", "foot_r")
 MUSIC_MODES = ("paper", "no_cm")
 
-#: ``auto_thresholds``: the 75th percentile of hand speed (m/s) that the default thresholds suit.
-REFERENCE_HAND_P75_MPS = 0.9
+#: ``auto_thresholds``: 75th percentile of each part's speed (m/s) in a take that the default
+#: thresholds suit (the synthetic folk dancer, ``clean`` scenario, which matches the paper's takes).
+REFERENCE_P75_MPS = {"hand_l": 0.5, "hand_r": 0.5, "foot_l": 0.8, "foot_r": 0.8, "cm": 0.63}
 #: ``auto_thresholds``: bounds of the scale factor applied to the speed and length thresholds.
 AUTO_SCALE_RANGE = (0.2, 5.0)
 
@@ -215,19 +216,34 @@ def _any_in_windows(mask: np.ndarray, centres_s: np.ndarray, half_s: np.ndarray,
 
 # -------------------------------------------------------------------------------- thresholds
 def _effective_thresholds(params: KeyPoseParams, speeds: Mapping[str, np.ndarray]) -> dict:
-    scale = 1.0
+    """Thresholds per part; with ``auto_thresholds`` each part's are scaled by its own speeds.
+
+    The scale of a part is the 75th percentile of its speed over :data:`REFERENCE_P75_MPS` (hands
+    share one scale, feet share one), clipped to :data:`AUTO_SCALE_RANGE`; the foot length scales
+    with the feet. Keys: ``min_speed_mps``, ``max_speed_mps``, ``foot_length_m`` (the base values
+    times the median scale), ``min_speed_mps/<part>``, ``max_speed_mps/<part>``, ``scale/<part>``,
+    ``scale`` (median over the parts), ``coincidence_window_s``, ``window_fraction``.
+    """
+    scales = {p: 1.0 for p in PARTS}
     if params.auto_thresholds:
-        hands = np.concatenate([speeds["hand_l"], speeds["hand_r"]])
-        p75 = float(np.percentile(hands, 75))
-        scale = float(np.clip(p75 / REFERENCE_HAND_P75_MPS, *AUTO_SCALE_RANGE))
-    return {
-        "min_speed_mps": params.min_speed_mps * scale,
-        "max_speed_mps": params.max_speed_mps * scale,
-        "foot_length_m": params.foot_length_m * scale,
+        for group in (("hand_l", "hand_r"), ("foot_l", "foot_r"), ("cm",)):
+            p75 = float(np.percentile(np.concatenate([speeds[p] for p in group]), 75))
+            scale = float(np.clip(p75 / REFERENCE_P75_MPS[group[0]], *AUTO_SCALE_RANGE))
+            scales.update({p: scale for p in group})
+    median_scale = float(np.median(list(scales.values())))
+    thr = {
+        "min_speed_mps": params.min_speed_mps * median_scale,
+        "max_speed_mps": params.max_speed_mps * median_scale,
+        "foot_length_m": params.foot_length_m * scales["foot_l"],
         "coincidence_window_s": params.coincidence_window_s,
         "window_fraction": params.window_fraction,
-        "scale": scale,
+        "scale": median_scale,
     }
+    for p in PARTS:
+        thr[f"min_speed_mps/{p}"] = params.min_speed_mps * scales[p]
+        thr[f"max_speed_mps/{p}"] = params.max_speed_mps * scales[p]
+        thr[f"scale/{p}"] = scales[p]
+    return thr
 
 
 # ----------------------------------------------------------------------------------- the API
@@ -279,17 +295,18 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     if progress:
         progress(0.5)
     thr = _effective_thresholds(params, speeds)
-    lo, hi = thr["min_speed_mps"], thr["max_speed_mps"]
+    lo = {p: thr[f"min_speed_mps/{p}"] for p in PARTS}
+    hi = {p: thr[f"max_speed_mps/{p}"] for p in PARTS}
 
     # §3.2.2 candidates
     cand_idx: dict[str, np.ndarray] = {}
     stop_mask: dict[str, np.ndarray] = {}
     for part in _HAND_LIKE:
-        cand_idx[part] = stop_candidates(fine[part], fps=afps, min_speed_mps=lo, max_speed_mps=hi)
-        stop_mask[part] = fine[part] < lo
+        cand_idx[part] = stop_candidates(fine[part], fps=afps, min_speed_mps=lo[part], max_speed_mps=hi[part])
+        stop_mask[part] = fine[part] < lo[part]
     rise_decay: dict[str, np.ndarray] = {}
     for part in _FEET:
-        rises, decays, planted = foot_events(fine[part], fps=afps, min_speed_mps=lo,
+        rises, decays, planted = foot_events(fine[part], fps=afps, min_speed_mps=lo[part],
                                              foot_length_m=thr["foot_length_m"])
         rise_decay[part] = np.sort(np.concatenate([rises, decays]))
         stop_mask[part] = planted
@@ -332,12 +349,12 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
 
     if beats.size == 0 and mode in MUSIC_MODES:
         warnings.append("no beats given: no key poses can be placed")
-    fastest = max(float(np.max(fine[p])) for p in PARTS)
-    if fastest <= hi:  # nothing ever moves: stillness is no stop (§3.2.2, criterion 2)
+    if all(float(np.max(fine[p])) <= hi[p] for p in PARTS):  # stillness is no stop (§3.2.2, criterion 2)
         key_times = np.zeros(0)
         decisions = tuple(replace(d, key_pose=False, reason="the body never moves faster than max_speed_mps")
                           for d in decisions)
-        warnings.append(f"the body never moves faster than max_speed_mps={hi:.3g} m/s: no key poses")
+        warnings.append(f"the body never moves faster than max_speed_mps={thr['max_speed_mps']:.3g} m/s: "
+                        "no key poses")
     elif key_times.size == 0:
         warnings.append("no key poses: the body never stops as a whole"
                         + (" on a beat" if mode in MUSIC_MODES else ""))

@@ -158,8 +158,9 @@ def test_auto_thresholds_follow_the_scale_of_the_take(scenarios):
     assert auto_big.thresholds["foot_length_m"] == pytest.approx(2 * auto.thresholds["foot_length_m"])
     np.testing.assert_array_equal(auto_big.key_pose_times_s, auto.key_pose_times_s)
     score = score_key_poses(sc.key_pose_times_s, auto.key_pose_times_s, tolerance_s=_tolerance(sc))
-    assert score.f_measure >= 0.9 and 0.5 < auto.thresholds["scale"] < 2.0
+    assert score.f_measure >= 0.9 and 0.7 < auto.thresholds["scale"] < 1.4
     assert fixed.thresholds["scale"] == 1.0
+    assert fixed.thresholds["min_speed_mps/cm"] == KeyPoseParams().min_speed_mps
 
 
 def test_tracked_beats_drive_the_full_method():
