@@ -2,14 +2,17 @@
 
 Usage::
 
-    .venv/bin/python tools/eval_beats.py [--data DIR] [--json OUT]
+    .venv/bin/python tools/eval_beats.py [--data DIR] [--json OUT] [--no-synthetic]
 
 For every folder of ``../shared/data/music`` holding one audio file and one
 ``*.beats`` annotation (``time_s position`` per line), runs our tracker with
 ``method="robust"`` and ``method="paper"`` and ``librosa.beat.beat_track`` on the
 same decoded samples, and scores each with mir_eval (F-measure at ±70 ms,
 CMLt, AMLt; the first 5 s trimmed as mir_eval's evaluator does). Prints a
-markdown table; exits 0 with a note when the data folder is absent.
+markdown table; exits 0 with a note when the data folder is absent. First, the
+same scores of "robust" against "paper" on the seeded synthetic tracks of the
+tests (``dance_keypose.core.synth.music.TRACKS``; no trimming there: the
+answers are exact from the first beat).
 librosa and mir_eval are dev-only dependencies.
 """
 
@@ -44,11 +47,12 @@ def find_items(data: Path) -> list[tuple[str, Path, Path]]:
     return items
 
 
-def score(reference: np.ndarray, estimated: np.ndarray) -> dict[str, float]:
+def score(reference: np.ndarray, estimated: np.ndarray, *, trim: bool = True) -> dict[str, float]:
     import mir_eval
 
-    ref = mir_eval.beat.trim_beats(reference)
-    est = mir_eval.beat.trim_beats(np.asarray(estimated, dtype=float))
+    ref, est = np.asarray(reference, dtype=float), np.asarray(estimated, dtype=float)
+    if trim:
+        ref, est = mir_eval.beat.trim_beats(ref), mir_eval.beat.trim_beats(est)
     _, cmlt, _, amlt = mir_eval.beat.continuity(ref, est)
     return {"F": float(mir_eval.beat.f_measure(ref, est)), "CMLt": float(cmlt), "AMLt": float(amlt)}
 
@@ -60,11 +64,41 @@ def run_librosa(mono: np.ndarray, sr: int) -> tuple[np.ndarray, float]:
     return np.asarray(beats, dtype=float), float(np.atleast_1d(tempo)[0])
 
 
+def synthetic_table() -> tuple[list[str], dict]:
+    """Robust vs paper on the seeded synthetic tracks."""
+    from dance_keypose.core.synth.music import TRACKS, render_track
+
+    rows, out = [], {}
+    for name, kwargs in TRACKS.items():
+        y, sr, truth = render_track(**kwargs)
+        out[name] = {}
+        cells = []
+        for method in ("robust", "paper"):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                res = track_beats(y, sr=sr, params=BeatParams(method=method))
+            s = score(truth, res.beat_times_s, trim=False)
+            out[name][method] = dict(s, tempo_bpm=res.tempo_bpm)
+            cells.append(f"{s['F']:.3f} / {s['CMLt']:.3f} / {s['AMLt']:.3f} ({res.tempo_bpm or float('nan'):.1f})")
+        rows.append(f"| {name} | {60.0 / np.mean(np.diff(truth)):.1f} | {cells[0]} | {cells[1]} |")
+    return rows, out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", type=Path, default=DEFAULT_DATA)
     ap.add_argument("--json", type=Path, default=None, help="also write the scores here")
+    ap.add_argument("--no-synthetic", action="store_true", help="skip the synthetic tracks")
     args = ap.parse_args(argv)
+    out = {}
+    if not args.no_synthetic:
+        rows, out["synthetic"] = synthetic_table()
+        print("Synthetic tracks (seeded): F / CMLt / AMLt (BPM)\n")
+        print("| track | true BPM | ours robust | ours paper |")
+        print("| --- | --- | --- | --- |")
+        print("\n".join(rows) + "\n")
+        if args.json:
+            _write(args.json, out)
     if not args.data.is_dir():
         print(f"skipped: real music not available ({args.data} is absent)")
         return 0
@@ -72,7 +106,8 @@ def main(argv=None) -> int:
     if not items:
         print(f"skipped: no audio + .beats pairs in {args.data}")
         return 0
-    rows, out = [], {}
+    rows = []
+    out["real"] = real = {}
     for name, audio, ann in items:
         reference = np.loadtxt(ann, usecols=0, ndmin=1)
         samples, sr = load_audio(audio)
@@ -84,20 +119,25 @@ def main(argv=None) -> int:
                 res = track_beats(samples, sr=sr, params=BeatParams(method=method))
             results[f"ours {method}"] = (res.beat_times_s, res.tempo_bpm or float("nan"))
         results["librosa"] = run_librosa(mono, sr)
-        out[name] = {}
+        real[name] = {}
         ref_tempo = 60.0 / float(np.median(np.diff(reference)))
         for label, (beats, tempo) in results.items():
             s = score(reference, beats)
-            out[name][label] = dict(s, tempo_bpm=tempo, n_beats=int(len(beats)))
+            real[name][label] = dict(s, tempo_bpm=tempo, n_beats=int(len(beats)))
             rows.append(f"| {name} | {ref_tempo:.1f} | {label} | {tempo:.1f} | {s['F']:.3f} | "
                         f"{s['CMLt']:.3f} | {s['AMLt']:.3f} |")
+    print("Real music (first 5 s trimmed, mir_eval defaults)\n")
     print("| file | annotated BPM | method | BPM | F (±70 ms) | CMLt | AMLt |")
     print("| --- | --- | --- | --- | --- | --- | --- |")
     print("\n".join(rows))
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(out, indent=2) + "\n")
+        _write(args.json, out)
     return 0
+
+
+def _write(path: Path, data: dict) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(data, indent=2) + "\n")
 
 
 if __name__ == "__main__":

@@ -12,45 +12,28 @@ import scipy.signal
 from dance_keypose.core.beats import BeatResult, track_beats
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.params import BeatParams
-from dance_keypose.core.synth.grid import beat_grid
-from dance_keypose.core.synth.music import render_music
+from dance_keypose.core.synth.music import TRACKS, render_track
 
 F_MIN = 0.98  # mir_eval F-measure, ±70 ms (issue 2)
 TEMPO_TOL = 0.02  # ±2 % tempo
 FRAME_S = 256 / 32000  # one analysis frame
 
 
-def synth(bpm, n_beats, *, sr=32000, style="click", drift=0.0, rubato=0.0, pause=None, seed=0):
-    """(samples, sr, true beats); ``pause=(a, b)`` silences beats a .. b-1 (the pulse goes on)."""
-    beats = beat_grid(tempo_bpm=bpm, n_beats=n_beats, drift=drift, rubato=rubato, seed=seed)
-    y = render_music(beats, sr=sr, duration_s=beats[-1] + 1.0, style=style, seed=seed)
-    if pause:
-        a, b = pause
-        y[int((beats[a] - 0.05) * sr):int((beats[b] - 0.05) * sr)] = 0.0
-    return y, sr, beats
+def synth(bpm, n_beats, **kw):
+    """(samples, sr, true beats) of a seeded track (see ``render_track``)."""
+    return render_track(tempo_bpm=bpm, n_beats=n_beats, **kw)
 
 
 def f_measure(truth, result: BeatResult) -> float:
     return float(mir_eval.beat.f_measure(truth, result.beat_times_s))
 
 
-CASES = {
-    "click 72 BPM 32 kHz": dict(bpm=72, n_beats=40),
-    "click 100 BPM 44.1 kHz": dict(bpm=100, n_beats=50, sr=44100),
-    "click 128 BPM 22.05 kHz": dict(bpm=128, n_beats=60, sr=22050),
-    "click 160 BPM 48 kHz": dict(bpm=160, n_beats=70, sr=48000),
-    "drift +3 %": dict(bpm=110, n_beats=80, style="folk", drift=0.03),
-    "drift -3 %": dict(bpm=110, n_beats=80, style="click", drift=-0.03),
-    "kick on the beat, louder hat off the beat": dict(bpm=120, n_beats=60, style="kick_hat", sr=44100),
-    "pause of 4 beats": dict(bpm=100, n_beats=60, style="folk", pause=(25, 29)),
-    "folk-like 96 BPM rubato": dict(bpm=96, n_beats=60, style="folk", rubato=0.02),
-    "folk-like 85 BPM rubato": dict(bpm=85, n_beats=50, style="folk", rubato=0.03, seed=3),
-}
+CASES = TRACKS
 
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_robust_tracks_synthetic_music(name):
-    y, sr, truth = synth(**CASES[name])
+    y, sr, truth = render_track(**CASES[name])
     res = track_beats(y, sr=sr)
     assert f_measure(truth, res) >= F_MIN, (name, res.tempo_bpm, res.beat_times_s[:6], truth[:6])
     mean_bpm = 60.0 / np.mean(np.diff(truth))
@@ -58,7 +41,7 @@ def test_robust_tracks_synthetic_music(name):
 
 
 def test_pause_is_reported_and_bridged():
-    y, sr, truth = synth(**CASES["pause of 4 beats"])
+    y, sr, truth = render_track(**CASES["pause of 4 beats"])
     res = track_beats(y, sr=sr)
     assert any("pause" in w for w in res.warnings)
     in_pause = (res.beat_times_s > truth[25] - 0.05) & (res.beat_times_s < truth[29] - 0.05)
@@ -76,7 +59,7 @@ def test_paper_method_on_a_plain_click_track():
 
 
 def test_robust_beats_paper_where_the_paper_halves_the_tempo():
-    y, sr, truth = synth(**CASES["kick on the beat, louder hat off the beat"])
+    y, sr, truth = render_track(**CASES["kick on the beat, louder hat off the beat"])
     paper = track_beats(y, sr=sr, params=BeatParams(method="paper"))
     robust = track_beats(y, sr=sr)
     assert f_measure(truth, paper) < 0.8  # the printed method locks to half the tempo here
@@ -185,3 +168,22 @@ def test_empty_result_constructor():
     assert res.warnings == ("why",) and res.onset_fps == 0.0
     with pytest.raises(dataclasses.FrozenInstanceError):
         res.tempo_bpm = 1.0  # type: ignore[misc]
+
+
+@pytest.mark.parametrize("folder, audio, annotation", [
+    ("ballroom_Waltz_Media-105901", "Media-105901.wav", "Media-105901.beats"),
+    ("hainsworth_001", "hains001.flac", "hainsworth_001.beats"),
+])
+def test_real_music_with_human_annotations(folder, audio, annotation):
+    from tests.conftest import shared_data
+
+    from dance_keypose.core.audio import load_audio
+
+    path = shared_data("music", folder)
+    samples, sr = load_audio(path / audio)
+    truth = np.loadtxt(path / annotation, usecols=0, ndmin=1)
+    res = track_beats(samples, sr=sr)
+    est = mir_eval.beat.trim_beats(res.beat_times_s)
+    # librosa.beat.beat_track scores 0.955 and 0.994 here (tools/eval_beats.py); ours 0.986 and 1.000
+    assert mir_eval.beat.f_measure(mir_eval.beat.trim_beats(truth), est) >= 0.95
+    assert res.tempo_bpm == pytest.approx(60.0 / np.median(np.diff(truth)), rel=TEMPO_TOL)

@@ -158,3 +158,37 @@ def render_music(beat_times_s, *, sr, duration_s, style: str = "folk", seed: int
     if peak > 0:
         y *= PEAK / peak
     return y.astype(np.float32)
+
+
+#: Named beat-tracking test tracks (issue 2): keyword arguments of :func:`render_track`.
+TRACKS = {
+    "click 72 BPM 32 kHz": dict(tempo_bpm=72, n_beats=40),
+    "click 100 BPM 44.1 kHz": dict(tempo_bpm=100, n_beats=50, sr=44100),
+    "click 128 BPM 22.05 kHz": dict(tempo_bpm=128, n_beats=60, sr=22050),
+    "click 160 BPM 48 kHz": dict(tempo_bpm=160, n_beats=70, sr=48000),
+    "drift +3 %": dict(tempo_bpm=110, n_beats=80, style="folk", drift=0.03),
+    "drift -3 %": dict(tempo_bpm=110, n_beats=80, style="click", drift=-0.03),
+    "kick on the beat, louder hat off the beat": dict(tempo_bpm=120, n_beats=60, style="kick_hat", sr=44100),
+    "pause of 4 beats": dict(tempo_bpm=100, n_beats=60, style="folk", pause=(25, 29)),
+    "folk-like 96 BPM rubato": dict(tempo_bpm=96, n_beats=60, style="folk", rubato=0.02),
+    "folk-like 85 BPM rubato": dict(tempo_bpm=85, n_beats=50, style="folk", rubato=0.03, seed=3),
+}
+
+
+def render_track(*, tempo_bpm: float, n_beats: int, sr: float = 32000, style: str = "click",
+                 drift: float = 0.0, rubato: float = 0.0, pause: tuple[int, int] | None = None,
+                 seed: int = 0) -> tuple[np.ndarray, float, np.ndarray]:
+    """A test track with its true beats: ``(samples (n,) float32, sr, beat_times_s)``.
+
+    The grid starts at 0.5 s and the music runs 1 s past the last beat.
+    ``pause=(a, b)`` silences the music from just before beat ``a`` to just
+    before beat ``b``; the pulse (the true beats) goes on through it.
+    """
+    from .grid import beat_grid
+
+    beats = beat_grid(tempo_bpm=tempo_bpm, n_beats=n_beats, drift=drift, rubato=rubato, seed=seed)
+    y = render_music(beats, sr=sr, duration_s=float(beats[-1] + 1.0), style=style, seed=seed)
+    if pause:
+        a, b = pause
+        y[int((beats[a] - 0.05) * sr):int((beats[b] - 0.05) * sr)] = 0.0
+    return y, sr, beats
