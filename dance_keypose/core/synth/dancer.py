@@ -89,8 +89,10 @@ GROUPS = {
 #: Typical speed (norm over the group's degrees of freedom, deg/s) while passing a pose on the way.
 GROUP_SPEED_DPS = {"arm_l": 120.0, "arm_r": 120.0, "leg_l": 45.0, "leg_r": 45.0, "trunk": 25.0,
                    "root_r": 30.0}
-#: Typical root translation speed (m/s) while passing a pose on the way.
+#: Typical root speed over the floor (m/s) while passing a pose on the way.
 ROOT_SPEED_MPS = 0.7
+#: Typical vertical root speed (m/s) of the bobbing.
+ROOT_BOB_MPS = 0.08
 
 
 @dataclass(frozen=True)
@@ -210,7 +212,7 @@ class DancePlan:
 
 
 def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, speed: float,
-                 rng: np.random.Generator, offsets: np.ndarray):
+                 rng: np.random.Generator, offsets: np.ndarray, pull: float = 0.6):
     """Knot times, values and velocities of one group (values in the group's units).
 
     Velocities are chosen first -- zero where the group holds still, a slowly turning direction
@@ -250,8 +252,8 @@ def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, sp
     direction /= np.linalg.norm(direction)
     for i, (_t, kind) in enumerate(kept):
         if i > 0:
-            pull = -(y[i - 1] - centre) / half
-            direction = direction + 0.9 * rng.normal(size=dims) / np.sqrt(dims) + 0.6 * pull
+            back = -(y[i - 1] - centre) / half  # towards the middle of the range
+            direction = direction + 0.9 * rng.normal(size=dims) / np.sqrt(dims) + pull * back
             direction /= np.linalg.norm(direction)
         if kind == "via":
             v[i] = direction * speed * rng.uniform(0.85, 1.25)
@@ -298,12 +300,14 @@ def dance(plan: DancePlan, *, fps: float, seed: int = 0) -> SynthTake:
         for i, (joint, axis, _lo, _hi) in enumerate(dofs):
             rot_xyz[:, index[joint], _AXIS[axis]] = values[:, i]
 
-    # root translation: travels within a 1.2 m disc, bobs by a few centimetres
-    lo = np.array([-1.2, -1.2, HIPS_HEIGHT_M - 0.05])
-    hi = np.array([1.2, 1.2, HIPS_HEIGHT_M])
-    offsets_k = rng.uniform(-plan.stagger_s, plan.stagger_s, n_key) if plan.stagger_s > 0 else np.zeros(n_key)
-    t, y, v = _group_knots(plan, "root_t", lo, hi, ROOT_SPEED_MPS, rng, offsets_k)
-    root = CubicHermiteSpline(t, y, v, axis=0)(times)
+    # root translation: travels over the floor within ~1.2 m of the centre, bobs by a few centimetres
+    root = np.zeros((n_frames, 3))
+    for lo, hi, speed, pull, cols in (
+            (np.array([-1.2, -1.2]), np.array([1.2, 1.2]), ROOT_SPEED_MPS, 0.6, [0, 1]),
+            (np.array([HIPS_HEIGHT_M - 0.05]), np.array([HIPS_HEIGHT_M]), ROOT_BOB_MPS, 4.0, [2])):
+        offsets_k = rng.uniform(-plan.stagger_s, plan.stagger_s, n_key) if plan.stagger_s > 0 else np.zeros(n_key)
+        t, y, v = _group_knots(plan, "root_t", lo, hi, speed, rng, offsets_k, pull=pull)
+        root[:, cols] = CubicHermiteSpline(t, y, v, axis=0)(times)
     root += _smooth_noise(rng, times, plan.duration_s, 3, plan.noise_m)
 
     rotations = rot_xyz[..., [2, 0, 1]]  # (x, y, z) -> BVH channel order Z, X, Y
