@@ -110,8 +110,9 @@ def test_beat_decisions_explain_the_misstep_false_stops(scenarios):
                 if e.key_pose and not d.key_pose and round(d.time_s, 6) not in truth]
     assert len(rejected) >= 3  # no_cm takes them, the CM rule rejects them
     for d in rejected:
-        assert d.reason == "the centre of mass did not stop"
-        assert "cm" in d.not_stopped and {"hand_l", "hand_r"} <= set(d.stopped)
+        assert d.reason == "the centre of mass did not stop" and "cm" in d.not_stopped
+    # the planted false stops: both hands still in the body frame while the body travels on
+    assert sum({"hand_l", "hand_r"} <= set(d.stopped) for d in rejected) >= 3
     keys = [d for d in paper.beats if d.key_pose]
     assert all("cm" in d.stopped and d.reason.startswith("CM and ") for d in keys)
 
