@@ -67,6 +67,9 @@ INTERVAL_ADAPT = 0.1
 INTERVAL_SWING = 0.05
 #: Robust: width of the preference for the predicted time, in window half-widths.
 PREDICTION_WIDTH = 0.7
+#: d(t) of eq. (1) measures a rise that holds over frames t and t+1: the onset lies between
+#: them, so a beat at frame t is reported at (t + 0.5) / fps (measured: removes a -4 ms bias).
+ONSET_OFFSET_FRAMES = 0.5
 #: Fewest onset peaks for a rhythm (a single hit is degenerate).
 MIN_ONSETS = 3
 
@@ -453,6 +456,7 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
                      f"{params.tempo_min_bpm:g}-{params.tempo_max_bpm:g} BPM: widen it or give a hint")
     if progress is not None:
         progress(1.0)
-    return BeatResult(frames_arr / fps, float(interval_s), float(tempo), start / fps,
+    return BeatResult((frames_arr + ONSET_OFFSET_FRAMES) / fps, float(interval_s), float(tempo),
+                      (start + ONSET_OFFSET_FRAMES) / fps,
                       np.clip(strength, 0.0, 1.0), d, fps, band_onsets, ob.bands_hz[:n_user],
                       tuple(warns), params.method)

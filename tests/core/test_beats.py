@@ -85,6 +85,15 @@ def test_stereo_int16_equals_float_mono():
     np.testing.assert_allclose(a.beat_times_s, b.beat_times_s)
 
 
+def test_input_is_not_modified_and_timing_is_unbiased():
+    y, sr, truth = synth(bpm=100, n_beats=40)
+    before = y.copy()
+    res = track_beats(y, sr=sr)
+    np.testing.assert_array_equal(y, before)
+    err = res.beat_times_s - truth  # one beat each, in order
+    assert abs(float(np.median(err))) <= FRAME_S / 2  # the half-frame convention of eq. (1)
+
+
 def test_result_invariants_and_bands():
     y, sr, truth = synth(bpm=100, n_beats=40, style="folk")
     bands = ((0.0, 300.0), (300.0, 3000.0), (3000.0, 16000.0))
@@ -120,6 +129,7 @@ BAD = [
     (dict(samples=np.array([0.0, np.inf] * 1000)), "NaN/inf"),
     (dict(samples=np.zeros(0)), "empty"),
     (dict(samples=np.array(["a", "b"])), "dtype"),
+    (dict(samples=np.zeros((2, 32000), np.float32)), r"\(channels, n\)"),
     (dict(sr=0), "sr must be > 0"),
     (dict(sr=-32000), "-32000"),
     (dict(sr=float("nan")), "nan"),
