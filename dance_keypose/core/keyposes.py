@@ -26,6 +26,17 @@ Candidates of a foot (§3.2.2, Fig. 6): the rise and decay points of its speed (
 ``min_speed_mps`` up and down) whose area between them -- the distance moved -- exceeds
 ``foot_length_m``. A foot is stopped inside a planted interval (after a decay and before the next
 rise, including a foot planted for the whole take) or within the window of a rise or decay point.
+
+Without music (``no_music``, ``speed_only``) clusters start at the earliest unused candidate of a
+hand (or of the CM in ``no_music``) and take every such candidate up to ``coincidence_window_s``
+later; a foot joins when it is planted at the cluster's median time or has a rise/decay point
+within the window. A key pose is placed at the cluster's median time.
+
+Frame rate: speeds of takes below ``body.ANALYSIS_RATE_HZ`` are evaluated on an integer-times
+finer grid (cubic interpolation of the velocities), so minima and threshold crossings land where a
+high-rate take of the same motion puts them; with beats the answer is then the same from 24 to
+240 fps. ``KeyPoseParams.auto_thresholds`` scales each part's speed thresholds (and the foot
+length) by the 75th percentile of that part's speed over :data:`REFERENCE_P75_MPS`.
 """
 
 from __future__ import annotations
