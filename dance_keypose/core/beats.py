@@ -95,7 +95,9 @@ class BeatResult:
     strength : np.ndarray [shape=(n_beats,)]
         D(t) at each beat divided by the piece's maximum of D, 0..1 (a confidence).
     onset : np.ndarray [shape=(n_frames,)]
-        D(t) summed over the bands (eq. 3); frame t is at ``t / onset_fps`` seconds.
+        D(t) summed over the bands (eq. 3) as the method computed it (``"robust"``: from the
+        log-compressed power); frame t is at ``t / onset_fps`` seconds (a beat at frame t is
+        reported at ``(t + 0.5) / onset_fps``, see :data:`ONSET_OFFSET_FRAMES`).
     onset_fps : float
         Frames per second of ``onset`` (0 when there is none).
     band_onsets : np.ndarray [shape=(n_bands, n_frames)]
