@@ -45,6 +45,7 @@ from dataclasses import dataclass, field, replace
 from typing import Callable, Mapping
 
 import numpy as np
+from scipy.signal import find_peaks
 
 from . import body
 from .errors import InvalidInputError
@@ -150,9 +151,11 @@ def stop_candidates(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
                     max_speed_mps: float) -> np.ndarray:
     """Candidate stops of a hand or the CM (§3.2.2, criteria 1 and 2), as sample indices.
 
-    Runs of samples below ``min_speed_mps`` hold the local minima below the threshold
-    (criterion 1); successive runs without a maximum above ``max_speed_mps`` between them are one
-    stop (criterion 2). Each stop's candidate is the middle of the run holding its deepest minimum.
+    Criterion 1: local minima of the speed (``scipy.signal.find_peaks`` on ``-speed``; an end of
+    the take counts when the speed rises or falls away from it) below ``min_speed_mps``.
+    Criterion 2: successive minima without a maximum above ``max_speed_mps`` between them are one
+    stop. A stop's candidate is the middle of the run of samples below ``min_speed_mps`` that holds
+    its deepest minimum (in a held pose noise makes many minima; the run is the hold).
 
     Parameters
     ----------
@@ -165,27 +168,21 @@ def stop_candidates(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
     np.ndarray [shape=(n_candidates,), int]
     """
     del fps  # indices only
-    starts, ends = _runs(speed_mps < min_speed_mps)
-    if starts.size == 0:
+    minima, _ = find_peaks(-speed_mps, height=-min_speed_mps)  # criterion 1
+    ends_of_take = [i for i in (0, speed_mps.size - 1) if speed_mps[i] < min_speed_mps]
+    minima = np.union1d(minima, ends_of_take).astype(int)
+    if minima.size == 0:
         return np.zeros(0, dtype=int)
-    run_min = np.minimum.reduceat(speed_mps, starts)
-    gap_is_big = _max_between_runs(speed_mps, starts, ends) > max_speed_mps
-    group_id = np.concatenate([[0], np.cumsum(gap_is_big)])
-    n_groups = int(group_id[-1]) + 1
-    # deepest run of each group
-    order = np.lexsort((run_min, group_id))
+    # criterion 2: the maximum between successive minima
+    between = np.maximum.reduceat(speed_mps, minima)[:-1] if minima.size > 1 else np.zeros(0)
+    group_id = np.concatenate([[0], np.cumsum(between > max_speed_mps)])
+    order = np.lexsort((speed_mps[minima], group_id))
     first = np.concatenate([[True], np.diff(group_id[order]) != 0])
-    best = order[first][:n_groups]
-    return ((starts[best] + ends[best]) // 2).astype(int)
-
-
-def _max_between_runs(x: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
-    """Maximum of ``x`` strictly between run ``i`` (ending at ``ends[i]``) and run ``i+1``."""
-    if starts.size < 2:
-        return np.zeros(0)
-    # [lo_0, hi_0, lo_1, hi_1, ...] ascends: runs are separated by at least one sample
-    idx = np.stack([ends[:-1] + 1, starts[1:]], axis=1).reshape(-1)
-    return np.maximum.reduceat(x, idx)[0::2]
+    deepest = minima[order[first]]
+    # the run below min_speed around each deepest minimum
+    starts, ends = _runs(speed_mps < min_speed_mps)
+    run = np.searchsorted(starts, deepest, side="right") - 1
+    return ((starts[run] + ends[run]) // 2).astype(int)
 
 
 def foot_events(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
