@@ -265,3 +265,25 @@ def test_beats_outside_the_take_are_never_key_poses(scenarios):
     assert not res.beats[0].key_pose and "outside the take" in res.beats[0].reason
     assert not res.beats[-1].key_pose and "outside the take" in res.beats[-1].reason
     np.testing.assert_array_equal(res.key_pose_times_s, _detect(sc).key_pose_times_s)
+
+
+@pytest.mark.parametrize("take", ["DANCE_C_8", "DANCE_W_14"])
+def test_real_takes_give_plausible_key_poses(take):
+    """Real motion capture (no key-pose truth): a plausible rate, and stiller than usual at key poses."""
+    import importlib.util
+
+    from tests.conftest import ROOT, shared_data
+
+    folder = shared_data("dance", take)
+    pytest.importorskip("dance_keypose.core.beats", reason="beat tracker not written yet")
+    spec = importlib.util.spec_from_file_location("eval_dance", ROOT / "tools" / "eval_dance.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    pos, offset_s, n = tool.load_take(folder)
+    beats, _ = tool.beats_for(folder, offset_s, n / tool.MOTION_FPS)
+    res = detect_key_poses(pos, fps=tool.MOTION_FPS, beat_times_s=beats)
+    per_minute = res.key_pose_times_s.size / (n / tool.MOTION_FPS / 60.0)
+    assert 5.0 <= per_minute <= 90.0, per_minute
+    still = tool.stillness(res, beats)
+    assert still["key_ratio_median"] < 0.8 < still["other_beats_ratio_median"], still
+    assert "stand-ins" not in res.cm_method
