@@ -84,6 +84,17 @@ def test_keyed_rig_with_transformed_object_fast_and_exact_agree(make_rig, interp
     assert rig.data.bones["Spine"].use_connect
 
 
+def test_time_remapping(make_rig):
+    rig = make_rig(n_keys=4)
+    scene = bpy.context.scene
+    scene.render.frame_map_old, scene.render.frame_map_new = 100, 50
+    mapping = {"hand_l": "LeftHand", "waist": "Hips"}
+    fast = read.read_take(scene, rig, mapping, frame_range=(1, 40))
+    exact = read.read_take(scene, rig, mapping, frame_range=(1, 40), method="exact")
+    assert fast.method == "fast"
+    assert _max_diff(fast, exact) < AGREE_M
+
+
 def test_unit_scale_and_object_scale_give_metres(make_rig):
     rig = make_rig()
     scene = bpy.context.scene
@@ -109,6 +120,30 @@ def test_linear_keys_off_integer_frames_and_linear_extrapolation(fresh_blend):
     fc.extrapolation = "LINEAR"
     want = np.array([fc.evaluate(f) for f in frames])
     np.testing.assert_allclose(read.evaluate_fcurve(fc, frames), want, atol=1e-6)
+
+
+@pytest.mark.parametrize("handles", ["AUTO_CLAMPED", "AUTO", "VECTOR", "FREE", "MIXED"])
+def test_bezier_curves_match_blenders_evaluation(fresh_blend, handles):
+    rng = np.random.default_rng(len(handles))
+    obj = bpy.data.objects.new("Probe", None)
+    fresh_blend.collection.objects.link(obj)
+    bag = new_action(obj)
+    frames = np.cumsum(rng.uniform(0.5, 12.0, 25))
+    fc = add_fcurve(bag, "location", 0, frames, rng.normal(0, 2.0, 25), interpolation="BEZIER")
+    types = ["AUTO_CLAMPED", "AUTO", "VECTOR", "ALIGNED", "FREE"]
+    for i, kp in enumerate(fc.keyframe_points):
+        kind = types[i % len(types)] if handles == "MIXED" else handles
+        kp.handle_left_type = kp.handle_right_type = kind
+        if kind == "FREE":  # long, overlapping and sometimes reversed handles
+            kp.handle_left = (kp.co[0] - rng.uniform(-2, 15), kp.co[1] + rng.normal(0, 3))
+            kp.handle_right = (kp.co[0] + rng.uniform(-2, 15), kp.co[1] + rng.normal(0, 3))
+    fc.update()
+    at = np.arange(frames[0] - 3, frames[-1] + 3, 0.173)
+    at = np.concatenate([at, frames, np.round(at)])
+    for extrapolation in ("CONSTANT", "LINEAR"):
+        fc.extrapolation = extrapolation
+        want = np.array([fc.evaluate(f) for f in at])
+        np.testing.assert_allclose(read.evaluate_fcurve(fc, at), want, atol=1e-5, rtol=1e-6)
 
 
 def _add_constraint(rig):
@@ -171,7 +206,7 @@ def _animated_parent(rig):
     return "parent object 'Mover' is animated"
 
 
-def _bone_parent(rig):
+def _static_parent(rig):
     other = bpy.data.objects.new("Other", bpy.data.armatures.new("Other"))
     bpy.context.scene.collection.objects.link(other)
     rig.parent = other
@@ -181,7 +216,7 @@ def _bone_parent(rig):
 
 @pytest.mark.parametrize("change", [_add_constraint, _add_ik, _add_object_constraint, _add_driver, _add_nla,
                                     _add_modifier, _no_inherit_rotation, _inherit_scale, _animated_parent,
-                                    _bone_parent], ids=lambda f: f.__name__.strip("_"))
+                                    _static_parent], ids=lambda f: f.__name__.strip("_"))
 def test_auto_picks_exact_when_the_rig_is_not_plain(make_rig, change):
     rig = make_rig(n_keys=3)
     scene = bpy.context.scene
