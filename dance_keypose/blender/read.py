@@ -287,13 +287,14 @@ def read_take(scene, armature, bones: Mapping[str, str], *, frame_range: tuple[i
     names = sorted(set(bones.values()))
     _path_bones(armature, names)  # raises on unknown bones
     reasons = exact_reasons(armature, names)
+    why = "; ".join(reasons[:5]) + (f"; and {len(reasons) - 5} more" if len(reasons) > 5 else "")
     if method == "auto":
         method = "exact" if reasons else "fast"
-        reason = "; ".join(reasons) if reasons else "plain rig: F-curves and forward kinematics in numpy"
+        reason = why or "plain rig: F-curves and forward kinematics in numpy"
     elif method == "exact":
-        reason = "exact requested" + (f" ({'; '.join(reasons)})" if reasons else "")
+        reason = "exact requested" + (f" ({why})" if why else "")
     else:
-        reason = "fast requested" + (f" although: {'; '.join(reasons)}" if reasons else "")
+        reason = "fast requested" + (f" although: {why}" if why else "")
     if method == "fast":
         # time remapping (Time Stretching): the animation at scene frame f is evaluated at
         # f * frame_map_old / frame_map_new (checked against the depsgraph)

@@ -234,6 +234,35 @@ def test_auto_picks_exact_when_the_rig_is_not_plain(make_rig, change):
         assert expect in take.reason
 
 
+def test_nla_only_armature_reads_exactly(make_rig):
+    rig = make_rig(n_keys=3, key_step=10)  # keys 1, 11, 21
+    scene = bpy.context.scene
+    mapping = {"hand_l": "LeftHand"}
+    want = read.read_take(scene, rig, mapping)
+    action = rig.animation_data.action
+    track = rig.animation_data.nla_tracks.new()
+    track.strips.new("Take", 1, action)
+    rig.animation_data.action = None
+    assert read.take_frame_range(rig) == (1, 21)
+    got = read.read_take(scene, rig, mapping)
+    assert got.method == "exact" and "NLA" in got.reason
+    assert _max_diff(got, want) < AGREE_M
+
+
+def test_muted_curves_are_not_applied(make_rig):
+    rig = make_rig(n_keys=3)
+    scene = bpy.context.scene
+    bag = anim_utils.action_get_channelbag_for_slot(rig.animation_data.action, rig.animation_data.action_slot)
+    for fc in bag.fcurves:
+        if fc.data_path.startswith('pose.bones["LeftArm"]'):
+            fc.mute = True
+    mapping = {"hand_l": "LeftHand", "elbow_l": "LeftForeArm"}
+    fast = read.read_take(scene, rig, mapping)
+    exact = read.read_take(scene, rig, mapping, method="exact")
+    assert fast.method == "fast"
+    assert _max_diff(fast, exact) < AGREE_M
+
+
 def test_exact_path_matches_the_depsgraph_with_a_constraint(make_rig):
     rig = make_rig(n_keys=3)
     scene = bpy.context.scene
