@@ -1,0 +1,488 @@
+"""Write a run's results into the scene: markers, pose assets, analysis curves; clear them again.
+
+Everything written here is marked as ours and nothing else is ever touched:
+
+- timeline markers named ``dkp_beat_###`` / ``dkp_key_###`` (the caller keeps their names on
+  ``Scene.dance_keypose`` and only markers with our prefix *and* a listed name are removed);
+- pose-asset Actions and the analysis object/Action carry the ID property
+  ``dance_keypose_owned = True`` and the scene's name in ``dance_keypose_scene``; they are removed
+  only when their name is also listed by the caller.
+
+The take's Action, its keys and bones, the user's markers and the user's own assets are read-only.
+Frames here are scene frames; the conversion from seconds happens in :mod:`.run`.
+"""
+
+from __future__ import annotations
+
+import re
+import uuid
+from collections.abc import Collection, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+BEAT_PREFIX = "dkp_beat_"
+KEY_PREFIX = "dkp_key_"
+ANALYSIS_NAME = "dkp_analysis"
+OWNED_KEY = "dance_keypose_owned"
+SCENE_KEY = "dance_keypose_scene"
+SEGMENT_KEY = "dance_keypose_segment"
+FRAME_KEY = "dance_keypose_frame"
+TAG = "dance_keypose"
+CATALOG_FILE = "blender_assets.cats.txt"
+CATALOG_ROOT = "Dance Key Poses"
+PREVIEW_SIZE_PX = 128
+#: Blender's ID name limit (bytes, without the 2-letter type code) in 4.5.
+MAX_NAME_LEN = 63
+_CATALOG_NAMESPACE = uuid.UUID("6d1b7f5e-2b0a-4c57-9a4e-0d4e1b3c9a11")
+_CATALOG_HEADER = (
+    "# This is an Asset Catalog Definition file for Blender.\n"
+    "#\n"
+    "# Empty lines and lines starting with `#` will be ignored.\n"
+    "# The first non-ignored line should be the version indicator.\n"
+    '# Other lines are of the format "UUID:catalog/path/for/assets:simple catalog name"\n'
+    "\n"
+    "VERSION 1\n"
+    "\n"
+)
+
+
+@dataclass(frozen=True)
+class KeyPoseSpec:
+    """One key pose to write.
+
+    Attributes
+    ----------
+    number : int >= 1
+        Its rank in the take (1 = first key pose).
+    frame : int
+        Scene frame of the key pose.
+    segment : (int, int)
+        Inclusive scene-frame range of the primitive motion that ends in this key pose.
+    """
+
+    number: int
+    frame: int
+    segment: tuple[int, int]
+
+
+def marker_names(prefix: str, n: int) -> list[str]:
+    """``n`` names ``<prefix>001, <prefix>002, ...`` (more digits past 999)."""
+    return [f"{prefix}{i + 1:03d}" for i in range(n)]
+
+
+# --------------------------------------------------------------------------- markers
+
+
+def write_markers(scene, frames, *, prefix: str) -> list[str]:
+    """Add one unselected timeline marker per frame, at the nearest whole frame.
+
+    Parameters
+    ----------
+    scene : bpy.types.Scene
+    frames : array-like [shape=(n,)] float scene frames
+    prefix : str
+        ``BEAT_PREFIX`` or ``KEY_PREFIX``.
+
+    Returns
+    -------
+    list of str : the names actually given (Blender keeps marker names as given).
+    """
+    frames = np.asarray(frames, dtype=float).reshape(-1)
+    names = marker_names(prefix, frames.size)
+    out = []
+    for name, frame in zip(names, frames):
+        marker = scene.timeline_markers.new(name, frame=int(np.floor(frame + 0.5)))
+        marker.select = False
+        out.append(marker.name)
+    return out
+
+
+def remove_markers(scene, names: Collection[str]) -> int:
+    """Remove the markers whose name is in ``names`` *and* has one of our prefixes; return how many."""
+    names = set(names)
+    ours = [m for m in scene.timeline_markers
+            if m.name in names and m.name.startswith((BEAT_PREFIX, KEY_PREFIX))]
+    for marker in ours:
+        scene.timeline_markers.remove(marker)
+    return len(ours)
+
+
+# --------------------------------------------------------------------------- ownership
+
+
+def _mark_owned(idblock, scene) -> None:
+    idblock[OWNED_KEY] = True
+    idblock[SCENE_KEY] = scene.name
+
+
+def is_owned(idblock, scene=None) -> bool:
+    """True when ``idblock`` was written by this add-on (for ``scene`` when given)."""
+    if not bool(idblock.get(OWNED_KEY, False)):
+        return False
+    return scene is None or idblock.get(SCENE_KEY) == scene.name
+
+
+def remove_owned(scene, *, action_names: Collection[str] = (), object_names: Collection[str] = ()) -> int:
+    """Remove our Actions and Objects among the listed names; return how many were removed.
+
+    An ID is removed only when its name is listed *and* it carries our ownership mark for this
+    scene, so a user's copy of one of our assets (renamed by Blender to ``.001``) or their own
+    asset of the same name survives.
+    """
+    removed = 0
+    for name in object_names:
+        obj = bpy.data.objects.get(name)
+        if obj is not None and is_owned(obj, scene):
+            action = obj.animation_data.action if obj.animation_data else None
+            bpy.data.objects.remove(obj)
+            removed += 1
+            if action is not None and is_owned(action, scene) and action.users == 0:
+                bpy.data.actions.remove(action)
+                removed += 1
+    for name in action_names:
+        action = bpy.data.actions.get(name)
+        if action is not None and is_owned(action, scene):
+            bpy.data.actions.remove(action)
+            removed += 1
+    return removed
+
+
+# --------------------------------------------------------------------------- action building
+
+
+def _new_channelbag(action, idblock_name: str):
+    """One slot (for an Object named ``idblock_name``), one layer, one keyframe strip -> (slot, channelbag)."""
+    slot = action.slots.new(id_type="OBJECT", name=idblock_name)
+    strip = action.layers.new("Layer").strips.new(type="KEYFRAME")
+    return slot, strip.channelbag(slot, ensure=True)
+
+
+def _new_fcurve(channelbag, data_path: str, index: int, group):
+    """``fcurves.new`` with a group: 5.0+ takes ``group_name``, 4.5 needs ``fc.group`` afterwards."""
+    if bpy.app.version >= (5, 0, 0):
+        return channelbag.fcurves.new(data_path, index=index, group_name=group.name)
+    fcurve = channelbag.fcurves.new(data_path, index=index)
+    fcurve.group = group
+    return fcurve
+
+
+def _set_keys(fcurve, frames: np.ndarray, values: np.ndarray, *, interpolation: str) -> None:
+    """Replace ``fcurve``'s keys by ``(frames[i], values[i])`` in bulk."""
+    n = int(frames.size)
+    points = fcurve.keyframe_points
+    points.add(n)
+    co = np.empty(2 * n, dtype=np.float32)
+    co[0::2] = frames
+    co[1::2] = values
+    points.foreach_set("co", co)
+    if n == 1:
+        points[0].interpolation = interpolation
+    else:
+        enum = {"CONSTANT": 0, "LINEAR": 1, "BEZIER": 2}[interpolation]
+        points.foreach_set("interpolation", np.full(n, enum, dtype=np.int32))
+    fcurve.update()
+
+
+def _rotation_path(pose_bone) -> tuple[str, int]:
+    mode = pose_bone.rotation_mode
+    if mode == "QUATERNION":
+        return "rotation_quaternion", 4
+    if mode == "AXIS_ANGLE":
+        return "rotation_axis_angle", 4
+    return "rotation_euler", 3
+
+
+def _bone_channels(pose_bone) -> list[tuple[str, tuple[float, ...]]]:
+    """(property, values) of every transform channel of a pose bone, per its rotation mode."""
+    rot_path, _ = _rotation_path(pose_bone)
+    return [
+        ("location", tuple(pose_bone.location)),
+        (rot_path, tuple(getattr(pose_bone, rot_path))),
+        ("scale", tuple(pose_bone.scale)),
+    ]
+
+
+@dataclass(frozen=True)
+class _PoseSample:
+    channels: dict  # bone name -> [(property, values), ...]
+    heads_w: np.ndarray  # (n_bones, 3) world metres (Blender units)
+    tails_w: np.ndarray  # (n_bones, 3)
+
+
+def sample_poses(scene, armature, frames: Sequence[int]) -> list[_PoseSample]:
+    """The armature's animated pose at each frame, read after ``scene.frame_set``.
+
+    Reading the pose bones after ``frame_set`` gives exactly what Blender shows (NLA, drivers
+    and F-curve modifiers included). ``frame_current`` is restored in ``finally``; nothing else
+    changes.
+    """
+    bones = list(armature.pose.bones)
+    world = np.array(armature.matrix_world, dtype=float)
+    old_frame, old_sub = scene.frame_current, scene.frame_subframe
+    samples = []
+    try:
+        for frame in frames:
+            scene.frame_set(int(frame))
+            heads = np.array([pb.head for pb in bones], dtype=float).reshape(-1, 3)
+            tails = np.array([pb.tail for pb in bones], dtype=float).reshape(-1, 3)
+            samples.append(_PoseSample(
+                channels={pb.name: _bone_channels(pb) for pb in bones},
+                heads_w=heads @ world[:3, :3].T + world[:3, 3],
+                tails_w=tails @ world[:3, :3].T + world[:3, 3],
+            ))
+    finally:
+        scene.frame_set(old_frame, subframe=old_sub)
+    return samples
+
+
+# --------------------------------------------------------------------------- previews
+
+
+def stick_figure_rgba(heads_w, tails_w, parents: Sequence[int], *, lateral=None,
+                      size_px: int = PREVIEW_SIZE_PX) -> np.ndarray:
+    """Draw a pose as a stick figure, without a GPU.
+
+    Parameters
+    ----------
+    heads_w, tails_w : np.ndarray [shape=(n_bones, 3)]
+        Bone heads and tails in world space (z up).
+    parents : sequence of int [len n_bones]
+        Parent index of each bone, -1 for roots.
+    lateral : array-like [shape=(3,)] or None
+        The dancer's left-pointing direction; the figure is seen from the front (image x along
+        ``lateral``, image y along z). None = world x.
+    size_px : int > 0
+
+    Returns
+    -------
+    np.ndarray [shape=(size_px * size_px * 4,)] float32
+        RGBA rows bottom to top, as ``ImagePreview.image_pixels_float`` expects.
+    """
+    heads_w = np.asarray(heads_w, dtype=float).reshape(-1, 3)
+    tails_w = np.asarray(tails_w, dtype=float).reshape(-1, 3)
+    axis = np.array([1.0, 0.0, 0.0]) if lateral is None else np.asarray(lateral, dtype=float).copy()
+    axis[2] = 0.0
+    norm = float(np.linalg.norm(axis))
+    axis = axis / norm if norm > 1e-9 else np.array([1.0, 0.0, 0.0])
+    img = np.zeros((size_px, size_px, 4), dtype=np.float32)
+    img[..., :3] = (0.16, 0.17, 0.19)
+    img[..., 3] = 1.0
+    if heads_w.shape[0] == 0:
+        return img.reshape(-1)
+
+    def project(p):
+        return np.stack([p @ axis, p[:, 2]], axis=1)
+
+    # One segment per bone from its parent's head (joint to joint), plus leaf bones head -> tail.
+    starts, ends = [], []
+    has_child = np.zeros(heads_w.shape[0], dtype=bool)
+    for i, parent in enumerate(parents):
+        if parent >= 0:
+            has_child[parent] = True
+            starts.append(heads_w[parent])
+            ends.append(heads_w[i])
+    for i in np.flatnonzero(~has_child):
+        starts.append(heads_w[i])
+        ends.append(tails_w[i])
+    a2, b2 = project(np.array(starts)), project(np.array(ends))
+    pts = np.concatenate([a2, b2])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    span = float(max(hi[0] - lo[0], hi[1] - lo[1], 1e-6))
+    margin = 0.1 * size_px
+    scale = (size_px - 2 * margin) / span  # px per metre
+    centre = (lo + hi) / 2.0
+
+    def to_px(p):
+        return (p - centre) * scale + size_px / 2.0
+
+    a_px, b_px = to_px(a2), to_px(b2)
+    lengths = np.linalg.norm(b_px - a_px, axis=1)
+    n_steps = np.maximum(np.ceil(lengths).astype(int) * 2, 1) + 1
+    t = np.concatenate([np.linspace(0.0, 1.0, n) for n in n_steps])
+    seg = np.repeat(np.arange(len(n_steps)), n_steps)
+    line = a_px[seg] + (b_px[seg] - a_px[seg]) * t[:, None]
+    radius = max(1.0, size_px / 96.0)
+    r = int(np.ceil(radius))
+    oy, ox = np.mgrid[-r:r + 1, -r:r + 1]
+    disk = (ox ** 2 + oy ** 2) <= radius ** 2 + 0.25
+    offsets = np.stack([ox[disk], oy[disk]], axis=1)
+    pix = (np.floor(line)[:, None, :] + offsets[None, :, :]).reshape(-1, 2).astype(int)
+    keep = (pix >= 0).all(axis=1) & (pix < size_px).all(axis=1)
+    pix = pix[keep]
+    img[pix[:, 1], pix[:, 0], :3] = (0.95, 0.72, 0.25)
+    return img.reshape(-1)
+
+
+def _set_preview(action, rgba: np.ndarray, size_px: int) -> None:
+    preview = action.preview_ensure()
+    preview.image_size = (size_px, size_px)
+    preview.image_pixels_float.foreach_set(rgba)
+
+
+# --------------------------------------------------------------------------- catalogs
+
+
+def _clean(text: str) -> str:
+    return re.sub(r"[:/\\\n\r]+", "-", text).strip() or "take"
+
+
+def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
+    """The catalog UUID for a take, written to ``blender_assets.cats.txt`` beside the .blend.
+
+    Returns None when the file is not saved (no place for the catalog file). Existing lines of
+    the file (the user's catalogs) are kept as they are; a catalog already defined for the take's
+    path is reused. UUIDs are derived from the catalog path so re-runs agree.
+    """
+    if not blend_path:
+        return None
+    cats = Path(blend_path).resolve().parent / CATALOG_FILE
+    text = cats.read_text(encoding="utf-8") if cats.exists() else _CATALOG_HEADER
+    by_path = {}
+    for line in text.splitlines():
+        line = line.strip()
+        if not line or line.startswith("#") or line.startswith("VERSION"):
+            continue
+        parts = line.split(":", 2)
+        if len(parts) >= 2:
+            by_path[parts[1]] = parts[0]
+    wanted = [CATALOG_ROOT, f"{CATALOG_ROOT}/{_clean(take_name)}"]
+    additions = []
+    for path in wanted:
+        if path not in by_path:
+            by_path[path] = str(uuid.uuid5(_CATALOG_NAMESPACE, path))
+            additions.append(f"{by_path[path]}:{path}:{path.replace('/', '-')}\n")
+    if additions:
+        if not text.endswith("\n"):
+            text += "\n"
+        cats.write_text(text + "".join(additions), encoding="utf-8")
+    return by_path[wanted[-1]]
+
+
+# --------------------------------------------------------------------------- pose assets
+
+
+def pose_asset_name(take_name: str, number: int, frame: int) -> str:
+    """Readable asset name, ``"<take> key 03 @ f120"``, within Blender's name limit."""
+    tail = f" key {number:02d} @ f{frame}"
+    return take_name[: max(1, MAX_NAME_LEN - len(tail))] + tail
+
+
+def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_name: str, mode: str,
+                      lateral_bones: tuple[str, str] | None = None) -> list[str]:
+    """One pose asset (an Action marked as an asset) per key pose; return their names.
+
+    Each Action has one slot for ``armature``, one layer and strip, and one constant key per bone
+    channel (location, rotation per the bone's rotation mode, scale) at the key pose's frame
+    holding the pose Blender shows there, so ``pose.apply_pose_from_action`` at any evaluation
+    time reproduces it. Metadata: description (take, frame, segment), tags (``dance_keypose``,
+    mode, take), a catalog per take when the file is saved, ``dance_keypose_segment`` (inclusive
+    [start, end] frames) and ``dance_keypose_frame`` on the Action and its asset data, the manual
+    frame range set to the segment, and a stick-figure preview.
+
+    Parameters
+    ----------
+    lateral_bones : (left_bone, right_bone) or None
+        Bones whose heads give the dancer's left direction for the preview (the hips).
+    """
+    if not specs:
+        return []
+    samples = sample_poses(scene, armature, [s.frame for s in specs])
+    bones = list(armature.pose.bones)
+    index = {pb.name: i for i, pb in enumerate(bones)}
+    parents = [index[pb.parent.name] if pb.parent is not None else -1 for pb in bones]
+    catalog_id = ensure_catalog(take_name, blend_path=bpy.data.filepath)
+    names = []
+    for spec, sample in zip(specs, samples):
+        action = bpy.data.actions.new(pose_asset_name(take_name, spec.number, spec.frame))
+        _mark_owned(action, scene)
+        slot, channelbag = _new_channelbag(action, armature.name)
+        key_frame = np.array([float(spec.frame)])
+        for bone_name, channels in sample.channels.items():
+            group = channelbag.groups.new(bone_name)
+            for prop, values in channels:
+                path = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"].{prop}'
+                for i, value in enumerate(values):
+                    fcurve = _new_fcurve(channelbag, path, i, group)
+                    _set_keys(fcurve, key_frame, np.array([value]), interpolation="CONSTANT")
+        start, end = int(spec.segment[0]), int(spec.segment[1])
+        action.use_frame_range = True
+        action.frame_start = start
+        action.frame_end = max(end, start + 1) if end <= start else end
+        action[SEGMENT_KEY] = [start, end]
+        action[FRAME_KEY] = int(spec.frame)
+        action.asset_mark()
+        data = action.asset_data
+        data.description = (
+            f"Key pose {spec.number} of take '{take_name}' at frame {spec.frame}; "
+            f"segment {start}-{end} (the primitive motion ending in this pose). "
+            f"Detected by dance_keypose, mode '{mode}'."
+        )
+        data.author = "dance_keypose"
+        for tag in (TAG, mode, take_name):
+            data.tags.new(tag[:MAX_NAME_LEN], skip_if_exists=True)
+        data[SEGMENT_KEY] = [start, end]
+        data[FRAME_KEY] = int(spec.frame)
+        data[OWNED_KEY] = True
+        if catalog_id:
+            data.catalog_id = catalog_id
+        lateral = None
+        if lateral_bones and all(b in index for b in lateral_bones):
+            lateral = sample.heads_w[index[lateral_bones[0]]] - sample.heads_w[index[lateral_bones[1]]]
+        _set_preview(action, stick_figure_rgba(sample.heads_w, sample.tails_w, parents, lateral=lateral),
+                     PREVIEW_SIZE_PX)
+        names.append(action.name)
+    return names
+
+
+# --------------------------------------------------------------------------- analysis curves
+
+
+def write_analysis_curves(scene, *, frames, curves: Mapping[str, np.ndarray],
+                          descriptions: Mapping[str, str] | None = None) -> tuple[str, str]:
+    """An Empty ``dkp_analysis`` whose custom properties are animated by the analysis curves.
+
+    Select it and open the Graph Editor to see, next to the markers, the speed of each part
+    (``speed_hand_l`` ..., m/s) and the onset component D(t) (``onset_D``, eq. (3), scaled to 0..1).
+
+    Parameters
+    ----------
+    frames : array-like [shape=(n,)] float scene frames
+    curves : mapping name -> np.ndarray [shape=(n,)]
+        One F-curve per entry, keyed LINEAR at ``frames``.
+    descriptions : mapping name -> str, optional
+        Tooltips of the custom properties.
+
+    Returns
+    -------
+    (object name, action name)
+    """
+    frames = np.asarray(frames, dtype=float).reshape(-1)
+    obj = bpy.data.objects.new(ANALYSIS_NAME, None)
+    obj.empty_display_size = 0.1
+    obj.hide_render = True
+    _mark_owned(obj, scene)
+    scene.collection.objects.link(obj)
+    descriptions = descriptions or {}
+    for name in curves:
+        obj[name] = 0.0
+        try:
+            obj.id_properties_ui(name).update(description=descriptions.get(name, name))
+        except (AttributeError, TypeError):  # pragma: no cover - very old API
+            pass
+    action = bpy.data.actions.new(ANALYSIS_NAME)
+    _mark_owned(action, scene)
+    slot, channelbag = _new_channelbag(action, obj.name)
+    group = channelbag.groups.new("Dance analysis")
+    for name, values in curves.items():
+        values = np.asarray(values, dtype=float).reshape(-1)
+        if values.size != frames.size:
+            raise ValueError(f"curve {name!r} has {values.size} values for {frames.size} frames")
+        fcurve = _new_fcurve(channelbag, f'["{name}"]', 0, group)
+        _set_keys(fcurve, frames, values, interpolation="LINEAR")
+    obj.animation_data_create()
+    obj.animation_data.action = action
+    obj.animation_data.action_slot = slot
+    return obj.name, action.name

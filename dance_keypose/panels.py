@@ -1,0 +1,190 @@
+"""The "Dance" sidebar tab, in the Dope Sheet/Timeline and in the 3D View.
+
+Main panel: armature, sound strip, beat source, mode and the three buttons; sub-panels (closed
+by default): bone mapping, beat tracking (bands, tempo range), thresholds with their units,
+correcting the beat grid, and the results with a list of key poses (click one to jump to it).
+"""
+
+from __future__ import annotations
+
+import bpy
+
+from .core.body import ALL_ROLES, REQUIRED_ROLES
+
+SPACES = ("DOPESHEET_EDITOR", "VIEW_3D")
+CATEGORY = "Dance"
+
+
+class DANCE_UL_key_poses(bpy.types.UIList):
+    """Detected key poses: frame, segment and pose asset."""
+
+    bl_idname = "DANCE_UL_key_poses"
+
+    def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
+        row = layout.row(align=True)
+        row.label(text=f"f{item.frame}", icon="POSE_HLT")
+        row.label(text=f"{item.segment_start}-{item.segment_end}")
+        row.label(text=item.asset or item.marker)
+
+
+def _strips_owner(scene):
+    se = scene.sequence_editor
+    if se is None:
+        return None, None
+    return se, ("strips_all" if hasattr(se, "strips_all") else "sequences_all")
+
+
+def _armature(context, s):
+    obj = context.scene.objects.get(s.armature) if s.armature else getattr(context, "active_object", None)
+    return obj if obj is not None and obj.type == "ARMATURE" else None
+
+
+class _Base:
+    bl_region_type = "UI"
+    bl_category = CATEGORY
+
+    @classmethod
+    def poll(cls, context):
+        return getattr(context.scene, "dance_keypose", None) is not None
+
+
+def _draw_main(self, context):
+    s = context.scene.dance_keypose
+    layout = self.layout
+    layout.use_property_split = True
+    layout.use_property_decorate = False
+    layout.prop_search(s, "armature", context.scene, "objects", icon="ARMATURE_DATA")
+    layout.prop(s, "beat_source")
+    if s.beat_source == "audio":
+        owner, prop = _strips_owner(context.scene)
+        if owner is not None:
+            layout.prop_search(s, "sound_strip", owner, prop, icon="SOUND")
+        else:
+            layout.label(text="No sound strip: add the music in the Sequencer", icon="INFO")
+    elif s.beat_source == "markers":
+        layout.prop(s, "beat_marker_glob")
+    else:
+        layout.prop(s, "beat_file")
+    layout.prop(s, "mode")
+    row = layout.row(align=True)
+    row.prop(s, "use_frame_range")
+    sub = row.row(align=True)
+    sub.active = s.use_frame_range
+    sub.prop(s, "frame_range_start", text="")
+    sub.prop(s, "frame_range_end", text="")
+    col = layout.column(align=True)
+    col.operator("dance.detect_beats", icon="SOUND")
+    col.operator("dance.detect_key_poses", icon="POSE_HLT")
+    col.operator("dance.clear_results", icon="TRASH")
+
+
+def _draw_bones(self, context):
+    s = context.scene.dance_keypose
+    layout = self.layout
+    layout.use_property_split = True
+    arm = _armature(context, s)
+    mapped = {}
+    if s.report_json:
+        import json
+
+        mapped = json.loads(s.report_json).get("bones", {}) or {}
+    if arm is None:
+        layout.label(text="Select the dancer's armature", icon="INFO")
+    col = layout.column(align=True)
+    for role in ALL_ROLES:
+        row = col.row(align=True)
+        if arm is not None:
+            row.prop_search(s.bones, role, arm.data, "bones", text=role)
+        else:
+            row.prop(s.bones, role, text=role)
+        if not getattr(s.bones, role) and role in mapped:
+            row.label(text=mapped[role])
+        elif not getattr(s.bones, role) and role in REQUIRED_ROLES:
+            row.label(text="auto")
+
+
+def _column(layout, s, *names) -> None:
+    col = layout.column(align=True)
+    for name in names:
+        col.prop(s, name)
+
+
+def _draw_beat_tracking(self, context):
+    s = context.scene.dance_keypose
+    layout = self.layout
+    layout.use_property_split = True
+    layout.prop(s, "bands")
+    _column(layout, s, "tempo_min_bpm", "tempo_max_bpm")
+    row = layout.row(align=True)
+    row.prop(s, "use_tempo_hint")
+    sub = row.row()
+    sub.active = s.use_tempo_hint
+    sub.prop(s, "tempo_hint_bpm", text="")
+    layout.prop(s, "beat_method")
+    _column(layout, s, "window_s", "hop_s", "search_fraction")
+
+
+def _draw_thresholds(self, context):
+    s = context.scene.dance_keypose
+    layout = self.layout
+    layout.use_property_split = True
+    _column(layout, s, "min_speed_mps", "max_speed_mps", "foot_length_m")
+    layout.prop(s, "auto_thresholds")
+    _column(layout, s, "sigma_s", "window_fraction", "coincidence_window_s", "min_parts")
+
+
+def _draw_adjust(self, context):
+    s = context.scene.dance_keypose
+    layout = self.layout
+    layout.use_property_split = True
+    layout.prop(s, "adjust_tempo", expand=True)
+    if s.adjust_tempo == "halve":
+        layout.prop(s, "adjust_keep_odd")
+    layout.prop(s, "adjust_shift_ms")
+    layout.prop(s, "reuse_beats")
+    layout.operator("dance.adjust_beats", icon="FILE_REFRESH")
+
+
+def _draw_results(self, context):
+    s = context.scene.dance_keypose
+    layout = self.layout
+    if not s.beats_json:
+        layout.label(text="No results yet")
+        return
+    col = layout.column(align=True)
+    col.label(text=f"Tempo: {s.tempo_bpm:.1f} BPM" if s.tempo_bpm else "Tempo: -")
+    col.label(text=f"Beats: {s.n_beats}")
+    col.label(text=f"Key poses: {len(s.key_poses)}")
+    if s.analysis_object:
+        col.label(text=f"Curves: {s.analysis_object} (Graph Editor)", icon="GRAPH")
+    layout.template_list("DANCE_UL_key_poses", "", s, "key_poses", s, "key_pose_index", rows=5)
+    layout.operator("dance.jump_to_key_pose", icon="TIME")
+
+
+_PANELS = (
+    # (suffix, label, draw, sub-panel)
+    ("main", "Dance Key Poses", _draw_main, False),
+    ("bones", "Bone Mapping", _draw_bones, True),
+    ("beats", "Beat Tracking", _draw_beat_tracking, True),
+    ("thresholds", "Thresholds", _draw_thresholds, True),
+    ("adjust", "Correct Beats", _draw_adjust, True),
+    ("results", "Results", _draw_results, True),
+)
+
+
+def _make_panels() -> tuple:
+    classes = []
+    for space in SPACES:
+        short = "DS" if space == "DOPESHEET_EDITOR" else "VIEW3D"
+        parent_id = f"DANCE_PT_{short}_main"
+        for suffix, label, draw, is_sub in _PANELS:
+            attrs = {"bl_idname": f"DANCE_PT_{short}_{suffix}", "bl_label": label, "bl_space_type": space,
+                     "draw": draw, "__doc__": label}
+            if is_sub:
+                attrs["bl_parent_id"] = parent_id
+                attrs["bl_options"] = {"DEFAULT_CLOSED"} if suffix != "results" else set()
+            classes.append(type(attrs["bl_idname"], (_Base, bpy.types.Panel), attrs))
+    return tuple(classes)
+
+
+CLASSES = (DANCE_UL_key_poses,) + _make_panels()

@@ -1,0 +1,36 @@
+"""Register the add-on: properties, operators, panels and ``blender --command dance_keypose``."""
+
+from __future__ import annotations
+
+import bpy
+
+from . import operators, panels, properties
+
+CLASSES = operators.CLASSES + panels.CLASSES
+_register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
+
+
+def _blender_command():
+    """``cli.blender_command`` (the ``--command`` callback) when it is part of the package."""
+    try:
+        from .cli import blender_command
+    except ImportError:
+        return None
+    return blender_command
+
+
+def register() -> None:
+    # the property group first (idempotent: the command line may have registered it already)
+    properties.register()
+    _register_classes()
+    command = _blender_command()
+    if command is not None:
+        command.register()
+
+
+def unregister() -> None:
+    command = _blender_command()
+    if command is not None:
+        command.unregister()
+    _unregister_classes()
+    properties.unregister()
