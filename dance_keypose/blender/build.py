@@ -5,6 +5,7 @@ Used by the tests, the sample scenes and the command line's ``--bvh/--audio`` pa
 
 from __future__ import annotations
 
+import contextlib
 import math
 import re
 from pathlib import Path
@@ -91,13 +92,20 @@ def detect_bvh_scale(text: str) -> float:
     return HUMAN_HEIGHT_M / span
 
 
-def _context_override(scene):
-    window = bpy.context.window or (bpy.context.window_manager.windows[0]
-                                    if bpy.context.window_manager.windows else None)
-    kwargs = {"scene": scene, "view_layer": scene.view_layers[0]}
-    if window is not None:
-        kwargs["window"] = window
-    return bpy.context.temp_override(**kwargs)
+@contextlib.contextmanager
+def _scene_in_window(scene):
+    """Make ``scene`` the window's scene while operators run (the importer needs edit mode there)."""
+    window = bpy.context.window or next(iter(bpy.context.window_manager.windows), None)
+    if bpy.context.scene == scene or window is None:
+        yield
+        return
+    previous = window.scene
+    window.scene = scene
+    try:
+        with bpy.context.temp_override(window=window, scene=scene):
+            yield
+    finally:
+        window.scene = previous
 
 
 def import_bvh(path, *, scene=None, scale: float | None = None):
@@ -125,7 +133,7 @@ def import_bvh(path, *, scene=None, scale: float | None = None):
         raise InvalidInputError(f"scale must be > 0 metres per unit, got {scale!r}")
     scene = scene or bpy.context.scene
     before = set(bpy.data.objects)
-    with _context_override(scene):
+    with _scene_in_window(scene):
         bpy.ops.import_anim.bvh(filepath=str(path), global_scale=float(scale) / scene.unit_settings.scale_length,
                                 update_scene_fps=True, update_scene_duration=True)
     new = [o for o in bpy.data.objects if o not in before and o.type == "ARMATURE"]

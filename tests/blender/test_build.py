@@ -118,6 +118,17 @@ def test_import_bvh_honours_scale_and_unit_scale(fresh_blend, tmp_path):
         build.import_bvh(tmp_path / "missing.bvh")
 
 
+def test_import_bvh_into_another_scene(fresh_blend, tmp_path):
+    path = tmp_path / "stick.bvh"
+    path.write_text(_bvh(1.0))
+    other = bpy.data.scenes.new("Other")
+    rig = build.import_bvh(path, scene=other)
+    assert rig.name in other.objects and rig.name not in fresh_blend.objects
+    assert bpy.context.scene == fresh_blend  # the window shows the user's scene again
+    assert timing.fps_eff(other) == pytest.approx(25.0, rel=1e-4)
+    assert timing.fps_eff(fresh_blend) == pytest.approx(24.0)
+
+
 @pytest.mark.parametrize("audio_offset_s, frame, fps_base", [(0.0, None, 1.0), (1.3, 40, 1.0), (-0.45, 7, 1.001),
                                                               (0.013, 1, 1.0)])
 def test_add_sound_strip_places_music_time_on_the_frame(fresh_blend, tmp_path, audio_offset_s, frame, fps_base):
