@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -37,7 +38,7 @@ WAVEFORM_COLUMNS = 2400
 MATCH_FRACTION = 0.25
 MATCH_FALLBACK_S = 0.15
 #: Width of the band that marks a detected key pose (s).
-KEY_SPAN_S = 0.12
+KEY_SPAN_S = 0.2
 
 _PART_STYLE = {
     "hand_l": ("left hand", "#1f77b4"),
@@ -182,9 +183,17 @@ def write_figure(core: Mapping, path, *, truth_key_pose_times_s=None, title: str
     Path of the PNG.
     """
     keyposes = core.get("keyposes")
-    if keyposes is None:
-        raise InvalidInputError("write_figure needs core['keyposes'] (a KeyPoseResult), got None")
     beats = core.get("beats")
+    motion_note = None
+    if keyposes is None:  # a run that stopped before the key poses: show what the music gave
+        if beats is None and audio is None and core.get("audio") is None:
+            raise InvalidInputError("write_figure needs core['keyposes'] (a KeyPoseResult) or the beats "
+                                    "or audio of the run; got none of them")
+        if not core.get("fps"):
+            raise InvalidInputError(f"write_figure needs core['fps'] > 0 without key poses, got {core.get('fps')!r}")
+        keyposes = SimpleNamespace(speeds={}, beats=(), key_pose_times_s=np.zeros(0), candidates={},
+                                   thresholds={}, fps=float(core["fps"]), mode=core.get("mode", "-"))
+        motion_note = "no key-pose analysis in this run (see the report's warnings)"
     fps = float(core.get("fps") or keyposes.fps)
     frame0 = float(core.get("frame0") or 0.0)
     snd = _audio_from(core, audio)
@@ -206,7 +215,8 @@ def write_figure(core: Mapping, path, *, truth_key_pose_times_s=None, title: str
     if beats is not None and np.asarray(beats.band_onsets).size:
         audio_rows.append("onset")
     rows = audio_rows + [name for name, _ in _PANEL_PARTS] + ["keys"]
-    heights = {"wave": 0.9, "spec": 1.9, "onset": 1.5, "hands": 1.5, "feet": 1.5, "CM": 1.3, "keys": 0.9}
+    n_bands = np.atleast_2d(np.asarray(beats.band_onsets)).shape[0] if "onset" in audio_rows else 0
+    heights = {"wave": 0.9, "spec": 1.9, "onset": 0.7 + 0.4 * n_bands, "hands": 1.5, "feet": 1.5, "CM": 1.3, "keys": 0.9}
     ratios = [heights[r] for r in rows]
     fig = _canvas(FIGURE_WIDTH_IN, 1.35 * sum(ratios) + 1.2)
     gs = fig.add_gridspec(len(rows), 1, height_ratios=ratios, hspace=0.12,
@@ -297,9 +307,12 @@ def write_figure(core: Mapping, path, *, truth_key_pose_times_s=None, title: str
                 ax.axhline(float(value), color="#999999", linestyle=ls, linewidth=0.8)
         ax.set_ylim(0, 1.08 * top if top > 0 else 1.0)
         ax.set_ylabel(f"{name}\nspeed (m/s)")
+        if motion_note:
+            ax.text(0.5, 0.5, motion_note, transform=ax.transAxes, ha="center", va="center", color="#777777")
         _vlines(ax, beat_take_s, **beat_style)
         _key_spans(ax, key_s)
-        ax.legend(loc="upper right", fontsize=8, ncol=len(parts), framealpha=0.8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(loc="upper right", fontsize=8, ncol=len(parts), framealpha=0.8)
 
     # -- key poses: detected vs true (Fig. 10 middle and bottom)
     ax = axes["keys"]

@@ -98,9 +98,16 @@ def test_write_figure_without_music_panels(tmp_path):
     assert _png_size(out)[1] < _png_size(full)[1]  # fewer panels, shorter figure
 
 
-def test_write_figure_needs_key_poses(tmp_path):
+def test_write_figure_needs_something_to_draw(tmp_path):
     with pytest.raises(InvalidInputError, match="keyposes"):
-        report.write_figure({"beats": None}, tmp_path / "x.png")
+        report.write_figure({"beats": None, "fps": FPS}, tmp_path / "x.png")
+
+
+def test_write_figure_of_a_run_without_key_poses(tmp_path):
+    core, samples, _ = _fake_core()
+    core["keyposes"] = None  # e.g. no beats in the take's range: nothing was written
+    out = report.write_figure(core, tmp_path / "nokeys.png", audio=(samples, SR))
+    assert _png_size(out)[0] == int(report.FIGURE_WIDTH_IN * report.FIGURE_DPI)
 
 
 def test_write_modes_figure(tmp_path):
