@@ -95,6 +95,7 @@ def build_scene(spec: SceneSpec, out_dir: Path) -> dict[str, Path]:
     current file is replaced).
     """
     import bpy
+    import numpy as np
 
     from dance_keypose.blender import read, timing
     from dance_keypose.blender.build import build_scene_from_scenario
@@ -139,7 +140,9 @@ def build_scene(spec: SceneSpec, out_dir: Path) -> dict[str, Path]:
             "licence": "CC0-1.0",
             "fps": round(float(fps), TRUTH_DECIMALS),
             "sr": int(scenario.sr),
-            "tempo_bpm": round(float(scenario.tempo_bpm), TRUTH_DECIMALS),
+            "tempo_bpm": round(float(scenario.tempo_bpm), TRUTH_DECIMALS),  # at the start
+            # the drifting music's average: 60 s over the mean beat interval
+            "tempo_mean_bpm": round(60.0 / float(np.mean(np.diff(scenario.beat_times_s))), TRUTH_DECIMALS),
             "armature": armature.name,
             "sound_strip": strip.name,
             "audio": paths["audio"].name,
