@@ -74,9 +74,10 @@ def _jump_to_key_pose(self, context) -> None:
 
 
 class DanceKeyposeName(PropertyGroup):
-    """One name of something the add-on wrote (marker, asset)."""
+    """One name of something the add-on wrote (marker, asset); markers also keep their frame."""
 
     name: StringProperty(name="Name")
+    frame: IntProperty(name="Frame")
 
 
 class DanceKeyposeKeyPose(PropertyGroup):

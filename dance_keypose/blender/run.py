@@ -121,11 +121,32 @@ class Beats:
                    key=d.get("key", ""), strip=d.get("strip"), adjusted=d.get("adjusted", ""))
 
 
-def beat_key(options: RunOptions) -> str:
-    """Identity of a beat request: the source, its inputs and the tracker's parameters."""
-    return json.dumps({"source": options.beat_source, "strip": options.sound_strip, "file": options.beat_file,
-                       "glob": options.beat_marker_glob, "beat": dataclasses.asdict(options.beat)},
-                      sort_keys=True)
+def beat_key(options: RunOptions, scene=None, strip=None) -> str:
+    """Identity of a beat request: the source, its inputs, the tracker's parameters and, for audio,
+    the strip's sound and timing (so moving or replacing the music invalidates kept beats)."""
+    key = {"source": options.beat_source, "strip": options.sound_strip, "file": options.beat_file,
+           "glob": options.beat_marker_glob, "beat": dataclasses.asdict(options.beat)}
+    if strip is not None:
+        from . import timing
+
+        sound = getattr(strip, "sound", None)
+        key["strip_state"] = [strip.name, getattr(sound, "filepath", None), timing.strip_content_start(strip),
+                              timing.strip_trim_start(strip), float(strip.sound_offset),
+                              list(timing.audible_frames(strip)), timing.fps_eff(scene)]
+    return json.dumps(key, sort_keys=True)
+
+
+def _current_beat_key(scene, options: RunOptions) -> str | None:
+    """:func:`beat_key` of the scene as it is now, or None when the strip cannot be found."""
+    if options.beat_source != "audio":
+        return beat_key(options)
+    from . import read
+
+    try:
+        strip = read.find_sound_strip(scene, options.sound_strip)
+    except SceneError:
+        return None
+    return beat_key(options, scene, strip)
 
 
 def _tempo_from_frames(frames: np.ndarray, fps: float) -> float | None:
@@ -170,7 +191,7 @@ def _beats_from_audio(scene, options: RunOptions, progress) -> Beats:
     frames = np.asarray(timing.audio_time_to_frame(scene, strip, times), dtype=float).reshape(-1)
     keep, warnings = _audible(scene, strip, frames)
     return Beats(frames=frames[keep], audio_s=times[keep], strength=np.asarray(result.strength, float)[keep],
-                 tempo_bpm=result.tempo_bpm, source="audio", key=beat_key(options), strip=strip.name,
+                 tempo_bpm=result.tempo_bpm, source="audio", key=beat_key(options, scene, strip), strip=strip.name,
                  result=result, audio=audio, warnings=tuple(result.warnings) + tuple(warnings))
 
 
@@ -355,7 +376,7 @@ def _onset_at_frames(scene, beats: Beats, frames: np.ndarray, fps: float) -> np.
 def clear_results(scene) -> int:
     """Remove everything our runs wrote into ``scene`` (only that); return how many items."""
     s = settings(scene)
-    n = write.remove_markers(scene, [i.name for i in s.owned_markers])
+    n = write.remove_markers(scene, [(i.name, i.frame) for i in s.owned_markers])
     n += write.remove_owned(scene, action_names=[i.name for i in s.owned_assets] + [s.analysis_action],
                             object_names=[s.analysis_object] if s.analysis_object else [])
     s.owned_markers.clear()
@@ -373,8 +394,9 @@ def clear_results(scene) -> int:
 
 def _store(scene, *, beats: Beats | None, markers, assets, analysis, key_rows, report) -> None:
     s = settings(scene)
-    for name in markers:
-        s.owned_markers.add().name = name
+    for name, frame in markers:
+        item = s.owned_markers.add()
+        item.name, item.frame = name, frame
     for name in assets:
         s.owned_assets.add().name = name
     s.analysis_object, s.analysis_action = analysis
@@ -401,7 +423,7 @@ def _params(options: RunOptions, beats: Beats | None, extra: Mapping | None = No
     return out
 
 
-def _beat_rows(beats: Beats | None, marker_names, decisions=()) -> list[dict]:
+def _beat_rows(beats: Beats | None, markers, decisions=()) -> list[dict]:
     if beats is None:
         return []
     rows = []
@@ -411,7 +433,7 @@ def _beat_rows(beats: Beats | None, marker_names, decisions=()) -> list[dict]:
             "frame": float(frame),
             "audio_s": None if beats.audio_s is None else _num(beats.audio_s[i]),
             "strength": None if beats.strength is None else _num(beats.strength[i]),
-            "marker": marker_names[i] if i < len(marker_names) else "",
+            "marker": markers[i][0] if i < len(markers) else "",
             "key_pose": bool(d.key_pose) if d is not None else False,
             "stopped": list(d.stopped) if d is not None else [],
         })
@@ -449,7 +471,7 @@ def detect_beats_in_scene(scene, options: RunOptions, *, progress: Progress | No
     warnings = list(beats.warnings)
     fps = timing.fps_eff(scene)
     written = beats.frames.size > 0
-    markers: list[str] = []
+    markers: list[tuple[str, int]] = []
     analysis = ("", "")
     if written:
         clear_results(scene)
@@ -516,7 +538,7 @@ def detect_key_poses_in_scene(scene, options: RunOptions, *, progress: Progress 
     beats = None
     if reuse_beats:
         stored = stored_beats(scene)
-        if stored is not None and stored.key == beat_key(options) and stored.frames.size:
+        if stored is not None and stored.frames.size and stored.key == _current_beat_key(scene, options):
             beats = stored
     return _run_key_poses(scene, options, beats=beats, fetch_beats=beats is None, progress=progress)
 
@@ -629,7 +651,7 @@ def _run_key_poses(scene, options: RunOptions, *, beats: Beats | None, fetch_bea
     if progress:
         progress(0.95)
 
-    key_rows = [{"frame": s.frame, "segment": [s.segment[0], s.segment[1]], "asset": a, "marker": m}
+    key_rows = [{"frame": s.frame, "segment": [s.segment[0], s.segment[1]], "asset": a, "marker": m[0]}
                 for s, a, m in zip(specs, assets, key_markers)]
     report = {
         "schema": SCHEMA, "scene": scene.name, "armature": armature.name, "fps": fps, "mode": mode,

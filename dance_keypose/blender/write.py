@@ -76,8 +76,11 @@ def marker_names(prefix: str, n: int) -> list[str]:
 # --------------------------------------------------------------------------- markers
 
 
-def write_markers(scene, frames, *, prefix: str) -> list[str]:
+def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
     """Add one unselected timeline marker per frame, at the nearest whole frame.
+
+    A name already used by a marker (a user's marker named like ours) gets a suffix, so ours
+    stay distinguishable.
 
     Parameters
     ----------
@@ -88,23 +91,31 @@ def write_markers(scene, frames, *, prefix: str) -> list[str]:
 
     Returns
     -------
-    list of str : the names actually given (Blender keeps marker names as given).
+    list of (name, frame) : the markers written.
     """
     frames = np.asarray(frames, dtype=float).reshape(-1)
-    names = marker_names(prefix, frames.size)
+    taken = {m.name for m in scene.timeline_markers}
     out = []
-    for name, frame in zip(names, frames):
-        marker = scene.timeline_markers.new(name, frame=int(np.floor(frame + 0.5)))
+    for name, frame in zip(marker_names(prefix, frames.size), frames):
+        unique, n = name, 1
+        while unique in taken:
+            unique, n = f"{name}.{n}", n + 1
+        taken.add(unique)
+        marker = scene.timeline_markers.new(unique, frame=int(np.floor(frame + 0.5)))
         marker.select = False
-        out.append(marker.name)
+        out.append((marker.name, int(marker.frame)))
     return out
 
 
-def remove_markers(scene, names: Collection[str]) -> int:
-    """Remove the markers whose name is in ``names`` *and* has one of our prefixes; return how many."""
-    names = set(names)
+def remove_markers(scene, owned: Collection[tuple[str, int]]) -> int:
+    """Remove the markers listed as ``(name, frame)`` whose name has one of our prefixes.
+
+    A user's marker of the same name elsewhere, or one of ours the user moved (it is theirs now),
+    stays. Returns how many were removed.
+    """
+    owned = {(str(name), int(frame)) for name, frame in owned}
     ours = [m for m in scene.timeline_markers
-            if m.name in names and m.name.startswith((BEAT_PREFIX, KEY_PREFIX))]
+            if (m.name, int(m.frame)) in owned and m.name.startswith((BEAT_PREFIX, KEY_PREFIX))]
     for marker in ours:
         scene.timeline_markers.remove(marker)
     return len(ours)

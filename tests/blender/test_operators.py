@@ -1,0 +1,300 @@
+"""Operators in real bpy: registration, poll, results, the beat-grid correction, and every error path
+(which must report, cancel and change nothing)."""
+
+from __future__ import annotations
+
+import contextlib
+
+import numpy as np
+import pytest
+import soundfile as sf
+
+import bpy
+
+#: Frames a key pose may be off the synthetic truth (the beat's nearest frame vs the held pose).
+KEY_TOLERANCE_FRAMES = 2
+
+
+# --------------------------------------------------------------------------- shared helpers
+
+
+@pytest.fixture
+def registered():
+    """The add-on registered for one test (the property group, operators and panels)."""
+    import dance_keypose
+
+    dance_keypose.register()
+    yield
+    dance_keypose.unregister()
+
+
+@contextlib.contextmanager
+def ui_context(active=None):
+    """A window/screen/area override (what operators and undo need in the bpy module)."""
+    window = bpy.context.window_manager.windows[0]
+    screen = window.screen
+    area = next(a for a in screen.areas if a.type == "VIEW_3D")
+    kwargs = {"window": window, "screen": screen, "area": area}
+    if active is not None:
+        bpy.context.view_layer.objects.active = active
+        kwargs.update(active_object=active, object=active, selected_objects=[active])
+    with bpy.context.temp_override(**kwargs):
+        yield
+
+
+def snapshot(scene) -> dict:
+    """Everything a run could change: markers (all fields), IDs, the take's keys, our settings."""
+    takes = {}
+    for obj in scene.objects:
+        ad = obj.animation_data
+        if ad is not None and ad.action is not None and obj.type == "ARMATURE":
+            from bpy_extras.anim_utils import action_get_channelbag_for_slot
+
+            bag = action_get_channelbag_for_slot(ad.action, ad.action_slot)
+            keys = []
+            for fc in bag.fcurves:
+                co = np.zeros(2 * len(fc.keyframe_points), dtype=np.float32)
+                fc.keyframe_points.foreach_get("co", co)
+                keys.append((fc.data_path, fc.array_index, co.tobytes()))
+            takes[obj.name] = keys
+    s = getattr(scene, "dance_keypose", None)
+    return {
+        "markers": sorted((m.name, m.frame, m.select, m.camera.name if m.camera else None)
+                          for m in scene.timeline_markers),
+        "actions": sorted(a.name for a in bpy.data.actions),
+        "objects": sorted(o.name for o in bpy.data.objects),
+        "assets": sorted(a.name for a in bpy.data.actions if a.asset_data is not None),
+        "takes": takes,
+        "beats_json": s.beats_json if s is not None else None,
+        "owned": sorted(i.name for i in s.owned_markers) if s is not None else None,
+    }
+
+
+def add_silent_strip(scene, path, *, seconds: float, sr: int = 16000):
+    """A silent FLAC as a sound strip at the scene's first frame; other strips muted."""
+    from dance_keypose.blender import build
+
+    sf.write(str(path), np.zeros(int(seconds * sr), dtype=np.float32), sr)
+    se = scene.sequence_editor
+    if se is not None:
+        for strip in (se.strips_all if hasattr(se, "strips_all") else se.sequences_all):
+            strip.mute = True
+    return build.add_sound_strip(scene, path, name="Silence")
+
+
+def run_op(op, arm, **kwargs):
+    with ui_context(arm):
+        return op(**kwargs)
+
+
+# --------------------------------------------------------------------------- tests
+
+
+def test_register_and_unregister_twice_leaves_nothing():
+    import dance_keypose
+
+    for _ in range(2):
+        dance_keypose.register()
+        assert hasattr(bpy.types.Scene, "dance_keypose")
+        assert hasattr(bpy.ops.dance, "detect_key_poses") and bpy.ops.dance.detect_key_poses.poll() in (True, False)
+        assert "DANCE_PT_VIEW3D_main" in dir(bpy.types) and "DANCE_PT_DS_main" in dir(bpy.types)
+        dance_keypose.unregister()
+        assert not hasattr(bpy.types.Scene, "dance_keypose")
+        assert "DANCE_PT_VIEW3D_main" not in dir(bpy.types)
+
+
+def test_poll_explains_why_disabled(registered, fresh_blend):
+    for obj in list(bpy.data.objects):
+        bpy.data.objects.remove(obj)
+    with ui_context():
+        assert not bpy.ops.dance.detect_key_poses.poll()  # no armature
+        assert not bpy.ops.dance.detect_beats.poll()  # no sound strip
+        assert not bpy.ops.dance.clear_results.poll()
+        assert not bpy.ops.dance.adjust_beats.poll()
+        assert not bpy.ops.dance.jump_to_key_pose.poll()
+        fresh_blend.dance_keypose.mode = "no_music"
+        fresh_blend.dance_keypose.beat_source = "markers"
+        fresh_blend.timeline_markers.new("beat", frame=3)
+        assert bpy.ops.dance.detect_beats.poll()
+
+
+def test_detect_key_poses_operator_writes_markers_assets_and_curves(registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    scene, arm = ss.scene, ss.armature
+    result = run_op(bpy.ops.dance.detect_key_poses, arm)
+    assert result == {"FINISHED"}
+    s = scene.dance_keypose
+    truth = np.rint(ss.scenario.key_pose_times_s * ss.scenario.take.fps) + scene.frame_start
+    found = np.array([k.frame for k in s.key_poses])
+    assert found.size == truth.size and np.all(np.abs(found - truth) <= KEY_TOLERANCE_FRAMES)
+    key_markers = sorted(m.frame for m in scene.timeline_markers if m.name.startswith("dkp_key_"))
+    assert key_markers == sorted(found.tolist())
+    beats = [m for m in scene.timeline_markers if m.name.startswith("dkp_beat_")]
+    assert len(beats) == s.n_beats > 0 and not any(m.select for m in beats)
+    assets = [bpy.data.actions[k.asset] for k in s.key_poses]
+    assert all(a.asset_data is not None and a["dance_keypose_owned"] for a in assets)
+    assert abs(s.tempo_bpm - ss.scenario.tempo_bpm) / ss.scenario.tempo_bpm < 0.02
+    curves = bpy.data.objects[s.analysis_object]
+    assert {"speed_hand_l", "speed_hand_r", "speed_foot_l", "speed_foot_r", "speed_cm", "onset_D"} <= set(curves.keys())
+
+
+def test_jump_to_key_pose_and_list_click(registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    run_op(bpy.ops.dance.detect_key_poses, ss.armature)
+    s = ss.scene.dance_keypose
+    assert len(s.key_poses) >= 2
+    with ui_context(ss.armature):
+        assert bpy.ops.dance.jump_to_key_pose(index=1) == {"FINISHED"}
+    assert ss.scene.frame_current == s.key_poses[1].frame
+    s.key_pose_index = 0  # a click in the list
+    assert ss.scene.frame_current == s.key_poses[0].frame
+    with ui_context(ss.armature), pytest.raises(RuntimeError, match="no key pose 3"):
+        bpy.ops.dance.jump_to_key_pose(index=len(s.key_poses))  # an ERROR report raises in bpy.ops
+
+
+def test_adjust_beats_halve_double_shift_without_audio(registered, synth_dancer_scene, monkeypatch):
+    ss = synth_dancer_scene
+    scene = ss.scene
+    run_op(bpy.ops.dance.detect_key_poses, ss.armature)
+    from dance_keypose.blender import read, run
+
+    before = run.stored_beats(scene)
+    fps = scene.render.fps / scene.render.fps_base
+
+    def no_audio(*args, **kwargs):
+        raise AssertionError("the audio must not be read again")
+
+    monkeypatch.setattr(read, "read_strip_audio", no_audio)
+    assert run_op(bpy.ops.dance.adjust_beats, ss.armature, tempo="halve") == {"FINISHED"}
+    halved = run.stored_beats(scene)
+    np.testing.assert_allclose(halved.frames, before.frames[0::2])
+    assert halved.tempo_bpm == pytest.approx(before.tempo_bpm / 2)
+    assert scene.dance_keypose.n_beats == halved.frames.size
+    assert run_op(bpy.ops.dance.adjust_beats, ss.armature, tempo="double") == {"FINISHED"}
+    doubled = run.stored_beats(scene)
+    assert doubled.frames.size == 2 * halved.frames.size - 1
+    np.testing.assert_allclose(doubled.frames[1::2], 0.5 * (halved.frames[:-1] + halved.frames[1:]))
+    scene.dance_keypose.adjust_shift_ms = 50.0  # the panel's value, used when the operator's is unset
+    assert run_op(bpy.ops.dance.adjust_beats, ss.armature) == {"FINISHED"}
+    shifted = run.stored_beats(scene)
+    np.testing.assert_allclose(shifted.frames, doubled.frames + 0.050 * fps)
+    np.testing.assert_allclose(shifted.audio_s, doubled.audio_s + 0.050)
+    n_ours = len(scene.dance_keypose.owned_markers)
+    assert n_ours == len([m for m in scene.timeline_markers if m.name.startswith("dkp_")])
+    # detect again with reuse: refines with the adjusted beats, still without audio
+    assert run_op(bpy.ops.dance.detect_key_poses, ss.armature) == {"FINISHED"}
+    np.testing.assert_allclose(run.stored_beats(scene).frames, shifted.frames)
+
+
+def test_clear_results_removes_only_ours(registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    scene = ss.scene
+    scene.timeline_markers.new("dkp_beat_001", frame=7)  # the user's, despite the name
+    before = snapshot(scene)
+    run_op(bpy.ops.dance.detect_key_poses, ss.armature)
+    assert snapshot(scene) != before
+    with ui_context(ss.armature):
+        assert bpy.ops.dance.clear_results() == {"FINISHED"}
+    after = snapshot(scene)
+    assert {k: v for k, v in after.items() if k != "beats_json"} == {
+        k: v for k, v in before.items() if k != "beats_json"}
+
+
+# --------------------------------------------------------------------------- error paths
+
+
+def _no_strip(ss, tmp_path):
+    se = ss.scene.sequence_editor
+    (se.strips if hasattr(se, "strips") else se.sequences).remove(ss.strip)
+    return {}, "no sound strip"
+
+
+def _silent(ss, tmp_path):
+    add_silent_strip(ss.scene, tmp_path / "silence.flac", seconds=ss.scene.frame_end / 60.0)
+    return {}, None  # a warning, not an error
+
+
+def _missing_file(ss, tmp_path):
+    s = ss.scene.dance_keypose
+    s.beat_source, s.beat_file = "file", str(tmp_path / "nope.txt")
+    return {}, "beats file not found"
+
+
+def _no_animation(ss, tmp_path):
+    ss.armature.animation_data_clear()
+    return {}, "has no animation"
+
+
+def _unmappable(ss, tmp_path):
+    for i, bone in enumerate(ss.armature.data.bones):
+        bone.name = f"b{i:03d}"
+    return {}, "cannot map role"
+
+
+def _bad_override(ss, tmp_path):
+    ss.scene.dance_keypose.bones.hand_l = "NoSuchBone"
+    return {}, "NoSuchBone"
+
+
+def _absurd_thresholds(ss, tmp_path):
+    s = ss.scene.dance_keypose
+    s.min_speed_mps, s.max_speed_mps = 3.0, 0.5
+    return {}, "must exceed min_speed_mps"
+
+
+def _absurd_bands(ss, tmp_path):
+    ss.scene.dance_keypose.bands = "400-100"
+    return {}, "bad band"
+
+
+ERROR_CASES = {
+    "no sound strip": _no_strip, "silent audio": _silent, "missing beats file": _missing_file,
+    "armature without animation": _no_animation, "unmappable bones": _unmappable,
+    "override names a missing bone": _bad_override, "absurd thresholds": _absurd_thresholds,
+    "absurd bands": _absurd_bands,
+}
+
+
+@pytest.mark.parametrize("case", list(ERROR_CASES))
+def test_error_paths_report_cancel_and_change_nothing(case, registered, synth_dancer_scene, tmp_path):
+    ss = synth_dancer_scene
+    scene = ss.scene
+    # a previous good run and a user's marker: both must survive a failing run unchanged
+    run_op(bpy.ops.dance.detect_key_poses, ss.armature)
+    user = scene.timeline_markers.new("chorus", frame=33)
+    user.select = True
+    _, message = ERROR_CASES[case](ss, tmp_path)
+    before = snapshot(scene)
+    with ui_context(ss.armature):
+        enabled = bpy.ops.dance.detect_key_poses.poll()
+        if case == "no sound strip":  # the poll already explains a missing strip
+            assert not enabled
+        elif message is None:  # silence: a warning, nothing written, cancelled
+            assert bpy.ops.dance.detect_key_poses() == {"CANCELLED"}
+        else:  # bpy.ops raises the operator's ERROR report (after CANCELLED)
+            with pytest.raises(RuntimeError, match=message):
+                bpy.ops.dance.detect_key_poses()
+    assert snapshot(scene) == before
+    from dance_keypose.blender import run
+    from dance_keypose.core.errors import DanceKeyposeError
+    from dance_keypose.properties import to_run_options
+
+    if message is not None:  # the run API raises the same message (the CLI prints it)
+        with pytest.raises(DanceKeyposeError, match=message):
+            run.detect_key_poses_in_scene(scene, to_run_options(scene.dance_keypose))
+    else:
+        report = run.detect_key_poses_in_scene(scene, to_run_options(scene.dance_keypose))
+        assert report["_core"]["written"] is False and any("silent" in w for w in report["warnings"])
+    assert snapshot(scene) == before
+
+
+def test_unexpected_exception_cancels(registered, synth_dancer_scene, monkeypatch, capsys):
+    from dance_keypose.blender import run
+
+    def boom(*args, **kwargs):
+        raise ZeroDivisionError("bug")
+
+    monkeypatch.setattr(run, "detect_key_poses_in_scene", boom)
+    with pytest.raises(RuntimeError, match="Unexpected error .ZeroDivisionError: bug"):
+        run_op(bpy.ops.dance.detect_key_poses, synth_dancer_scene.armature)
+    assert "Traceback" in capsys.readouterr().err
