@@ -1,0 +1,183 @@
+"""write.py on scenes built in code: markers, pose assets (apply reproduces the pose), previews,
+catalogs, analysis curves, and that nothing of the user's is touched."""
+
+from __future__ import annotations
+
+import uuid
+
+import numpy as np
+import pytest
+
+import bpy
+from dance_keypose.blender import write
+
+#: Pose channels are float32 in Blender.
+POSE_TOL = 1e-5
+
+
+def _channels(obj) -> dict:
+    """Every pose bone's (location, rotation per mode, scale) as a flat tuple."""
+    out = {}
+    for pb in obj.pose.bones:
+        rot = {"QUATERNION": pb.rotation_quaternion, "AXIS_ANGLE": pb.rotation_axis_angle}.get(
+            pb.rotation_mode, pb.rotation_euler)
+        out[pb.name] = np.array([*pb.location, *rot, *pb.scale])
+    return out
+
+
+def _take_keys(obj) -> list:
+    from bpy_extras.anim_utils import action_get_channelbag_for_slot
+
+    ad = obj.animation_data
+    bag = action_get_channelbag_for_slot(ad.action, ad.action_slot)
+    out = []
+    for fc in bag.fcurves:
+        co = np.zeros(2 * len(fc.keyframe_points), dtype=np.float32)
+        fc.keyframe_points.foreach_get("co", co)
+        out.append((fc.data_path, fc.array_index, fc.group.name if fc.group else None, co.tobytes()))
+    return out
+
+
+def test_markers_nearest_frame_unselected_and_user_markers_untouched(fresh_blend):
+    scene = fresh_blend
+    cam = scene.camera
+    user = scene.timeline_markers.new("verse", frame=10)
+    user.camera = cam
+    user.select = True
+    clash = scene.timeline_markers.new("dkp_beat_002", frame=99)  # the user's, named like ours
+    written = write.write_markers(scene, [1.49, 2.5, 3.51, 250.2], prefix=write.BEAT_PREFIX)
+    assert [f for _, f in written] == [1, 3, 4, 250]
+    assert [n for n, _ in written] == ["dkp_beat_001", "dkp_beat_002.1", "dkp_beat_003", "dkp_beat_004"]
+    ours = [m for m in scene.timeline_markers if (m.name, m.frame) in set(written)]
+    assert len(ours) == 4 and not any(m.select for m in ours)
+    assert write.remove_markers(scene, written) == 4
+    left = sorted((m.name, m.frame, m.select, m.camera) for m in scene.timeline_markers)
+    assert left == sorted([("verse", 10, True, cam), ("dkp_beat_002", 99, clash.select, None)])
+    # a listed name without our prefix is never removed
+    assert write.remove_markers(scene, [("verse", 10)]) == 0
+
+
+def test_stick_figure_draws_the_bones_without_a_gpu():
+    heads = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.5]])
+    tails = np.array([[0.0, 0.0, 1.5], [0.0, 0.0, 1.8]])
+    rgba = write.stick_figure_rgba(heads, tails, [-1, 0], size_px=64).reshape(64, 64, 4)
+    lit = rgba[..., 0] > 0.5
+    cols = np.flatnonzero(lit.any(axis=0))
+    rows = np.flatnonzero(lit.any(axis=1))
+    assert 30 <= cols.min() and cols.max() <= 34  # a vertical stick in the middle
+    assert rows.min() <= 8 and rows.max() >= 55  # spanning the height, z up = rows upward
+    assert np.all(rgba[..., 3] == 1.0)
+
+
+def test_pose_assets_reproduce_the_pose_and_carry_metadata(make_rig, tmp_path):
+    obj = make_rig(n_keys=4, key_step=8)  # keys at 1, 9, 17, 25
+    scene = obj.users_scene[0]
+    user_asset = bpy.data.actions.new("Rig key 01 @ f9")  # the user's, named like ours
+    user_asset.asset_mark()
+    before = _take_keys(obj)
+    specs = [write.KeyPoseSpec(number=1, frame=9, segment=(1, 9)),
+             write.KeyPoseSpec(number=2, frame=20, segment=(10, 20))]
+    scene.frame_set(5)
+    names = write.write_pose_assets(scene, obj, specs, take_name="Rig", mode="paper",
+                                    lateral_bones=("LeftUpLeg", "RightUpLeg"))
+    assert scene.frame_current == 5
+    assert _take_keys(obj) == before  # the take is never modified
+    assert names[0] != user_asset.name and names[0].startswith("Rig key 01 @ f9")
+    assert names[1] == "Rig key 02 @ f20"
+    n_channels = sum(len(v) for v in _channels(obj).values())
+    for spec, name in zip(specs, names):
+        action = bpy.data.actions[name]
+        assert len(action.slots) == 1 and action.slots[0].target_id_type == "OBJECT"
+        assert len(action.layers) == 1 and len(action.layers[0].strips) == 1
+        bag = action.layers[0].strips[0].channelbag(action.slots[0])
+        assert len(bag.fcurves) == n_channels
+        assert all(len(fc.keyframe_points) == 1 and fc.group is not None for fc in bag.fcurves)
+        data = action.asset_data
+        assert {t.name for t in data.tags} == {"dance_keypose", "paper", "Rig"}
+        assert f"frame {spec.frame}" in data.description and "Rig" in data.description
+        assert f"{spec.segment[0]}-{spec.segment[1]}" in data.description
+        for holder in (action, data):
+            assert list(holder["dance_keypose_segment"]) == list(spec.segment)
+            assert holder["dance_keypose_frame"] == spec.frame
+        assert action["dance_keypose_owned"] is True or action["dance_keypose_owned"] == 1
+        assert action.use_frame_range and (action.frame_start, action.frame_end) == spec.segment
+        assert tuple(action.preview.image_size) == (write.PREVIEW_SIZE_PX,) * 2
+        px = np.zeros(write.PREVIEW_SIZE_PX ** 2 * 4, dtype=np.float32)
+        action.preview.image_pixels_float.foreach_get(px)
+        assert (px.reshape(-1, 4)[:, 0] > 0.5).sum() > 100  # a figure is drawn
+        # applying the asset at another frame reproduces the pose at its frame
+        scene.frame_set(spec.frame)
+        want = _channels(obj)
+        scene.frame_set(3)
+        obj.pose.apply_pose_from_action(action, evaluation_time=1.0)
+        got = _channels(obj)
+        for bone, values in want.items():
+            np.testing.assert_allclose(got[bone], values, atol=POSE_TOL, err_msg=bone)
+    assert bpy.data.actions.get(user_asset.name) is user_asset and not user_asset.get("dance_keypose_owned")
+
+
+def test_remove_owned_keeps_the_users_assets_and_copies(make_rig):
+    obj = make_rig(n_keys=2)
+    scene = obj.users_scene[0]
+    names = write.write_pose_assets(scene, obj, [write.KeyPoseSpec(1, 5, (1, 5))], take_name="T", mode="paper")
+    copy = bpy.data.actions[names[0]].copy()  # a user's duplicate carries our mark but is not listed
+    mine = bpy.data.actions.new("mine")
+    mine.asset_mark()
+    assert write.remove_owned(scene, action_names=names + ["mine", copy.name + "x"]) == 1
+    assert names[0] not in bpy.data.actions
+    assert copy.name in bpy.data.actions and "mine" in bpy.data.actions
+
+
+def test_catalog_per_take_keeps_the_users_catalogs(make_rig, tmp_path):
+    obj = make_rig(n_keys=2)
+    scene = obj.users_scene[0]
+    cats = tmp_path / write.CATALOG_FILE
+    user_uuid = str(uuid.uuid4())
+    user_text = ("# my catalogs\nVERSION 1\n\n" f"{user_uuid}:Props/Chairs:Props-Chairs\n")
+    cats.write_text(user_text)
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "take.blend"))
+    names = write.write_pose_assets(scene, obj, [write.KeyPoseSpec(1, 5, (1, 5))], take_name="Take A",
+                                    mode="paper")
+    text = cats.read_text()
+    assert text.startswith(user_text)
+    lines = [line for line in text.splitlines() if ":" in line and not line.startswith("#")]
+    by_path = {line.split(":")[1]: line.split(":")[0] for line in lines}
+    assert by_path["Props/Chairs"] == user_uuid
+    take_uuid = by_path[f"{write.CATALOG_ROOT}/Take A"]
+    assert bpy.data.actions[names[0]].asset_data.catalog_id == take_uuid
+    # a second run and a second take: the same UUID for the same take, a new one for the other
+    write.write_pose_assets(scene, obj, [write.KeyPoseSpec(2, 9, (6, 9))], take_name="Take A", mode="paper")
+    write.write_pose_assets(scene, obj, [write.KeyPoseSpec(1, 9, (1, 9))], take_name="Take B", mode="paper")
+    text2 = cats.read_text()
+    assert text2.count(f":{write.CATALOG_ROOT}/Take A:") == 1 and f":{write.CATALOG_ROOT}/Take B:" in text2
+
+
+def test_no_catalog_when_unsaved(make_rig):
+    obj = make_rig(n_keys=2)
+    assert bpy.data.filepath == ""
+    names = write.write_pose_assets(obj.users_scene[0], obj, [write.KeyPoseSpec(1, 5, (1, 5))],
+                                    take_name="T", mode="no_cm")
+    data = bpy.data.actions[names[0]].asset_data
+    assert data.catalog_id == "00000000-0000-0000-0000-000000000000"
+    assert {t.name for t in data.tags} == {"dance_keypose", "no_cm", "T"}
+
+
+def test_analysis_curves_hold_the_values_at_scene_frames(fresh_blend):
+    scene = fresh_blend
+    frames = np.arange(1, 41, dtype=float)
+    curves = {"speed_hand_l": np.sin(frames / 5) + 1, "onset_D": np.linspace(0, 1, frames.size)}
+    obj_name, action_name = write.write_analysis_curves(scene, frames=frames, curves=curves)
+    obj = bpy.data.objects[obj_name]
+    assert obj_name == write.ANALYSIS_NAME and obj["dance_keypose_owned"]
+    assert obj.animation_data.action.name == action_name and obj.animation_data.action_slot is not None
+    from bpy_extras.anim_utils import action_get_channelbag_for_slot
+
+    bag = action_get_channelbag_for_slot(obj.animation_data.action, obj.animation_data.action_slot)
+    for fc in bag.fcurves:
+        name = fc.data_path[2:-2]
+        got = np.array([fc.evaluate(f) for f in frames])
+        np.testing.assert_allclose(got, curves[name], atol=1e-6)
+    scene.frame_set(11)
+    assert obj["speed_hand_l"] == pytest.approx(curves["speed_hand_l"][10], abs=1e-6)
+    assert write.remove_owned(scene, action_names=[action_name], object_names=[obj_name]) == 2
+    assert obj_name not in bpy.data.objects and action_name not in bpy.data.actions
