@@ -319,6 +319,8 @@ def _key_array(kps, prop: str, n: int, width: int) -> np.ndarray:
     return buf.reshape(n, width).astype(float) if width > 1 else buf.astype(float)
 
 
+#: Below this many Bezier frames per curve, ``FCurve.evaluate`` beats the numpy set-up cost.
+NUMPY_BEZIER_MIN_FRAMES = 2000
 _F32 = np.float32
 _ROOT_MIN, _ROOT_MAX = -1e-10, 1.000001  # Blender's accepted range of the curve parameter
 
@@ -437,10 +439,12 @@ def evaluate_fcurve(fc, frames: np.ndarray) -> np.ndarray:
     u = np.clip((frames - x[seg]) / (x[seg + 1] - x[seg]), 0.0, 1.0)
     values = np.where(kind == const, y[seg], y[seg] + u * (y[seg + 1] - y[seg]))
     is_bez = kind == bez
-    if is_bez.any():
+    if np.count_nonzero(is_bez) >= NUMPY_BEZIER_MIN_FRAMES:
         hl = _key_array(kps, "handle_left", n, 2)
         hr = _key_array(kps, "handle_right", n, 2)
         values[is_bez] = _bezier_segments(x, y, hl, hr, seg[is_bez], frames[is_bez])
+    else:
+        values[is_bez] = np.nan  # few frames: FCurve.evaluate is cheaper than the set-up
     other = ~np.isin(kind, (lin, const, bez))
     values[other] = np.nan
     nearest = np.clip(np.searchsorted(x, frames), 1, n - 1)

@@ -122,8 +122,10 @@ def test_linear_keys_off_integer_frames_and_linear_extrapolation(fresh_blend):
     np.testing.assert_allclose(read.evaluate_fcurve(fc, frames), want, atol=1e-6)
 
 
+@pytest.mark.parametrize("numpy_min", [0, 10**9], ids=["numpy", "evaluate"])
 @pytest.mark.parametrize("handles", ["AUTO_CLAMPED", "AUTO", "VECTOR", "FREE", "MIXED"])
-def test_bezier_curves_match_blenders_evaluation(fresh_blend, handles):
+def test_bezier_curves_match_blenders_evaluation(fresh_blend, handles, numpy_min, monkeypatch):
+    monkeypatch.setattr(read, "NUMPY_BEZIER_MIN_FRAMES", numpy_min)
     rng = np.random.default_rng(len(handles))
     obj = bpy.data.objects.new("Probe", None)
     fresh_blend.collection.objects.link(obj)
