@@ -413,12 +413,13 @@ def write_modes_figure(table: Sequence[Mapping], path, *, title: str | None = No
     modes = list(dict.fromkeys(r["mode"] for r in rows))
     cell = {(r["scenario"], r["mode"]): r for r in rows}
     fig = _canvas(max(8.0, 3.6 * len(scenes)), 4.6)
-    top = max(int(r["correct"]) + int(r["undetected"]) for r in rows)
-    top = max(top, max(int(r["mis_detected"]) for r in rows))
-    axes = fig.subplots(1, len(scenes), sharey=True, squeeze=False)[0]
+    axes = fig.subplots(1, len(scenes), squeeze=False)[0]
     x = np.arange(len(modes))
     w = 0.38
     for ax, scene in zip(axes, scenes):
+        here = [cell[(scene, m)] for m in modes if (scene, m) in cell]
+        top = max(max(int(r["correct"]) + int(r["undetected"]), int(r["mis_detected"])) for r in here)
+        n_true = {int(r["correct"]) + int(r["undetected"]) for r in here}
         for k, mode in enumerate(modes):
             r = cell.get((scene, mode))
             if r is None:
@@ -427,16 +428,17 @@ def write_modes_figure(table: Sequence[Mapping], path, *, title: str | None = No
             ax.bar(x[k] - w / 2, c, w, color=_KEY_COLOR)
             ax.bar(x[k] - w / 2, u, w, bottom=c, color="white", edgecolor=_MISS_COLOR, hatch="///")
             ax.bar(x[k] + w / 2, m, w, color=_FALSE_COLOR)
-            n_true = c + u
-            acc = 100.0 * c / n_true if n_true else 0.0
-            ax.text(x[k] - w / 2, n_true + 0.15, f"{acc:.0f}%", ha="center", va="bottom", fontsize=8)
+            acc = 100.0 * c / (c + u) if c + u else 0.0
+            ax.text(x[k] - w / 2, c + u + 0.02 * top, f"{acc:.0f}%", ha="center", va="bottom", fontsize=9,
+                    fontweight="bold")
             if m:
-                ax.text(x[k] + w / 2, m + 0.15, str(m), ha="center", va="bottom", fontsize=8,
+                ax.text(x[k] + w / 2, m + 0.02 * top, str(m), ha="center", va="bottom", fontsize=9,
                         color=_FALSE_COLOR)
         ax.set_xticks(x)
         ax.set_xticklabels(modes, rotation=20, fontsize=9)
-        ax.set_title(scene, fontsize=11)
-        ax.set_ylim(0, top * 1.2 + 0.5)
+        label = f"{n_true.pop()} true key poses" if len(n_true) == 1 else "true key poses vary"
+        ax.set_title(f"{scene}  ({label})", fontsize=11)
+        ax.set_ylim(0, top * 1.15 + 0.5)
         ax.grid(axis="y", alpha=0.3)
     axes[0].set_ylabel("key poses")
     from matplotlib.patches import Patch
@@ -447,5 +449,5 @@ def write_modes_figure(table: Sequence[Mapping], path, *, title: str | None = No
                loc="upper right", ncol=3, fontsize=9, frameon=False)
     fig.suptitle(title or "Key poses per mode (paper §4.2): accuracy = correct / true",
                  x=0.01, ha="left", fontsize=12)
-    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.2, top=0.83, wspace=0.08)
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.16, top=0.83, wspace=0.15)
     return _save(fig, path)

@@ -1,0 +1,99 @@
+"""The paper's comparison (§4.2): four modes on the three sample scenes.
+
+For every sample scene and every mode (``paper``, ``speed_only``, ``no_cm``,
+``no_music``) runs Detect Key Poses headless (``blender.run``, the function
+behind the operator and the CLI) and scores the key poses against the scene's
+stored truth (correct / undetected / mis-detected). Writes
+``out/compare/modes.md`` (a markdown table like §4.2, also printed) and
+``docs/modes.png`` (:func:`dance_keypose.report.write_modes_figure`).
+
+Usage: python tools/compare_modes.py [--out DIR] [--no-docs]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+for path in (ROOT, ROOT / "tools"):
+    if str(path) not in sys.path:
+        sys.path.insert(0, str(path))
+
+from demo import MATCH_FRACTION, catalog_moved_to, load_truth, score  # noqa: E402  (tools/demo.py, same folder)
+
+SCENES = ("aizu_clean", "aizu_misstep", "jongara_fast")
+
+#: What each mode uses (paper §4.2) and the paper's own result for the comparison it stands for.
+MODE_NOTES = {
+    "paper": "hands, feet, CM and music (the full method)",
+    "speed_only": "hands and feet, no music, no CM (§4.2.1: 9 correct, 3 undetected, 5 mis-detected)",
+    "no_cm": "hands, feet and music, no CM (§4.2.2: 3 correct, 8 undetected)",
+    "no_music": "hands, feet and CM, no music (§4.2.3: 6 undetected of 12)",
+}
+
+
+def run_modes(scene_name: str, modes) -> list[dict]:
+    """One row per mode for one sample scene (opened in the running ``bpy``)."""
+    import bpy
+
+    from dance_keypose.blender import run
+    from dance_keypose.core.params import KeyPoseParams
+    from dance_keypose.options import RunOptions
+
+    truth = load_truth(scene_name)
+    bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_scenes" / f"{scene_name}.blend"), load_ui=False)
+    rows = []
+    for mode in modes:
+        options = RunOptions(armature=truth["armature"], keypose=KeyPoseParams(mode=mode))
+        report = run.detect_key_poses_in_scene(bpy.context.scene, options)
+        s = score(truth, [kp["frame"] for kp in report["key_poses"]])
+        rows.append({"scenario": scene_name, "mode": mode, **s})
+        run.clear_results(bpy.context.scene)
+    return rows
+
+
+def markdown(rows: list[dict]) -> str:
+    """The table of §4.2: per scene and mode, correct / undetected / mis-detected and accuracy."""
+    lines = ["| scene | mode | true | detected | correct | undetected | mis-detected | accuracy |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['scenario']} | {r['mode']} | {r['n_true']} | {r['n_found']} | {r['correct']} | "
+                     f"{r['undetected']} | {r['mis_detected']} | {100 * r['accuracy']:.0f}% |")
+    lines += ["", "Accuracy = correct / true key poses (paper §4.2); a detected key pose is correct when it lies "
+              f"within {MATCH_FRACTION:g} of the median beat interval of a true one, matched one to one.", "",
+              "Modes:", ""]
+    lines += [f"- `{mode}`: {note}" for mode, note in MODE_NOTES.items()]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "out" / "compare")
+    parser.add_argument("--no-docs", action="store_true", help="do not write docs/modes.png")
+    args = parser.parse_args(argv)
+    os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="dkp-blender-user-"))
+
+    from dance_keypose import report
+    from dance_keypose.core.params import MODES
+
+    out = args.out.resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    with catalog_moved_to(out):
+        rows = [row for name in SCENES for row in run_modes(name, MODES)]
+    table = markdown(rows)
+    (out / "modes.md").write_text(table, encoding="utf-8")
+    report.write_modes_figure(rows, out / "modes.png")
+    print(table)
+    print(f"wrote {out / 'modes.md'} and {out / 'modes.png'}")
+    if not args.no_docs:
+        report.write_modes_figure(rows, ROOT / "docs" / "modes.png")
+        print("wrote docs/modes.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
