@@ -1,0 +1,102 @@
+"""One undo step removes a whole run; save + reopen keeps markers, assets, ranges and the beats;
+re-running replaces only ours (idempotent) and never touches the user's markers and assets."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+import bpy
+
+from .test_operators import registered, snapshot, ui_context  # noqa: F401  (fixture)
+
+
+def _our_state(scene) -> dict:
+    s = scene.dance_keypose
+    return {
+        "markers": sorted((m.name, m.frame, m.select) for m in scene.timeline_markers if m.name.startswith("dkp_")),
+        "assets": sorted((a.name, tuple(a["dance_keypose_segment"]), a["dance_keypose_frame"])
+                         for a in bpy.data.actions if a.get("dance_keypose_owned") and a.asset_data),
+        "key_poses": [(k.frame, k.segment_start, k.segment_end, k.asset) for k in s.key_poses],
+        "objects": sorted(o.name for o in bpy.data.objects),
+        "n_actions": len(bpy.data.actions),
+        "beats_json": s.beats_json,
+    }
+
+
+def test_one_undo_removes_everything_a_run_wrote(registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    scene = ss.scene
+    with ui_context(ss.armature):
+        before = snapshot(scene)
+        bpy.ops.ed.undo_push(message="before the run")
+        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+        # the bpy module runs in background mode, where operators do not push undo steps themselves
+        bpy.ops.ed.undo_push(message="Detect Key Poses")
+        scene = bpy.context.scene
+        assert snapshot(scene) != before
+        bpy.ops.ed.undo()
+        scene = bpy.context.scene
+        assert snapshot(scene) == before
+        assert not any(a.get("dance_keypose_owned") for a in bpy.data.actions)
+        assert "dkp_analysis" not in bpy.data.objects
+        bpy.ops.ed.redo()
+        assert len(bpy.context.scene.dance_keypose.key_poses) > 0
+
+
+def test_rerun_is_idempotent_and_spares_the_users_things(registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    scene = ss.scene
+    cam = scene.camera
+    user = scene.timeline_markers.new("drop", frame=40)
+    user.camera, user.select = cam, True
+    own_asset = bpy.data.actions.new("My pose")
+    own_asset.asset_mark()
+    own_asset.asset_data.description = "mine"
+    with ui_context(ss.armature):
+        bpy.ops.dance.detect_key_poses()
+        first = _our_state(scene)
+        bpy.ops.dance.detect_key_poses()
+        second = _our_state(scene)
+        scene.dance_keypose.reuse_beats = False  # track the audio again: the same answer
+        bpy.ops.dance.detect_key_poses()
+        third = _our_state(scene)
+    assert first == second == third
+    assert not any(name.endswith(".001") for name, *_ in first["assets"])
+    assert ("drop", 40, True) in {(m.name, m.frame, m.select) for m in scene.timeline_markers}
+    assert scene.timeline_markers["drop"].camera == cam
+    assert bpy.data.actions["My pose"].asset_data.description == "mine"
+
+
+def test_save_and_reopen_keeps_markers_assets_ranges_and_beats(registered, synth_dancer_scene, tmp_path):
+    ss = synth_dancer_scene
+    path = tmp_path / "dance.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))  # saved first: the catalog file goes beside it
+    with ui_context(ss.armature):
+        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+    scene = ss.scene
+    state = _our_state(scene)
+    beats = json.loads(scene.dance_keypose.beats_json)
+    catalogs = {a.name: a.asset_data.catalog_id for a in bpy.data.actions if a.get("dance_keypose_owned")
+                and a.asset_data}
+    bpy.ops.wm.save_mainfile()
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+    assert not any(a.get("dance_keypose_owned") for a in bpy.data.actions)
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    scene = bpy.context.scene
+    assert _our_state(scene) == state
+    reopened = json.loads(scene.dance_keypose.beats_json)
+    assert reopened["frames"] == beats["frames"]  # full double precision, not float32
+    assert np.any(np.asarray(reopened["frames"]) % 1 != 0)
+    for name, catalog_id in catalogs.items():
+        action = bpy.data.actions[name]
+        assert action.asset_data.catalog_id == catalog_id != "00000000-0000-0000-0000-000000000000"
+        assert list(action.asset_data["dance_keypose_segment"]) == list(action["dance_keypose_segment"])
+    cats = (tmp_path / "blender_assets.cats.txt").read_text()
+    assert all(cid in cats for cid in catalogs.values())
+    # the reopened results can still be cleared, exactly
+    with ui_context():
+        assert bpy.ops.dance.clear_results() == {"FINISHED"}
+    assert not [m for m in bpy.context.scene.timeline_markers if m.name.startswith("dkp_")]
+    assert not any(a.get("dance_keypose_owned") for a in bpy.data.actions)
