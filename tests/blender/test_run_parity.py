@@ -1,0 +1,175 @@
+"""run.py against the core on the same arrays, the report schema (issue 5), and the three beat sources."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+import bpy
+from dance_keypose.options import RunOptions
+
+from .test_operators import registered, ui_context  # noqa: F401  (fixture)
+
+REPORT_KEYS = {"schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
+               "key_poses", "segments", "warnings"}
+BEAT_KEYS = {"frame", "audio_s", "strength", "marker", "key_pose", "stopped"}
+
+
+def _core_by_hand(scene, arm, options: RunOptions):
+    """The pipeline written out with the core and the read side only."""
+    from dance_keypose.blender import bones, read, timing
+    from dance_keypose.core.beats import track_beats
+    from dance_keypose.core.keyposes import detect_key_poses
+
+    bone_map = bones.map_bones(arm)
+    take = read.read_take(scene, arm, bone_map)
+    strip = read.find_sound_strip(scene)
+    audio = read.read_strip_audio(scene, strip)
+    beats = track_beats(audio.samples, sr=audio.sr, params=options.beat)
+    frames = timing.audio_time_to_frame(scene, strip, beats.beat_times_s)
+    first, end = timing.audible_frames(strip)
+    frames = frames[(frames >= first) & (frames < end)]
+    kp = detect_key_poses(take.positions, fps=take.fps, beat_times_s=(frames - take.frames[0]) / take.fps,
+                          params=options.keypose)
+    return frames, take.frames[kp.key_pose_indices].astype(int), kp
+
+
+def test_operator_api_and_core_agree_on_the_same_arrays(registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    scene, arm = ss.scene, ss.armature
+    from dance_keypose.blender import run
+
+    frames, key_frames, kp = _core_by_hand(scene, arm, RunOptions())
+    with ui_context(arm):
+        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+    s = scene.dance_keypose
+    op_report = json.loads(s.report_json)
+    np.testing.assert_array_equal(json.loads(s.beats_json)["frames"], frames)
+    assert [k.frame for k in s.key_poses] == key_frames.tolist()
+    api = run.detect_key_poses_in_scene(scene, RunOptions(armature=arm.name))
+    core = api.pop("_core")
+    assert json.loads(json.dumps(api)) == op_report
+    assert [k["frame"] for k in api["key_poses"]] == key_frames.tolist()
+    np.testing.assert_array_equal(core["keyposes"].key_pose_indices, kp.key_pose_indices)
+    assert core["frame0"] == scene.frame_start and core["fps"] == pytest.approx(ss.scenario.take.fps, rel=1e-5)
+    np.testing.assert_allclose(core["keyposes"].speeds["cm"], kp.speeds["cm"])
+
+
+def test_report_follows_the_schema(registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+
+    report = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name))
+    core = report.pop("_core")
+    assert set(report) == REPORT_KEYS and report["schema"] == 1
+    json.dumps(report, allow_nan=False)  # plain JSON
+    assert report["armature"] == ss.armature.name and report["mode"] == "paper"
+    assert set(report["bones"]) >= {"waist", "hip_l", "hip_r", "hand_l", "hand_r", "foot_l", "foot_r"}
+    markers = {m.name: m.frame for m in ss.scene.timeline_markers}
+    for beat in report["beats"]:
+        assert set(beat) == BEAT_KEYS and isinstance(beat["frame"], float)
+        assert markers[beat["marker"]] == int(np.floor(beat["frame"] + 0.5))
+        assert isinstance(beat["audio_s"], float) and 0 <= beat["strength"] <= 1
+    key_beats = [b for b in report["beats"] if b["key_pose"]]
+    assert [k["frame"] for k in report["key_poses"]] == [int(np.floor(b["frame"] + 0.5)) for b in key_beats]
+    segs = report["segments"]
+    take_first, take_last = report["params"]["take_frames"]
+    assert segs[0][0] == take_first and segs[-1][1] == take_last
+    assert all(b[0] == a[1] + 1 for a, b in zip(segs, segs[1:]))  # contiguous, inclusive
+    for k in report["key_poses"]:
+        assert k["segment"][1] == k["frame"] and list(k["segment"]) in segs
+        assert bpy.data.actions[k["asset"]]["dance_keypose_frame"] == k["frame"]
+    assert core["keyposes"] is not None and core["beats"] is not None
+
+
+def test_beats_from_markers_and_files_agree_with_the_audio(registered, synth_dancer_scene, tmp_path):
+    ss = synth_dancer_scene
+    scene, arm = ss.scene, ss.armature
+    from dance_keypose.blender import run
+
+    base = RunOptions(armature=arm.name)
+    audio = run.detect_key_poses_in_scene(scene, base)
+    audio_keys = [k["frame"] for k in audio["key_poses"]]
+    audio_s = [b["audio_s"] for b in audio["beats"]]
+    # a file of audio times, as text and as `beats --json`: the same beats
+    text = tmp_path / "beats.txt"
+    text.write_text("# beat times (s)\n" + "\n".join(f"{t!r}" for t in audio_s) + "\n")
+    js = tmp_path / "beats.json"
+    js.write_text(json.dumps({"tempo_bpm": 85.0, "beats_s": audio_s, "strength": []}))
+    for path in (text, js):
+        report = run.detect_key_poses_in_scene(scene, dataclasses.replace(base, beat_source="file",
+                                                                          beat_file=str(path)))
+        np.testing.assert_allclose([b["frame"] for b in report["beats"]], [b["frame"] for b in audio["beats"]])
+        assert [k["frame"] for k in report["key_poses"]] == audio_keys
+        assert report["beats"][0]["strength"] is None
+    # the user's own beat markers (our dkp_ markers are present and never count)
+    for i, b in enumerate(audio["beats"]):
+        scene.timeline_markers.new(f"beat{i}", frame=int(np.floor(b["frame"] + 0.5)))
+    opts = dataclasses.replace(base, beat_source="markers", beat_marker_glob="*")
+    for _ in range(2):
+        report = run.detect_key_poses_in_scene(scene, opts)
+        assert len(report["beats"]) == len(audio["beats"])
+        assert all(b["audio_s"] is None for b in report["beats"])
+        found = np.array([k["frame"] for k in report["key_poses"]])
+        assert found.size == len(audio_keys) and np.all(np.abs(found - audio_keys) <= 1)
+
+
+def test_file_beats_without_a_strip_count_from_the_first_frame(registered, synth_dancer_scene, tmp_path):
+    ss = synth_dancer_scene
+    scene = ss.scene
+    se = scene.sequence_editor
+    (se.strips if hasattr(se, "strips") else se.sequences).remove(ss.strip)
+    scene.frame_start = 1
+    fps = scene.render.fps / scene.render.fps_base
+    path = tmp_path / "b.txt"
+    times = np.asarray(ss.scenario.beat_times_s)
+    path.write_text("\n".join(f"{t:.6f}, extra column" for t in times))
+    from dance_keypose.blender import run
+
+    report = run.detect_key_poses_in_scene(scene, RunOptions(armature=ss.armature.name, beat_source="file",
+                                                             beat_file=str(path)))
+    np.testing.assert_allclose([b["frame"] for b in report["beats"]], 1 + np.round(times, 6) * fps, atol=1e-6)
+    truth = 1 + np.rint(ss.scenario.key_pose_times_s * fps)
+    found = np.array([k["frame"] for k in report["key_poses"]])
+    assert found.size == truth.size and np.all(np.abs(found - truth) <= 1)
+
+
+def test_no_music_mode_runs_without_a_strip_and_says_so(registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    se = ss.scene.sequence_editor
+    (se.strips if hasattr(se, "strips") else se.sequences).remove(ss.strip)
+    from dance_keypose.blender import run
+    from dance_keypose.core.params import KeyPoseParams
+
+    report = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name,
+                                                                keypose=KeyPoseParams(mode="no_music")))
+    assert report["beats"] == [] and report["tempo_bpm"] is None
+    assert any("beats not reported" in w for w in report["warnings"])
+    assert report["key_poses"] and not [m for m in ss.scene.timeline_markers if m.name.startswith("dkp_beat_")]
+
+
+def test_frame_range_limits_the_take(registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+
+    report = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name, frame_range=(100, 300)))
+    assert report["segments"][0][0] == 100 and report["segments"][-1][1] == 300
+    assert all(100 <= k["frame"] <= 300 for k in report["key_poses"])
+
+
+def test_detect_beats_only(registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+
+    report = run.detect_beats_in_scene(ss.scene, RunOptions())
+    assert report["armature"] is None and report["key_poses"] == [] and len(report["beats"]) >= 10
+    assert abs(report["tempo_bpm"] - ss.scenario.tempo_bpm) / ss.scenario.tempo_bpm < 0.02
+    ours = [m for m in ss.scene.timeline_markers if m.name.startswith("dkp_beat_")]
+    assert len(ours) == len(report["beats"])
+    truth = ss.scene.frame_start + np.asarray(ss.scenario.beat_times_s) * report["fps"]
+    got = np.array([b["frame"] for b in report["beats"]])
+    near = np.min(np.abs(got[:, None] - truth[None, :]), axis=1) / report["fps"]
+    assert np.all(near <= 0.07)  # ±70 ms
