@@ -121,7 +121,8 @@ def normalise_bone_name(name: str) -> tuple[str | None, str, int, bool]:
             bonus += value
             break
     tokens = [t.lower() for t in _TOKEN_RE.findall(stem)]
-    for i in sorted({0, len(tokens) - 1}, reverse=True) if tokens else ():  # 'lefthand', 'LEFTUPLEG': no case boundary
+    # 'lefthand', 'LEFTUPLEG': no case boundary, so peel a leading/trailing side word off
+    for i in sorted({0, len(tokens) - 1}, reverse=True) if tokens else ():
         for word in ("left", "right"):
             tok = tokens[i]
             if tok != word and (tok.startswith(word) or tok.endswith(word)) and tok.isalpha():

@@ -785,7 +785,14 @@ def read_strip_audio(scene, strip) -> StripAudio:
                 raise AudioError(f"cannot decode {label!r} (strip {strip.name!r}): {err}; aud: {err2}") from err2
     if samples.size == 0:
         raise AudioError(f"sound of strip {strip.name!r} ({label}) has no samples")
-    audible = timing.audible_time_range_s(scene, strip, duration_s=samples.shape[0] / sr)
+    duration_s = samples.shape[0] / sr
+    retiming = getattr(strip, "retiming_keys", ())
+    content_frames = float(timing.strip_value(strip, "frame_duration"))
+    if len(retiming) and abs(content_frames - duration_s * timing.fps_eff(scene)) > 1.0:
+        raise AudioError(f"strip {strip.name!r} is retimed (it plays {content_frames:.0f} frames of a "
+                         f"{duration_s:.2f} s sound): audio time cannot be mapped to frames; reset its "
+                         f"retiming (Strip > Retiming > Reset) or use the original file")
+    audible = timing.audible_time_range_s(scene, strip, duration_s=duration_s)
     return StripAudio(samples=np.ascontiguousarray(samples, dtype=np.float32), sr=int(sr), path=label,
                       audible_s=audible)
 

@@ -10,7 +10,7 @@ import pytest
 import soundfile as sf
 from bpy_extras import anim_utils
 
-from dance_keypose.blender import bones, build, read
+from dance_keypose.blender import bones, build, read, timing
 from dance_keypose.core.errors import AudioError, InvalidInputError, SceneError
 from tests.conftest import shared_data
 
@@ -411,6 +411,22 @@ def test_read_strip_audio_missing_file(fresh_blend, wav):
     path.unlink()
     with pytest.raises(AudioError, match="missing.*music.wav"):
         read.read_strip_audio(fresh_blend, strip)
+
+
+def test_read_strip_audio_refuses_a_retimed_strip(fresh_blend, wav):
+    path, _, _ = wav
+    strip = build.add_sound_strip(fresh_blend, path, name="Song")
+
+    class Retimed:  # the strip played at half speed (retiming keys cannot be added safely on 4.5)
+        retiming_keys = (1, 2, 3)
+        frame_duration = content_duration = 2 * timing.strip_value(strip, "frame_duration")
+
+        def __getattr__(self, name):
+            return getattr(strip, name)
+
+    with pytest.raises(AudioError, match="'Song' is retimed"):
+        read.read_strip_audio(fresh_blend, Retimed())
+    read.read_strip_audio(fresh_blend, strip)  # the real one is fine
 
 
 def test_read_strip_audio_falls_back_to_aud(fresh_blend, wav, monkeypatch):
