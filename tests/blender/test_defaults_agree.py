@@ -1,0 +1,101 @@
+"""One source of defaults: every RunOptions/BeatParams/KeyPoseParams field has a panel property whose
+default is the dataclass's, and the untouched panel gives back exactly ``RunOptions()``."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import bpy
+from dance_keypose.core.params import MODES, BeatParams, KeyPoseParams
+from dance_keypose.options import BEAT_SOURCES, RunOptions
+
+#: dataclass field -> (property on Scene.dance_keypose, how the property stores the default)
+RUN_FIELDS = {
+    "armature": ("armature", lambda v: v or ""),
+    "sound_strip": ("sound_strip", lambda v: v or ""),
+    "beat_source": ("beat_source", lambda v: v),
+    "beat_file": ("beat_file", lambda v: v or ""),
+    "beat_marker_glob": ("beat_marker_glob", lambda v: v),
+    "frame_range": ("use_frame_range", lambda v: v is not None),
+    "bones": (None, None),  # one property per role, checked below
+    "beat": (None, None),  # BeatParams, below
+    "keypose": (None, None),  # KeyPoseParams, below
+}
+BEAT_FIELDS = {
+    "window_s": ("window_s", lambda v: v),
+    "hop_s": ("hop_s", lambda v: v),
+    "bands_hz": ("bands", lambda v: ",".join(f"{lo:g}-{hi:g}" for lo, hi in v)),
+    "tempo_min_bpm": ("tempo_min_bpm", lambda v: v),
+    "tempo_max_bpm": ("tempo_max_bpm", lambda v: v),
+    "tempo_hint_bpm": ("use_tempo_hint", lambda v: v is not None),
+    "search_fraction": ("search_fraction", lambda v: v),
+    "method": ("beat_method", lambda v: v),
+}
+KEY_FIELDS = {f.name: (f.name, lambda v: v) for f in dataclasses.fields(KeyPoseParams)}
+
+
+@pytest.fixture(scope="module")
+def rna():
+    from dance_keypose import properties
+
+    properties.register()
+    yield properties.DanceKeyposeSettings.bl_rna.properties
+    properties.unregister()
+
+
+@pytest.mark.parametrize("cls, table", [(RunOptions, RUN_FIELDS), (BeatParams, BEAT_FIELDS),
+                                        (KeyPoseParams, KEY_FIELDS)], ids=["RunOptions", "BeatParams",
+                                                                           "KeyPoseParams"])
+def test_every_field_has_a_property_with_its_default(cls, table, rna):
+    defaults = cls()
+    assert set(table) == {f.name for f in dataclasses.fields(cls)}, "a new field needs a panel property"
+    for name, (prop, stored) in table.items():
+        if prop is None:
+            continue
+        want = stored(getattr(defaults, name))
+        got = rna[prop].default
+        if isinstance(want, float):
+            assert got == pytest.approx(want, rel=1e-6), name
+        else:
+            assert got == want, name
+
+
+def test_enums_list_the_same_choices(rna):
+    assert [i.identifier for i in rna["mode"].enum_items] == list(MODES)
+    assert [i.identifier for i in rna["beat_source"].enum_items] == list(BEAT_SOURCES)
+    from dance_keypose.core.beats import METHODS
+
+    assert {i.identifier for i in rna["beat_method"].enum_items} == set(METHODS)
+
+
+def test_bone_overrides_cover_every_role_and_default_to_automatic(rna):
+    from dance_keypose import properties
+    from dance_keypose.core.body import ALL_ROLES
+
+    props = properties.DanceKeyposeBones.bl_rna.properties
+    assert {r for r in ALL_ROLES} <= set(props.keys())
+    assert all(props[r].default == "" for r in ALL_ROLES)
+    assert RunOptions().bones == ()
+
+
+def test_untouched_panel_gives_back_the_default_options(rna, fresh_blend):
+    from dance_keypose.properties import to_run_options
+
+    assert to_run_options(fresh_blend.dance_keypose) == RunOptions()
+
+
+def test_edited_panel_values_come_back_as_typed(rna, fresh_blend):
+    from dance_keypose.properties import to_run_options
+
+    s = fresh_blend.dance_keypose
+    s.min_speed_mps, s.sigma_s, s.bands, s.use_tempo_hint, s.tempo_hint_bpm = 0.3, 0.07, "0-200,200-8000", True, 96.5
+    s.use_frame_range, s.frame_range_start, s.frame_range_end = True, 10, 90
+    s.bones.hand_l = "Wrist.L"
+    options = to_run_options(s)
+    assert options.keypose.min_speed_mps == 0.3 and options.keypose.sigma_s == 0.07  # not float32 noise
+    assert options.beat.bands_hz == ((0.0, 200.0), (200.0, 8000.0)) and options.beat.tempo_hint_bpm == 96.5
+    assert options.frame_range == (10, 90) and options.bones == (("hand_l", "Wrist.L"),)
+    assert np.float32(s.min_speed_mps) == np.float32(0.3)
