@@ -9,8 +9,11 @@ excluded). Reports the median wall time of ``track_beats`` over ``--runs`` runs
 (>= 5), the peak additional memory of one run measured by tracemalloc (the
 input array is allocated before tracing starts, so it is excluded), and
 ``librosa.beat.beat_track`` on the same samples (mono mix, its default rate
-22.05 kHz: resampling included) when librosa is installed. Prints a markdown
-table and writes ``out/bench/beats.json``.
+22.05 kHz: resampling included) when librosa is installed. The robust tracker
+also runs on the same music rendered at odd rates (44,101 and 47,999 Hz), which
+have no small polyphase factors. Prints a markdown table, writes
+``out/bench/beats.json`` and exits 1 when one of our rows misses a target
+(median <= 0.3 s, peak additional memory <= 100 MB; issue 2).
 """
 
 from __future__ import annotations
@@ -36,15 +39,17 @@ from dance_keypose.core.synth.grid import beat_grid  # noqa: E402
 from dance_keypose.core.synth.music import render_music  # noqa: E402
 
 SR = 44100
+#: Odd rates (no small polyphase factors) benchmarked with the robust tracker too.
+ODD_SRS = (44101, 47999)
 TARGET_S = 0.3
 TARGET_MB = 100.0
 
 
-def make_input(seconds: float) -> np.ndarray:
-    """Stereo (n, 2) float32 folk-like music at 44.1 kHz, slightly different channels."""
+def make_input(seconds: float, sr: int = SR) -> np.ndarray:
+    """Stereo (n, 2) float32 folk-like music at ``sr`` Hz, slightly different channels."""
     beats = beat_grid(tempo_bpm=104.0, n_beats=int(seconds * 104 / 60) + 2, drift=0.02, rubato=0.01)
-    left = render_music(beats, sr=SR, duration_s=seconds, style="folk", seed=1)
-    right = render_music(beats, sr=SR, duration_s=seconds, style="folk", seed=2)
+    left = render_music(beats, sr=sr, duration_s=seconds, style="folk", seed=1)
+    right = render_music(beats, sr=sr, duration_s=seconds, style="folk", seed=2)
     return np.stack([left, right], axis=1)
 
 
@@ -77,24 +82,33 @@ def main(argv=None) -> int:
     samples = make_input(args.seconds)
     warnings.simplefilter("ignore")
     rows, report = [], {"input": f"{args.seconds:g} s, {SR} Hz, stereo float32", "runs": runs,
-                        "python": platform.python_version(), "numpy": np.__version__, "results": {}}
-    for method in ("robust", "paper"):
+                        "python": platform.python_version(), "numpy": np.__version__,
+                        "targets": {"median_s": TARGET_S, "peak_mb": TARGET_MB}, "results": {}}
+    over = []
+    cases = [(f"ours {m}", m, SR, samples) for m in ("robust", "paper")]
+    cases += [(f"ours robust @ {sr} Hz", "robust", sr, None) for sr in ODD_SRS]
+    for label, method, sr, x in cases:
+        x = make_input(args.seconds, sr) if x is None else x
         params = BeatParams(method=method)
-        call = lambda p=params: track_beats(samples, sr=SR, params=p)  # noqa: E731
+        call = lambda p=params, x=x, sr=sr: track_beats(x, sr=sr, params=p)  # noqa: E731
         call()  # warm-up (imports, FFT plans)
         times = timed(call, runs)
         mem = peak_mb(call)
         res = call()
         med = statistics.median(times)
-        report["results"][f"ours {method}"] = {"median_s": med, "min_s": min(times), "peak_mb": mem,
-                                               "tempo_bpm": res.tempo_bpm, "n_beats": res.n_beats}
-        rows.append(f"| ours {method} | {med:.3f} | {min(times):.3f} | {mem:.1f} | {res.tempo_bpm:.1f} | "
-                    f"{res.n_beats} |")
+        ok = med <= TARGET_S and mem <= TARGET_MB
+        if not ok:
+            over.append(label)
+        report["results"][label] = {"median_s": med, "min_s": min(times), "peak_mb": mem, "sr": sr,
+                                    "tempo_bpm": res.tempo_bpm, "n_beats": res.n_beats, "ok": ok}
+        rows.append(f"| {label} | {med:.3f} | {min(times):.3f} | {mem:.1f} | {res.tempo_bpm:.1f} | "
+                    f"{res.n_beats} | {'OK' if ok else 'OVER TARGET'} |")
+        del x
     try:
         import librosa
     except ImportError:
         librosa = None
-        rows.append("| librosa | not installed | | | | |")
+        rows.append("| librosa | not installed | | | | | |")
     if librosa is not None:
         def call_librosa():
             mono = samples.mean(axis=1)
@@ -110,16 +124,21 @@ def main(argv=None) -> int:
                                         "tempo_bpm": tempo, "n_beats": int(len(beats)),
                                         "version": librosa.__version__}
         rows.append(f"| librosa {librosa.__version__} beat_track | {med:.3f} | {min(times):.3f} | {mem:.1f} | "
-                    f"{tempo:.1f} | {len(beats)} |")
+                    f"{tempo:.1f} | {len(beats)} | (reference) |")
     print(f"Input: {report['input']} (true tempo 104 BPM); median of {runs} runs; decode excluded; "
           f"targets: <= {TARGET_S} s, <= {TARGET_MB:g} MB")
     print()
-    print("| method | median s | min s | peak additional MB | BPM | beats |")
-    print("| --- | --- | --- | --- | --- | --- |")
+    print("| method | median s | min s | peak additional MB | BPM | beats | target |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     print("\n".join(rows))
+    report["ok"] = not over
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=2) + "\n")
     print(f"\nwrote {args.out.relative_to(ROOT) if args.out.is_relative_to(ROOT) else args.out}")
+    if over:
+        print(f"OVER TARGET (<= {TARGET_S} s median, <= {TARGET_MB:g} MB): {', '.join(over)}")
+        return 1
+    print(f"all our rows within <= {TARGET_S} s median and <= {TARGET_MB:g} MB")
     return 0
 
 

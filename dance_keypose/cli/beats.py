@@ -10,70 +10,39 @@ Reads WAV, FLAC, OGG and MP3 through soundfile and runs
 ``{"tempo_bpm", "interval_s", "start_s", "beats_s", "strength", "warnings"}``
 (seconds of the audio file; nulls and empty lists with a warning when no beat is
 found, exit 0). A missing or unreadable file exits 1 with a one-line error; bad
-options exit 2. Every default comes from :class:`~dance_keypose.core.params.BeatParams`.
+options exit 2. Every default comes from :class:`~dance_keypose.core.params.BeatParams`;
+the beat options are defined once, in :mod:`dance_keypose.cli.options`.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import sys
 import warnings
 
+from ..core.beats import METHODS  # noqa: F401  (re-exported: `detect` reads it from here)
 from ..core.errors import AudioError, InvalidInputError
-from ..core.params import BeatParams
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
-from .detect import parse_bands
+from .options import add_beat_options, beat_params_from_args
 
-_BEAT = BeatParams()
-#: Beat tracker methods (``BeatParams.method``).
-METHODS = ("robust", "paper")
 #: Digits kept for times and strengths in the output.
 DIGITS = 6
-
-
-def _tempo(text: str) -> float:
-    from ..core.beats import TEMPO_LIMITS_BPM
-
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    lo, hi = TEMPO_LIMITS_BPM
-    if not lo <= value <= hi:
-        raise argparse.ArgumentTypeError(f"{text!r} is outside {lo:g}-{hi:g} BPM")
-    return value
+#: The mapping of the beat options, kept under its old name for `detect` (see cli/options.py).
+params_from_args = beat_params_from_args
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``beats`` sub-command; defaults are read from BeatParams."""
-    bands_default = ",".join(f"{lo:g}-{hi:g}" for lo, hi in _BEAT.bands_hz) or "one band over the whole spectrum"
+    """Add the ``beats`` sub-command; defaults are read from BeatParams (cli/options.py)."""
     p = subparsers.add_parser(
         "beats", help="beats of an audio file (no Blender needed)",
         description="Beat tracking of an audio file (Shiratori et al. 2004, §2): onset components, "
                     "autocorrelation interval, pulse cross-correlation start, local-maximum tracking.")
     p.add_argument("audio", metavar="AUDIO", help="WAV, FLAC, OGG or MP3 file")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
-    p.add_argument("--bands", type=parse_bands, default=_BEAT.bands_hz, metavar="LO-HI,...",
-                   help=f"frequency bands in Hz summed into D(t), eq. (3) (default: {bands_default})")
-    p.add_argument("--tempo-min", type=_tempo, default=_BEAT.tempo_min_bpm, metavar="BPM",
-                   help="slowest tempo considered (default: %(default)s)")
-    p.add_argument("--tempo-max", type=_tempo, default=_BEAT.tempo_max_bpm, metavar="BPM",
-                   help="fastest tempo considered (default: %(default)s)")
-    p.add_argument("--tempo-hint", type=_tempo, default=_BEAT.tempo_hint_bpm, metavar="BPM",
-                   help="prefer tempi near this (default: none)")
-    p.add_argument("--method", choices=METHODS, default=_BEAT.method,
-                   help="'paper' as printed, 'robust' with the measured improvements (default: %(default)s)")
+    add_beat_options(p)
     p.set_defaults(run=run)
     return p
-
-
-def params_from_args(args) -> BeatParams:
-    """The BeatParams a parsed command line asks for."""
-    return dataclasses.replace(_BEAT, bands_hz=tuple(args.bands), tempo_min_bpm=args.tempo_min,
-                               tempo_max_bpm=args.tempo_max, tempo_hint_bpm=args.tempo_hint,
-                               method=args.method)
 
 
 def result_dict(result) -> dict:
@@ -95,7 +64,7 @@ def run(args) -> int:
     from ..core.audio import load_audio
     from ..core.beats import check_params, track_beats
 
-    params = params_from_args(args)
+    params = beat_params_from_args(args)
     try:
         check_params(params)
     except InvalidInputError as exc:

@@ -59,7 +59,9 @@ def to_mono(samples) -> np.ndarray:
     Parameters
     ----------
     samples : array_like [shape=(n,) or (n, channels)]
-        Integer samples are scaled to -1..1 by their type's range; floats are kept.
+        Signed integers are scaled to -1..1 by their type's range; unsigned integers
+        (8-bit WAV) are centred on their mid-scale first (uint8: 128 -> 0, 0 -> -1,
+        255 -> 127/128); floats are kept.
 
     Returns
     -------
@@ -81,7 +83,12 @@ def to_mono(samples) -> np.ndarray:
     if x.ndim == 2 and x.shape[1] > MAX_CHANNELS:
         raise InvalidInputError(f"samples of shape {x.shape} have more than {MAX_CHANNELS} channels: "
                                 "pass (n, channels), not (channels, n)")
-    if np.issubdtype(x.dtype, np.integer):
+    if np.issubdtype(x.dtype, np.unsignedinteger):  # e.g. 8-bit WAV: 0..255, silence at 128
+        mid = (int(np.iinfo(x.dtype).max) + 1) // 2
+        x = x.astype(np.float32)
+        x -= np.float32(mid)  # centred first, so silence is 0 (no DC offset)
+        x *= np.float32(1.0 / mid)
+    elif np.issubdtype(x.dtype, np.integer):
         info = np.iinfo(x.dtype)
         scale = np.float32(1.0 / max(abs(int(info.min)), int(info.max)))
         x = x.astype(np.float32) * scale

@@ -17,11 +17,15 @@ Two methods share that structure (``BeatParams.method``):
     and a sub-frame interval; with the default band, a low band (20-250 Hz,
     drums and bass) added with equal weight for the phase and the tracking (a
     louder off-beat hi-hat does not win); phase candidates from R_DP over a
-    few bars at the start, middle and end, each tracked over the whole piece
-    and the best-scoring path kept; a mild preference for the predicted time
-    inside the window, coasting over pauses on the predicted grid, a slowly
-    adapting interval; tracking backwards from the start and stopping where
-    the music stops.
+    few bars at the start, middle and end (a later one carried back to the
+    music's start along its beats), each beat start tracked forward to the
+    end and the best-scoring path kept; a mild preference for the predicted
+    time inside the window, coasting over pauses on the predicted grid, a
+    slowly adapting interval; tracking backwards from the beat start for beats
+    it missed, and stopping where the music stops.
+
+``start_s`` is always the beat the forward tracking started from (eq. 5's
+t_st); ``n_before_start`` beats were added before it by backward tracking.
 
 All times are seconds from the first sample.
 """
@@ -29,7 +33,7 @@ All times are seconds from the first sample.
 from __future__ import annotations
 
 import warnings as _warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.fft
@@ -37,15 +41,19 @@ import scipy.signal
 
 from .audio import to_mono
 from .errors import InvalidInputError
-from .onsets import INTERNAL_SR, band_bins, bin_frequencies, onset_bands, stft_sizes, to_internal_rate
+from .onsets import (INTERNAL_SR, band_bins, bin_frequencies, internal_rate, is_real, onset_bands, stft_sizes,
+                     to_internal_rate)
 from .params import BeatParams
 
 METHODS = ("paper", "robust")
 #: Tempo range any user setting must stay inside (BPM).
 TEMPO_LIMITS_BPM = (20.0, 400.0)
+#: Lowest sample rate accepted (Hz); below it there is no sound to speak of (and no resampler).
+MIN_SR_HZ = 1.0
 #: Robust: ``log(1 + c * p)`` with p of the peak-normalised signal (c = 1e4: knee ~40 dB below full scale).
 ROBUST_COMPRESSION = 1.0e4
-#: Robust: extra band (Hz) for the phase and the tracking when the user kept the default band.
+#: Robust: extra band (Hz) for the phase and the tracking when the user kept the default band
+#: (left out, with a warning, when the window is too short to hold a bin in it).
 LOW_BAND_HZ = (20.0, 250.0)
 #: Robust: log-normal tempo prior, centre (BPM) and width (octaves); a hint narrows it to HINT_STD.
 PRIOR_CENTER_BPM = 120.0
@@ -91,9 +99,11 @@ class BeatResult:
     interval_s, tempo_bpm : float or None
         Average beat interval (eq. 4) and ``60 / interval_s``; None when no beat was found.
     start_s : float or None
-        Beat start of eq. (5) (backward tracking may add earlier beats).
+        Beat start of eq. (5): the beat the §2.4 forward tracking started from, so
+        ``start_s == beat_times_s[n_before_start]`` (``beat_times_s[0]`` unless backward
+        tracking added earlier beats).
     strength : np.ndarray [shape=(n_beats,)]
-        D(t) at each beat divided by the piece's maximum of D, 0..1 (a confidence).
+        D(t) at each beat's frame divided by the piece's maximum of D, 0..1 (a confidence).
     onset : np.ndarray [shape=(n_frames,)]
         D(t) summed over the bands (eq. 3) as the method computed it (``"robust"``: from the
         log-compressed power); frame t is at ``t / onset_fps`` seconds (a beat at frame t is
@@ -108,6 +118,8 @@ class BeatResult:
         What the user should know (degenerate input, tempo at the range's edge, ...).
     method : str
         ``"paper"`` or ``"robust"``.
+    n_before_start : int
+        How many of the beats were added by tracking backwards from ``start_s`` (they come first).
     """
 
     beat_times_s: np.ndarray
@@ -121,6 +133,7 @@ class BeatResult:
     bands_hz: tuple[tuple[float, float], ...]
     warnings: tuple[str, ...] = ()
     method: str = "robust"
+    n_before_start: int = 0
 
     def __post_init__(self):
         for name in ("beat_times_s", "strength", "onset", "band_onsets"):
@@ -145,6 +158,13 @@ class BeatResult:
 
 # ----------------------------------------------------------------------------- validation
 
+def _real(name: str, value) -> float:
+    """``value`` as a float, or :class:`InvalidInputError` naming it (bools and strings are refused)."""
+    if not (is_real(value) and np.isfinite(value)):
+        raise InvalidInputError(f"{name}={value!r} must be a finite number")
+    return float(value)
+
+
 def check_params(params: BeatParams) -> None:
     """Raise :class:`InvalidInputError` naming the first bad field of ``params``."""
     if params.method not in METHODS:
@@ -152,28 +172,40 @@ def check_params(params: BeatParams) -> None:
     lo_lim, hi_lim = TEMPO_LIMITS_BPM
     for name in ("tempo_min_bpm", "tempo_max_bpm"):
         v = getattr(params, name)
-        if not (isinstance(v, (int, float)) and np.isfinite(v) and lo_lim <= v <= hi_lim):
+        if not (is_real(v) and np.isfinite(v) and lo_lim <= v <= hi_lim):
             raise InvalidInputError(f"{name}={v!r} is outside {lo_lim:g}-{hi_lim:g} BPM")
     if params.tempo_min_bpm >= params.tempo_max_bpm:
         raise InvalidInputError(f"tempo range {params.tempo_min_bpm:g}-{params.tempo_max_bpm:g} BPM "
                                 "is empty or inverted (need tempo_min_bpm < tempo_max_bpm)")
     hint = params.tempo_hint_bpm
-    if hint is not None and not (np.isfinite(hint) and params.tempo_min_bpm <= hint <= params.tempo_max_bpm):
-        raise InvalidInputError(f"tempo_hint_bpm={hint!r} is outside the tempo range "
-                                f"{params.tempo_min_bpm:g}-{params.tempo_max_bpm:g} BPM")
+    if hint is not None:
+        _real("tempo_hint_bpm", hint)
+        if not params.tempo_min_bpm <= hint <= params.tempo_max_bpm:
+            raise InvalidInputError(f"tempo_hint_bpm={hint!r} is outside the tempo range "
+                                    f"{params.tempo_min_bpm:g}-{params.tempo_max_bpm:g} BPM")
     n_window, _ = stft_sizes(window_s=params.window_s, hop_s=params.hop_s)
     band_bins(params.bands_hz, bin_frequencies(n_window))  # raises on empty / inverted bands
-    sf = params.search_fraction
-    if not (np.isfinite(sf) and 0 < sf <= 0.5):
-        raise InvalidInputError(f"search_fraction={sf!r} must be in (0, 0.5] (fraction of the interval)")
+    sf = _real("search_fraction", params.search_fraction)
+    if not 0 < sf <= 0.5:
+        raise InvalidInputError(f"search_fraction={params.search_fraction!r} must be in (0, 0.5] "
+                                "(fraction of the interval)")
 
 
 def _check_sr(sr) -> float:
-    if isinstance(sr, bool) or not isinstance(sr, (int, float, np.integer, np.floating)):
+    if not is_real(sr):
         raise InvalidInputError(f"sr must be a number of Hz, got {sr!r}")
-    if not (np.isfinite(sr) and sr > 0):
-        raise InvalidInputError(f"sr must be > 0 Hz, got {sr!r}")
+    if not (np.isfinite(sr) and sr >= MIN_SR_HZ):
+        raise InvalidInputError(f"sr must be >= {MIN_SR_HZ:g} Hz, got {sr!r}")
     return float(sr)
+
+
+def _low_band(n_window: int) -> tuple[tuple[float, float], ...]:
+    """The robust low band, or nothing when a window of ``n_window`` samples has no bin in it."""
+    try:
+        band_bins((LOW_BAND_HZ,), bin_frequencies(n_window))
+    except InvalidInputError:
+        return ()
+    return (LOW_BAND_HZ,)
 
 
 def _mono_checked(samples) -> np.ndarray:
@@ -271,44 +303,48 @@ def _track_paper(d: np.ndarray, start: int, interval: float, half: int) -> list[
     return beats
 
 
-def _track_robust(d: np.ndarray, anchor: int, interval: float, half: int, floor: float,
-                  first: int, last: int) -> tuple[list[int], int]:
-    """§2.4 forward from ``anchor`` to the music's end, then backward to its start.
-
-    Returns the beat frames (increasing) and how many of them were coasted
-    (no onset in the window: the predicted time is kept).
-    """
+def _walk(d: np.ndarray, t0: int, direction: int, interval: float, half: int, floor: float,
+          first: int, last: int) -> tuple[list[int], int]:
+    """§2.4 from beat frame ``t0``, forward (``direction=+1``) to the music's end or backward (-1)
+    to its start: each next beat is the maximum of D, mildly weighted towards the predicted time,
+    inside ``predicted +- half``; a window with no onset (max below ``floor``) keeps the predicted
+    time (coasting over a pause). Returns the beats in walking order and how many were coasted."""
     n = d.size
     offsets = np.arange(-half, half + 1)
     pref = np.exp(-0.5 * (offsets / (PREDICTION_WIDTH * max(half, 1))) ** 2)
-    coasted = 0
+    out, t, ival, coasted = [], float(t0), interval, 0
+    while True:
+        pred = t + direction * ival
+        p = int(round(pred))
+        if (direction > 0 and p > last + half) or (direction < 0 and p < first - half) or not 0 <= p < n:
+            break
+        lo, hi = max(p - half, 0), min(p + half + 1, n)
+        win = d[lo:hi]
+        if win.size == 0 or win.max() < floor:
+            new, coasted = pred, coasted + 1
+        else:
+            new = float(lo + int(np.argmax(win * pref[lo - p + half:hi - p + half])))
+            step = abs(new - t)
+            ival = float(np.clip((1 - INTERVAL_ADAPT) * ival + INTERVAL_ADAPT * step,
+                                 (1 - INTERVAL_SWING) * interval, (1 + INTERVAL_SWING) * interval))
+        if direction * (new - t) < 0.5 * ival:  # never fold back onto the previous beat
+            new = pred
+        out.append(int(round(new)))
+        t = new
+    return out, coasted
 
-    def walk(direction: int) -> list[int]:
-        nonlocal coasted
-        out, t, ival = [], float(anchor), interval
-        while True:
-            pred = t + direction * ival
-            p = int(round(pred))
-            if (direction > 0 and p > last + half) or (direction < 0 and p < first - half) or not 0 <= p < n:
-                break
-            lo, hi = max(p - half, 0), min(p + half + 1, n)
-            win = d[lo:hi]
-            if win.size == 0 or win.max() < floor:
-                new, coasted = pred, coasted + 1
-            else:
-                new = float(lo + int(np.argmax(win * pref[lo - p + half:hi - p + half])))
-                step = abs(new - t)
-                ival = float(np.clip((1 - INTERVAL_ADAPT) * ival + INTERVAL_ADAPT * step,
-                                     (1 - INTERVAL_SWING) * interval, (1 + INTERVAL_SWING) * interval))
-            if direction * (new - t) < 0.5 * ival:  # never fold back onto the previous beat
-                new = pred
-            out.append(int(round(new)))
-            t = new
-        return out
 
-    fwd = walk(+1)
-    bwd = walk(-1)
-    return bwd[::-1] + [anchor] + fwd, coasted
+def _track_robust(d: np.ndarray, start: int, interval: float, half: int, floor: float,
+                  first: int, last: int) -> tuple[list[int], int, int]:
+    """§2.4 forward from the beat start ``start`` to the music's end, then backward from it to
+    the music's start for beats the start missed.
+
+    Returns the beat frames (increasing), how many of them come from the backward
+    tracking (they precede ``start``) and how many were coasted.
+    """
+    fwd, c_fwd = _walk(d, start, +1, interval, half, floor, first, last)
+    bwd, c_bwd = _walk(d, start, -1, interval, half, floor, first, last)
+    return bwd[::-1] + [start] + fwd, len(bwd), c_fwd + c_bwd
 
 
 def _active_range(d: np.ndarray, level: float) -> tuple[int, int]:
@@ -317,14 +353,23 @@ def _active_range(d: np.ndarray, level: float) -> tuple[int, int]:
 
 
 def _robust_phase(dt: np.ndarray, interval: float, half: int, floor: float,
-                  first: int, last: int) -> tuple[int, list[int], int]:
-    """Phase candidates from R_DP (eq. 5) over a few bars at the start, middle and end of the
-    music; each is tracked over the whole piece and the best-scoring path wins."""
+                  first: int, last: int) -> tuple[int, list[int], int, int]:
+    """Beat start (eq. 5) and the tracked path (§2.4) with the best score.
+
+    Phase candidates come from R_DP over a few bars at the start, middle and end of
+    the music. A candidate from the first bars is a beat start as eq. (5) defines it;
+    one found later is carried back to the music's start along the beats (tracking
+    backwards, so tempo drift is followed), and the earliest beat reached is its
+    beat start. Each beat start is tracked forward to the end and backward for beats
+    it missed; the path with the highest mean D wins.
+
+    Returns ``(start, frames, n_before_start, coasted)``.
+    """
     seg = int(PHASE_INTERVALS * interval) + 1
     smooth = _smooth(dt, max(half / 3.0, 1.0))
     span = max(last - first - seg, 0)
     starts = sorted({first + int(round(j * span / max(PHASE_SEGMENTS - 1, 1))) for j in range(PHASE_SEGMENTS)})
-    best = None
+    best, tracked = None, {}
     for s0 in starts:
         r = pulse_correlation(smooth, interval, start=s0, stop=min(s0 + seg, dt.size))
         circ = np.concatenate([r[-1:], r, r[:1]])
@@ -335,12 +380,16 @@ def _robust_phase(dt: np.ndarray, interval: float, half: int, floor: float,
         for phi in peaks[np.argsort(r[peaks])[::-1][:N_PHASE_CANDIDATES]]:
             anchor = s0 + int(phi)
             lo, hi = max(anchor - half, 0), min(anchor + half + 1, dt.size)
-            anchor = lo + int(np.argmax(dt[lo:hi]))  # snap the start onto its onset
-            path, coasted = _track_robust(dt, anchor, interval, half, floor, first, last)
-            score = float(dt[path].mean())
-            if best is None or score > best[0]:
-                best = (score, anchor, path, coasted)
-    return best[1], best[2], best[3]
+            start = lo + int(np.argmax(dt[lo:hi]))  # snap the phase onto its onset
+            if s0 != first:  # carry a later phase back to the music's start
+                back, _ = _walk(dt, start, -1, interval, half, floor, first, last)
+                start = back[-1] if back else start
+            if start not in tracked:  # phases that meet at one start share one path
+                path, n_back, coasted = _track_robust(dt, start, interval, half, floor, first, last)
+                tracked[start] = (float(dt[path].mean()), start, path, n_back, coasted)
+            if best is None or tracked[start][0] > best[0]:
+                best = tracked[start]
+    return best[1], best[2], best[3], best[4]
 
 
 def _smooth(d: np.ndarray, sigma: float) -> np.ndarray:
@@ -358,8 +407,9 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     ----------
     samples : array_like [shape=(n,) or (n, channels)], int or float
         The music; channels are averaged, integers scaled to -1..1.
-    sr : float > 0
-        Sample rate (Hz), keyword-only. Results do not depend on it (resampled to 32 kHz).
+    sr : float >= 1
+        Sample rate (Hz), keyword-only. Results do not depend on it (resampled to 32 kHz; an odd
+        rate to within a few ppm of it, with the frame rate following exactly).
     params : BeatParams
         Window/hop (s), bands (Hz), tempo range and hint (BPM), search window, method.
     progress : callable(float) or None
@@ -373,7 +423,7 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     Raises
     ------
     InvalidInputError
-        NaN/inf or empty samples, ``sr <= 0``, empty or inverted bands, a tempo range outside
+        NaN/inf or empty samples, ``sr < 1`` Hz, empty or inverted bands, a tempo range outside
         20-400 BPM or inverted, a bad method or search fraction; the message names the value.
     """
     sr = _check_sr(sr)
@@ -381,7 +431,14 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     x = _mono_checked(samples)
     robust = params.method == "robust"
     user_bands = tuple(params.bands_hz or ())
-    extra = (LOW_BAND_HZ,) if robust and not user_bands else ()
+    warns: list[str] = []
+    extra = ()
+    if robust and not user_bands:
+        n_window, _ = stft_sizes(window_s=params.window_s, hop_s=params.hop_s)
+        extra = _low_band(n_window)  # our own band: never an error, at most a warning
+        if not extra:
+            warns.append(f"window_s={params.window_s:g} s is too short to resolve the low band "
+                         f"{LOW_BAND_HZ[0]:g}-{LOW_BAND_HZ[1]:g} Hz (drums, bass): tracked without it")
     # with the robust low band added, the default whole-spectrum band must be spelt out
     user_bands_req = ((0.0, INTERNAL_SR / 2.0),) if extra else user_bands
     n_user = max(len(user_bands_req), 1)
@@ -389,9 +446,9 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     def empty(msg, ob=None):
         _warnings.warn(msg, RuntimeWarning, stacklevel=3)
         if ob is None:
-            return BeatResult.empty(warnings=(msg,), method=params.method)
+            return BeatResult.empty(warnings=(*warns, msg), method=params.method)
         bo = ob.band_onsets[:n_user]
-        return BeatResult.empty(warnings=(msg,), onset=bo.sum(axis=0), onset_fps=ob.fps, band_onsets=bo,
+        return BeatResult.empty(warnings=(*warns, msg), onset=bo.sum(axis=0), onset_fps=ob.fps, band_onsets=bo,
                                 bands_hz=ob.bands_hz[:n_user], method=params.method)
 
     if not np.any(x):
@@ -399,7 +456,8 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     duration_s = x.size / sr
     x = to_internal_rate(x, sr=sr)  # rebinding frees the mono mix early (memory)
     sub = None if progress is None else (lambda f: progress(0.8 * f))
-    ob = onset_bands(x, sr=INTERNAL_SR, window_s=params.window_s, hop_s=params.hop_s,
+    # x is at internal_rate(sr) already: onset_bands does not resample it again
+    ob = onset_bands(x, sr=internal_rate(sr), window_s=params.window_s, hop_s=params.hop_s,
                      bands_hz=user_bands_req + extra, compression=ROBUST_COMPRESSION if robust else None,
                      progress=sub)
     fps = ob.fps
@@ -419,7 +477,6 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     if onset_peaks.size < MIN_ONSETS:
         return empty(f"only {onset_peaks.size} onset(s) in the audio: no rhythm to track", ob)
 
-    warns: list[str] = []
     if robust:
         dt = d / d.mean()
         if extra:
@@ -436,21 +493,22 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     if robust:
         dlevel = float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
         first, last = _active_range(dt, dlevel)
-        start, frames, coasted = _robust_phase(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel,
-                                               first, last)
+        start, frames, n_back, coasted = _robust_phase(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel,
+                                                       first, last)
         if coasted:
             warns.append(f"{coasted} beat(s) fell where the music has no onset (a pause?): "
                          "kept on the predicted grid")
     else:
         r = pulse_correlation(d, interval)  # eq. (5)
         start = int(np.argmax(r))
-        frames = _track_paper(d, start, interval, half)
+        frames, n_back = _track_paper(d, start, interval, half), 0  # forward only, as printed
     frames_arr = np.asarray(frames, dtype=int)
-    frames_arr = frames_arr[(frames_arr >= 0) & (frames_arr < n)]
+    inside = (frames_arr >= 0) & (frames_arr < n)
+    n_back = int(np.count_nonzero(inside[:n_back]))
+    frames_arr = frames_arr[inside]
     if frames_arr.size < 2:
         return empty("fewer than two beats could be tracked", ob)
-    nb = np.maximum(frames_arr - 1, 0), frames_arr, np.minimum(frames_arr + 1, n - 1)
-    strength = np.maximum.reduce([d[i] for i in nb]) / level
+    strength = d[frames_arr] / level  # D(t) at the beat / the piece's maximum (issue 2)
     interval_s = interval / fps
     tempo = 60.0 / interval_s
     if tempo <= params.tempo_min_bpm * 1.02 or tempo >= params.tempo_max_bpm * 0.98:
@@ -461,4 +519,4 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     return BeatResult((frames_arr + ONSET_OFFSET_FRAMES) / fps, float(interval_s), float(tempo),
                       (start + ONSET_OFFSET_FRAMES) / fps,
                       np.clip(strength, 0.0, 1.0), d, fps, band_onsets, ob.bands_hz[:n_user],
-                      tuple(warns), params.method)
+                      tuple(warns), params.method, n_back)

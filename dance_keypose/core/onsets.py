@@ -1,8 +1,11 @@
 """Onset components of the music (paper §2.2): spectrum, d(t, f) (eqs. 1-2), D(t) (eq. 3).
 
 Everything runs at one internal rate (:data:`INTERNAL_SR`, the paper's 32 kHz):
-the input is resampled first, so the spectrum has the same bins, the same
-window and the same hop whatever the file's rate. The spectrogram is computed
+the input is resampled first (polyphase), so the spectrum has the same bins,
+the same window and the same hop whatever the file's rate. An odd rate
+(44,101 Hz) goes through the closest small-factor fraction instead of a slow
+whole-signal FFT; its effective rate is off by a few ppm and the frame rate
+uses it exactly, so times stay exact (:func:`resample_factors`). The spectrogram is computed
 in blocks of frames and reduced to per-band D(t) at once, so a long piece never
 holds its whole spectrogram in memory.
 
@@ -12,8 +15,9 @@ is padded by half a window at both ends), so its time is ``t / fps`` seconds.
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
-from math import gcd
+from fractions import Fraction
 
 import numpy as np
 import scipy.fft
@@ -29,6 +33,12 @@ GAUSS_STD_FRACTION = 1.0 / 6.0
 BLOCK_FRAMES = 2048
 #: Half-length of the anti-aliasing filter of the resampler, in periods of the larger rate factor.
 RESAMPLE_HALF_PERIODS = 3
+#: Largest up/down factor of the polyphase resampler (filter of 6 * factor + 1 taps); an odd rate
+#: whose exact ratio needs more is resampled by the closest fraction with smaller terms.
+MAX_RESAMPLE_FACTOR = 1000
+#: Input rates within this relative distance of :data:`INTERNAL_SR` are analysed as they are; the
+#: STFT keeps its sample counts, so the window and hop differ from their seconds by less than this.
+RATE_TOLERANCE = 1.0e-3
 
 
 @dataclass(frozen=True)
@@ -40,7 +50,7 @@ class OnsetBands:
     band_onsets : np.ndarray [shape=(n_bands, n_frames), dtype=float32]
         D(t) of each band.
     fps : float
-        Frames per second (internal rate / hop).
+        Frames per second (effective internal rate / hop; 125.0 for the usual rates).
     bands_hz : tuple of (float, float)
         The bands as used, Hz, ``[lo, hi)``.
     n_window, n_hop : int
@@ -54,28 +64,75 @@ class OnsetBands:
     n_hop: int
 
 
+def is_real(value) -> bool:
+    """A real number (Python or numpy int/float), not a bool, not a string."""
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def resample_factors(sr: float) -> tuple[int, int]:
+    """Polyphase factors ``(up, down)`` taking a rate of ``sr`` Hz to (about) :data:`INTERNAL_SR`.
+
+    Rates within :data:`RATE_TOLERANCE` of the internal rate are analysed as they are
+    (``(1, 1)``). Otherwise the exact ratio ``INTERNAL_SR / sr`` is used when both of its
+    terms are at most :data:`MAX_RESAMPLE_FACTOR` (44.1 kHz: 320/441; 48 kHz: 2/3), else the
+    closest fraction with terms that small (44,101 Hz: 119/164; 47,999 Hz: 2/3). The
+    effective rate ``sr * up / down`` (:func:`internal_rate`) then differs from
+    :data:`INTERNAL_SR` by far less than :data:`RATE_TOLERANCE`, and every time computed
+    from it is exact.
+
+    Parameters
+    ----------
+    sr : float >= 1
+        Input rate (Hz).
+
+    Returns
+    -------
+    up, down : int >= 1
+    """
+    if abs(sr / INTERNAL_SR - 1.0) <= RATE_TOLERANCE:
+        return 1, 1
+    ratio = Fraction(INTERNAL_SR) / Fraction(float(sr))  # exact, also for a fractional sr
+    if max(ratio.numerator, ratio.denominator) <= MAX_RESAMPLE_FACTOR:
+        return ratio.numerator, ratio.denominator
+    limit = MAX_RESAMPLE_FACTOR
+    while True:
+        # bound the larger term: approximate the ratio (< 1) or its inverse (> 1)
+        small = ratio if ratio < 1 else 1 / ratio
+        approx = small.limit_denominator(limit)
+        if approx > 0:
+            up, down = (approx.numerator, approx.denominator) if ratio < 1 else (approx.denominator,
+                                                                                  approx.numerator)
+            if abs(up / (down * float(ratio)) - 1.0) <= 0.1 * RATE_TOLERANCE:
+                return up, down
+        limit *= 10  # only for extreme rates (a few Hz, or many MHz)
+
+
+def internal_rate(sr: float) -> float:
+    """The rate (Hz) of :func:`to_internal_rate`'s output: ``sr * up / down``, within
+    :data:`RATE_TOLERANCE` of :data:`INTERNAL_SR` (exactly 32000.0 for the usual rates)."""
+    up, down = resample_factors(sr)
+    return float(sr) * up / down
+
+
 def to_internal_rate(mono: np.ndarray, *, sr: float) -> np.ndarray:
-    """Resample a mono signal to :data:`INTERNAL_SR` (polyphase, scipy.signal.resample_poly).
+    """Resample a mono signal to :func:`internal_rate` (polyphase, scipy.signal.resample_poly).
 
     Parameters
     ----------
     mono : np.ndarray [shape=(n,)]
-    sr : float > 0
-        Rate of ``mono`` in Hz. Rates that are not whole numbers are rounded to 1 Hz.
+    sr : float >= 1
+        Rate of ``mono`` in Hz (any rate: see :func:`resample_factors`).
 
     Returns
     -------
-    np.ndarray [shape=(round(n * INTERNAL_SR / sr),), dtype=float32]
+    np.ndarray [shape=(ceil(n * up / down),), dtype=float32]
+        At ``internal_rate(sr)`` Hz; ``mono`` itself (as float32) when no resampling is needed.
+        Feeding the result back with ``sr=internal_rate(sr)`` changes nothing.
     """
-    sr_int = int(round(sr))
     x = np.asarray(mono, dtype=np.float32)
-    if sr_int == INTERNAL_SR:
+    up, down = resample_factors(sr)
+    if up == down:
         return x
-    g = gcd(INTERNAL_SR, sr_int)
-    up, down = INTERNAL_SR // g, sr_int // g
-    if up > 2000 or down > 2000:  # an odd rate: go through a 1-Hz-grid-free FFT resampler instead
-        n_out = int(round(x.size * INTERNAL_SR / sr))
-        return scipy.signal.resample(x, n_out).astype(np.float32)
     m = max(up, down)
     taps = scipy.signal.firwin(2 * RESAMPLE_HALF_PERIODS * m + 1, 1.0 / m, window=("kaiser", 5.0))
     return scipy.signal.resample_poly(x, up, down, window=(taps * up).astype(np.float32)).astype(
@@ -84,9 +141,9 @@ def to_internal_rate(mono: np.ndarray, *, sr: float) -> np.ndarray:
 
 def stft_sizes(*, window_s: float, hop_s: float) -> tuple[int, int]:
     """Window and hop in internal samples (1024 and 256 for the paper's 32 ms and 8 ms)."""
-    if not (np.isfinite(window_s) and window_s > 0):
+    if not (is_real(window_s) and np.isfinite(window_s) and window_s > 0):
         raise InvalidInputError(f"window_s must be > 0 seconds, got {window_s!r}")
-    if not (np.isfinite(hop_s) and hop_s > 0):
+    if not (is_real(hop_s) and np.isfinite(hop_s) and hop_s > 0):
         raise InvalidInputError(f"hop_s must be > 0 seconds, got {hop_s!r}")
     n_window = max(int(round(window_s * INTERNAL_SR)), 8)
     n_hop = max(int(round(hop_s * INTERNAL_SR)), 1)
@@ -102,7 +159,11 @@ def gaussian_window(n_window: int) -> np.ndarray:
 
 
 def bin_frequencies(n_window: int) -> np.ndarray:
-    """Centre frequency (Hz) of each rfft bin of an ``n_window``-sample frame at the internal rate."""
+    """Centre frequency (Hz) of each rfft bin of an ``n_window``-sample frame at :data:`INTERNAL_SR`.
+
+    For an odd input rate the effective rate differs by less than :data:`RATE_TOLERANCE`
+    (a few ppm in practice), far below one bin: bands map to bins on this nominal grid.
+    """
     return np.fft.rfftfreq(n_window, d=1.0 / INTERNAL_SR)
 
 
@@ -183,7 +244,7 @@ def power_spectrogram(samples: np.ndarray, *, sr: float, window_s: float, hop_s:
     window = gaussian_window(n_window)
     p = np.concatenate([_power_block(frames[i:i + BLOCK_FRAMES], window)
                         for i in range(0, frames.shape[0], BLOCK_FRAMES)])
-    return p, bin_frequencies(n_window), INTERNAL_SR / n_hop
+    return p, bin_frequencies(n_window), internal_rate(sr) / n_hop
 
 
 def onset_components(p: np.ndarray) -> np.ndarray:
@@ -234,7 +295,8 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
     samples : np.ndarray [shape=(n,)]
         Mono samples, finite.
     sr : float > 0
-        Sample rate (Hz); the signal is resampled to :data:`INTERNAL_SR`.
+        Sample rate (Hz); the signal is resampled to :func:`internal_rate` (32 kHz for the usual
+        rates; within :data:`RATE_TOLERANCE` of it for odd ones, and ``fps`` follows exactly).
     window_s, hop_s : float > 0
         Gaussian window length and hop (seconds); the paper's are 1024 and 256 samples at 32 kHz.
     bands_hz : sequence of (lo, hi)
@@ -278,4 +340,4 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
             out[k, b0:b1] = d[:, sl.start - e0:sl.stop - e0].sum(axis=1)
         if progress is not None:
             progress(b1 / n_frames)
-    return OnsetBands(out, INTERNAL_SR / n_hop, bands_used, n_window, n_hop)
+    return OnsetBands(out, internal_rate(sr) / n_hop, bands_used, n_window, n_hop)

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 import soundfile
 
-from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, beats as beats_cli
+from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, beats as beats_cli, options
+from dance_keypose.core import beats as beats_core
 from dance_keypose.core.params import BeatParams
 from dance_keypose.core.synth.grid import beat_grid
 from dance_keypose.core.synth.music import render_music
@@ -134,3 +135,35 @@ def test_python_dash_m_end_to_end(tmp_path, music):
     proc = subprocess.run([sys.executable, "-m", "dance_keypose", "beats", str(tmp_path / "none.wav")],
                           cwd=ROOT, capture_output=True, text=True)
     assert proc.returncode == EXIT_FAILED and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_beat_options_are_defined_once_and_shared():
+    assert beats_cli.METHODS is beats_core.METHODS
+    p = argparse.ArgumentParser()
+    options.add_beat_options(p.add_argument_group("beats"), method_flag="--beat-method")
+    args = p.parse_args(["--beat-method", "paper", "--tempo-hint", "90", "--bands", "0-300"])
+    assert options.beat_params_from_args(args) == BeatParams(method="paper", tempo_hint_bpm=90.0,
+                                                             bands_hz=((0.0, 300.0),))
+    assert options.beat_params_from_args(p.parse_args([])) == BeatParams()
+
+
+@pytest.mark.parametrize("text, want", [
+    ("", ()), ("0-200", ((0.0, 200.0),)), (" 0-200 , 200-4000 ", ((0.0, 200.0), (200.0, 4000.0))),
+    ("400-100", "bad band '400-100'"), ("low", "bad band 'low'"), ("5-inf", "bad band"),
+])
+def test_parse_bands(text, want):
+    if isinstance(want, str):
+        with pytest.raises(argparse.ArgumentTypeError, match=want):
+            options.parse_bands(text)
+    else:
+        assert options.parse_bands(text) == want
+
+
+@pytest.mark.parametrize("text, ok", [("20", True), ("400", True), ("19.9", False), ("401", False),
+                                      ("nan", False), ("inf", False), ("fast", False)])
+def test_tempo_validator_uses_the_core_limits(text, ok):
+    if ok:
+        assert beats_core.TEMPO_LIMITS_BPM[0] <= options.tempo_bpm(text) <= beats_core.TEMPO_LIMITS_BPM[1]
+    else:
+        with pytest.raises(argparse.ArgumentTypeError, match=repr(text)):
+            options.tempo_bpm(text)

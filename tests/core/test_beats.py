@@ -7,10 +7,13 @@ import dataclasses
 import mir_eval
 import numpy as np
 import pytest
+import scipy.fft
 import scipy.signal
 
+from dance_keypose.core import beats as beats_mod
 from dance_keypose.core.beats import BeatResult, track_beats
 from dance_keypose.core.errors import InvalidInputError
+from dance_keypose.core.onsets import internal_rate
 from dance_keypose.core.params import BeatParams
 from dance_keypose.core.synth.music import TRACKS, render_track
 
@@ -38,6 +41,34 @@ def test_robust_tracks_synthetic_music(name):
     assert f_measure(truth, res) >= F_MIN, (name, res.tempo_bpm, res.beat_times_s[:6], truth[:6])
     mean_bpm = 60.0 / np.mean(np.diff(truth))
     assert res.tempo_bpm == pytest.approx(mean_bpm, rel=TEMPO_TOL)
+    # eq. (5): the start is the beat the forward tracking began from, before any backward additions
+    assert res.start_s == res.beat_times_s[res.n_before_start]
+    assert res.beat_times_s[0] == pytest.approx(truth[0], abs=0.07)  # the first beat is found
+    assert res.n_before_start <= 1  # the start lies in the first interval of the music or the next
+
+
+# which tracks start on their first beat and which had one beat added by backward tracking
+START_CASES = [("click 128 BPM 22.05 kHz", 0), ("folk-like 85 BPM rubato", 0), ("drift -3 %", 1)]
+
+
+@pytest.mark.parametrize("name, n_before", START_CASES)
+def test_start_is_the_first_beat_not_added_backwards(name, n_before):
+    y, sr, truth = render_track(**CASES[name])
+    res = track_beats(y, sr=sr)
+    assert res.n_before_start == n_before
+    if n_before == 0:
+        assert res.start_s == res.beat_times_s[0]
+    else:
+        assert res.start_s == res.beat_times_s[n_before] > res.beat_times_s[0]
+    assert res.start_s == pytest.approx(truth[n_before], abs=0.07)
+
+
+def test_backward_tracking_adds_the_beats_before_the_start():
+    d = np.zeros(1000)
+    d[50::100] = 1.0  # onsets at frames 50, 150, ..., 950
+    frames, n_back, coasted = beats_mod._track_robust(d, 350, 100.0, 15, 0.05, 50, 950)
+    assert frames == list(range(50, 1000, 100))
+    assert n_back == 3 and frames[n_back] == 350 and coasted == 0
 
 
 def test_pause_is_reported_and_bridged():
@@ -54,6 +85,7 @@ def test_paper_method_on_a_plain_click_track():
     res = track_beats(y, sr=sr, params=BeatParams(method="paper"))
     assert res.method == "paper"
     assert f_measure(truth, res) >= F_MIN
+    assert res.n_before_start == 0 and res.start_s == res.beat_times_s[0]  # forward only, as printed
     # eq. (4) as printed: an integer lag of 8 ms frames (the paper's 0.704 s = 88 frames)
     assert (res.interval_s / FRAME_S) == pytest.approx(round(res.interval_s / FRAME_S), abs=1e-9)
 
@@ -68,13 +100,21 @@ def test_robust_beats_paper_where_the_paper_halves_the_tempo():
 
 def test_results_do_not_depend_on_the_sample_rate():
     y48, _, truth = synth(bpm=104, n_beats=40, sr=48000, style="folk", rubato=0.01)
+    y48 = np.pad(y48, (0, scipy.fft.next_fast_len(y48.size, real=True) - y48.size))  # fast FFT below
     ref = track_beats(y48, sr=48000)
-    for sr, (up, down) in {22050: (147, 320), 32000: (2, 3), 44100: (147, 160)}.items():
-        res = track_beats(scipy.signal.resample_poly(y48, up, down), sr=sr)
+    for sr, factors in {22050: (147, 320), 32000: (2, 3), 44100: (147, 160),
+                        44101: None, 47999: None}.items():
+        if factors is None:  # an odd rate: no small polyphase factors, FFT-resample the test input
+            y = scipy.signal.resample(y48, int(round(y48.size * sr / 48000)))
+        else:
+            y = scipy.signal.resample_poly(y48, *factors)
+        res = track_beats(y, sr=sr)
         assert res.n_beats == ref.n_beats, sr
         assert np.max(np.abs(res.beat_times_s - ref.beat_times_s)) <= FRAME_S + 1e-9, sr
         assert res.tempo_bpm == pytest.approx(ref.tempo_bpm, rel=0.005), sr
-        assert res.onset_fps == ref.onset_fps == 125.0
+        # the frame rate follows the effective internal rate exactly (a few ppm off 125 for odd rates)
+        assert res.onset_fps == internal_rate(sr) / 256 == pytest.approx(125.0, rel=1e-4), sr
+        assert res.onset_fps == 125.0 or factors is None
 
 
 def test_stereo_int16_equals_float_mono():
@@ -83,6 +123,38 @@ def test_stereo_int16_equals_float_mono():
     a = track_beats(y, sr=sr)
     b = track_beats(stereo16, sr=sr)
     np.testing.assert_allclose(a.beat_times_s, b.beat_times_s)
+
+
+def test_unsigned_8_bit_is_centred():
+    y, sr, truth = synth(bpm=100, n_beats=20)
+    u8 = np.round(y * 127 + 128).astype(np.uint8)  # 8-bit WAV: silence at 128
+    a = track_beats(y, sr=sr)
+    b = track_beats(u8, sr=sr)
+    assert not b.warnings, b.warnings  # no DC offset, so no spurious pause
+    assert b.n_beats == a.n_beats
+    assert np.max(np.abs(b.beat_times_s - a.beat_times_s)) <= FRAME_S + 1e-9
+    assert f_measure(truth, b) >= F_MIN
+
+
+@pytest.mark.parametrize("dtype, raw, want", [
+    (np.uint8, [0, 128, 255], [-1.0, 0.0, 127 / 128]),
+    (np.uint16, [0, 32768, 65535], [-1.0, 0.0, 32767 / 32768]),
+    (np.int16, [-32768, 0, 32767], [-1.0, 0.0, 32767 / 32768]),
+    (np.int8, [-128, 0, 127], [-1.0, 0.0, 127 / 128]),
+])
+def test_to_mono_scales_and_centres_integers(dtype, raw, want):
+    from dance_keypose.core.audio import to_mono
+
+    np.testing.assert_allclose(to_mono(np.array(raw, dtype=dtype)), want, rtol=0, atol=1e-7)
+    stereo = np.stack([np.array(raw, dtype=dtype)] * 2, axis=1)
+    np.testing.assert_allclose(to_mono(stereo), want, rtol=0, atol=1e-7)
+
+
+def test_strength_is_d_at_the_beat_over_the_maximum():
+    y, sr, _ = synth(bpm=100, n_beats=30, style="folk")
+    res = track_beats(y, sr=sr)
+    frames = np.round(res.beat_times_s * res.onset_fps - beats_mod.ONSET_OFFSET_FRAMES).astype(int)
+    np.testing.assert_allclose(res.strength, res.onset[frames] / res.onset.max(), rtol=1e-6)
 
 
 def test_input_is_not_modified_and_timing_is_unbiased():
@@ -130,15 +202,25 @@ BAD = [
     (dict(samples=np.zeros(0)), "empty"),
     (dict(samples=np.array(["a", "b"])), "dtype"),
     (dict(samples=np.zeros((2, 32000), np.float32)), r"\(channels, n\)"),
-    (dict(sr=0), "sr must be > 0"),
+    (dict(sr=0), "sr must be >= 1 Hz"),
+    (dict(sr=0.4), "sr must be >= 1 Hz, got 0.4"),
     (dict(sr=-32000), "-32000"),
     (dict(sr=float("nan")), "nan"),
+    (dict(sr=True), "got True"),
+    (dict(sr="32000"), "'32000'"),
     (dict(params=BeatParams(bands_hz=((400.0, 100.0),))), "inverted"),
     (dict(params=BeatParams(bands_hz=((100.0, 100.0),))), "empty or inverted"),
     (dict(params=BeatParams(tempo_min_bpm=10.0)), "tempo_min_bpm=10.0"),
     (dict(params=BeatParams(tempo_max_bpm=500.0)), "tempo_max_bpm=500.0"),
     (dict(params=BeatParams(tempo_min_bpm=150.0, tempo_max_bpm=100.0)), "150-100"),
     (dict(params=BeatParams(tempo_hint_bpm=300.0)), "tempo_hint_bpm=300.0"),
+    (dict(params=BeatParams(tempo_hint_bpm="x")), "tempo_hint_bpm='x'"),
+    (dict(params=BeatParams(tempo_min_bpm=True)), "tempo_min_bpm=True"),
+    (dict(params=BeatParams(tempo_min_bpm="60")), "tempo_min_bpm='60'"),
+    (dict(params=BeatParams(search_fraction="x")), "search_fraction='x'"),
+    (dict(params=BeatParams(window_s="x")), "window_s"),
+    # a band the user gave is blamed by name (the robust low band never is, see below)
+    (dict(params=BeatParams(window_s=1e-4, hop_s=1e-4, bands_hz=((20.0, 250.0),))), r"\(20.0, 250.0\)"),
     (dict(params=BeatParams(method="fancy")), "fancy"),
     (dict(params=BeatParams(search_fraction=0.9)), "search_fraction=0.9"),
 ]
@@ -150,6 +232,23 @@ def test_invalid_input_raises_naming_the_value(kwargs, match):
     call.update(kwargs)
     with pytest.raises(InvalidInputError, match=match):
         track_beats(call["samples"], sr=call["sr"], params=call["params"])
+
+
+@pytest.mark.parametrize("params", [
+    BeatParams(tempo_min_bpm=np.int64(60), tempo_max_bpm=np.float32(180.0)),
+    BeatParams(tempo_hint_bpm=np.int32(100), search_fraction=np.float64(0.2)),
+])
+def test_numpy_numbers_are_accepted(params):
+    y, sr, truth = synth(bpm=100, n_beats=20)
+    res = track_beats(y, sr=np.int64(sr), params=params)
+    assert f_measure(truth, res) >= F_MIN
+
+
+def test_window_too_short_for_the_low_band_skips_it_with_a_warning():
+    y, sr, truth = synth(bpm=100, n_beats=20)
+    res = track_beats(y, sr=sr, params=BeatParams(window_s=1e-4, hop_s=1e-4))  # bins 4 kHz apart
+    assert any("low band 20-250 Hz" in w for w in res.warnings), res.warnings
+    assert res.bands_hz == ((0.0, 16000.0),)
 
 
 def _single_hit():
@@ -180,6 +279,24 @@ def test_empty_result_constructor():
         res.tempo_bpm = 1.0  # type: ignore[misc]
 
 
+#: librosa.beat.beat_track's F-measure on the real files, used when librosa is not importable.
+#: Source: tools/eval_beats.py run 2026-12-14, librosa 1.0.1 (.venv), mir_eval defaults (first 5 s
+#: trimmed); ours (robust) scored 0.985507 and 1.0 in that run.
+LIBROSA_F = {"ballroom_Waltz_Media-105901": 0.955224, "hainsworth_001": 0.994152}
+
+
+def _librosa_f(samples, sr, truth, folder) -> float:
+    """librosa's F-measure on the same samples, run now, or the recorded figure without librosa."""
+    try:
+        import librosa
+    except ImportError:
+        return LIBROSA_F[folder]
+    from dance_keypose.core.audio import to_mono
+
+    _, est = librosa.beat.beat_track(y=to_mono(samples), sr=sr, units="time")
+    return float(mir_eval.beat.f_measure(mir_eval.beat.trim_beats(truth), mir_eval.beat.trim_beats(est)))
+
+
 @pytest.mark.parametrize("folder, audio, annotation", [
     ("ballroom_Waltz_Media-105901", "Media-105901.wav", "Media-105901.beats"),
     ("hainsworth_001", "hains001.flac", "hainsworth_001.beats"),
@@ -194,6 +311,7 @@ def test_real_music_with_human_annotations(folder, audio, annotation):
     truth = np.loadtxt(path / annotation, usecols=0, ndmin=1)
     res = track_beats(samples, sr=sr)
     est = mir_eval.beat.trim_beats(res.beat_times_s)
-    # librosa.beat.beat_track scores 0.955 and 0.994 here (tools/eval_beats.py); ours 0.986 and 1.000
-    assert mir_eval.beat.f_measure(mir_eval.beat.trim_beats(truth), est) >= 0.95
+    ours = mir_eval.beat.f_measure(mir_eval.beat.trim_beats(truth), est)
+    # issue 2's target: at least librosa's F-measure on every file
+    assert ours >= _librosa_f(samples, sr, truth, folder)
     assert res.tempo_bpm == pytest.approx(60.0 / np.median(np.diff(truth)), rel=TEMPO_TOL)

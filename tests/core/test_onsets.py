@@ -107,3 +107,44 @@ def test_default_band_is_the_whole_spectrum_and_peaks_at_the_bursts():
 def test_bad_bands_raise(bands, match):
     with pytest.raises(InvalidInputError, match=match):
         onsets.band_bins(bands, onsets.bin_frequencies(1024))
+
+
+@pytest.mark.parametrize("sr, factors", [
+    (32000, (1, 1)), (48000, (2, 3)), (44100, (320, 441)), (22050, (640, 441)), (8000, (4, 1)),
+    (32010, (1, 1)),  # within RATE_TOLERANCE: analysed as it is
+    (44101, (119, 164)), (47999, (2, 3)),  # odd: the closest small-factor fraction
+])
+def test_resample_factors_are_small_and_the_effective_rate_is_close(sr, factors):
+    up, down = onsets.resample_factors(sr)
+    assert (up, down) == factors
+    assert max(up, down) <= onsets.MAX_RESAMPLE_FACTOR
+    rate = onsets.internal_rate(sr)
+    assert rate == sr * up / down
+    assert abs(rate / onsets.INTERNAL_SR - 1) <= onsets.RATE_TOLERANCE
+    assert onsets.resample_factors(rate) == (1, 1)  # the output is not resampled a second time
+
+
+@pytest.mark.parametrize("sr", [1, 7.5, 8001, 44100.5, 1e7 + 1])
+def test_extreme_and_fractional_rates_still_resample(sr):
+    up, down = onsets.resample_factors(sr)
+    assert abs(onsets.internal_rate(sr) / onsets.INTERNAL_SR - 1) <= onsets.RATE_TOLERANCE
+    assert up >= 1 and down >= 1
+
+
+@pytest.mark.parametrize("sr", [44101, 47999])
+def test_odd_rate_keeps_onset_times(sr):
+    """A burst at a known time shows at that time (within a frame) after the odd-rate resampling."""
+    x = np.zeros(int(3 * sr), np.float32)
+    rng = np.random.default_rng(2)
+    times_s = (0.5, 1.3, 2.6)
+    for t in times_s:
+        i = int(round(t * sr))
+        x[i:i + 400] = rng.standard_normal(400).astype(np.float32) * np.exp(-np.arange(400) / 100.0)
+    y = onsets.to_internal_rate(x, sr=sr)
+    assert y.dtype == np.float32 and y.size == pytest.approx(x.size * onsets.internal_rate(sr) / sr, abs=1)
+    ob = onsets.onset_bands(x, sr=sr, window_s=P.window_s, hop_s=P.hop_s)
+    assert ob.fps == onsets.internal_rate(sr) / 256
+    d = ob.band_onsets[0]
+    for t in times_s:
+        k = int(round(t * ob.fps))
+        assert np.argmax(d[k - 5:k + 6]) - 5 in (-1, 0, 1, 2)  # eq. (1): the rise spans t..t+1

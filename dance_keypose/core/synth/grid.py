@@ -15,8 +15,10 @@ def beat_grid(*, tempo_bpm: float, n_beats: int, drift: float = 0.0, start_s: fl
         Tempo at the start.
     n_beats : int > 0
     drift : float
-        Relative tempo change from the first to the last beat, spread as a slow
-        sine (0.03 = the tempo swings by ±3 %), as live folk music drifts.
+        Peak relative tempo change, as live folk music drifts: the tempo factor
+        follows half a sine over the piece, ``1 + drift * sin(pi * k / (n_beats - 2))``
+        for interval ``k``, so it goes 1 -> 1 + drift (mid-piece) -> 1 (0.03: up to
+        3 % faster in the middle and back; -0.03: up to 3 % slower).
     start_s : float >= 0
         Time of the first beat.
     rubato : float >= 0
