@@ -14,6 +14,7 @@ from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d
 
 from .errors import InvalidInputError
+from .params import PARTS
 
 #: Roles every take must provide (waist centre, the hips for the waist axis, the end effectors).
 REQUIRED_ROLES = ("waist", "hip_l", "hip_r", "hand_l", "hand_r", "foot_l", "foot_r")
@@ -22,8 +23,12 @@ CM_ROLES = ("head", "neck", "chest", "shoulder_l", "shoulder_r", "elbow_l", "elb
             "knee_l", "knee_r", "toe_l", "toe_r")
 ALL_ROLES = REQUIRED_ROLES + CM_ROLES
 
-#: Speeds of takes below this frame rate are analysed on a finer grid (Hz), see :func:`part_speeds`.
-ANALYSIS_RATE_HZ = 100.0
+#: Rate (Hz) of the fixed time grid every take is analysed on, whatever its frame rate, so that
+#: the same motion gives the same answer at any fps (see :func:`analysis_grid`, :func:`part_speeds`).
+ANALYSIS_RATE_HZ = 120.0
+#: Lowest frame rate accepted (Hz): below it the analysis grid would hold over a hundred samples
+#: per frame and the motion between frames is guesswork.
+MIN_FPS = 1.0
 
 #: de Leva (1996), J. Biomech. 29(9):1223-1230, Table 4 (male): segment mass as a fraction of body
 #: mass, and the CM position along the segment as a fraction from the proximal end point.
@@ -48,8 +53,8 @@ DE_LEVA_1996_MALE = (
 #: Stand-ins for a missing optional role, tried in order; a tuple of two roles means their midpoint.
 _FALLBACKS: dict[str, tuple] = {
     "neck": ("chest", "head"),
-    "head": ("neck",),
-    "chest": ("neck",),
+    "head": ("neck", "chest"),
+    "chest": ("neck", "head"),
     "shoulder_l": ("neck", "chest"),
     "shoulder_r": ("neck", "chest"),
     "elbow_l": (("shoulder_l", "hand_l"),),
@@ -80,7 +85,7 @@ def validate_positions(positions: Mapping[str, np.ndarray], *, fps: float) -> tu
     ------
     InvalidInputError
         Missing required role, wrong shape, differing lengths, fewer than two frames, NaN/inf,
-        or ``fps`` not a finite positive number.
+        or ``fps`` not a finite number >= :data:`MIN_FPS`.
     """
     try:
         fps_f = float(fps)
@@ -88,6 +93,8 @@ def validate_positions(positions: Mapping[str, np.ndarray], *, fps: float) -> tu
         raise InvalidInputError(f"fps must be a number > 0, got {fps!r}") from None
     if not np.isfinite(fps_f) or fps_f <= 0:
         raise InvalidInputError(f"fps must be a finite number > 0, got {fps!r}")
+    if fps_f < MIN_FPS:
+        raise InvalidInputError(f"fps must be >= {MIN_FPS:g} frame per second, got {fps!r}")
     if not isinstance(positions, Mapping):
         raise InvalidInputError(f"positions must be a mapping role -> (n_frames, 3) array, got {type(positions).__name__}")
     missing = [r for r in REQUIRED_ROLES if r not in positions]
@@ -152,8 +159,10 @@ def centre_of_mass(arrays: Mapping[str, np.ndarray]) -> tuple[np.ndarray, str]:
     Each segment's CM lies on the line from its proximal to its distal role at the tabulated
     fraction. A missing optional role is replaced by a stand-in (``_FALLBACKS``: e.g. a missing
     elbow by the shoulder-hand midpoint, a missing knee by the hip-foot midpoint, a missing neck by
-    the chest or the head; stand-ins of stand-ins are allowed); with no upper-body role at all the
-    top of the trunk sits at the waist. The stand-ins used are reported.
+    the chest or the head, a missing head by the neck or the chest). A present role is preferred;
+    otherwise stand-ins of stand-ins are followed (a missing head and neck both become the chest);
+    only with no upper-body role at all does the top of the trunk sit at the waist. The stand-ins
+    used are reported.
 
     Parameters
     ----------
@@ -183,11 +192,24 @@ def centre_of_mass(arrays: Mapping[str, np.ndarray]) -> tuple[np.ndarray, str]:
                     found = arrays[alt]
                     notes.append(f"{role}={alt}")
                     break
+            if found is None:  # a stand-in of a stand-in (e.g. head -> chest when neck is missing too)
+                for alt in _FALLBACKS.get(role, ()):
+                    if isinstance(alt, str) and _resolvable(alt, {role}):
+                        found = get(alt)
+                        notes.append(f"{role}={alt}")
+                        break
             if found is None:  # no upper-body role at all: the top of the trunk is the waist
                 notes.append(f"{role}=waist")
                 found = arrays["waist"]
             cache[role] = found
         return cache[role]
+
+    def _resolvable(role: str, seen: set) -> bool:
+        """Whether ``role`` is present or reaches a present role through stand-ins (no cycles)."""
+        if role in arrays:
+            return True
+        return any(isinstance(alt, str) and alt not in seen and _resolvable(alt, seen | {role})
+                   for alt in _FALLBACKS.get(role, ()))
 
     cm = np.zeros_like(arrays["waist"])
     total = 0.0
@@ -208,56 +230,76 @@ def velocity(points: np.ndarray, *, fps: float) -> np.ndarray:
     return np.gradient(points, axis=0) * fps  # m/frame * frames/s = m/s
 
 
-def upsample_factor(fps: float, *, min_rate_hz: float = ANALYSIS_RATE_HZ) -> int:
-    """Integer factor that lifts ``fps`` to at least ``min_rate_hz`` (1 when it already is)."""
-    return max(1, int(np.ceil(min_rate_hz / fps - 1e-9)))
+def analysis_grid(n_frames: int, *, fps: float, rate_hz: float = ANALYSIS_RATE_HZ) -> np.ndarray:
+    """Times (s) of the fixed analysis grid of a take of ``n_frames`` frames at ``fps``.
+
+    The grid is ``k / rate_hz`` for ``k = 0, 1, ...`` up to the last frame's time, whatever the
+    take's frame rate, so takes of the same motion at different rates are analysed on the same
+    samples. A take shorter than two grid steps is analysed at its own frames.
+
+    Returns
+    -------
+    np.ndarray [shape=(n_grid,)], seconds, n_grid >= 2 for n_frames >= 2
+    """
+    last_s = (n_frames - 1) / fps
+    n_grid = int(np.floor(last_s * rate_hz + 1e-9)) + 1
+    if n_grid < 2:
+        return np.arange(n_frames) / fps
+    return np.arange(n_grid) / rate_hz
 
 
 def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float,
-                upsample: int = 1) -> tuple[dict, str]:
+                rate_hz: float = ANALYSIS_RATE_HZ) -> tuple[dict, np.ndarray, str]:
     """Smoothed speeds of the parts of :data:`dance_keypose.core.params.PARTS` (§3.2.1).
 
-    Positions are Gaussian-smoothed (sigma ``sigma_s`` seconds) before differentiation. Hands are
-    measured in the body-local frame, feet and CM in world space.
+    The positions (and the centre of mass) are interpolated onto the fixed grid of
+    :func:`analysis_grid` (cubic spline through the frames; a take whose frames are the grid is
+    used as it is), Gaussian-smoothed there (sigma ``sigma_s`` seconds) and differentiated
+    (central differences). Hands are measured in the body-local frame, feet and CM in world space.
+    Every step after the interpolation is the same at any frame rate.
 
     Parameters
     ----------
     arrays : mapping role -> np.ndarray [shape=(n_frames, 3)], metres
-    fps : float > 0
+    fps : float >= :data:`MIN_FPS`
     sigma_s : float >= 0, seconds
-    upsample : int >= 1
-        Evaluate the speeds on a grid ``upsample`` times finer (cubic interpolation of the
-        velocities), so that minima and threshold crossings of a low-frame-rate take land where a
-        high-frame-rate take of the same motion puts them. Sample ``k * upsample`` of the result is
-        input frame ``k``.
+    rate_hz : float > 0, rate of the analysis grid
 
     Returns
     -------
-    speeds : dict part -> np.ndarray [shape=((n_frames - 1) * upsample + 1,)], m/s
-        Parts ``hand_l, hand_r, foot_l, foot_r, cm``.
+    speeds : dict part -> np.ndarray [shape=(n_grid,)], m/s on the grid
+    grid_s : np.ndarray [shape=(n_grid,)], the grid's times (s); ``1 / (grid_s[1] - grid_s[0])``
+        is the rate actually used
     cm_method : str
     """
-    cm, method = centre_of_mass(arrays)  # linear in the positions: smoothing commutes with it
+    cm, method = centre_of_mass(arrays)  # linear in the positions: interpolation and smoothing commute with it
     roles = REQUIRED_ROLES
-    # (K, T) contiguous rows: filtering along the last axis is the fast path
-    rows = np.concatenate([arrays[r].T for r in roles] + [cm.T], axis=0)
-    sigma_frames = sigma_s * fps  # s * frames/s = frames
-    if sigma_frames > 0:
-        rows = gaussian_filter1d(rows, sigma_frames, axis=-1, mode="nearest")
+    rows = np.concatenate([arrays[r].T for r in roles] + [cm.T], axis=0)  # (K, T)
+    n_frames = rows.shape[1]
+    grid_s = analysis_grid(n_frames, fps=fps, rate_hz=rate_hz)
+    same = grid_s.size == n_frames and np.allclose(grid_s, np.arange(n_frames) / fps, rtol=0, atol=1e-9)
+    if not same:
+        rows = CubicSpline(np.arange(n_frames) / fps, rows, axis=1)(grid_s)
+    rate = 1.0 / (grid_s[1] - grid_s[0])  # samples per second of the grid
+    sigma_samples = sigma_s * rate  # s * samples/s = samples
+    if sigma_samples > 0:
+        rows = gaussian_filter1d(rows, sigma_samples, axis=-1, mode="nearest")
+    rows = np.ascontiguousarray(rows)
     sm = {r: rows[3 * i:3 * i + 3].T for i, r in enumerate(roles)}
     cm = rows[-3:].T
     rot = body_frame(sm["waist"], sm["hip_l"], sm["hip_r"])
-    vel = np.stack([
-        velocity(to_local(sm["hand_l"], sm["waist"], rot), fps=fps),
-        velocity(to_local(sm["hand_r"], sm["waist"], rot), fps=fps),
-        velocity(sm["foot_l"], fps=fps),
-        velocity(sm["foot_r"], fps=fps),
-        velocity(cm, fps=fps),
-    ], axis=1)  # (T, 5, 3)
-    if upsample > 1 and vel.shape[0] >= 4:
-        frames = np.arange(vel.shape[0])
-        fine = np.arange((vel.shape[0] - 1) * upsample + 1) / upsample
-        vel = CubicSpline(frames, vel, axis=0)(fine)
-    spd = np.linalg.norm(vel, axis=2)
-    parts = ("hand_l", "hand_r", "foot_l", "foot_r", "cm")
-    return {p: spd[:, i] for i, p in enumerate(parts)}, method
+    tracks = {
+        "hand_l": to_local(sm["hand_l"], sm["waist"], rot),
+        "hand_r": to_local(sm["hand_r"], sm["waist"], rot),
+        "foot_l": sm["foot_l"], "foot_r": sm["foot_r"], "cm": cm,
+    }
+    speeds = {p: np.linalg.norm(velocity(tracks[p], fps=rate), axis=1) for p in PARTS}
+    return speeds, grid_s, method
+
+
+def at_frames(values: np.ndarray, grid_s: np.ndarray, *, n_frames: int, fps: float) -> np.ndarray:
+    """Values on the analysis grid, linearly interpolated to the take's frames ``(n_frames,)``."""
+    frames_s = np.arange(n_frames) / fps
+    if grid_s.size == n_frames and np.allclose(grid_s, frames_s, rtol=0, atol=1e-9):
+        return np.array(values, dtype=np.float64)
+    return np.interp(frames_s, grid_s, values)

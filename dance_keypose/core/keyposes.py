@@ -1,47 +1,60 @@
 """Key poses and primitive motions from part speeds and beats (paper §3.2.2-§3.2.3, §4.2).
 
-Pipeline: positions -> smoothed speeds (:mod:`.body`) -> candidates per part (§3.2.2) ->
-refinement at each beat (§3.2.3) -> key poses -> segments. The paper's comparisons (§4.2) are
-modes of the same function (``KeyPoseParams.mode``):
+Pipeline: positions -> smoothed speeds on a fixed time grid (:mod:`.body`) -> candidates per part
+(§3.2.2) -> refinement at each beat (§3.2.3) -> key poses -> segments. The paper's comparisons
+(§4.2) are modes of the same function (``KeyPoseParams.mode``):
 
 =============  =====================================  ============================================
 mode           parts                                  rule
 =============  =====================================  ============================================
-``paper``      hands, feet, CM, beats                 CM stopped AND >= ``min_parts`` moving parts
-                                                      stopped within the window around the beat
-``no_cm``      hands, feet, beats (§4.2.2)            >= ``min_parts`` moving parts stopped
+``paper``      hands, feet, CM, beats                 a CM candidate AND >= ``min_parts`` moving
+                                                      components stopped within the beat's window
+``no_cm``      hands, feet, beats (§4.2.2)            >= ``min_parts`` moving components stopped
 ``no_music``   hands, feet, CM (§4.2.3)               candidates coinciding within
                                                       ``coincidence_window_s``: CM AND >= ``min_parts``
 ``speed_only`` hands, feet (§4.2.1)                   coinciding candidates: >= ``min_parts``
 =============  =====================================  ============================================
 
-Candidates of hands and CM (§3.2.2, Fig. 5): local speed minima below ``min_speed_mps``, with a
-speed maximum above ``max_speed_mps`` between successive candidates (minima without such a
-maximum between them belong to one stop and are merged). A stop in which noise makes several
-minima is one candidate, placed in the middle of the run of samples below ``min_speed_mps`` that
-holds the deepest minimum. A part "stops" at a beat when its speed drops below ``min_speed_mps``
-inside the beat's window, i.e. when a sample of one of its candidate stops lies in the window.
+Moving components (§3.2.3, "L.Hand-R.Hand, L.Hand-Feet etc."): :data:`COMPONENTS` = left hand,
+right hand and the feet; the feet component is stopped when BOTH feet are stopped. The per-part
+verdicts are kept in :class:`BeatDecision` (``stopped`` / ``not_stopped`` list parts,
+``components`` the stopped components).
+
+Candidates of hands and CM (§3.2.2, Fig. 5): criterion 1, local speed minima below
+``min_speed_mps``; criterion 2, successive candidates must have a speed maximum above
+``max_speed_mps`` between them -- minima without such a maximum between them belong to one stop and
+are merged into one candidate. Placement rule: a stop's candidate is the middle of the run of
+samples below ``min_speed_mps`` that holds the stop's deepest minimum (in a held pose, noise makes
+many minima; the run below the threshold is the hold, and its middle is the hold's centre).
+A hand or the CM is stopped at a beat when one of its candidates lies within the beat's window
+(``|candidate - beat| <= half-window``, §3.2.3); a dip below ``min_speed_mps`` that criterion 2
+merged into an earlier stop is NOT a stop.
 
 Candidates of a foot (§3.2.2, Fig. 6): the rise and decay points of its speed (crossing
 ``min_speed_mps`` up and down) whose area between them -- the distance moved -- exceeds
-``foot_length_m``. A foot is stopped inside a planted interval (after a decay and before the next
-rise, including a foot planted for the whole take) or within the window of a rise or decay point.
+``foot_length_m``. A foot is stopped at a beat when it is planted at the beat (after a decay and
+before the next rise, including a foot planted for the whole take) or has a rise or decay point
+within the beat's window.
 
-Without music (``no_music``, ``speed_only``) clusters start at the earliest unused candidate of a
-hand (or of the CM in ``no_music``) and take every such candidate up to ``coincidence_window_s``
-later; a foot joins when it is planted at the cluster's median time or has a rise/decay point
-within the window. A key pose is placed at the cluster's median time.
+Without music (``no_music``, ``speed_only``) the candidates of every part the mode uses (hands,
+the feet's rise/decay points, and the CM in ``no_music``) are clustered: a cluster starts at the
+earliest unused candidate and takes every candidate up to ``coincidence_window_s`` later; its time
+is the median of its candidates. A hand (or the CM) is stopped in a cluster when one of its
+candidates is in it; the feet when both feet are stopped at the cluster's time (planted there, or a
+rise/decay point within ``coincidence_window_s``). A cluster is a key pose when >= ``min_parts``
+components (and, in ``no_music``, the CM) are stopped.
 
-Frame rate: speeds of takes below ``body.ANALYSIS_RATE_HZ`` are evaluated on an integer-times
-finer grid (cubic interpolation of the velocities), so minima and threshold crossings land where a
-high-rate take of the same motion puts them; with beats the answer is then the same from 24 to
-240 fps. ``KeyPoseParams.auto_thresholds`` scales each part's speed thresholds (and the foot
-length) by the 75th percentile of that part's speed over :data:`REFERENCE_P75_MPS`.
+Frame rate: every take is analysed on the same fixed grid of :data:`body.ANALYSIS_RATE_HZ`
+(positions interpolated onto it), so candidates and decisions do not depend on the frame rate;
+speeds are reported at the take's frames. ``KeyPoseParams.auto_thresholds`` scales each part's
+speed thresholds (and the foot length) by the 75th percentile of that part's speed over
+:data:`REFERENCE_P75_MPS`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from types import MappingProxyType
 from typing import Callable, Mapping
 
 import numpy as np
@@ -52,31 +65,47 @@ from .errors import InvalidInputError
 from .params import MODES, PARTS, KeyPoseParams
 
 MOVING_PARTS = ("hand_l", "hand_r", "foot_l", "foot_r")
+#: Moving body components of the §3.2.3 rule; ``feet`` stands for both feet together.
+COMPONENTS = ("hand_l", "hand_r", "feet")
 _HAND_LIKE = ("hand_l", "hand_r", "cm")
 _FEET = ("foot_l", "foot_r")
 MUSIC_MODES = ("paper", "no_cm")
 
 #: ``auto_thresholds``: 75th percentile of each part's speed (m/s) in a take that the default
-#: thresholds suit (the synthetic folk dancer, ``clean`` scenario, which matches the paper's takes).
-REFERENCE_P75_MPS = {"hand_l": 0.5, "hand_r": 0.5, "foot_l": 0.8, "foot_r": 0.8, "cm": 0.63}
+#: thresholds suit (the synthetic folk dancer, ``clean`` scenario, seeds 0-2, rounded).
+REFERENCE_P75_MPS = {"hand_l": 1.0, "hand_r": 1.0, "foot_l": 1.05, "foot_r": 1.05, "cm": 0.97}
 #: ``auto_thresholds``: bounds of the scale factor applied to the speed and length thresholds.
 AUTO_SCALE_RANGE = (0.2, 5.0)
 
 
+def _frozen(arr, dtype) -> np.ndarray:
+    out = np.array(arr, dtype=dtype)
+    out.setflags(write=False)
+    return out
+
+
 @dataclass(frozen=True)
 class BeatDecision:
-    """The refinement's verdict at one beat (§3.2.3)."""
+    """The refinement's verdict at one beat (§3.2.3).
+
+    ``stopped`` / ``not_stopped`` list the parts tested (:data:`~.params.PARTS`); ``components``
+    the moving components (:data:`COMPONENTS`) found stopped.
+    """
 
     time_s: float
     key_pose: bool
     stopped: tuple
     not_stopped: tuple
     reason: str
+    components: tuple = ()
 
 
 @dataclass(frozen=True)
 class KeyPoseResult:
     """Key poses, segments and the evidence behind them (see ``docs/ARCHITECTURE.md``).
+
+    Every array is read-only, and ``speeds``, ``candidates`` and ``thresholds`` are read-only
+    mappings.
 
     Attributes
     ----------
@@ -85,9 +114,9 @@ class KeyPoseResult:
     segments : tuple of (start, end) inclusive sample ranges covering the take, each ending at a
         key pose except the last, which ends at the last sample
     beats : tuple[BeatDecision, ...], one per beat given (empty without beats)
-    speeds : dict part -> np.ndarray [shape=(n_frames,)], smoothed speed in m/s
-    candidates : dict part -> np.ndarray, candidate times in s (feet: rise and decay points)
-    thresholds : dict name -> float, effective thresholds after auto scaling
+    speeds : mapping part -> np.ndarray [shape=(n_frames,)], smoothed speed in m/s at the frames
+    candidates : mapping part -> np.ndarray, candidate times in s (feet: rise and decay points)
+    thresholds : mapping name -> float, effective thresholds after auto scaling
     fps : float
     mode : str
     cm_method : str
@@ -106,11 +135,28 @@ class KeyPoseResult:
     cm_method: str
     warnings: tuple = field(default_factory=tuple)
 
+    def __post_init__(self):
+        object.__setattr__(self, "key_pose_times_s", _frozen(self.key_pose_times_s, np.float64))
+        object.__setattr__(self, "key_pose_indices", _frozen(self.key_pose_indices, np.int64))
+        for name in ("speeds", "candidates"):
+            frozen = {k: _frozen(v, np.float64) for k, v in getattr(self, name).items()}
+            object.__setattr__(self, name, MappingProxyType(frozen))
+        object.__setattr__(self, "thresholds", MappingProxyType(dict(self.thresholds)))
+
 
 # --------------------------------------------------------------------------------------- checks
 def _check_params(params: KeyPoseParams) -> None:
     if params.mode not in MODES:
         raise InvalidInputError(f"mode must be one of {MODES}, got {params.mode!r}")
+    for name in ("sigma_s", "min_speed_mps", "max_speed_mps", "foot_length_m", "window_fraction",
+                 "coincidence_window_s"):
+        value = getattr(params, name)
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+            raise InvalidInputError(f"KeyPoseParams.{name} must be a number, got {value!r}")
+    mp = params.min_parts
+    if isinstance(mp, bool) or not isinstance(mp, (int, np.integer)):
+        raise InvalidInputError(f"KeyPoseParams.min_parts must be a whole number of moving components "
+                                f"(1..{len(COMPONENTS)}: {', '.join(COMPONENTS)}), got {mp!r}")
     checks = (
         ("sigma_s", params.sigma_s, params.sigma_s >= 0),
         ("min_speed_mps", params.min_speed_mps, params.min_speed_mps > 0),
@@ -118,11 +164,12 @@ def _check_params(params: KeyPoseParams) -> None:
         ("foot_length_m", params.foot_length_m, params.foot_length_m >= 0),
         ("window_fraction", params.window_fraction, 0 < params.window_fraction <= 0.5),
         ("coincidence_window_s", params.coincidence_window_s, params.coincidence_window_s > 0),
-        ("min_parts", params.min_parts, 1 <= params.min_parts <= len(MOVING_PARTS)),
+        ("min_parts", mp, 1 <= mp <= len(COMPONENTS)),
     )
     for name, value, ok in checks:
         if not (np.isfinite(value) and ok):
-            raise InvalidInputError(f"KeyPoseParams.{name} is out of range: {value!r}")
+            extra = f" (moving components: {', '.join(COMPONENTS)})" if name == "min_parts" else ""
+            raise InvalidInputError(f"KeyPoseParams.{name} is out of range: {value!r}{extra}")
     if params.max_speed_mps <= params.min_speed_mps:
         raise InvalidInputError(
             f"KeyPoseParams.max_speed_mps ({params.max_speed_mps}) must exceed min_speed_mps "
@@ -130,7 +177,12 @@ def _check_params(params: KeyPoseParams) -> None:
 
 
 def _check_beats(beat_times_s) -> np.ndarray:
-    beats = np.asarray(beat_times_s, dtype=np.float64).reshape(-1)
+    try:
+        beats = np.asarray(beat_times_s, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"beat_times_s must be a 1-D array of seconds, got {beat_times_s!r:.80}") from None
+    if beats.ndim != 1:
+        raise InvalidInputError(f"beat_times_s must be 1-D (n_beats,), got shape {beats.shape}")
     if not np.all(np.isfinite(beats)):
         raise InvalidInputError("beat_times_s contains NaN or inf")
     if beats.size > 1 and np.any(np.diff(beats) <= 0):
@@ -147,29 +199,28 @@ def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return starts, ends
 
 
-def stop_candidates(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
-                    max_speed_mps: float) -> np.ndarray:
+def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mps: float) -> np.ndarray:
     """Candidate stops of a hand or the CM (§3.2.2, criteria 1 and 2), as sample indices.
 
     Criterion 1: local minima of the speed (``scipy.signal.find_peaks`` on ``-speed``; an end of
     the take counts when the speed rises or falls away from it) below ``min_speed_mps``.
     Criterion 2: successive minima without a maximum above ``max_speed_mps`` between them are one
-    stop. A stop's candidate is the middle of the run of samples below ``min_speed_mps`` that holds
-    its deepest minimum (in a held pose noise makes many minima; the run is the hold).
+    stop. Placement: a stop's candidate is the middle of the run of samples below
+    ``min_speed_mps`` that holds its deepest minimum (in a held pose noise makes many minima; the
+    run is the hold).
 
     Parameters
     ----------
-    speed_mps : np.ndarray [shape=(n,)], m/s
-    fps : float > 0
+    speed_mps : np.ndarray [shape=(n,)], m/s on a uniform time grid
     min_speed_mps, max_speed_mps : float, m/s
 
     Returns
     -------
-    np.ndarray [shape=(n_candidates,), int]
+    np.ndarray [shape=(n_candidates,), int], increasing
     """
-    del fps  # indices only
+    speed_mps = np.asarray(speed_mps, dtype=np.float64)
     minima, _ = find_peaks(-speed_mps, height=-min_speed_mps)  # criterion 1
-    ends_of_take = [i for i in (0, speed_mps.size - 1) if speed_mps[i] < min_speed_mps]
+    ends_of_take = [i for i in (0, speed_mps.size - 1) if speed_mps.size and speed_mps[i] < min_speed_mps]
     minima = np.union1d(minima, ends_of_take).astype(int)
     if minima.size == 0:
         return np.zeros(0, dtype=int)
@@ -182,7 +233,7 @@ def stop_candidates(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
     # the run below min_speed around each deepest minimum
     starts, ends = _runs(speed_mps < min_speed_mps)
     run = np.searchsorted(starts, deepest, side="right") - 1
-    return ((starts[run] + ends[run]) // 2).astype(int)
+    return np.sort((starts[run] + ends[run]) // 2).astype(int)
 
 
 def foot_events(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
@@ -192,6 +243,13 @@ def foot_events(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
     A step runs from a rise (speed crosses ``min_speed_mps`` upwards) to the next decay; it counts
     when the distance moved, the area under the speed curve between them, exceeds
     ``foot_length_m``. Everything outside the counted steps is planted.
+
+    Parameters
+    ----------
+    speed_mps : np.ndarray [shape=(n,)], m/s
+    fps : float > 0, samples per second of ``speed_mps``
+    min_speed_mps : float, m/s
+    foot_length_m : float, m
 
     Returns
     -------
@@ -213,13 +271,45 @@ def foot_events(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
     return starts, ends, planted
 
 
-def _any_in_windows(mask: np.ndarray, centres_s: np.ndarray, half_s: np.ndarray, fps: float) -> np.ndarray:
-    """For each window ``centre ± half`` (s), whether ``mask`` is True at a sample inside it."""
-    cs = np.concatenate([[0], np.cumsum(mask, dtype=np.int64)])
-    n = mask.size
-    i0 = np.clip(np.ceil((centres_s - half_s) * fps - 1e-9).astype(np.int64), 0, n)
-    i1 = np.clip(np.floor((centres_s + half_s) * fps + 1e-9).astype(np.int64) + 1, 0, n)
-    return (cs[np.maximum(i1, i0)] - cs[i0]) > 0
+def _nearest_distance(points_s: np.ndarray, times_s: np.ndarray) -> np.ndarray:
+    """For each time, the distance (s) to the nearest of the sorted ``points_s`` (inf if none)."""
+    near = np.full(times_s.size, np.inf)
+    if points_s.size == 0 or times_s.size == 0:
+        return near
+    j = np.searchsorted(points_s, times_s)
+    for k in (j - 1, j):
+        ok = (k >= 0) & (k < points_s.size)
+        near[ok] = np.minimum(near[ok], np.abs(points_s[k[ok]] - times_s[ok]))
+    return near
+
+
+def _planted_at(planted: np.ndarray, grid_s: np.ndarray, times_s: np.ndarray) -> np.ndarray:
+    """Whether the foot is planted at the grid sample nearest to each time (False outside the take)."""
+    rate = 1.0 / (grid_s[1] - grid_s[0])
+    idx = np.rint(np.asarray(times_s) * rate).astype(np.int64)
+    inside = (idx >= 0) & (idx < planted.size)
+    out = np.zeros(idx.size, dtype=bool)
+    out[inside] = planted[idx[inside]]
+    return out
+
+
+def _stopped_at(times_s, half_s, candidates, planted, grid_s) -> dict:
+    """Per part, whether it is stopped at each time (§3.2.3), ``part -> (n,) bool``.
+
+    Hands and CM: a candidate within ``half_s``. Feet: planted at the time, or a rise/decay point
+    within ``half_s``.
+    """
+    times_s = np.asarray(times_s, dtype=float)
+    out = {p: _nearest_distance(candidates[p], times_s) <= half_s for p in PARTS}
+    for p in _FEET:
+        out[p] |= _planted_at(planted[p], grid_s, times_s)
+    return out
+
+
+def _components(stopped: dict) -> dict:
+    """Moving components stopped (:data:`COMPONENTS`): each hand, and the feet when both are."""
+    return {"hand_l": stopped["hand_l"], "hand_r": stopped["hand_r"],
+            "feet": stopped["foot_l"] & stopped["foot_r"]}
 
 
 # -------------------------------------------------------------------------------- thresholds
@@ -266,7 +356,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         World positions in metres, z up, time 0 at frame 0. Required roles
         :data:`dance_keypose.core.body.REQUIRED_ROLES`; optional :data:`~.body.CM_ROLES` refine
         the centre of mass.
-    fps : float > 0
+    fps : float >= :data:`dance_keypose.core.body.MIN_FPS`
         Frame rate of ``positions``.
     beat_times_s : array-like [shape=(n_beats,)], optional
         Beat times in seconds; required by the ``paper`` and ``no_cm`` modes, reported on (but not
@@ -282,8 +372,9 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     Raises
     ------
     InvalidInputError
-        NaN or inf, fewer than two frames, a missing role, ``fps <= 0``, contradicting thresholds,
-        a music mode without beats, beats not increasing.
+        NaN or inf, fewer than two frames, a missing role, ``fps`` below ``body.MIN_FPS``,
+        contradicting or non-numeric parameters, a music mode without beats, beats not 1-D or not
+        increasing.
     """
     _check_params(params)
     arrays, n_frames = body.validate_positions(positions, fps=fps)
@@ -295,31 +386,27 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     beats = np.zeros(0) if beat_times_s is None else _check_beats(beat_times_s)
     warnings: list[str] = []
 
-    # §3.2.1; low frame rates are analysed on a finer grid so every fps gives the same answer
-    up = body.upsample_factor(fps)
-    fine, cm_method = body.part_speeds(arrays, fps=fps, sigma_s=params.sigma_s, upsample=up)
-    speeds = {p: s[::up] for p, s in fine.items()}
-    afps = fps * up  # analysis rate
+    # §3.2.1 on the fixed analysis grid: the same samples whatever the take's frame rate
+    grid_speeds, grid_s, cm_method = body.part_speeds(arrays, fps=fps, sigma_s=params.sigma_s)
+    rate = 1.0 / (grid_s[1] - grid_s[0])  # samples per second of the grid
+    speeds = {p: body.at_frames(grid_speeds[p], grid_s, n_frames=n_frames, fps=fps) for p in PARTS}
     if progress:
         progress(0.5)
-    thr = _effective_thresholds(params, speeds)
+    thr = _effective_thresholds(params, grid_speeds)
+    thr["analysis_rate_hz"] = float(rate)
     lo = {p: thr[f"min_speed_mps/{p}"] for p in PARTS}
     hi = {p: thr[f"max_speed_mps/{p}"] for p in PARTS}
 
     # §3.2.2 candidates
-    cand_idx: dict[str, np.ndarray] = {}
-    stop_mask: dict[str, np.ndarray] = {}
+    candidates: dict[str, np.ndarray] = {}
+    planted: dict[str, np.ndarray] = {}
     for part in _HAND_LIKE:
-        cand_idx[part] = stop_candidates(fine[part], fps=afps, min_speed_mps=lo[part], max_speed_mps=hi[part])
-        stop_mask[part] = fine[part] < lo[part]
-    rise_decay: dict[str, np.ndarray] = {}
+        idx = stop_candidates(grid_speeds[part], min_speed_mps=lo[part], max_speed_mps=hi[part])
+        candidates[part] = grid_s[idx]
     for part in _FEET:
-        rises, decays, planted = foot_events(fine[part], fps=afps, min_speed_mps=lo[part],
-                                             foot_length_m=thr["foot_length_m"])
-        rise_decay[part] = np.sort(np.concatenate([rises, decays]))
-        stop_mask[part] = planted
-        cand_idx[part] = rise_decay[part]
-    candidates = {p: cand_idx[p] / afps for p in PARTS}
+        rises, decays, planted[part] = foot_events(grid_speeds[part], fps=rate, min_speed_mps=lo[part],
+                                                   foot_length_m=thr["foot_length_m"])
+        candidates[part] = grid_s[np.sort(np.concatenate([rises, decays]))]
 
     # beat windows (§3.2.3): a fraction of the local beat interval
     if beats.size >= 2:
@@ -332,32 +419,21 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         thr["window_s"] = float(params.coincidence_window_s)
         if beats.size == 1:
             warnings.append("only one beat: the beat window falls back to coincidence_window_s")
-
-    stopped_at_beat = {p: _any_in_windows(stop_mask[p], beats, half_s, afps) for p in PARTS}
-    # rise/decay points of a foot within the window also count as stopped
-    for p in _FEET:
-        pts = candidates[p]
-        if pts.size and beats.size:
-            j = np.searchsorted(pts, beats)
-            near = np.full(beats.size, np.inf)
-            for k in (j - 1, j):
-                ok = (k >= 0) & (k < pts.size)
-                near[ok] = np.minimum(near[ok], np.abs(pts[k[ok]] - beats[ok]))
-            stopped_at_beat[p] |= near <= half_s
+    stopped_at_beat = _stopped_at(beats, half_s, candidates, planted, grid_s)
 
     if mode in MUSIC_MODES:
         key_times, decisions = _refine_with_beats(beats, stopped_at_beat, mode, params.min_parts,
                                                   (n_frames - 1) / fps)
     else:
-        key_times = _coincidences(candidates, stop_mask, mode, params.min_parts,
-                                  params.coincidence_window_s, afps, stop_mask["cm"].size)
+        key_times = _coincidences(candidates, planted, grid_s, mode, params.min_parts,
+                                  params.coincidence_window_s)
         decisions = _report_beats(beats, half_s, stopped_at_beat, key_times, mode)
     if progress:
         progress(0.9)
 
     if beats.size == 0 and mode in MUSIC_MODES:
         warnings.append("no beats given: no key poses can be placed")
-    if all(float(np.max(fine[p])) <= hi[p] for p in PARTS):  # stillness is no stop (§3.2.2, criterion 2)
+    if all(float(np.max(grid_speeds[p])) <= hi[p] for p in PARTS):  # stillness is no stop (§3.2.2, criterion 2)
         key_times = np.zeros(0)
         decisions = tuple(replace(d, key_pose=False, reason="the body never moves faster than max_speed_mps")
                           for d in decisions)
@@ -378,56 +454,57 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
 
 
 def _refine_with_beats(beats, stopped_at_beat, mode, min_parts, last_s):
-    """§3.2.3: a beat is a key pose when the CM stops AND >= ``min_parts`` moving parts stop."""
+    """§3.2.3: a beat is a key pose when the CM stops AND >= ``min_parts`` moving components stop."""
     decisions = []
     keys = []
     use_cm = mode == "paper"
     tested = MOVING_PARTS + (("cm",) if use_cm else ())
+    comp = _components(stopped_at_beat)
     for i, t in enumerate(beats):
         stopped = tuple(p for p in tested if stopped_at_beat[p][i])
         not_stopped = tuple(p for p in tested if not stopped_at_beat[p][i])
-        n_moving = sum(p in stopped for p in MOVING_PARTS)
+        comps = tuple(c for c in COMPONENTS if comp[c][i])
         if not 0.0 <= t <= last_s:
             ok, reason = False, f"the beat lies outside the take (0..{last_s:.3f} s)"
         elif use_cm and "cm" not in stopped:
             ok, reason = False, "the centre of mass did not stop"
-        elif n_moving < min_parts:
-            ok, reason = False, f"{n_moving} moving part(s) stopped, {min_parts} needed"
+        elif len(comps) < min_parts:
+            ok = False
+            reason = (f"{len(comps)} moving component(s) stopped"
+                      + (f" ({', '.join(comps)})" if comps else "") + f", {min_parts} needed")
         else:
             ok = True
-            reason = ("CM and " if use_cm else "") + f"{n_moving} moving parts stopped"
+            reason = ("CM and " if use_cm else "") + f"{len(comps)} moving components stopped ({', '.join(comps)})"
         if ok:
             keys.append(t)
         decisions.append(BeatDecision(time_s=float(t), key_pose=ok, stopped=stopped,
-                                      not_stopped=not_stopped, reason=reason))
+                                      not_stopped=not_stopped, reason=reason, components=comps))
     return np.asarray(keys, dtype=float), tuple(decisions)
 
 
-def _coincidences(candidates, stop_mask, mode, min_parts, window_s, fps, n_frames):
+def _coincidences(candidates, planted, grid_s, mode, min_parts, window_s):
     """Without music: key poses where candidates coincide within ``window_s``, at their median.
 
-    Clusters start at the earliest unused candidate of a hand (and of the CM in ``no_music``) and
-    take every such candidate up to ``window_s`` later. A foot counts as stopped when it is planted
-    at the cluster's median time or has a rise/decay point within ``window_s`` of it.
+    Clusters start at the earliest unused candidate of any part the mode uses (hands, the feet's
+    rise/decay points, and the CM in ``no_music``) and take every such candidate up to
+    ``window_s`` later. Hands and CM count when one of their candidates is in the cluster; the
+    feet when both are stopped at the cluster's median time (planted there, or a rise/decay point
+    within ``window_s``).
     """
-    anchor_parts = ("hand_l", "hand_r") + (("cm",) if mode == "no_music" else ())
-    times = np.concatenate([candidates[p] for p in anchor_parts])
-    labels = np.concatenate([np.full(candidates[p].size, i) for i, p in enumerate(anchor_parts)])
+    parts = ("hand_l", "hand_r") + _FEET + (("cm",) if mode == "no_music" else ())
+    times = np.concatenate([candidates[p] for p in parts])
+    labels = np.concatenate([np.full(candidates[p].size, i) for i, p in enumerate(parts)])
     order = np.argsort(times, kind="stable")
     times, labels = times[order], labels[order]
     keys = []
     i = 0
     while i < times.size:
-        j = int(np.searchsorted(times, times[i] + window_s, side="right"))
-        members = set(anchor_parts[k] for k in labels[i:j])
+        j = int(np.searchsorted(times, times[i] + window_s + 1e-9, side="right"))
+        members = set(parts[k] for k in labels[i:j])
         t_med = float(np.median(times[i:j]))
-        idx = min(max(int(round(t_med * fps)), 0), n_frames - 1)
-        for p in _FEET:
-            pts = candidates[p]
-            if stop_mask[p][idx] or (pts.size and np.min(np.abs(pts - t_med)) <= window_s):
-                members.add(p)
-        n_moving = sum(p in members for p in MOVING_PARTS)
-        if n_moving >= min_parts and (mode != "no_music" or "cm" in members):
+        feet = _stopped_at([t_med], window_s, candidates, planted, grid_s)
+        n_comp = ("hand_l" in members) + ("hand_r" in members) + bool(feet["foot_l"][0] and feet["foot_r"][0])
+        if n_comp >= min_parts and (mode != "no_music" or "cm" in members):
             keys.append(t_med)
         i = j
     return np.asarray(keys, dtype=float)
@@ -436,6 +513,7 @@ def _coincidences(candidates, stop_mask, mode, min_parts, window_s, fps, n_frame
 def _report_beats(beats, half_s, stopped_at_beat, key_times, mode):
     """Per-beat report for the modes that do not use the music (the decision is not the beat's)."""
     decisions = []
+    comp = _components(stopped_at_beat)
     for i, t in enumerate(beats):
         near = key_times.size and np.min(np.abs(key_times - t)) <= half_s[i]
         stopped = tuple(p for p in PARTS if stopped_at_beat[p][i])
@@ -443,7 +521,8 @@ def _report_beats(beats, half_s, stopped_at_beat, key_times, mode):
         reason = (f"mode {mode!r} ignores the music; "
                   + ("a key pose lies within the window" if near else "no key pose within the window"))
         decisions.append(BeatDecision(time_s=float(t), key_pose=bool(near), stopped=stopped,
-                                      not_stopped=not_stopped, reason=reason))
+                                      not_stopped=not_stopped, reason=reason,
+                                      components=tuple(c for c in COMPONENTS if comp[c][i])))
     return tuple(decisions)
 
 
@@ -465,4 +544,4 @@ def segments_from_keys(key_indices: np.ndarray, n_frames: int) -> tuple:
 
 
 __all__ = ["detect_key_poses", "KeyPoseResult", "BeatDecision", "stop_candidates", "foot_events",
-           "segments_from_keys", "MOVING_PARTS", "MUSIC_MODES"]
+           "segments_from_keys", "MOVING_PARTS", "COMPONENTS", "MUSIC_MODES"]

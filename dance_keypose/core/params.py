@@ -7,7 +7,7 @@ agree. Times are seconds, speeds metres per second, lengths metres.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 #: Modes of the paper's comparisons (§4.2). ``paper`` is the full method.
 MODES = ("paper", "speed_only", "no_cm", "no_music")

@@ -123,25 +123,63 @@ def test_hands_are_still_in_the_body_frame_when_the_body_moves_rigidly():
     n = 120
     pos = _rigid_motion(_standing(n), n)
     arrays, _ = body.validate_positions(pos, fps=FPS)
-    speeds, _ = body.part_speeds(arrays, fps=FPS, sigma_s=0.05)
-    inner = slice(20, -20)  # away from the smoothing's edge effects
+    speeds, grid_s, _ = body.part_speeds(arrays, fps=FPS, sigma_s=0.05)
+    assert grid_s.size == (n - 1) * 2 + 1  # 60 fps onto the 120 Hz analysis grid
+    inner = slice(40, -40)  # away from the smoothing's edge effects
     assert speeds["hand_l"][inner].max() < 1e-6 and speeds["hand_r"][inner].max() < 1e-6
     assert speeds["foot_l"][inner].min() > 0.8  # feet and CM: world space
     assert speeds["cm"][inner].min() == pytest.approx(np.hypot(0.9, 0.2), rel=1e-3)
 
 
-def test_speed_of_a_straight_line_and_upsampling():
+def test_speed_of_a_straight_line_on_the_analysis_grid():
     n = 60
     pos = _standing(n)
     t = np.arange(n) / FPS
     pos["hand_l"] = pos["hand_l"] + np.stack([0 * t, 1.5 * t, 0 * t], axis=1)  # 1.5 m/s forward
     arrays, _ = body.validate_positions(pos, fps=FPS)
-    speeds, _ = body.part_speeds(arrays, fps=FPS, sigma_s=0.05)
-    assert speeds["hand_l"][15:-15] == pytest.approx(1.5, rel=1e-6)
-    fine, _ = body.part_speeds(arrays, fps=FPS, sigma_s=0.05, upsample=4)
-    assert fine["hand_l"].size == (n - 1) * 4 + 1
-    np.testing.assert_allclose(fine["hand_l"][::4], speeds["hand_l"], atol=1e-12)
-    assert body.upsample_factor(24.0) == 5 and body.upsample_factor(120.0) == 1
+    speeds, grid_s, _ = body.part_speeds(arrays, fps=FPS, sigma_s=0.05)
+    np.testing.assert_allclose(grid_s, np.arange((n - 1) * 2 + 1) / body.ANALYSIS_RATE_HZ, atol=1e-12)
+    assert speeds["hand_l"][30:-30] == pytest.approx(1.5, rel=1e-6)
+    at = body.at_frames(speeds["hand_l"], grid_s, n_frames=n, fps=FPS)
+    np.testing.assert_allclose(at, speeds["hand_l"][::2], atol=1e-12)  # frame k is grid sample 2k
+
+
+@pytest.mark.parametrize("fps, n, n_grid", [
+    (120.0, 100, 100),  # the grid is the frames
+    (240.0, 101, 51),
+    (29.97, 31, int(30 / 29.97 * 120) + 1),
+    (30.0, 3, 9),  # 3 frames at 30 fps: 2/30 s -> 9 grid samples, not 1
+    (30.0, 2, 5),
+    (500.0, 2, 2),  # shorter than one grid step: analysed at its own frames
+])
+def test_analysis_grid_is_fixed_and_short_takes_keep_their_samples(fps, n, n_grid):
+    grid_s = body.analysis_grid(n, fps=fps)
+    assert grid_s.size == n_grid and grid_s[0] == 0.0 and grid_s[-1] <= (n - 1) / fps + 1e-12
+    arrays, _ = body.validate_positions(_standing(n), fps=fps)
+    speeds, got_grid, _ = body.part_speeds(arrays, fps=fps, sigma_s=0.05)
+    np.testing.assert_array_equal(got_grid, grid_s)
+    assert all(s.shape == (n_grid,) for s in speeds.values())
+
+
+def test_fps_below_the_minimum_raises():
+    with pytest.raises(InvalidInputError, match=r"fps must be >= 1 frame per second, got 0.001"):
+        body.validate_positions(_standing(), fps=1e-3)
+
+
+def test_missing_head_and_neck_stand_in_by_the_chest():
+    arrays, _ = body.validate_positions(_standing(), fps=FPS)
+    full, _ = body.centre_of_mass(arrays)
+    cm, method = body.centre_of_mass({k: v for k, v in arrays.items() if k not in ("head", "neck")})
+    assert "head=chest" in method and "neck=chest" in method and "waist" not in method
+    err_chest = np.linalg.norm(cm - full, axis=1).max()
+    no_upper = {k: v for k, v in arrays.items() if k not in ("head", "neck", "chest")}
+    cm_w, method_w = body.centre_of_mass(no_upper)
+    assert "head=waist" in method_w or "neck=waist" in method_w
+    err_waist = np.linalg.norm(cm_w - full, axis=1).max()
+    # the chest (20 cm below the neck) lowers the CM by ~7 cm; the waist by over twice that
+    assert err_chest < 0.08 and err_waist > 2 * err_chest, (err_chest, err_waist)
+    cm_h, method_h = body.centre_of_mass({k: v for k, v in arrays.items() if k != "head"})
+    assert "head=neck" in method_h and np.linalg.norm(cm_h - full, axis=1).max() < 0.01
 
 
 def test_left_right_swap_swaps_the_speeds():
@@ -155,8 +193,8 @@ def test_left_right_swap_swaps_the_speeds():
             swapped[k[:-2] + "_l"] = v
         else:
             swapped[k] = v
-    a, _ = body.part_speeds(body.validate_positions(pos, fps=30.0)[0], fps=30.0, sigma_s=0.05)
-    b, _ = body.part_speeds(body.validate_positions(swapped, fps=30.0)[0], fps=30.0, sigma_s=0.05)
+    a, _, _ = body.part_speeds(body.validate_positions(pos, fps=30.0)[0], fps=30.0, sigma_s=0.05)
+    b, _, _ = body.part_speeds(body.validate_positions(swapped, fps=30.0)[0], fps=30.0, sigma_s=0.05)
     for side in ("hand", "foot"):
         np.testing.assert_allclose(a[f"{side}_l"], b[f"{side}_r"], atol=1e-9)
     np.testing.assert_allclose(a["cm"], b["cm"], atol=1e-9)

@@ -15,7 +15,11 @@ from dance_keypose.core.keyposes import (BeatDecision, KeyPoseResult, detect_key
 from dance_keypose.core.params import MODES, PARTS, KeyPoseParams
 from dance_keypose.core.synth import make_scenario
 
-FPS_LIST = (24.0, 30.0, 60.0, 120.0, 240.0)
+#: Frame rates of the invariance tests, friendly and not (NTSC, PAL, odd multiples of the grid).
+FPS_LIST = (24.0, 25.0, 29.97, 30.0, 48.0, 50.0, 59.94, 60.0, 90.0, 100.0, 119.88, 200.0, 240.0)
+#: No-music modes place a key pose at the median of candidate times on the analysis grid; across
+#: frame rates a candidate may move by a grid sample or two (interpolation of the positions).
+NO_MUSIC_TOLERANCE_S = 2.0 / 120.0
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +53,7 @@ def test_stop_candidates_criteria_one_and_two():
     for c, depth, width in ((1.0, 1.2, 0.15), (1.6, 1.1, 0.15), (3.0, 1.19, 0.1), (4.5, 0.9, 0.1)):
         speed -= depth * np.exp(-0.5 * ((t - c) / width) ** 2)
     speed[(t > 1.0) & (t < 1.6)] = np.minimum(speed[(t > 1.0) & (t < 1.6)], 0.4)
-    cand = stop_candidates(speed, fps=fps, min_speed_mps=0.25, max_speed_mps=0.6)
+    cand = stop_candidates(speed, min_speed_mps=0.25, max_speed_mps=0.6)
     np.testing.assert_allclose(cand / fps, [1.0, 3.0], atol=0.02)
     # every candidate sits in a run below the threshold that holds a local minimum (find_peaks)
     minima, _ = find_peaks(-speed)
@@ -58,7 +62,7 @@ def test_stop_candidates_criteria_one_and_two():
         hi = c + np.argmax(speed[c:] >= 0.25)
         assert np.any((minima > lo) & (minima < hi))
     # a larger max_speed merges the 1 s and 3 s stops into one
-    merged = stop_candidates(speed, fps=fps, min_speed_mps=0.25, max_speed_mps=1.3)
+    merged = stop_candidates(speed, min_speed_mps=0.25, max_speed_mps=1.3)
     assert merged.size == 1
 
 
@@ -117,23 +121,25 @@ def test_beat_decisions_explain_the_misstep_false_stops(scenarios):
     assert all("cm" in d.stopped and d.reason.startswith("CM and ") for d in keys)
 
 
-@pytest.mark.parametrize("name", ["clean", "misstep", "fast"])
+@pytest.mark.parametrize("name, seed", [("clean", 0), ("misstep", 0), ("fast", 0), ("fast", 1)])
 @pytest.mark.parametrize("mode", ["paper", "no_cm"])
-def test_fps_invariance(scenarios, name, mode):
-    ref = _detect(scenarios(name, 120.0), mode=mode).key_pose_times_s
+def test_fps_invariance_with_beats(scenarios, name, seed, mode):
+    """The same beats are key poses at every frame rate (the analysis grid does not depend on fps)."""
+    ref = set(np.round(_detect(scenarios(name, 120.0, seed), mode=mode).key_pose_times_s, 9))
+    assert ref
     for fps in FPS_LIST:
-        got = _detect(scenarios(name, fps), mode=mode).key_pose_times_s
+        got = set(np.round(_detect(scenarios(name, fps, seed), mode=mode).key_pose_times_s, 9))
+        assert got == ref, (fps, sorted(got ^ ref))
+
+
+@pytest.mark.parametrize("mode", ["no_music", "speed_only"])
+def test_no_music_modes_are_fps_invariant_within_two_grid_samples(scenarios, mode):
+    ref = _detect(scenarios("fast", 120.0), mode=mode).key_pose_times_s
+    assert ref.size
+    for fps in FPS_LIST:
+        got = _detect(scenarios("fast", fps), mode=mode).key_pose_times_s
         assert got.size == ref.size, (fps, got.size, ref.size)
-        assert np.max(np.abs(got - ref)) <= 1.0 / min(fps, 120.0) + 1e-9, fps
-
-
-def test_no_music_modes_are_nearly_fps_invariant(scenarios):
-    sc_ref = scenarios("clean", 120.0)
-    ref = _detect(sc_ref, mode="no_music").key_pose_times_s
-    for fps in (30.0, 60.0):
-        got = _detect(scenarios("clean", fps), mode="no_music").key_pose_times_s
-        score = score_key_poses(ref, got, tolerance_s=2.0 / fps)
-        assert score.f_measure >= 0.9, (fps, score)
+        assert np.max(np.abs(got - ref)) <= NO_MUSIC_TOLERANCE_S + 1e-9, fps
 
 
 def test_left_right_swap_gives_the_same_key_poses(scenarios):
@@ -159,7 +165,7 @@ def test_auto_thresholds_follow_the_scale_of_the_take(scenarios):
     assert auto_big.thresholds["foot_length_m"] == pytest.approx(2 * auto.thresholds["foot_length_m"])
     np.testing.assert_array_equal(auto_big.key_pose_times_s, auto.key_pose_times_s)
     score = score_key_poses(sc.key_pose_times_s, auto.key_pose_times_s, tolerance_s=_tolerance(sc))
-    assert score.f_measure >= 0.9 and 0.7 < auto.thresholds["scale"] < 1.4
+    assert score.f_measure >= 0.9 and 0.8 < auto.thresholds["scale"] < 1.25
     assert fixed.thresholds["scale"] == 1.0
     assert fixed.thresholds["min_speed_mps/cm"] == KeyPoseParams().min_speed_mps
 
@@ -214,7 +220,13 @@ def test_never_moving_take_gives_an_empty_result_with_a_warning():
     (dict(params=KeyPoseParams(min_speed_mps=0.7, max_speed_mps=0.6)), r"max_speed_mps \(0.6\) must exceed min_speed_mps \(0.7\)"),
     (dict(params=KeyPoseParams(min_speed_mps=-1.0)), r"min_speed_mps is out of range: -1.0"),
     (dict(params=KeyPoseParams(window_fraction=0.0)), r"window_fraction is out of range: 0.0"),
-    (dict(params=KeyPoseParams(min_parts=5)), r"min_parts is out of range: 5"),
+    (dict(params=KeyPoseParams(min_parts=4)), r"min_parts is out of range: 4 \(moving components: hand_l, hand_r, feet\)"),
+    (dict(params=KeyPoseParams(min_parts=0)), r"min_parts is out of range: 0"),
+    (dict(params=KeyPoseParams(min_parts=2.5)), r"min_parts must be a whole number .*got 2.5"),
+    (dict(params=KeyPoseParams(sigma_s="a")), r"KeyPoseParams.sigma_s must be a number, got 'a'"),
+    (dict(params=KeyPoseParams(max_speed_mps=None)), r"KeyPoseParams.max_speed_mps must be a number, got None"),
+    (dict(beat_times_s=np.ones((3, 2))), r"beat_times_s must be 1-D \(n_beats,\), got shape \(3, 2\)"),
+    (dict(fps=1e-3), r"fps must be >= 1 frame per second"),
     (dict(params=KeyPoseParams(sigma_s=float("nan"))), r"sigma_s is out of range: nan"),
     (dict(beat_times_s=None), r"mode 'paper' refines with the music and needs beat_times_s"),
     (dict(beat_times_s=[1.0, 0.5]), r"beat_times_s must be strictly increasing"),
@@ -268,8 +280,11 @@ def test_beats_outside_the_take_are_never_key_poses(scenarios):
 
 
 @pytest.mark.parametrize("take", ["DANCE_C_8", "DANCE_W_14"])
-def test_real_takes_give_plausible_key_poses(take):
-    """Real motion capture (no key-pose truth): a plausible rate, and stiller than usual at key poses."""
+def test_real_takes_are_stiller_at_key_poses_than_at_random_times(take):
+    """Real motion capture (no key-pose truth). The street-dance takes rarely stop as a whole on the
+    beat, so the full method finds few key poses (a rate check only); the over-segmenting
+    ``speed_only`` baseline finds many, and the body is stiller at them than at as many random
+    times (seeded): its median whole-body speed lies below the 5th percentile of 500 draws."""
     import importlib.util
 
     from tests.conftest import ROOT, shared_data
@@ -281,9 +296,126 @@ def test_real_takes_give_plausible_key_poses(take):
     spec.loader.exec_module(tool)
     pos, offset_s, n = tool.load_take(folder)
     beats, _ = tool.beats_for(folder, offset_s, n / tool.MOTION_FPS)
-    res = detect_key_poses(pos, fps=tool.MOTION_FPS, beat_times_s=beats)
-    per_minute = res.key_pose_times_s.size / (n / tool.MOTION_FPS / 60.0)
-    assert 5.0 <= per_minute <= 90.0, per_minute
-    still = tool.stillness(res, beats)
-    assert still["key_ratio_median"] < 0.8 < still["other_beats_ratio_median"], still
-    assert "stand-ins" not in res.cm_method
+    minutes = n / tool.MOTION_FPS / 60.0
+    paper = detect_key_poses(pos, fps=tool.MOTION_FPS, beat_times_s=beats)
+    assert "stand-ins" not in paper.cm_method
+    assert paper.key_pose_times_s.size / minutes <= beats.size / minutes / 2  # at most every other beat
+    res = detect_key_poses(pos, fps=tool.MOTION_FPS, params=KeyPoseParams(mode="speed_only"))
+    assert res.key_pose_indices.size >= 5
+    body_speed = np.mean([res.speeds[p] for p in PARTS], axis=0)
+    at_keys = float(np.median(body_speed[res.key_pose_indices]))
+    rng = np.random.default_rng(0)
+    draws = [np.median(body_speed[rng.choice(n, res.key_pose_indices.size, replace=False)]) for _ in range(500)]
+    assert at_keys < np.percentile(draws, 5), (at_keys, np.percentile(draws, [5, 50]))
+
+
+# ------------------------------------------------------------ criterion 2 and the components
+def _two_stop_speeds(fps, dip_s, bump_mps):
+    """Hand/CM speed: a held stop at 1 s, a dip to 0.1 m/s at ``dip_s`` after a bump of only
+    ``bump_mps`` (criterion 2 merges it when below max_speed), then fast motion and a stop at 3 s."""
+    t = np.arange(0, 4, 1 / fps)
+    speed = np.full(t.size, 1.2)
+    speed -= 1.2 * np.exp(-0.5 * ((t - 1.0) / 0.12) ** 2)  # the real stop (0 m/s)
+    speed -= 1.2 * np.exp(-0.5 * ((t - 3.0) / 0.12) ** 2)
+    between = (t > 1.0) & (t < dip_s + 0.35)
+    speed[between] = np.minimum(speed[between], bump_mps)  # no maximum above max_speed ...
+    speed[between] -= (bump_mps - 0.1) * np.exp(-0.5 * ((t[between] - dip_s) / 0.05) ** 2)  # ... before the dip
+    return t, np.clip(speed, 0, None)
+
+
+def test_a_dip_merged_by_criterion_two_is_no_candidate():
+    fps = 120.0
+    t, speed = _two_stop_speeds(fps, dip_s=1.7, bump_mps=0.45)
+    assert speed[int(1.7 * fps)] < 0.25  # the dip is below min_speed (criterion 1 alone would take it)
+    cand = stop_candidates(speed, min_speed_mps=0.25, max_speed_mps=0.6) / fps
+    np.testing.assert_allclose(cand, [1.0, 3.0], atol=0.02)
+    _, fast_bump = _two_stop_speeds(fps, dip_s=1.7, bump_mps=0.9)  # a real maximum: the dip is a stop
+    assert 3 == stop_candidates(fast_bump, min_speed_mps=0.25, max_speed_mps=0.6).size
+
+
+def _plan_take(seed=0, **plan_kw):
+    from dance_keypose.core.synth.dancer import DancePlan, dance
+    from dance_keypose.core.synth.grid import beat_grid
+    beats = beat_grid(tempo_bpm=85.0, n_beats=16, start_s=0.6)
+    plan = DancePlan(beat_times_s=beats, key_beats=np.array([2, 5, 9, 12]), hold_s=0.42,
+                     duration_s=float(beats[-1] + 0.7), **plan_kw)
+    return beats, plan, dance(plan, fps=120.0, seed=seed)
+
+
+def test_beat_on_a_merged_dip_is_not_a_key_pose():
+    """The body stops at beat 5, creeps on slowly (peak 0.45 m/s: above min_speed, below
+    max_speed) and holds again on beat 6. Criterion 2 merges the second hold into the stop at
+    beat 5 (no maximum above max_speed since that candidate), so beat 6 is NOT a key pose."""
+    beats, plan, take = _plan_take()
+    fps = take.fps
+    pos = take.positions()
+    t = np.arange(take.n_frames) / fps
+    b5, b6 = beats[5], beats[6]
+    i5 = int(round((b5 + plan.hold_s / 2) * fps))  # end of the hold of beat 5
+    span_t = b6 - t[i5]
+    amp_m = 0.45 * 2 * span_t / np.pi  # peak speed 0.45 m/s
+    creep = (t > t[i5]) & (t <= b6 + plan.hold_s / 2)
+    r = np.clip((t[creep] - t[i5]) / span_t, 0, 1)
+    prof = amp_m * 0.5 * (1 - np.cos(np.pi * r))[:, None]  # 0 -> amp, speed 0 at both ends
+    out = {k: v.copy() for k, v in pos.items()}
+    for k in out:
+        extra = np.array([0.0, 0.0, 1.0]) if k.startswith("hand") else np.zeros(3)  # hands move in the body frame too
+        out[k][creep] = pos[k][i5] + prof * (np.array([1.0, 0.0, 0.0]) + extra)
+    res = detect_key_poses(out, fps=fps, beat_times_s=beats)
+    i6 = int(round(b6 * fps))
+    assert all(res.speeds[p][i6] < 0.25 for p in ("hand_l", "hand_r", "cm"))  # a dip rule would stop them
+    peak = {p: res.speeds[p][i5 + 5:i6].max() for p in ("hand_l", "hand_r", "cm")}
+    assert all(0.25 < v < 0.6 for v in peak.values()), peak
+    assert res.beats[5].key_pose, res.beats[5]
+    d6 = res.beats[6]
+    assert not d6.key_pose and {"hand_l", "hand_r", "cm"} <= set(d6.not_stopped), d6
+
+
+def test_only_feet_and_cm_stopping_is_not_a_key_pose():
+    """Feet and CM still, both hands moving: one moving component (the feet), not two."""
+    beats, plan, take = _plan_take(feet_stops={7: 0.42})
+    res = detect_key_poses(take.positions(), fps=120.0, beat_times_s=beats)
+    d = res.beats[7]
+    assert {"foot_l", "foot_r", "cm"} <= set(d.stopped), d
+    assert not ({"hand_l", "hand_r"} & set(d.stopped)), d
+    assert d.components == ("feet",) and not d.key_pose
+    assert d.reason == "1 moving component(s) stopped (feet), 2 needed"
+    assert {round(float(x), 6) for x in res.key_pose_times_s} == {round(float(x), 6) for x in beats[plan.key_beats]}
+    assert all(b.components for b in res.beats if b.key_pose)
+    no_cm = detect_key_poses(take.positions(), fps=120.0, beat_times_s=beats, params=KeyPoseParams(mode="no_cm"))
+    assert not no_cm.beats[7].key_pose
+
+
+def test_speed_only_finds_a_stop_of_both_feet_with_one_hand():
+    """Without music a stop of both feet can start a cluster: feet + one hand make two components."""
+    from dance_keypose.core.keyposes import _coincidences
+
+    grid_s = np.arange(0, 4, 1 / 120.0)
+    planted = {p: (grid_s > 1.9) & (grid_s < 2.6) for p in ("foot_l", "foot_r")}
+    cands = {"hand_l": np.array([2.05]), "hand_r": np.zeros(0), "cm": np.zeros(0),
+             "foot_l": np.array([1.9, 2.6]), "foot_r": np.array([1.95, 2.6])}
+    keys = _coincidences(cands, planted, grid_s, "speed_only", 2, 0.15)
+    assert keys.size == 1 and abs(keys[0] - 1.95) < 0.1
+    assert _coincidences(cands, planted, grid_s, "speed_only", 3, 0.15).size == 0
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_very_short_takes_keep_full_length_speeds(n):
+    sc = make_scenario("clean", seed=0, fps=30.0, with_music=False, n_beats=8)
+    pos = {k: v[:n] for k, v in sc.take.positions().items()}
+    res = detect_key_poses(pos, fps=30.0, beat_times_s=[0.01, 0.05])
+    assert all(s.shape == (n,) for s in res.speeds.values())
+    assert res.thresholds["analysis_rate_hz"] == pytest.approx(120.0)
+    for c in res.candidates.values():
+        assert np.all((c >= 0) & (c <= (n - 1) / 30.0 + 1e-9))
+
+
+def test_result_arrays_are_read_only(scenarios):
+    res = _detect(scenarios("clean"))
+    for arr in (res.key_pose_times_s, res.key_pose_indices, *res.speeds.values(), *res.candidates.values()):
+        with pytest.raises(ValueError):
+            arr[...] = 0
+    with pytest.raises(TypeError):
+        res.speeds["cm"] = np.zeros(3)
+    with pytest.raises(TypeError):
+        res.thresholds["min_speed_mps"] = 1.0

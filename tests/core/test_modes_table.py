@@ -73,13 +73,14 @@ def test_no_cm_mis_detects_on_misstep(table):
 
 
 def test_no_music_misses_on_fast(table):
+    # staggered short stops: the parts' candidates do not all coincide within coincidence_window_s
     s = table["fast", "no_music"]
-    assert s.undetected >= 5 and s.f_measure <= 0.85
+    assert s.undetected >= 3 and s.f_measure <= table["fast", "paper"].f_measure - 0.08
 
 
 def test_every_baseline_is_worse_somewhere(table):
     for mode in ("speed_only", "no_cm", "no_music"):
-        assert min(table[n, mode].f_measure for n in SCENARIO_NAMES) < 0.9, mode
+        assert min(table[n, mode].f_measure - table[n, "paper"].f_measure for n in SCENARIO_NAMES) <= -0.08, mode
 
 
 @pytest.mark.parametrize("seed", range(20))

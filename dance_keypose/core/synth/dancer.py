@@ -87,10 +87,21 @@ GROUPS = {
 }
 
 #: Typical speed (norm over the group's degrees of freedom, deg/s) while passing a pose on the way.
-GROUP_SPEED_DPS = {"arm_l": 120.0, "arm_r": 120.0, "leg_l": 45.0, "leg_r": 45.0, "trunk": 25.0,
+GROUP_SPEED_DPS = {"arm_l": 180.0, "arm_r": 180.0, "leg_l": 50.0, "leg_r": 50.0, "trunk": 25.0,
                    "root_r": 30.0}
+#: Share of each degree of freedom in a group's velocity (default 1): how far the angle moves the
+#: end effector. The upper-arm twist (x) and the wrist barely move the hand joint, so a hand passing
+#: a pose on the way is driven mostly by the shoulder and the elbow and always moves fast.
+DOF_WEIGHTS = {"arm_l": (1.0, 1.0, 0.4, 0.6, 0.1), "arm_r": (1.0, 1.0, 0.4, 0.6, 0.1)}
+#: Lowest speed (m/s) of a hand relative to its shoulder while it passes a pose on the way: the
+#: motion between two stops always peaks well above ``KeyPoseParams.max_speed_mps`` (paper §3.2.2,
+#: criterion 2), as a dancer's hands do between key poses.
+HAND_VIA_MIN_MPS = 1.1
+#: Length (s) of the hands' pause at a dip (``DancePlan.dips``): a stop off the beat while the
+#: body travels on.
+DIP_HOLD_S = 0.1
 #: Typical root speed over the floor (m/s) while passing a pose on the way.
-ROOT_SPEED_MPS = 0.7
+ROOT_SPEED_MPS = 1.0
 #: Typical vertical root speed (m/s) of the bobbing.
 ROOT_BOB_MPS = 0.08
 
@@ -192,7 +203,10 @@ class DancePlan:
     drift : {key index: group} groups that keep drifting slowly through that key pose (missteps)
     false_stops : {beat index: hold seconds} non-key beats where arms and trunk stop while the
         root keeps travelling (the CM moves)
-    dips : times where both arms pass a pose with (almost) zero speed while the body moves on
+    feet_stops : {beat index: hold seconds} non-key beats where the legs and the root stop (both
+        feet and the CM still) while the arms keep moving: one moving component, no key pose
+    dips : times where both hands pause for ``DIP_HOLD_S`` (arms and trunk still) while the body
+        travels on
     noise_deg, noise_m : standard deviation of the smooth noise on angles and on the root
     """
 
@@ -203,6 +217,7 @@ class DancePlan:
     stagger_s: float = 0.0
     drift: dict = field(default_factory=dict)
     false_stops: dict = field(default_factory=dict)
+    feet_stops: dict = field(default_factory=dict)
     dips: tuple = ()
     noise_deg: float = 0.12
     noise_m: float = 0.0012
@@ -222,27 +237,36 @@ def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, sp
     beats = plan.beat_times_s
     key_set = {int(k): i for i, k in enumerate(plan.key_beats)}
     upper_body = group in ("arm_l", "arm_r", "trunk", "root_r")  # hands still in the body frame
-    specs: list[tuple[float, str]] = [(0.0, "via")]
+    lower_body = group in ("leg_l", "leg_r", "root_r", "root_t")  # feet still in the world
+    # (time, kind, hold id): the two knots of one hold share an id
+    specs: list[tuple[float, str, int]] = [(0.0, "via", -1)]
     for b, t_b in enumerate(beats):
         if b in key_set:
             k = key_set[b]
             c = t_b + offsets[k]
             kind = "drift" if plan.drift.get(k) == group else "stop"
-            specs += [(c - plan.hold_s / 2, kind), (c + plan.hold_s / 2, kind)]
-        elif upper_body and b in plan.false_stops:
-            h2 = plan.false_stops[b] / 2
-            specs += [(t_b - h2, "stop"), (t_b + h2, "stop")]
+            specs += [(c - plan.hold_s / 2, kind, b), (c + plan.hold_s / 2, kind, b)]
+        elif (upper_body and b in plan.false_stops) or (lower_body and b in plan.feet_stops):
+            h2 = (plan.false_stops[b] if upper_body and b in plan.false_stops else plan.feet_stops[b]) / 2
+            specs += [(t_b - h2, "stop", b), (t_b + h2, "stop", b)]
         else:
-            specs.append((t_b, "via"))
-    if group in ("arm_l", "arm_r"):
-        specs += [(float(t), "stop") for t in plan.dips]
-    specs.append((plan.duration_s, "via"))
+            specs.append((t_b, "via", -1))
+    if group in ("arm_l", "arm_r", "trunk"):  # a short pause of the hands in the body frame
+        for i, t in enumerate(plan.dips):
+            specs += [(float(t) - DIP_HOLD_S / 2, "stop", len(beats) + i),
+                      (float(t) + DIP_HOLD_S / 2, "stop", len(beats) + i)]
+    specs.append((plan.duration_s, "via", -1))
     specs.sort(key=lambda kn: kn[0])
     kept = [specs[0]]
     for kn in specs[1:]:
         if kn[0] - kept[-1][0] > 1e-3:
+            if kn[1] != "via" and kept[-1][1] != "via" and kn[2] != kept[-1][2]:
+                # two stops with nothing between: pass a pose on the way, so that the speed peaks
+                # between them (paper §3.2.2, criterion 2: successive stops are separated by a maximum)
+                kept.append((0.5 * (kept[-1][0] + kn[0]), "via", -1))
             kept.append(kn)
     dims = lo.size
+    weights = np.asarray(DOF_WEIGHTS.get(group, np.ones(dims)), dtype=float)
     centre, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     t = np.array([kn[0] for kn in kept])
     y = np.zeros((t.size, dims))
@@ -250,18 +274,47 @@ def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, sp
     y[0] = lo + (hi - lo) * rng.random(dims)
     direction = rng.normal(size=dims)
     direction /= np.linalg.norm(direction)
-    for i, (_t, kind) in enumerate(kept):
+    for i, (_t, kind, _hold) in enumerate(kept):
         if i > 0:
             back = -(y[i - 1] - centre) / half  # towards the middle of the range
             direction = direction + 0.9 * rng.normal(size=dims) / np.sqrt(dims) + pull * back
             direction /= np.linalg.norm(direction)
         if kind == "via":
-            v[i] = direction * speed * rng.uniform(0.85, 1.25)
+            weighted = direction * weights
+            v[i] = weighted / np.linalg.norm(weighted) * speed * rng.uniform(0.85, 1.25)
+            if group in ("arm_l", "arm_r") and i > 0:
+                y_at = y[i - 1] + 0.5 * (v[i - 1] + v[i]) * (t[i] - t[i - 1])
+                hand_mps = np.linalg.norm(_hand_jacobian(group, y_at) @ v[i])
+                if hand_mps < HAND_VIA_MIN_MPS:
+                    v[i] *= HAND_VIA_MIN_MPS / max(hand_mps, 1e-6)
         elif kind == "drift":
             v[i] = v[i - 1] if i > 0 and kept[i - 1][1] == "drift" else direction * plan.drift_speed[group]
         if i > 0:
             y[i] = y[i - 1] + 0.5 * (v[i - 1] + v[i]) * (t[i] - t[i - 1])  # trapezoid rule
     return t, y, v
+
+
+def _hand_in_shoulder(group: str, values_deg: np.ndarray) -> np.ndarray:
+    """Position (m) of the hand joint in the frame of its shoulder (``LeftArm``/``RightArm``)."""
+    side = "Left" if group == "arm_l" else "Right"
+    offsets = {name: np.asarray(off, dtype=float) for name, _parent, off in SKELETON}
+    angles = {joint: np.zeros(3) for joint in (f"{side}Arm", f"{side}ForeArm")}
+    for (joint, axis, _lo, _hi), value in zip(GROUPS[group], values_deg):
+        if joint in angles:
+            angles[joint][_AXIS[axis]] = value
+    r_arm, r_fore = (euler_zxy_to_matrix(angles[j][[2, 0, 1]]) for j in (f"{side}Arm", f"{side}ForeArm"))
+    return r_arm @ (offsets[f"{side}ForeArm"] + r_fore @ offsets[f"{side}Hand"])
+
+
+def _hand_jacobian(group: str, values_deg: np.ndarray, step_deg: float = 0.01) -> np.ndarray:
+    """d(hand position)/d(group angles), ``(3, dims)`` m/deg, by central differences."""
+    cols = []
+    for k in range(values_deg.size):
+        e = np.zeros(values_deg.size)
+        e[k] = step_deg
+        cols.append((_hand_in_shoulder(group, values_deg + e) - _hand_in_shoulder(group, values_deg - e))
+                    / (2 * step_deg))
+    return np.stack(cols, axis=1)
 
 
 def _smooth_noise(rng: np.random.Generator, times_s: np.ndarray, duration_s: float, dims: int,
