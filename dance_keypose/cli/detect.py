@@ -443,6 +443,17 @@ def run_job(job: Job) -> dict:
 
     from ..blender import run as blender_run
 
+    registered = hasattr(bpy.types.Scene, "dance_keypose")
+    try:
+        return _run_job(job, blender_run, start)
+    finally:
+        if not registered:  # leave Blender as found: bpy 4.5 hangs at exit with our properties registered
+            _unregister_properties()
+
+
+def _run_job(job: Job, blender_run, start: float) -> dict:
+    import bpy
+
     if job.blend:
         bpy.ops.wm.open_mainfile(filepath=job.blend, load_ui=False)
     options = job.options
@@ -469,6 +480,16 @@ def run_job(job: Job) -> dict:
         tempo_bpm=None if tempo is None else float(tempo), warnings=[str(w) for w in report.get("warnings", ())],
         seconds=round(time.perf_counter() - start, 3),
     )
+
+
+def _unregister_properties() -> None:
+    """Remove ``Scene.dance_keypose`` when the run registered it (the add-on itself was not)."""
+    import bpy
+
+    if hasattr(bpy.types.Scene, "dance_keypose"):
+        from .. import properties
+
+        properties.unregister()
 
 
 def _build_bvh_scene(job: Job) -> RunOptions:
@@ -584,6 +605,8 @@ def _worker(job: Job, conn, python_path: Sequence[str]) -> None:
             traceback.print_exc()
     conn.send(outcome)
     conn.close()
+    sys.stderr.flush()
+    os._exit(0)  # the outcome is sent and the files are written: skip Blender's exit teardown
 
 
 def run_batch(jobs: Sequence[Job], *, n_jobs: int, log=print) -> list[dict]:
