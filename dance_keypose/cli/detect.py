@@ -30,13 +30,14 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from ..core.errors import DanceKeyposeError, InvalidInputError
-from ..core.params import MODES, BeatParams, KeyPoseParams
+from ..core.params import MODES, KeyPoseParams
 from ..options import RunOptions
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from .options import add_beat_options, beat_params_from_args
+from .options import parse_bands  # noqa: F401  (re-exported: properties.py reads it from here)
 
 #: Suffix of the result file and report written beside (or for) each input.
 RESULT_SUFFIX = "_keyposes"
-_BEAT = BeatParams()
 _KEY = KeyPoseParams()
 _RUN = RunOptions()
 
@@ -127,35 +128,8 @@ def _jobs(text: str) -> int:
     return value
 
 
-def parse_bands(text: str) -> tuple[tuple[float, float], ...]:
-    """``"0-200,200-400"`` -> ``((0.0, 200.0), (200.0, 400.0))`` (Hz); ``""`` -> ``()``.
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        Naming the malformed band.
-    """
-    bands = []
-    for part in filter(None, (p.strip() for p in text.split(","))):
-        lo, sep, hi = part.partition("-")
-        try:
-            band = (float(lo), float(hi))
-        except ValueError:
-            band = None
-        if not sep or band is None or not (0 <= band[0] < band[1] and math.isfinite(band[1])):
-            raise argparse.ArgumentTypeError(f"bad band {part!r}: want LO-HI in Hz with 0 <= LO < HI, e.g. 0-200")
-        bands.append(band)
-    return tuple(bands)
-
-
-def _bands_text(bands: tuple[tuple[float, float], ...]) -> str:
-    return ",".join(f"{lo:g}-{hi:g}" for lo, hi in bands) or "one band over the whole spectrum"
-
-
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Add the ``detect`` sub-command; every default is read from RunOptions / BeatParams / KeyPoseParams."""
-    from .beats import METHODS as beat_methods  # the beats options mean the same as in `beats`
-
     p = subparsers.add_parser(
         "detect",
         help="beats and key poses of a take (a .blend, a BVH + music, or a batch); needs bpy",
@@ -192,16 +166,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                             "audio time when the scene has a sound strip) (default: %(default)s)")
     beats.add_argument("--beat-markers", default=_RUN.beat_marker_glob, metavar="GLOB",
                        help="with --beats markers: marker names to use, never ours (default: %(default)s)")
-    beats.add_argument("--bands", type=parse_bands, default=_BEAT.bands_hz, metavar="LO-HI,...",
-                       help=f"frequency bands in Hz for D(t), eq. (3) (default: {_bands_text(_BEAT.bands_hz)})")
-    beats.add_argument("--tempo-min", type=_positive, default=_BEAT.tempo_min_bpm, metavar="BPM",
-                       help="slowest tempo considered (default: %(default)s)")
-    beats.add_argument("--tempo-max", type=_positive, default=_BEAT.tempo_max_bpm, metavar="BPM",
-                       help="fastest tempo considered (default: %(default)s)")
-    beats.add_argument("--tempo-hint", type=_positive, default=_BEAT.tempo_hint_bpm, metavar="BPM",
-                       help="prefer tempi near this one (default: none)")
-    beats.add_argument("--beat-method", dest="method", choices=beat_methods, default=_BEAT.method,
-                       help="'robust' or the paper's tracker as printed (default: %(default)s)")
+    add_beat_options(beats, method_flag="--beat-method")  # one definition, shared with `beats`
 
     keys = p.add_argument_group("key poses (paper §3)")
     keys.add_argument("--mode", choices=MODES, default=_KEY.mode,
@@ -277,9 +242,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         source, beat_file = args.beats, None
     else:
         source, beat_file = "file", os.path.abspath(args.beats)
-    from .beats import params_from_args  # one mapping of the beat options, shared with `beats`
-
-    beat = params_from_args(args)
+    beat = beat_params_from_args(args)
     keypose = dataclasses.replace(
         _KEY, mode=args.mode, sigma_s=args.sigma, min_speed_mps=args.min_speed, max_speed_mps=args.max_speed,
         foot_length_m=args.foot_length, window_fraction=args.window, auto_thresholds=args.auto_thresholds,
