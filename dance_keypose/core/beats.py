@@ -48,8 +48,10 @@ from .params import BeatParams
 METHODS = ("paper", "robust")
 #: Tempo range any user setting must stay inside (BPM).
 TEMPO_LIMITS_BPM = (20.0, 400.0)
-#: Lowest sample rate accepted (Hz); below it there is no sound to speak of (and no resampler).
+#: Sample rates accepted (Hz): below 1 Hz there is no sound to speak of (and no resampler); above
+#: 100 MHz the resampler's filter (6 taps per unit of the rate factor) would take gigabytes.
 MIN_SR_HZ = 1.0
+MAX_SR_HZ = 1.0e8
 #: Robust: ``log(1 + c * p)`` with p of the peak-normalised signal (c = 1e4: knee ~40 dB below full scale).
 ROBUST_COMPRESSION = 1.0e4
 #: Robust: extra band (Hz) for the phase and the tracking when the user kept the default band
@@ -196,6 +198,8 @@ def _check_sr(sr) -> float:
         raise InvalidInputError(f"sr must be a number of Hz, got {sr!r}")
     if not (np.isfinite(sr) and sr >= MIN_SR_HZ):
         raise InvalidInputError(f"sr must be >= {MIN_SR_HZ:g} Hz, got {sr!r}")
+    if sr > MAX_SR_HZ:
+        raise InvalidInputError(f"sr must be <= {MAX_SR_HZ:g} Hz, got {sr!r}")
     return float(sr)
 
 
@@ -407,7 +411,7 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     ----------
     samples : array_like [shape=(n,) or (n, channels)], int or float
         The music; channels are averaged, integers scaled to -1..1.
-    sr : float >= 1
+    sr : float, 1 Hz <= sr <= 100 MHz
         Sample rate (Hz), keyword-only. Results do not depend on it (resampled to 32 kHz; an odd
         rate to within a few ppm of it, with the frame rate following exactly).
     params : BeatParams
@@ -423,7 +427,7 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     Raises
     ------
     InvalidInputError
-        NaN/inf or empty samples, ``sr < 1`` Hz, empty or inverted bands, a tempo range outside
+        NaN/inf or empty samples, ``sr`` outside 1 Hz - 100 MHz, empty or inverted bands, a tempo range outside
         20-400 BPM or inverted, a bad method or search fraction; the message names the value.
     """
     sr = _check_sr(sr)

@@ -207,6 +207,7 @@ BAD = [
     (dict(sr=-32000), "-32000"),
     (dict(sr=float("nan")), "nan"),
     (dict(sr=True), "got True"),
+    (dict(sr=1e12), "sr must be <= 1e"),
     (dict(sr="32000"), "'32000'"),
     (dict(params=BeatParams(bands_hz=((400.0, 100.0),))), "inverted"),
     (dict(params=BeatParams(bands_hz=((100.0, 100.0),))), "empty or inverted"),
