@@ -9,8 +9,9 @@ centimetres, y up, are turned into metres, z up (``(x, y, z) -> (x, -z, y) / 100
 from :func:`dance_keypose.core.beats.track_beats` on the music segment that the motion covers
 (motion frame 0 plays at music time ``start_position / 25`` s). Prints, for every mode, key poses
 per minute and how still the body is at the key poses: the whole-body speed (mean of the five
-part speeds) at each key pose divided by the take's median whole-body speed, next to the same
-ratio at the beats that are not key poses. Skips (exit 0) when the data is absent.
+part speeds) at the key poses divided by the take's median whole-body speed, next to the same
+ratio at as many beats drawn at random (seeded, 500 draws: 5th percentile and median). Skips
+(exit 0) when the data is absent.
 
 Joints (``/work/shared/data/README.md``): 0, 1 head; 3-4-5-6 shoulder-elbow-wrist-hand of one arm,
 12-13-14-15 the other; 7-8-9 hip-knee-ankle of one leg with 10, 11 toe/heel points, 16-17-18 the
@@ -75,19 +76,30 @@ def beats_for(folder: Path, offset_s: float, duration_s: float):
     return result.beat_times_s, result.tempo_bpm
 
 
-def stillness(res, beats: np.ndarray) -> dict:
-    """Whole-body speed at key poses and at the other beats, relative to the take's median."""
+def stillness(res, beats: np.ndarray, *, draws: int = 500, seed: int = 0) -> dict:
+    """Whole-body speed at the key poses against as many random beats (seeded), relative to the median.
+
+    The whole-body speed is the mean of the five part speeds. ``random_ratio_p5`` and
+    ``random_ratio_median`` are the 5th percentile and the median, over ``draws`` random choices of
+    ``n_key`` beats (without replacement), of the median ratio at those beats: a key-pose ratio
+    below ``random_ratio_p5`` means the key poses are stiller than beats picked at random.
+    """
     body_speed = np.mean([res.speeds[p] for p in PARTS], axis=0)  # m/s
     median = float(np.median(body_speed))
-    at_keys = body_speed[res.key_pose_indices] / median if res.key_pose_indices.size else np.zeros(0)
-    key_idx = set(res.key_pose_indices.tolist())
-    other = [i for i in np.clip(np.rint(beats * res.fps).astype(int), 0, body_speed.size - 1) if i not in key_idx]
-    at_other = body_speed[other] / median if other else np.zeros(0)
+    n_key = int(res.key_pose_indices.size)
+    at_keys = body_speed[res.key_pose_indices] / median if n_key else np.zeros(0)
+    beat_idx = np.unique(np.clip(np.rint(beats * res.fps).astype(int), 0, body_speed.size - 1))
+    rand = None
+    if n_key and beat_idx.size >= n_key:
+        rng = np.random.default_rng(seed)
+        rand = np.array([np.median(body_speed[rng.choice(beat_idx, n_key, replace=False)]) / median
+                         for _ in range(draws)])
     return {
         "median_body_speed_mps": median,
-        "key_ratio_median": float(np.median(at_keys)) if at_keys.size else None,
-        "key_ratio_max": float(np.max(at_keys)) if at_keys.size else None,
-        "other_beats_ratio_median": float(np.median(at_other)) if at_other.size else None,
+        "key_ratio_median": float(np.median(at_keys)) if n_key else None,
+        "key_ratio_max": float(np.max(at_keys)) if n_key else None,
+        "random_ratio_p5": float(np.percentile(rand, 5)) if rand is not None else None,
+        "random_ratio_median": float(np.median(rand)) if rand is not None else None,
     }
 
 
@@ -109,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\n### {folder.name}: {n} frames at {MOTION_FPS:g} fps ({duration_s:.1f} s), "
               f"music from {offset_s:.2f} s, {beats.size} tracked beats"
               + (f" ({tempo:.1f} BPM)" if tempo else ""))
-        print("| mode | key poses | per minute | speed at key / median (median, max) | at other beats / median |")
+        print("| mode | key poses | per minute | speed at key / median (median, max) "
+              "| as many random beats (5th pct, median) |")
         print("| --- | --- | --- | --- | --- |")
         report[folder.name] = {"frames": n, "beats": int(beats.size), "tempo_bpm": tempo, "modes": {}}
         for mode in MODES:
@@ -117,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
             st = stillness(res, beats)
             per_min = res.key_pose_times_s.size / (duration_s / 60.0)
             kr = "-" if st["key_ratio_median"] is None else f"{st['key_ratio_median']:.2f}, {st['key_ratio_max']:.2f}"
-            ob = "-" if st["other_beats_ratio_median"] is None else f"{st['other_beats_ratio_median']:.2f}"
+            ob = "-" if st["random_ratio_p5"] is None else f"{st['random_ratio_p5']:.2f}, {st['random_ratio_median']:.2f}"
             print(f"| {mode} | {res.key_pose_times_s.size} | {per_min:.1f} | {kr} | {ob} |")
             report[folder.name]["modes"][mode] = {"key_poses": int(res.key_pose_times_s.size),
                                                   "per_minute": per_min, **st,

@@ -496,18 +496,18 @@ def _coincidences(candidates, planted, grid_s, mode, min_parts, window_s):
     labels = np.concatenate([np.full(candidates[p].size, i) for i, p in enumerate(parts)])
     order = np.argsort(times, kind="stable")
     times, labels = times[order], labels[order]
-    keys = []
+    medians, members = [], []
     i = 0
     while i < times.size:
         j = int(np.searchsorted(times, times[i] + window_s + 1e-9, side="right"))
-        members = set(parts[k] for k in labels[i:j])
-        t_med = float(np.median(times[i:j]))
-        feet = _stopped_at([t_med], window_s, candidates, planted, grid_s)
-        n_comp = ("hand_l" in members) + ("hand_r" in members) + bool(feet["foot_l"][0] and feet["foot_r"][0])
-        if n_comp >= min_parts and (mode != "no_music" or "cm" in members):
-            keys.append(t_med)
+        members.append(set(parts[k] for k in labels[i:j]))
+        medians.append(float(np.median(times[i:j])))
         i = j
-    return np.asarray(keys, dtype=float)
+    medians = np.asarray(medians, dtype=float)
+    feet = _components(_stopped_at(medians, window_s, candidates, planted, grid_s))["feet"]
+    keep = [("hand_l" in m) + ("hand_r" in m) + bool(f) >= min_parts and (mode != "no_music" or "cm" in m)
+            for m, f in zip(members, feet)]
+    return medians[np.asarray(keep, dtype=bool)] if medians.size else medians
 
 
 def _report_beats(beats, half_s, stopped_at_beat, key_times, mode):

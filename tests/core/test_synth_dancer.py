@@ -114,6 +114,48 @@ def test_dancer_holds_still_on_the_key_poses_and_moves_between(name):
         assert _speed(pos["waist"], fps)[i] > 0.3, t  # the root travels through non-key beats
 
 
+@pytest.mark.parametrize("name", ["clean", "fast", "misstep"])
+def test_motion_between_successive_stops_peaks_above_max_speed(name):
+    """Paper §3.2.2, criterion 2: between two key poses every part the dancer stops at both moves
+    faster than ``max_speed_mps`` (hands in the body frame, CM ~ root in the world)."""
+    sc = make_scenario(name, seed=1, fps=120.0, with_music=False)
+    from dance_keypose.core.body import body_frame, centre_of_mass, to_local
+    from dance_keypose.core.synth.scenarios import _plan
+
+    plan, _ = _plan(name, 1, None)
+    pos = sc.take.positions()
+    fps = sc.take.fps
+    rot = body_frame(pos["waist"], pos["hip_l"], pos["hip_r"])
+    speeds = {r: _speed(to_local(pos[r], pos["waist"], rot), fps) for r in ("hand_l", "hand_r")}
+    speeds["cm"] = _speed(centre_of_mass(pos)[0], fps)
+    drifting = {"hand_l": {k for k, g in plan.drift.items() if g == "arm_l"},
+                "hand_r": {k for k, g in plan.drift.items() if g == "arm_r"}, "cm": set()}
+    keys = sc.key_pose_times_s
+    for part, v in speeds.items():
+        peaks = [v[int(a * fps):int(b * fps)].max() for k, (a, b) in enumerate(zip(keys[:-1], keys[1:]))
+                 if k not in drifting[part] and k + 1 not in drifting[part]]
+        assert min(peaks) > KeyPoseParams().max_speed_mps, (part, min(peaks))
+
+
+def test_feet_stops_hold_feet_and_cm_while_the_hands_move():
+    from dance_keypose.core.body import body_frame, centre_of_mass, to_local
+    from dance_keypose.core.synth.dancer import DancePlan, dance
+
+    beats = beat_grid(tempo_bpm=85.0, n_beats=12, start_s=0.6)
+    plan = DancePlan(beat_times_s=beats, key_beats=np.array([2, 8]), hold_s=0.42,
+                     duration_s=float(beats[-1] + 0.7), feet_stops={5: 0.42})
+    take = dance(plan, fps=120.0, seed=4)
+    pos = take.positions()
+    i = int(round(beats[5] * 120.0))
+    rot = body_frame(pos["waist"], pos["hip_l"], pos["hip_r"])
+    still = KeyPoseParams().min_speed_mps / 2
+    for role in ("foot_l", "foot_r"):
+        assert _speed(pos[role], 120.0)[i - 3:i + 4].max() < still, role
+    assert _speed(centre_of_mass(pos)[0], 120.0)[i] < KeyPoseParams().min_speed_mps
+    for role in ("hand_l", "hand_r"):
+        assert _speed(to_local(pos[role], pos["waist"], rot), 120.0)[i] > 0.3, role
+
+
 def test_misstep_has_drifting_parts_and_false_stops():
     sc = make_scenario("misstep", seed=0, fps=120.0, with_music=False)
     pos = sc.take.positions()

@@ -4,7 +4,11 @@ The skeleton is CMU-like (25 joints, ``Hips`` root), offsets in metres with z up
 -y with its left side at +x. Joint angles move smoothly between random poses (cubic Hermite
 splines: zero velocity where the dancer holds still, non-zero through the poses passed on the way)
 and HOLD STILL around the chosen beats, which are the true key poses. The root travels and bobs
-between holds. A little smooth noise (defined in continuous time, so every frame rate samples the
+between holds. Between two stops every group passes a pose on the way (a knot is added when two
+stops follow each other directly), and a hand passing a pose moves at least
+:data:`HAND_VIA_MIN_MPS` relative to its shoulder, so the speed of each part peaks well above
+``KeyPoseParams.max_speed_mps`` between successive stops, as the paper's criterion 2 (§3.2.2)
+expects of a dancer moving from one key pose to the next. A little smooth noise (defined in continuous time, so every frame rate samples the
 same motion) stands in for tremor and marker noise.
 
 Rotations are Euler angles in degrees in BVH channel order ``Zrotation Xrotation Yrotation``
@@ -285,8 +289,8 @@ def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, sp
             if group in ("arm_l", "arm_r") and i > 0:
                 y_at = y[i - 1] + 0.5 * (v[i - 1] + v[i]) * (t[i] - t[i - 1])
                 hand_mps = np.linalg.norm(_hand_jacobian(group, y_at) @ v[i])
-                if hand_mps < HAND_VIA_MIN_MPS:
-                    v[i] *= HAND_VIA_MIN_MPS / max(hand_mps, 1e-6)
+                if hand_mps < HAND_VIA_MIN_MPS:  # at most 2.5x: no flailing when the arm is near a singular pose
+                    v[i] *= min(HAND_VIA_MIN_MPS / max(hand_mps, 1e-6), 2.5)
         elif kind == "drift":
             v[i] = v[i - 1] if i > 0 and kept[i - 1][1] == "drift" else direction * plan.drift_speed[group]
         if i > 0:

@@ -1,8 +1,8 @@
 """Named synthetic scenarios mirroring the paper's three takes (§4.2), plus tempo drift.
 
 - ``clean`` (Aizu-bandaisan, female): clear stops on the key-pose beats; between them continuous
-  motion, with both hands passing poses at (almost) zero speed between beats, so speed alone
-  over-segments.
+  motion, with both hands pausing briefly between two beats (off the beat, the body travelling
+  on), so speed alone over-segments.
 - ``misstep`` (Aizu-bandaisan, male): at some key poses one hand or foot keeps drifting while the
   body and the CM stop; on some non-key beats the arms stop while the body travels on (the CM moves).
 - ``fast`` (Jongara-bushi): ~108 BPM, short stops, limbs not stopping in perfect unison.
