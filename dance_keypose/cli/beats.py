@@ -21,15 +21,12 @@ import json
 import sys
 import warnings
 
-from ..core.beats import METHODS  # noqa: F401  (re-exported: `detect` reads it from here)
 from ..core.errors import AudioError, InvalidInputError
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from .options import add_beat_options, beat_params_from_args
 
 #: Digits kept for times and strengths in the output.
 DIGITS = 6
-#: The mapping of the beat options, kept under its old name for `detect` (see cli/options.py).
-params_from_args = beat_params_from_args
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:

@@ -117,10 +117,10 @@ def test_bad_options_exit_2(tmp_path, capsys, argv):
 
 def test_defaults_come_from_beat_params():
     args = parser().parse_args(["beats", "x.wav"])
-    assert beats_cli.params_from_args(args) == BeatParams()
+    assert options.beat_params_from_args(args) == BeatParams()
     args = parser().parse_args(["beats", "x.wav", "--bands", "0-200,200-4000", "--tempo-min", "60",
                                 "--tempo-max", "180", "--tempo-hint", "90", "--method", "paper"])
-    assert beats_cli.params_from_args(args) == BeatParams(
+    assert options.beat_params_from_args(args) == BeatParams(
         bands_hz=((0.0, 200.0), (200.0, 4000.0)), tempo_min_bpm=60.0, tempo_max_bpm=180.0,
         tempo_hint_bpm=90.0, method="paper")
 
@@ -137,8 +137,17 @@ def test_python_dash_m_end_to_end(tmp_path, music):
     assert proc.returncode == EXIT_FAILED and len(proc.stderr.strip().splitlines()) == 1
 
 
+def _choices(p: argparse.ArgumentParser, dest: str):
+    for action in p._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return _choices(next(iter(action.choices.values())), dest)
+        if action.dest == dest:
+            return action.choices
+    raise AssertionError(dest)
+
+
 def test_beat_options_are_defined_once_and_shared():
-    assert beats_cli.METHODS is beats_core.METHODS
+    assert _choices(parser(), "method") is beats_core.METHODS  # not a copy in another order
     p = argparse.ArgumentParser()
     options.add_beat_options(p.add_argument_group("beats"), method_flag="--beat-method")
     args = p.parse_args(["--beat-method", "paper", "--tempo-hint", "90", "--bands", "0-300"])

@@ -70,3 +70,14 @@ def test_bad_arguments_raise():
         render_music(BEATS, sr=0, duration_s=DUR_S)
     with pytest.raises(InvalidInputError, match="duration_s"):
         render_music(BEATS, sr=SR, duration_s=-1.0)
+
+
+@pytest.mark.parametrize("drift", [0.03, -0.03])
+def test_grid_drift_goes_out_and_back(drift):
+    """The tempo factor follows half a sine: 1 at both ends, 1 + drift mid-piece (grid.py docstring)."""
+    beats = beat_grid(tempo_bpm=100, n_beats=41, drift=drift)
+    tempo = 60.0 / np.diff(beats)
+    assert tempo[0] == pytest.approx(100.0) and tempo[-1] == pytest.approx(100.0)
+    peak = tempo[np.argmax(np.abs(tempo - 100.0))]
+    assert peak == pytest.approx(100.0 * (1 + drift), rel=1e-3)
+    assert np.argmax(np.abs(tempo - 100.0)) in (19, 20)  # the middle of the 40 intervals
