@@ -277,8 +277,12 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float,
     rows = np.concatenate([arrays[r].T for r in roles] + [cm.T], axis=0)  # (K, T)
     n_frames = rows.shape[1]
     grid_s = analysis_grid(n_frames, fps=fps, rate_hz=rate_hz)
-    same = grid_s.size == n_frames and np.allclose(grid_s, np.arange(n_frames) / fps, rtol=0, atol=1e-9)
-    if not same:
+    step = fps / rate_hz  # frames per grid sample
+    if grid_s.size == n_frames and np.allclose(grid_s, np.arange(n_frames) / fps, rtol=0, atol=1e-9):
+        pass  # the frames are the grid
+    elif abs(step - round(step)) < 1e-9 and round(step) >= 1 and grid_s[1] - grid_s[0] == 1.0 / rate_hz:
+        rows = rows[:, ::int(round(step))][:, :grid_s.size]  # every grid time is a frame: the spline would return it
+    else:
         rows = CubicSpline(np.arange(n_frames) / fps, rows, axis=1)(grid_s)
     rate = 1.0 / (grid_s[1] - grid_s[0])  # samples per second of the grid
     sigma_samples = sigma_s * rate  # s * samples/s = samples
