@@ -93,22 +93,63 @@ def _nla_strips(obj):
     return [s for t in ad.nla_tracks if not t.mute for s in t.strips if not s.mute]
 
 
-def take_frame_range(armature) -> tuple[int, int]:
+def _time_remap(scene) -> float:
+    """Animation frames per scene frame under Time Stretching (``frame_map_old / frame_map_new``)."""
+    return scene.render.frame_map_old / scene.render.frame_map_new
+
+
+def _curve_key_range(bag) -> tuple[float, float] | None:
+    """(first, last) key frame over the F-curves of one channelbag, None without keys."""
+    lo, hi = math.inf, -math.inf
+    for fc in bag.fcurves:
+        n = len(fc.keyframe_points)
+        if n:
+            co = np.empty(2 * n, dtype=np.float32)
+            fc.keyframe_points.foreach_get("co", co)
+            lo, hi = min(lo, float(co[0::2].min())), max(hi, float(co[0::2].max()))
+    return None if lo > hi else (lo, hi)
+
+
+def take_frame_range(armature, *, scene=None) -> tuple[int, int]:
     """Inclusive scene frames ``(first, last)`` of the armature's animation.
 
-    From the active action's frame range (its manual range when set), else from the
-    unmuted NLA strips. Raises :class:`SceneError` when the armature is not animated.
+    From the action's manual frame range when it has one, else from the keys of the slot
+    assigned to the armature (other slots of the same action, e.g. a camera's, do not count),
+    else from the unmuted NLA strips.
+
+    Parameters
+    ----------
+    armature : bpy.types.Object
+    scene : bpy.types.Scene, optional
+        When given, Time Stretching (``render.frame_map_old/new``) is applied: animation frame
+        ``a`` plays at scene frame ``a * frame_map_new / frame_map_old``.
+
+    Raises
+    ------
+    SceneError
+        The armature is not animated.
     """
     ad = armature.animation_data
+    span = None
     if ad is not None and ad.action is not None:
-        first, last = ad.action.frame_range
-        return int(math.floor(first + 1e-6)), int(math.ceil(last - 1e-6))
-    strips = _nla_strips(armature)
-    if strips:
-        return (int(math.floor(min(s.frame_start for s in strips) + 1e-6)),
-                int(math.ceil(max(s.frame_end for s in strips) - 1e-6)))
-    raise SceneError(f"armature {armature.name!r} has no animation (no action, no NLA strips); "
-                     f"import or key the dance first")
+        action = ad.action
+        if action.use_frame_range:
+            span = (float(action.frame_start), float(action.frame_end))
+        else:
+            bag = _channelbag(armature)
+            span = _curve_key_range(bag) if bag is not None else None
+            if span is None:
+                span = tuple(float(v) for v in action.frame_range)
+    if span is None:
+        strips = _nla_strips(armature)
+        if strips:
+            span = (min(s.frame_start for s in strips), max(s.frame_end for s in strips))
+    if span is None:
+        raise SceneError(f"armature {armature.name!r} has no animation (no action, no NLA strips); "
+                         f"import or key the dance first")
+    remap = 1.0 if scene is None else _time_remap(scene)
+    first, last = span[0] / remap, span[1] / remap  # animation frames / (anim frames per scene frame)
+    return int(math.floor(first + 1e-6)), int(math.ceil(last - 1e-6))
 
 
 # ----------------------------------------------------------------------------- take
@@ -172,10 +213,13 @@ def _object_exact_reasons(obj, *, own: bool) -> list[str]:
         if not own and (ad.action is not None or _nla_strips(obj)):
             reasons.append(f"{label} is animated")
     if obj.parent is not None:
+        parent = obj.parent
         if obj.parent_type != "OBJECT":
-            reasons.append(f"{label} has a {obj.parent_type.lower()} parent ({obj.parent.name!r})")
+            reasons.append(f"{label} has a {obj.parent_type.lower()} parent ({parent.name!r})")
         else:
-            reasons.extend(_object_exact_reasons(obj.parent, own=False))
+            if parent.type == "CURVE" and parent.data.use_path:  # the child follows the path
+                reasons.append(f"{label} is parented to the curve {parent.name!r} with Path Animation")
+            reasons.extend(_object_exact_reasons(parent, own=False))
     return reasons
 
 
@@ -202,8 +246,6 @@ def exact_reasons(armature, bone_names: Collection[str]) -> list[str]:
         reasons.append(f"action extrapolation is {ad.action_extrapolation}")
     if ad.action is not None and ad.action.use_frame_range and ad.action.use_cyclic:
         reasons.append("the action is cyclic")
-    if armature.data.pose_position != "POSE":
-        reasons.append("the armature shows its rest position")
     data_ad = armature.data.animation_data
     if data_ad is not None and (len(data_ad.drivers) or data_ad.action is not None):
         reasons.append("the armature data is animated or driven")
@@ -237,13 +279,27 @@ def exact_reasons(armature, bone_names: Collection[str]) -> list[str]:
 
 def _check_animated(armature) -> None:
     bag = _channelbag(armature)
+    ad = armature.animation_data
     if (bag is None or not len(bag.fcurves)) and not _nla_strips(armature):
-        ad = armature.animation_data
         if ad is not None and ad.action is not None and bag is None:
             raise SceneError(f"armature {armature.name!r}: its action {ad.action.name!r} has no slot "
                              f"assigned, so it animates nothing; pick a slot in the Action editor")
         raise SceneError(f"armature {armature.name!r} has no animation (no keyed action, no NLA "
                          f"strips); import or key the dance first")
+    if (bag is None or not len(bag.fcurves)) and not ad.use_nla:
+        raise SceneError(f"armature {armature.name!r} is animated only by NLA strips, but NLA evaluation "
+                         f"is turned off (animation_data.use_nla; the checkbox beside the armature in "
+                         f"the NLA editor); turn it on so the strips play")
+
+
+def _check_readable(armature) -> None:
+    """Refuse states in which neither path sees the animation the user keyed."""
+    if armature.mode == "EDIT":
+        raise SceneError(f"armature {armature.name!r} is in Edit Mode, where its pose is not evaluated; "
+                         f"leave Edit Mode (Tab) and run again")
+    if armature.data.pose_position != "POSE":
+        raise SceneError(f"armature {armature.name!r} shows its Rest Position, so the animation has no "
+                         f"effect; set Armature > Pose Position to 'Pose Position' and run again")
 
 
 def read_take(scene, armature, bones: Mapping[str, str], *, frame_range: tuple[int, int] | None = None,
@@ -258,7 +314,7 @@ def read_take(scene, armature, bones: Mapping[str, str], *, frame_range: tuple[i
     bones : mapping role -> bone name
         From :func:`dance_keypose.blender.bones.map_bones`.
     frame_range : (int, int), optional
-        Inclusive scene frames. Default: :func:`take_frame_range`.
+        Inclusive scene frames. Default: :func:`take_frame_range` (Time Stretching applied).
     method : {"auto", "fast", "exact"}
         "auto" takes "fast" unless :func:`exact_reasons` finds something it cannot reproduce.
     progress : callable(float), optional
@@ -271,15 +327,17 @@ def read_take(scene, armature, bones: Mapping[str, str], *, frame_range: tuple[i
     Raises
     ------
     SceneError
-        The armature has no animation or lacks a bone.
+        The armature has no animation, lacks a bone, is in Edit Mode, shows its rest position,
+        or (exact path) is not evaluated in the view layer.
     InvalidInputError
         Unknown method or an empty frame range.
     """
     if method not in METHODS:
         raise InvalidInputError(f"method must be one of {METHODS}, got {method!r}")
+    _check_readable(armature)
     _check_animated(armature)
     if frame_range is None:
-        frame_range = take_frame_range(armature)
+        frame_range = take_frame_range(armature, scene=scene)
     first, last = int(frame_range[0]), int(frame_range[1])
     if last < first:
         raise InvalidInputError(f"frame range {first}..{last} is empty (last < first)")
@@ -298,7 +356,7 @@ def read_take(scene, armature, bones: Mapping[str, str], *, frame_range: tuple[i
     if method == "fast":
         # time remapping (Time Stretching): the animation at scene frame f is evaluated at
         # f * frame_map_old / frame_map_new (checked against the depsgraph)
-        remap = scene.render.frame_map_old / scene.render.frame_map_new
+        remap = _time_remap(scene)
         heads = _read_fast(armature, names, frames * remap, progress)
     else:
         heads = _read_exact(scene, armature, names, frames, progress)
@@ -471,8 +529,6 @@ def _bone_channels(armature) -> dict[tuple[str, str], dict[int, object]]:
     for fc in bag.fcurves:
         if fc.mute or not fc.is_valid:
             continue
-        if fc.group is not None and getattr(fc.group, "mute", False):
-            continue
         path = fc.data_path
         head, sep, prop = path.rpartition(".")
         bone = prefix_of.get(head + sep)
@@ -511,9 +567,13 @@ def euler_to_matrix(angles: np.ndarray, order: str) -> np.ndarray:
 
 
 def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
-    """Rotation matrices (T, 3, 3) of quaternions (T, 4) as (w, x, y, z), normalised first."""
+    """Rotation matrices (T, 3, 3) of quaternions (T, 4) as (w, x, y, z), normalised first.
+
+    A zero quaternion becomes (0, 1, 0, 0) — a half turn about x — as in Blender's
+    ``normalize_qt``, which the pose evaluation uses.
+    """
     norm = np.linalg.norm(q, axis=1, keepdims=True)
-    q = np.where(norm > 0, q / np.where(norm > 0, norm, 1.0), np.array([1.0, 0.0, 0.0, 0.0]))
+    q = np.where(norm > 0, q / np.where(norm > 0, norm, 1.0), np.array([0.0, 1.0, 0.0, 0.0]))
     w, x, y, z = q.T
     m = np.empty((q.shape[0], 3, 3))
     m[:, 0, 0] = 1 - 2 * (y * y + z * z)
@@ -627,6 +687,21 @@ def _deforming_meshes(scene, armature) -> list:
     return meshes
 
 
+def _depsgraph(scene):
+    return (bpy.context.evaluated_depsgraph_get() if bpy.context.scene == scene
+            else scene.view_layers[0].depsgraph)
+
+
+def _not_evaluated_error(scene, armature) -> SceneError:
+    view_layer = bpy.context.view_layer if bpy.context.scene == scene else scene.view_layers[0]
+    hidden = [c.name for c in armature.users_collection if c.hide_viewport]
+    where = (f"its collection {hidden[0]!r} is disabled in viewports" if hidden
+             else "its collection is excluded from the view layer or disabled in viewports")
+    return SceneError(f"armature {armature.name!r} is not evaluated in view layer {view_layer.name!r} "
+                      f"({where}), so its constraints/drivers cannot be sampled; enable the collection "
+                      f"(Outliner checkbox and monitor icon) or read with method='fast'")
+
+
 def _read_exact(scene, armature, names: Collection[str], frames: np.ndarray, progress) -> dict[str, np.ndarray]:
     names = list(names)
     order = {pb.name: i for i, pb in enumerate(armature.pose.bones)}
@@ -636,15 +711,19 @@ def _read_exact(scene, armature, names: Collection[str], frames: np.ndarray, pro
     out = np.empty((frames.size, len(names), 3))
     frame0, sub0 = scene.frame_current, scene.frame_subframe
     hidden = _deforming_meshes(scene, armature)
+    # a rig disabled in viewports is not in the depsgraph: show it while sampling
+    shown = [armature] if armature.hide_viewport else []
     step = max(1, frames.size // 50)
     try:
         for obj in hidden:
             obj.hide_viewport = True
+        for obj in shown:
+            obj.hide_viewport = False
         for i, frame in enumerate(frames.tolist()):
             scene.frame_set(int(frame))
-            depsgraph = (bpy.context.evaluated_depsgraph_get() if bpy.context.scene == scene
-                         else scene.view_layers[0].depsgraph)
-            ev = armature.evaluated_get(depsgraph)
+            ev = armature.evaluated_get(_depsgraph(scene))
+            if not ev.is_evaluated:
+                raise _not_evaluated_error(scene, armature)
             ev.pose.bones.foreach_get("head", buf)
             world = _matrix(ev.matrix_world)
             heads = buf.reshape(n_bones, 3)[idx].astype(float)
@@ -654,6 +733,8 @@ def _read_exact(scene, armature, names: Collection[str], frames: np.ndarray, pro
     finally:
         for obj in hidden:
             obj.hide_viewport = False
+        for obj in shown:
+            obj.hide_viewport = True
         scene.frame_set(frame0, subframe=sub0)
     return {n: out[:, j] for j, n in enumerate(names)}
 

@@ -211,14 +211,35 @@ def _animated_parent(rig):
 def _static_parent(rig):
     other = bpy.data.objects.new("Other", bpy.data.armatures.new("Other"))
     bpy.context.scene.collection.objects.link(other)
+    other.location = (0.4, -1.0, 0.2)
+    other.rotation_euler = (0.3, 0.2, -0.6)
+    other.scale = (1.0, 2.0, 0.5)  # non-uniform: the parent's shear reaches the joints
     rig.parent = other
     rig.parent_type = "OBJECT"
+    rig.matrix_parent_inverse = ((1, 0, 0, 0.1), (0, 1, 0, 0), (0, 0, 1, -0.3), (0, 0, 0, 1))
     return None  # a static plain parent stays fast
+
+
+def _curve_path_parent(rig):
+    curve = bpy.data.curves.new("Path", "CURVE")
+    curve.dimensions = "3D"
+    spline = curve.splines.new("POLY")
+    spline.points.add(1)
+    spline.points[0].co = (0.0, 0.0, 0.0, 1.0)
+    spline.points[1].co = (4.0, 2.0, 0.0, 1.0)
+    curve.use_path = True
+    curve.path_duration = 20
+    curve.eval_time = 7.0  # the child rides 7/20 along the path
+    path = bpy.data.objects.new("Path", curve)
+    bpy.context.scene.collection.objects.link(path)
+    rig.parent = path
+    rig.parent_type = "OBJECT"
+    return "curve 'Path' with Path Animation"
 
 
 @pytest.mark.parametrize("change", [_add_constraint, _add_ik, _add_object_constraint, _add_driver, _add_nla,
                                     _add_modifier, _no_inherit_rotation, _inherit_scale, _animated_parent,
-                                    _static_parent], ids=lambda f: f.__name__.strip("_"))
+                                    _static_parent, _curve_path_parent], ids=lambda f: f.__name__.strip("_"))
 def test_auto_picks_exact_when_the_rig_is_not_plain(make_rig, change):
     rig = make_rig(n_keys=3)
     scene = bpy.context.scene
@@ -234,6 +255,12 @@ def test_auto_picks_exact_when_the_rig_is_not_plain(make_rig, change):
     else:
         assert take.method == "exact"
         assert expect in take.reason
+    if change is _curve_path_parent:  # the fast path would be wrong here: the exact one is the depsgraph
+        fast = read.read_take(scene, rig, mapping, frame_range=(1, 20), method="fast")
+        assert _max_diff(take, fast) > 0.5
+        scene.frame_set(9)
+        want = np.array(rig.matrix_world @ rig.pose.bones["LeftHand"].head)
+        np.testing.assert_allclose(take.positions["hand_l"][8], want, atol=1e-5)
 
 
 def test_nla_only_armature_reads_exactly(make_rig):
@@ -249,6 +276,104 @@ def test_nla_only_armature_reads_exactly(make_rig):
     got = read.read_take(scene, rig, mapping)
     assert got.method == "exact" and "NLA" in got.reason
     assert _max_diff(got, want) < AGREE_M
+
+
+def test_muted_channel_groups_still_play(make_rig):
+    """Blender evaluates the curves of a muted channel group; only a curve's own mute counts."""
+    rig = make_rig(n_keys=3)
+    scene = bpy.context.scene
+    mapping = {"hand_l": "LeftHand", "elbow_l": "LeftForeArm"}
+    before = read.read_take(scene, rig, mapping, method="exact")
+    bag = anim_utils.action_get_channelbag_for_slot(rig.animation_data.action, rig.animation_data.action_slot)
+    group = bag.groups.new("LeftForeArm")
+    for fc in bag.fcurves:
+        if fc.data_path.startswith('pose.bones["LeftForeArm"]'):
+            fc.group = group
+    group.mute = True
+    exact = read.read_take(scene, rig, mapping, method="exact")
+    fast = read.read_take(scene, rig, mapping)
+    assert fast.method == "fast"
+    assert _max_diff(exact, before) < AGREE_M  # the group's mute changes nothing in Blender
+    assert _max_diff(fast, exact) < AGREE_M
+
+
+def test_zero_quaternion_is_a_half_turn_as_in_blender(make_rig):
+    rig = make_rig(n_keys=3)
+    scene = bpy.context.scene
+    bag = anim_utils.action_get_channelbag_for_slot(rig.animation_data.action, rig.animation_data.action_slot)
+    for fc in bag.fcurves:
+        if fc.data_path == 'pose.bones["Hips"].rotation_quaternion':
+            for kp in fc.keyframe_points:
+                kp.co[1] = 0.0
+                kp.handle_left[1] = kp.handle_right[1] = 0.0
+            fc.update()
+    mapping = {"waist": "Hips", "hand_l": "LeftHand", "foot_r": "RightFoot"}
+    fast = read.read_take(scene, rig, mapping, frame_range=(1, 20))
+    exact = read.read_take(scene, rig, mapping, frame_range=(1, 20), method="exact")
+    assert fast.method == "fast"
+    assert _max_diff(fast, exact) < AGREE_M
+    np.testing.assert_allclose(read.quaternion_to_matrix(np.zeros((1, 4)))[0], np.diag([1.0, -1.0, -1.0]))
+
+
+def test_hidden_armature_is_read_and_stays_hidden(make_rig):
+    rig = make_rig(n_keys=3)
+    scene = bpy.context.scene
+    mapping = {"waist": "Hips", "hand_l": "LeftHand"}
+    want = read.read_take(scene, rig, mapping, frame_range=(1, 20), method="exact")
+    rig.hide_viewport = True  # "Disable in Viewports": not in the depsgraph
+    got = read.read_take(scene, rig, mapping, frame_range=(1, 20), method="exact")
+    assert rig.hide_viewport is True
+    assert np.ptp(got.positions["hand_l"], axis=0).max() > 0.1
+    assert _max_diff(got, want) < AGREE_M
+
+
+def test_excluded_collection_exact_read_is_refused_and_changes_nothing(make_rig):
+    rig = make_rig(n_keys=3)
+    scene = bpy.context.scene
+    col = bpy.data.collections.new("Dancers")
+    scene.collection.children.link(col)
+    scene.collection.objects.unlink(rig)
+    col.objects.link(rig)
+    bpy.context.view_layer.layer_collection.children["Dancers"].exclude = True
+    scene.frame_set(7)
+    mapping = {"waist": "Hips", "hand_l": "LeftHand"}
+    with pytest.raises(SceneError, match="'Rig' is not evaluated.*excluded.*method='fast'"):
+        read.read_take(scene, rig, mapping, frame_range=(1, 20), method="exact")
+    assert scene.frame_current == 7
+    assert bpy.context.view_layer.layer_collection.children["Dancers"].exclude
+    assert read.read_take(scene, rig, mapping, frame_range=(1, 20)).method == "fast"  # fast needs no depsgraph
+
+
+@pytest.mark.parametrize("method", ["auto", "fast", "exact"])
+def test_edit_mode_is_refused_and_left_alone(make_rig, method):
+    rig = make_rig(n_keys=3)
+    scene = bpy.context.scene
+    bpy.context.view_layer.objects.active = rig
+    bpy.ops.object.mode_set(mode="EDIT")
+    try:
+        with pytest.raises(SceneError, match="'Rig' is in Edit Mode.*leave Edit Mode"):
+            read.read_take(scene, rig, {"hand_l": "LeftHand"}, frame_range=(1, 20), method=method)
+        assert rig.mode == "EDIT" and bpy.context.view_layer.objects.active == rig
+    finally:
+        bpy.ops.object.mode_set(mode="OBJECT")
+
+
+def test_rest_position_is_refused(make_rig):
+    rig = make_rig(n_keys=3)
+    rig.data.pose_position = "REST"
+    with pytest.raises(SceneError, match="Rest Position.*Pose Position"):
+        read.read_take(bpy.context.scene, rig, {"hand_l": "LeftHand"})
+    assert rig.data.pose_position == "REST"
+
+
+def test_nla_only_armature_with_nla_turned_off_is_refused(make_rig):
+    rig = make_rig(n_keys=3)
+    track = rig.animation_data.nla_tracks.new()
+    track.strips.new("Take", 1, rig.animation_data.action)
+    rig.animation_data.action = None
+    rig.animation_data.use_nla = False
+    with pytest.raises(SceneError, match="only by NLA strips.*use_nla"):
+        read.read_take(bpy.context.scene, rig, {"hand_l": "LeftHand"})
 
 
 def test_muted_curves_are_not_applied(make_rig):
@@ -286,9 +411,18 @@ def test_reading_modifies_nothing_and_restores_the_frame(make_rig, method):
     scene.collection.objects.link(mesh)
     mod = mesh.modifiers.new("Armature", "ARMATURE")
     mod.object = rig
+    unkeyed = rig.pose.bones["Head"]  # no curves: its pose is the user's, not the action's
+    bag = anim_utils.action_get_channelbag_for_slot(rig.animation_data.action, rig.animation_data.action_slot)
+    for fc in [fc for fc in bag.fcurves if fc.data_path.startswith('pose.bones["Head"]')]:
+        bag.fcurves.remove(fc)
+    unkeyed.location = (0.01, 0.02, 0.03)
+    unkeyed.rotation_euler = (0.1, 0.2, 0.3)
+    unkeyed.scale = (1.1, 0.9, 1.2)
     scene.frame_set(17, subframe=0.25)
     keys = _keys(rig)
-    pose = [tuple(pb.location) + tuple(pb.rotation_euler) for pb in rig.pose.bones]
+    pose = [tuple(pb.location) + tuple(pb.rotation_euler) + tuple(pb.rotation_quaternion) + tuple(pb.scale)
+            for pb in rig.pose.bones]
+    active, mode, hide = bpy.context.view_layer.objects.active, rig.mode, rig.hide_get()
     seen, hidden = [], []
 
     def progress(fraction):
@@ -303,7 +437,10 @@ def test_reading_modifies_nothing_and_restores_the_frame(make_rig, method):
     assert not mesh.hide_viewport
     for a, b in zip(keys, _keys(rig)):
         np.testing.assert_array_equal(a, b)
-    assert pose == [tuple(pb.location) + tuple(pb.rotation_euler) for pb in rig.pose.bones]
+    assert pose == [tuple(pb.location) + tuple(pb.rotation_euler) + tuple(pb.rotation_quaternion) + tuple(pb.scale)
+                    for pb in rig.pose.bones]
+    assert tuple(unkeyed.scale) == pytest.approx((1.1, 0.9, 1.2))
+    assert (bpy.context.view_layer.objects.active, rig.mode, rig.hide_get()) == (active, mode, hide)
     assert seen and seen[-1] == 1.0 and all(0.0 <= f <= 1.0 for f in seen)
     assert all(b >= a for a, b in zip(seen, seen[1:]))
 
@@ -313,6 +450,32 @@ def test_take_frame_range_and_default_range(make_rig):
     assert read.take_frame_range(rig) == (1, 16)
     take = read.read_take(bpy.context.scene, rig, {"waist": "Hips"})
     np.testing.assert_array_equal(take.frames, np.arange(1, 17))
+
+
+def test_take_frame_range_counts_only_the_armatures_slot(make_rig):
+    rig = make_rig(n_keys=3, key_step=5)  # keys 1, 6, 11
+    action = rig.animation_data.action
+    camera = bpy.context.scene.objects["Camera"]
+    slot = action.slots.new(id_type="OBJECT", name="Camera")
+    add_fcurve(action.layers[0].strips[0].channelbag(slot, ensure=True), "location", 0, [1, 500], [0.0, 1.0])
+    camera.animation_data_create()
+    camera.animation_data.action = action
+    camera.animation_data.action_slot = slot
+    assert read.take_frame_range(rig) == (1, 11)
+    action.use_frame_range = True  # a manual range is the user's choice
+    action.frame_start, action.frame_end = 3, 9
+    assert read.take_frame_range(rig) == (3, 9)
+
+
+def test_time_stretching_stretches_the_default_range(make_rig):
+    rig = make_rig(n_keys=4, key_step=5)  # keys 1..16
+    scene = bpy.context.scene
+    scene.render.frame_map_old, scene.render.frame_map_new = 100, 200  # plays at half speed
+    assert read.take_frame_range(rig, scene=scene) == (2, 32)
+    take = read.read_take(scene, rig, {"waist": "Hips", "hand_l": "LeftHand"})
+    np.testing.assert_array_equal(take.frames, np.arange(2, 33))
+    exact = read.read_take(scene, rig, {"waist": "Hips", "hand_l": "LeftHand"}, method="exact")
+    assert _max_diff(take, exact) < AGREE_M
 
 
 def test_armature_without_animation_is_a_scene_error(fresh_blend):
