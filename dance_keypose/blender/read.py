@@ -742,23 +742,6 @@ def _read_exact(scene, armature, names: Collection[str], frames: np.ndarray, pro
 # ----------------------------------------------------------------------------- sound
 
 
-def _sound_strips(scene) -> list:
-    se = scene.sequence_editor
-    if se is None:
-        return []
-    strips = se.strips_all if hasattr(se, "strips_all") else se.sequences_all
-    return [s for s in strips if s.type == "SOUND"]
-
-
-def _strip_muted(scene, strip) -> bool:
-    if strip.mute:
-        return True
-    channels = getattr(scene.sequence_editor, "channels", None)
-    if channels is not None and 0 <= strip.channel < len(channels):  # channels[i] is channel i
-        return bool(channels[strip.channel].mute)
-    return False
-
-
 def find_sound_strip(scene, name: str | None = None):
     """The sound strip holding the music.
 
@@ -766,15 +749,17 @@ def find_sound_strip(scene, name: str | None = None):
     ----------
     scene : bpy.types.Scene
     name : str, optional
-        Strip name. None = the only unmuted sound strip.
+        Strip name. None = the only unmuted sound strip; unmuted Split pieces of one music
+        (same sound and timing, :func:`timing.same_music`) count as one, the earliest returned.
+        Strips inside meta strips count; a muted meta or channel mutes its strips.
 
     Raises
     ------
     SceneError
         None, several, or only muted sound strips; the message names them.
     """
-    strips = _sound_strips(scene)
-    listed = ", ".join(f"{s.name!r}{' (muted)' if _strip_muted(scene, s) else ''}" for s in strips)
+    strips = timing.sound_strips(scene)
+    listed = ", ".join(f"{s.name!r}{' (muted)' if timing.strip_muted(s) else ''}" for s in strips)
     if name:
         for s in strips:
             if s.name == name:
@@ -783,14 +768,16 @@ def find_sound_strip(scene, name: str | None = None):
     if not strips:
         raise SceneError(f"scene {scene.name!r} has no sound strip; add the music in the Video Sequencer "
                          f"(Add > Sound) or give an audio file")
-    unmuted = [s for s in strips if not _strip_muted(scene, s)]
+    unmuted = [s for s in strips if not timing.strip_muted(s)]
     if not unmuted:
         raise SceneError(f"every sound strip of scene {scene.name!r} is muted: {listed}; unmute the music "
                          f"or choose a strip by name")
-    if len(unmuted) > 1:
-        raise SceneError(f"scene {scene.name!r} has several unmuted sound strips: "
-                         f"{', '.join(repr(s.name) for s in unmuted)}; choose one by name")
-    return unmuted[0]
+    if all(timing.same_music(s, unmuted[0]) for s in unmuted[1:]):
+        # one music cut into pieces (Split): the earliest piece stands for all of them
+        return min(unmuted, key=lambda s: int(timing.strip_value(s, "frame_final_start")))
+    raise SceneError(f"scene {scene.name!r} has several unmuted sound strips: "
+                     f"{', '.join(repr(s.name) for s in unmuted)}; choose one by name (sound strip "
+                     f"setting) or mute the others")
 
 
 @dataclass(frozen=True)
@@ -869,10 +856,16 @@ def read_strip_audio(scene, strip) -> StripAudio:
     duration_s = samples.shape[0] / sr
     retiming = getattr(strip, "retiming_keys", ())
     content_frames = float(timing.strip_value(strip, "frame_duration"))
-    if len(retiming) and abs(content_frames - duration_s * timing.fps_eff(scene)) > 1.0:
-        raise AudioError(f"strip {strip.name!r} is retimed (it plays {content_frames:.0f} frames of a "
-                         f"{duration_s:.2f} s sound): audio time cannot be mapped to frames; reset its "
-                         f"retiming (Strip > Retiming > Reset) or use the original file")
+    # more than the two end keys = a speed change inside the strip, whatever its total length
+    if len(retiming) > 2:
+        how = f"{len(retiming)} retiming keys change its speed"
+    elif len(retiming) and abs(content_frames - duration_s * timing.fps_eff(scene)) > 1.0:
+        how = f"it plays {content_frames:.0f} frames of a {duration_s:.2f} s sound"
+    else:
+        how = ""
+    if how:
+        raise AudioError(f"strip {strip.name!r} is retimed ({how}): audio time cannot be mapped to "
+                         f"frames; reset its retiming (Strip > Retiming > Reset) or use the original file")
     audible = timing.audible_time_range_s(scene, strip, duration_s=duration_s)
     return StripAudio(samples=np.ascontiguousarray(samples, dtype=np.float32), sr=int(sr), path=label,
                       audible_s=audible)

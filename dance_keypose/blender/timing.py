@@ -5,7 +5,9 @@ Audio time ``t`` (seconds from the first sample of the sound file) plays at scen
     frame = content_start - content_trim_start + (t + sound_offset) * fps_eff
 
 and is heard only for ``left_handle <= frame < right_handle`` (trim handles do not move the
-content; a positive ``sound_offset`` delays it). Blender 5.3 renamed the strip attributes
+content; a positive ``sound_offset`` delays it), further clipped by the handles of the meta strips
+holding it. Pieces of one strip cut with Split (same sound, same zero frame and ``sound_offset``)
+play as one music: :func:`audible_frames` spans all the unmuted pieces. Blender 5.3 renamed the strip attributes
 (``frame_start`` -> ``content_start``, ``frame_final_start`` -> ``left_handle``,
 ``animation_offset_start`` -> ``content_trim_start``, ...) and warns on the old names;
 :func:`strip_value` is the one place that knows both.
@@ -68,9 +70,80 @@ def strip_trim_start(strip) -> float:
     return float(strip_value(strip, "animation_offset_start"))
 
 
+def sound_strips(scene) -> list:
+    """Every sound strip of the scene, inside meta strips too."""
+    se = scene.sequence_editor
+    if se is None:
+        return []
+    strips = se.strips_all if hasattr(se, "strips_all") else se.sequences_all
+    return [s for s in strips if s.type == "SOUND"]
+
+
+def parent_metas(strip) -> list:
+    """The meta strips holding ``strip``, innermost first (empty at the top level)."""
+    out = []
+    meta = strip.parent_meta()
+    while meta is not None:
+        out.append(meta)
+        meta = meta.parent_meta()
+    return out
+
+
+def strip_muted(strip) -> bool:
+    """True when Blender does not play ``strip``: it, its channel or a meta holding it is muted.
+
+    A strip's channel is looked up in the list of the meta holding it (``meta.channels``), or
+    the sequence editor's for top-level strips.
+    """
+    scene = strip.id_data
+    chain = [strip, *parent_metas(strip)]
+    for inner, outer in zip(chain, [*chain[1:], None]):
+        if inner.mute:
+            return True
+        channels = getattr(outer if outer is not None else scene.sequence_editor, "channels", None)
+        if channels is not None and 0 <= inner.channel < len(channels) and channels[inner.channel].mute:
+            return True  # channels[i] is channel i
+    return False
+
+
+def _own_audible_frames(strip) -> tuple[int, int]:
+    first = int(strip_value(strip, "frame_final_start"))
+    end = int(strip_value(strip, "frame_final_end"))
+    for meta in parent_metas(strip):  # a meta's trim handles cut what its strips play
+        first = max(first, int(strip_value(meta, "frame_final_start")))
+        end = min(end, int(strip_value(meta, "frame_final_end")))
+    return first, max(first, end)
+
+
+def same_music(a, b) -> bool:
+    """True when strips ``a`` and ``b`` play the same sound on the same timing (Split pieces)."""
+    sound = getattr(a, "sound", None)
+    return (sound is not None and sound == getattr(b, "sound", None) and abs(_zero_frame(a) - _zero_frame(b)) < 1e-6
+            and abs(float(a.sound_offset) - float(b.sound_offset)) < 1e-9)
+
+
+def music_pieces(strip) -> list:
+    """``strip`` and the other unmuted sound strips playing the same music (see :func:`same_music`)."""
+    others = [s for s in sound_strips(strip.id_data)
+              if s != strip and not strip_muted(s) and same_music(s, strip)]
+    return [strip, *others]
+
+
 def audible_frames(strip) -> tuple[int, int]:
-    """Scene frames where the strip is heard: ``(first, end_exclusive)`` (the trim handles)."""
-    return int(strip_value(strip, "frame_final_start")), int(strip_value(strip, "frame_final_end"))
+    """Scene frames where the strip's music is heard: ``(first, end_exclusive)``.
+
+    The strip's trim handles, clipped by the meta strips holding it; when the strip is one of
+    several unmuted Split pieces of the same music, the span from the first piece's start to the
+    last one's end.
+    """
+    first, end = _own_audible_frames(strip)
+    if strip.type != "SOUND" or strip_muted(strip):
+        return first, end
+    for piece in music_pieces(strip)[1:]:
+        p_first, p_end = _own_audible_frames(piece)
+        if p_end > p_first:
+            first, end = min(first, p_first), max(end, p_end)
+    return first, end
 
 
 def _zero_frame(strip) -> float:

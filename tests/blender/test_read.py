@@ -538,7 +538,7 @@ def test_sound_strip_selection_errors_name_the_strips(fresh_blend, wav):
         read.find_sound_strip(fresh_blend)
     a = build.add_sound_strip(fresh_blend, path, name="Song")
     assert read.find_sound_strip(fresh_blend) == a
-    b = build.add_sound_strip(fresh_blend, path, name="Click")
+    b = build.add_sound_strip(fresh_blend, path, name="Click", frame=30)  # the same file, other timing
     with pytest.raises(SceneError, match=r"several unmuted sound strips: 'Song', 'Click'|'Click', 'Song'"):
         read.find_sound_strip(fresh_blend)
     assert read.find_sound_strip(fresh_blend, "Click") == b
