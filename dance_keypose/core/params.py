@@ -53,5 +53,5 @@ class KeyPoseParams:
     auto_thresholds: bool = False
     #: ``no_music`` / ``speed_only``: candidates of the required parts must coincide within this.
     coincidence_window_s: float = 0.15
-    #: Minimum number of moving parts (hands, feet) that must stop with the CM (§3.2.3).
+    #: Moving components (left hand, right hand, feet) that must stop with the CM (§3.2.3), 1..3.
     min_parts: int = 2
