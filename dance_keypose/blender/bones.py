@@ -80,9 +80,19 @@ ROLE_KIND: dict[str, tuple[str, str | None]] = {
 }
 
 _SIDE_TOKENS = {"l": "l", "left": "l", "r": "r", "right": "r", "lf": "l", "rt": "r"}
-#: Tokens that mark a control or helper bone: removed from the core, cost points.
+#: Tokens that mark a control or helper bone: removed from the core, cost points. A control bone
+#: plays a required role only when nothing else can, and never an optional (centre of mass) one.
 _CONTROL_TOKENS = {"ik", "fk", "ctrl", "ctl", "control", "con", "tweak", "target", "tgt", "pole",
-                   "mch", "parent", "socket", "ref", "poser", "pivot", "master", "def"}
+                   "mch", "parent", "socket", "ref", "poser", "pivot", "master"}
+#: Tokens that mark a deform bone (``Left_Hand_Def``): removed from the core, worth points.
+_DEFORM_TOKENS = {"def", "deform"}
+#: Score a candidate needs at least (a weak synonym with penalties is no candidate).
+MIN_SCORE = 1
+#: Rig-specific name heads rewritten before anything else: Mixamo exports with ``mixamorig:``,
+#: ``mixamorig_`` or ``mixamorig1:``; VRoid's ``J_Bip_L_Hand`` keeps its side letter.
+_HEAD_RES = ((re.compile(r"^mixamorig\d*[_:]", re.IGNORECASE), ""),
+             (re.compile(r"^j_bip_c_", re.IGNORECASE), ""),
+             (re.compile(r"^j_bip_([lr])_", re.IGNORECASE), r"\1_"))
 #: Tokens that make a bone no candidate at all (twist/roll helpers, end sites, ...).
 _EXCLUDE_TOKENS = {"twist", "roll", "end", "nub", "tip", "site", "helper", "corrective", "bend",
                    "jiggle", "share", "null", "effector", "dummy", "top"}
@@ -112,13 +122,24 @@ def normalise_bone_name(name: str) -> tuple[str | None, str, int, bool]:
     excluded : bool
         True for twist/roll helpers and end sites, which never map.
     """
-    stem = name.rsplit(":", 1)[-1].strip()  # 'mixamorig:LeftHand' -> 'LeftHand'
+    side, core, bonus, excluded, _ = _parse(name)
+    return side, core, bonus, excluded
+
+
+def _parse(name: str) -> tuple[str | None, str, int, bool, bool]:
+    """:func:`normalise_bone_name` plus whether the name marks a control/mechanism bone."""
+    stem = name.strip()
+    for pattern, repl in _HEAD_RES:
+        stem = pattern.sub(repl, stem, count=1)
+    stem = stem.rsplit(":", 1)[-1].strip()  # 'namespace:LeftHand' -> 'LeftHand'
     bonus = 0
+    control = False
     lowered = stem.lower()
     for prefix, value in _PREFIXES:
         if lowered.startswith(prefix) and len(stem) > len(prefix):
             stem = stem[len(prefix):]
             bonus += value
+            control = value < 0  # MCH-, CTRL-: mechanism and control bones
             break
     tokens = [t.lower() for t in _TOKEN_RE.findall(stem)]
     # 'lefthand', 'LEFTUPLEG': no case boundary, so peel a leading/trailing side word off
@@ -132,19 +153,25 @@ def normalise_bone_name(name: str) -> tuple[str | None, str, int, bool]:
     side = None
     core: list[str] = []
     excluded = False
+    # 'Hand_L_Def', 'hand_L_IK': a side letter before trailing marker tokens still ends the name
+    markers = _DEFORM_TOKENS | _CONTROL_TOKENS
+    last = max([i for i, tok in enumerate(tokens) if tok not in markers], default=len(tokens) - 1)
     for i, tok in enumerate(tokens):
-        if tok in _SIDE_TOKENS and side is None and (i in (0, len(tokens) - 1) or tok in ("left", "right")
+        if tok in _SIDE_TOKENS and side is None and (i in (0, last, len(tokens) - 1) or tok in ("left", "right")
                                                      or (i + 1 < len(tokens) and tokens[i + 1].isdigit())):
             side = _SIDE_TOKENS[tok]
         elif tok in _CONTROL_TOKENS:
             bonus -= 5
+            control = True
+        elif tok in _DEFORM_TOKENS:
+            bonus += 3
         elif tok in _EXCLUDE_TOKENS:
             excluded = True
         elif tok.isdigit():
             core.append(str(int(tok)))
         else:
             core.append(tok)
-    return side, "".join(core), bonus, excluded
+    return side, "".join(core), bonus, excluded, control
 
 
 def _is_def(name: str) -> bool:
@@ -153,19 +180,26 @@ def _is_def(name: str) -> bool:
 
 def _candidates(role: str, names: Iterable[str], deform: Mapping[str, bool],
                 taken: Iterable[str] = ()) -> list[tuple[int, str]]:
-    """(score, name) of the bones that can play ``role``, best first."""
+    """(score, name) of the bones that can play ``role``, best first.
+
+    Control bones (``foot_ik.L``, ``knee_pole.L``, ``MCH-...``) sit elsewhere than the joint:
+    they are candidates only for a required role that no other bone can play.
+    """
     kind, want_side = ROLE_KIND[role]
     table = SYNONYMS[kind]
     taken = set(taken)
-    out = []
+    out, controls = [], []
     for name in names:
         if name in taken:
             continue
-        side, core, bonus, excluded = normalise_bone_name(name)
+        side, core, bonus, excluded, control = _parse(name)
         if excluded or side != want_side or core not in table:
             continue
         score = table[core] + bonus + (1 if deform.get(name, True) else 0)
-        out.append((score, name))
+        if score >= MIN_SCORE:
+            (controls if control else out).append((score, name))
+    if not out and role in REQUIRED_ROLES:
+        out = controls
     # A generated Rigify rig: when DEF- bones can play the role, only they do (the controls
     # 'hips', 'hand_ik.L', ... sit elsewhere than the joint).
     if any(_is_def(n) for _, n in out):

@@ -137,6 +137,11 @@ def test_case_does_not_matter(scheme, names, expected):
     ("mixamorig:HeadTop_End", None, "head", True),
     ("spine_03", None, "spine3", False),
     ("Bip01 R Calf", "r", "calf", False),
+    ("mixamorig_LeftHand", "l", "hand", False),   # Mixamo exported with '_' instead of ':'
+    ("mixamorig1:RightFoot", "r", "foot", False),
+    ("J_Bip_L_Hand", "l", "hand", False),         # VRoid: the side letter survives the prefix
+    ("J_Bip_C_Hips", None, "hips", False),
+    ("Left_Hand_Def", "l", "hand", False),        # 'def' marks a deform bone, not a control
 ])
 def test_normalise_bone_name(name, side, core, excluded):
     got_side, got_core, _, got_excluded = bones.normalise_bone_name(name)
@@ -155,6 +160,45 @@ def test_deform_and_def_bones_beat_control_bones():
     # a control bone alone still maps
     names = ["Hips", "LeftUpLeg", "RightUpLeg", "LeftFoot", "RightFoot", "RightHand", "hand_ik.L"]
     assert bones.map_bone_names(names)["hand_l"] == "hand_ik.L"
+
+
+BASIC = ["Hips", "LeftUpLeg", "RightUpLeg", "LeftFoot", "RightFoot", "LeftHand", "RightHand"]
+
+
+@pytest.mark.parametrize("extra, role", [
+    (["LeftFootIK", "RightFootIK"], "toe_l"),         # an IK control is no toe (nor a foot fallback)
+    (["foot_ik.L", "foot_ik.R"], "toe_l"),
+    (["knee_pole.L", "knee_pole.R"], "knee_l"),        # a pole target is not the knee
+    (["MCH-forearm.L"], "elbow_l"),
+    (["LeftFoot_Ctrl"], "toe_l"),
+])
+def test_control_bones_never_play_optional_roles(extra, role):
+    mapping = bones.map_bone_names(BASIC + extra)
+    assert role not in mapping, mapping
+    assert set(mapping.values()) <= set(BASIC)
+
+
+def test_control_bone_plays_a_required_role_only_as_a_last_resort():
+    names = [n for n in BASIC if n != "LeftHand"] + ["IK_Hand_L"]
+    assert bones.map_bone_names(names)["hand_l"] == "IK_Hand_L"
+    assert bones.map_bone_names(names + ["Hand_L_Def"])["hand_l"] == "Hand_L_Def"
+
+
+@pytest.mark.parametrize("prefix", ["mixamorig_", "mixamorig1:", "mixamorig2_"])
+def test_mixamo_prefix_variants(prefix):
+    assert bones.map_bone_names([prefix + n for n in BASIC]) == {
+        role: prefix + bone for role, bone in bones.map_bone_names(BASIC).items()}
+
+
+def test_vroid_names():
+    names = ["J_Bip_C_Hips", "J_Bip_C_Spine", "J_Bip_C_Chest", "J_Bip_C_Neck", "J_Bip_C_Head"] + [
+        f"J_Bip_{s}_{n}" for s in "LR" for n in ("UpperLeg", "LowerLeg", "Foot", "ToeBase", "UpperArm",
+                                                 "LowerArm", "Hand")]
+    got = bones.map_bone_names(names)
+    assert got == {"waist": "J_Bip_C_Hips", "chest": "J_Bip_C_Chest", "neck": "J_Bip_C_Neck",
+                   "head": "J_Bip_C_Head", **{f"{role}_{s.lower()}": f"J_Bip_{s}_{n}" for s in "LR" for role, n in (
+                       ("hip", "UpperLeg"), ("knee", "LowerLeg"), ("foot", "Foot"), ("toe", "ToeBase"),
+                       ("shoulder", "UpperArm"), ("elbow", "LowerArm"), ("hand", "Hand"))}}
 
 
 def test_overrides_win_and_are_checked():
