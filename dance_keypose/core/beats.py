@@ -324,13 +324,13 @@ def _walk(d: np.ndarray, t0: int, direction: int, interval: float, half: int, fl
             break
         lo, hi = max(p - half, 0), min(p + half + 1, n)
         win = d[lo:hi]
-        if win.size == 0 or win.max() < floor:
+        if hi <= lo or win.max() < floor:
             new, coasted = pred, coasted + 1
         else:
             new = float(lo + int(np.argmax(win * pref[lo - p + half:hi - p + half])))
             step = abs(new - t)
-            ival = float(np.clip((1 - INTERVAL_ADAPT) * ival + INTERVAL_ADAPT * step,
-                                 (1 - INTERVAL_SWING) * interval, (1 + INTERVAL_SWING) * interval))
+            ival = (1 - INTERVAL_ADAPT) * ival + INTERVAL_ADAPT * step  # clipped to +- INTERVAL_SWING
+            ival = min(max(ival, (1 - INTERVAL_SWING) * interval), (1 + INTERVAL_SWING) * interval)
         if direction * (new - t) < 0.5 * ival:  # never fold back onto the previous beat
             new = pred
         out.append(int(round(new)))
