@@ -129,6 +129,37 @@ def test_import_bvh_into_another_scene(fresh_blend, tmp_path):
     assert timing.fps_eff(fresh_blend) == pytest.approx(24.0)
 
 
+def test_import_bvh_without_a_window_still_lands_in_the_scene(fresh_blend, tmp_path, monkeypatch):
+    """``blender -b`` has no window to switch scenes: the importer works in the context scene."""
+    import contextlib
+
+    monkeypatch.setattr(build, "_scene_in_window", lambda scene: contextlib.nullcontext())
+    path = tmp_path / "stick.bvh"
+    path.write_text(_bvh(1.0))
+    other = bpy.data.scenes.new("Other")
+    other.frame_end = 1
+    active = bpy.context.view_layer.objects.active
+    fps0 = (fresh_blend.render.fps, fresh_blend.render.fps_base, fresh_blend.frame_end)
+    rig = build.import_bvh(path, scene=other)
+    assert rig.name in other.objects and rig.name not in fresh_blend.objects
+    assert (fresh_blend.render.fps, fresh_blend.render.fps_base, fresh_blend.frame_end) == fps0
+    assert bpy.context.view_layer.objects.active == active
+    assert timing.fps_eff(other) == pytest.approx(25.0, rel=1e-4)
+    assert other.frame_end == 3  # the importer's rule: frame 1 + Frames
+    assert other.view_layers[0].objects.active == rig
+    assert read.take_frame_range(rig) == (1, 2)
+
+
+def test_malformed_bvh_is_an_invalid_input_error(fresh_blend, tmp_path):
+    path = tmp_path / "broken.bvh"
+    path.write_text(_bvh(1.0).rsplit("\n", 2)[0] + "\n1 2 3\n")  # a truncated frame line
+    other = bpy.data.scenes.new("Other")
+    objects = set(bpy.data.objects)
+    with pytest.raises(InvalidInputError, match=r"cannot import .*broken.bvh.*\(\w+Error: .*complete BVH"):
+        build.import_bvh(path, scene=other)
+    assert bpy.context.window.scene == fresh_blend and set(bpy.data.objects) == objects
+
+
 @pytest.mark.parametrize("audio_offset_s, frame, fps_base", [(0.0, None, 1.0), (1.3, 40, 1.0), (-0.45, 7, 1.001),
                                                               (0.013, 1, 1.0)])
 def test_add_sound_strip_places_music_time_on_the_frame(fresh_blend, tmp_path, audio_offset_s, frame, fps_base):
@@ -143,6 +174,29 @@ def test_add_sound_strip_places_music_time_on_the_frame(fresh_blend, tmp_path, a
     assert strip.name == "Music" and strip.channel == 1
     second = build.add_sound_strip(fresh_blend, path, name="Other")
     assert second.channel == 2
+
+
+@pytest.mark.parametrize("audio_offset_s, frame", [(0.0, 1), (0.75, 10), (-0.5, 5)])
+def test_add_sound_strip_is_heard_where_it_says_in_blenders_mixdown(fresh_blend, tmp_path, audio_offset_s, frame):
+    sr = 16000
+    clicks_s = np.array([0.25, 1.0, 1.9])
+    x = np.zeros(2 * sr, dtype=np.float32)
+    for t in clicks_s:
+        x[int(t * sr):int(t * sr) + 16] = 0.9
+    path = tmp_path / "clicks.wav"
+    sf.write(str(path), x, sr, subtype="FLOAT")
+    fresh_blend.frame_start, fresh_blend.frame_end = 1, 120
+    build.add_sound_strip(fresh_blend, path, audio_offset_s=audio_offset_s, frame=frame)
+    out = tmp_path / "mix.wav"
+    assert bpy.ops.sound.mixdown(filepath=str(out), container="WAV", codec="PCM", format="F32",
+                                 mixrate=sr) == {"FINISHED"}
+    y, _ = sf.read(str(out), always_2d=True)
+    loud = np.flatnonzero(np.abs(y[:, 0]) > 0.3)
+    heard_s = loud[np.concatenate([[True], np.diff(loud) > 1])] / sr  # after frame_start
+    # music time t plays at frame + (t - audio_offset_s) * fps; only times >= 0 after the strip start
+    fps = timing.fps_eff(fresh_blend)
+    want = [(frame - 1) / fps + t - audio_offset_s for t in clicks_s if t - audio_offset_s >= -1e-9]
+    np.testing.assert_allclose(heard_s, want, atol=2.0 / sr)
 
 
 def test_set_scene_fps():
