@@ -312,8 +312,9 @@ def stick_figure_rgba(heads_w, tails_w, parents: Sequence[int], *, lateral=None,
     a_px, b_px = to_px(a2), to_px(b2)
     lengths = np.linalg.norm(b_px - a_px, axis=1)
     n_steps = np.maximum(np.ceil(lengths).astype(int) * 2, 1) + 1
-    t = np.concatenate([np.linspace(0.0, 1.0, n) for n in n_steps])
     seg = np.repeat(np.arange(len(n_steps)), n_steps)
+    first = np.concatenate([[0], np.cumsum(n_steps)[:-1]])
+    t = (np.arange(seg.size) - first[seg]) / (n_steps[seg] - 1.0)  # 0..1 along each segment
     line = a_px[seg] + (b_px[seg] - a_px[seg]) * t[:, None]
     radius = max(1.0, size_px / 96.0)
     r = int(np.ceil(radius))
@@ -405,47 +406,68 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
     index = {pb.name: i for i, pb in enumerate(bones)}
     parents = [index[pb.parent.name] if pb.parent is not None else -1 for pb in bones]
     catalog_id = ensure_catalog(take_name, blend_path=bpy.data.filepath)
+    # One template with every channel; each asset is a copy (made in C) whose keys are then set.
+    template = _pose_template(scene, armature, samples[0])
     names = []
-    for spec, sample in zip(specs, samples):
-        action = bpy.data.actions.new(pose_asset_name(take_name, spec.number, spec.frame))
-        _mark_owned(action, scene)
-        slot, channelbag = _new_channelbag(action, armature.name)
-        key_frame = np.array([float(spec.frame)])
-        for bone_name, channels in sample.channels.items():
-            group = channelbag.groups.new(bone_name)
-            for prop, values in channels:
-                path = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"].{prop}'
-                for i, value in enumerate(values):
-                    fcurve = _new_fcurve(channelbag, path, i, group)
-                    _set_keys(fcurve, key_frame, np.array([value]), interpolation="CONSTANT")
-        start, end = int(spec.segment[0]), int(spec.segment[1])
-        action.use_frame_range = True
-        action.frame_start = start
-        action.frame_end = max(end, start + 1) if end <= start else end
-        action[SEGMENT_KEY] = [start, end]
-        action[FRAME_KEY] = int(spec.frame)
-        action.asset_mark()
-        data = action.asset_data
-        data.description = (
-            f"Key pose {spec.number} of take '{take_name}' at frame {spec.frame}; "
-            f"segment {start}-{end} (the primitive motion ending in this pose). "
-            f"Detected by dance_keypose, mode '{mode}'."
-        )
-        data.author = "dance_keypose"
-        for tag in (TAG, mode, take_name):
-            data.tags.new(tag[:MAX_NAME_LEN], skip_if_exists=True)
-        data[SEGMENT_KEY] = [start, end]
-        data[FRAME_KEY] = int(spec.frame)
-        data[OWNED_KEY] = True
-        if catalog_id:
-            data.catalog_id = catalog_id
-        lateral = None
-        if lateral_bones and all(b in index for b in lateral_bones):
-            lateral = sample.heads_w[index[lateral_bones[0]]] - sample.heads_w[index[lateral_bones[1]]]
-        _set_preview(action, stick_figure_rgba(sample.heads_w, sample.tails_w, parents, lateral=lateral),
-                     PREVIEW_SIZE_PX)
-        names.append(action.name)
+    try:
+        for spec, sample in zip(specs, samples):
+            action = template.copy()
+            action.name = pose_asset_name(take_name, spec.number, spec.frame)
+            channelbag = action.layers[0].strips[0].channelbag(action.slots[0])
+            values = [v for _, channels in sample.channels.items() for _, vals in channels for v in vals]
+            frame = float(spec.frame)
+            for fcurve, value in zip(channelbag.fcurves, values):
+                fcurve.keyframe_points[0].co = (frame, value)
+            _describe_asset(action, spec, take_name=take_name, mode=mode, catalog_id=catalog_id)
+            lateral = None
+            if lateral_bones and all(b in index for b in lateral_bones):
+                lateral = sample.heads_w[index[lateral_bones[0]]] - sample.heads_w[index[lateral_bones[1]]]
+            _set_preview(action, stick_figure_rgba(sample.heads_w, sample.tails_w, parents, lateral=lateral),
+                         PREVIEW_SIZE_PX)
+            names.append(action.name)
+    finally:
+        bpy.data.actions.remove(template)
     return names
+
+
+def _pose_template(scene, armature, sample: _PoseSample):
+    """An Action with one slot for ``armature`` and one CONSTANT key per bone channel (sample order)."""
+    action = bpy.data.actions.new("dkp_pose_template")
+    _mark_owned(action, scene)
+    _, channelbag = _new_channelbag(action, armature.name)
+    one = np.zeros(1)
+    for bone_name, channels in sample.channels.items():
+        group = channelbag.groups.new(bone_name)
+        for prop, values in channels:
+            path = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"].{prop}'
+            for i in range(len(values)):
+                _set_keys(_new_fcurve(channelbag, path, i, group), one, one, interpolation="CONSTANT")
+    return action
+
+
+def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, catalog_id: str | None) -> None:
+    """Frame range, ID properties and asset metadata of one pose asset."""
+    start, end = int(spec.segment[0]), int(spec.segment[1])
+    action.use_frame_range = True
+    action.frame_start = start
+    action.frame_end = end
+    action[SEGMENT_KEY] = [start, end]
+    action[FRAME_KEY] = int(spec.frame)
+    action.asset_mark()
+    data = action.asset_data
+    data.description = (
+        f"Key pose {spec.number} of take '{take_name}' at frame {spec.frame}; "
+        f"segment {start}-{end} (the primitive motion ending in this pose). "
+        f"Detected by dance_keypose, mode '{mode}'."
+    )
+    data.author = "dance_keypose"
+    for tag in (TAG, mode, take_name):
+        data.tags.new(tag[:MAX_NAME_LEN], skip_if_exists=True)
+    data[SEGMENT_KEY] = [start, end]
+    data[FRAME_KEY] = int(spec.frame)
+    data[OWNED_KEY] = True
+    if catalog_id:
+        data.catalog_id = catalog_id
 
 
 # --------------------------------------------------------------------------- analysis curves
