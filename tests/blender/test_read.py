@@ -445,6 +445,31 @@ def test_reading_modifies_nothing_and_restores_the_frame(make_rig, method):
     assert all(b >= a for a, b in zip(seen, seen[1:]))
 
 
+def test_an_error_while_sampling_restores_everything(make_rig):
+    rig = make_rig(n_keys=3)
+    scene = bpy.context.scene
+    _add_constraint(rig)  # the exact path
+    mesh = bpy.data.objects.new("Body", bpy.data.meshes.new("Body"))
+    scene.collection.objects.link(mesh)
+    mesh.modifiers.new("Armature", "ARMATURE").object = rig
+    rig.hide_viewport = True
+    other = bpy.data.scenes.new("Elsewhere")
+    scene.frame_set(13)
+    calls = []
+
+    def progress(fraction):
+        calls.append((mesh.hide_viewport, rig.hide_viewport))
+        if len(calls) == 3:
+            raise KeyboardInterrupt  # the user cancels mid-way
+
+    with pytest.raises(KeyboardInterrupt):
+        read.read_take(scene, rig, {"hand_l": "LeftHand"}, frame_range=(1, 300), progress=progress)
+    assert calls[0] == (True, False)  # while sampling: mesh hidden, rig shown
+    assert (mesh.hide_viewport, rig.hide_viewport) == (False, True)
+    assert scene.frame_current == 13 and bpy.context.window.scene == scene and other.frame_current == 1
+    assert bpy.context.view_layer.objects.active == rig and rig.mode == "OBJECT"
+
+
 def test_take_frame_range_and_default_range(make_rig):
     rig = make_rig(n_keys=4, key_step=5)  # keys 1, 6, 11, 16
     assert read.take_frame_range(rig) == (1, 16)
@@ -580,14 +605,15 @@ def test_read_strip_audio_refuses_a_retimed_strip(fresh_blend, wav):
     path, _, _ = wav
     strip = build.add_sound_strip(fresh_blend, path, name="Song")
 
-    class Retimed:  # the strip played at half speed (retiming keys cannot be added safely on 4.5)
-        retiming_keys = (1, 2, 3)
+    class Retimed:  # only its two end keys, the last one dragged: half speed (the real keys with a speed
+        # change inside are tested in test_timing.py on 5.3; retiming_keys.add() segfaults on 4.5)
+        retiming_keys = (1, 2)
         frame_duration = content_duration = 2 * timing.strip_value(strip, "frame_duration")
 
         def __getattr__(self, name):
             return getattr(strip, name)
 
-    with pytest.raises(AudioError, match="'Song' is retimed"):
+    with pytest.raises(AudioError, match="'Song' is retimed .it plays 48 frames of a 1.00 s sound"):
         read.read_strip_audio(fresh_blend, Retimed())
     read.read_strip_audio(fresh_blend, strip)  # the real one is fine
 
