@@ -7,10 +7,13 @@ Two ways to read joint positions, which agree to 1e-5 m on plain rigs:
   bones on the path to the mapped role bones.
 * **exact**: step ``scene.frame_set`` over the range and read the evaluated depsgraph, for rigs the
   fast path cannot reproduce (constraints, drivers, IK, NLA, F-curve modifiers, unusual
-  inheritance, animated or non-plain parents). Deforming meshes are hidden while sampling and
-  everything (current frame, visibility) is restored in ``finally``.
+  inheritance, animated or non-plain parents, a curve parent with Path Animation). Deforming
+  meshes are hidden and a rig disabled in viewports is shown while sampling; everything (current
+  frame, visibility) is restored in ``finally``, also when reading fails.
 
-Nothing here modifies the user's data.
+States in which Blender itself would not play the keyed animation (Edit Mode, Rest Position,
+NLA-only animation with the NLA turned off) are refused with a :class:`SceneError` that names the
+setting. Nothing here modifies the user's data.
 """
 
 from __future__ import annotations
