@@ -173,3 +173,43 @@ def test_detect_beats_only(registered, synth_dancer_scene):
     got = np.array([b["frame"] for b in report["beats"]])
     near = np.min(np.abs(got[:, None] - truth[None, :]), axis=1) / report["fps"]
     assert np.all(near <= 0.07)  # ±70 ms
+
+
+def test_real_bvh_end_to_end_with_a_beat_file(registered, fresh_blend, tmp_path):
+    """The Bandai Namco take, imported by Blender's importer, with a steady 120 BPM grid from a file."""
+    from tests.conftest import shared_data
+
+    from dance_keypose.blender import build, run
+
+    path = shared_data("mocap", "dataset-1_dance-short_normal_001.bvh")
+    arm = build.import_bvh(path, scene=fresh_blend)
+    fps = fresh_blend.render.fps / fresh_blend.render.fps_base
+    first, last = 1, 600
+    grid = np.arange(0.25, (last - first) / fps, 0.5)  # seconds from the first frame (no strip)
+    beats = tmp_path / "grid.txt"
+    beats.write_text("\n".join(f"{t:.4f}" for t in grid))
+    fresh_blend.frame_start = first
+    report = run.detect_key_poses_in_scene(fresh_blend, RunOptions(
+        armature=arm.name, beat_source="file", beat_file=str(beats), frame_range=(first, last)))
+    assert report["bones"]["hand_l"] == "Hand_L" and report["params"]["read_method"] == "fast"
+    assert len(report["beats"]) == grid.size
+    assert report["segments"][0][0] == first and report["segments"][-1][1] == last
+    assert len(report["key_poses"]) >= 1
+    for k in report["key_poses"]:  # every pose asset reproduces the take's pose at its frame
+        action = bpy.data.actions[k["asset"]]
+        fresh_blend.frame_set(k["frame"])
+        want = {pb.name: np.array(pb.matrix_basis) for pb in arm.pose.bones}
+        fresh_blend.frame_set(first)
+        arm.pose.apply_pose_from_action(action, evaluation_time=1.0)
+        for pb in arm.pose.bones:
+            np.testing.assert_allclose(np.array(pb.matrix_basis), want[pb.name], atol=1e-5)
+
+
+def test_progress_goes_from_zero_to_one(registered, synth_dancer_scene):
+    from dance_keypose.blender import run
+
+    seen = []
+    run.detect_key_poses_in_scene(synth_dancer_scene.scene, RunOptions(armature=synth_dancer_scene.armature.name),
+                                  progress=seen.append)
+    assert seen[-1] == 1.0 and all(0.0 <= f <= 1.0 for f in seen) and len(seen) > 3
+    assert all(b >= a - 1e-12 for a, b in zip(seen, seen[1:]))
