@@ -298,3 +298,71 @@ def test_unexpected_exception_cancels(registered, synth_dancer_scene, monkeypatc
     with pytest.raises(RuntimeError, match="Unexpected error .ZeroDivisionError: bug"):
         run_op(bpy.ops.dance.detect_key_poses, synth_dancer_scene.armature)
     assert "Traceback" in capsys.readouterr().err
+
+
+class RecordingLayout:
+    """Stands in for ``UILayout``: checks every property, operator and list the panels name."""
+
+    def __init__(self, calls):
+        self.calls = calls
+        self.use_property_split = self.use_property_decorate = False
+        self.active = True
+
+    def row(self, **kwargs):
+        return RecordingLayout(self.calls)
+
+    column = row
+
+    def prop(self, data, name, **kwargs):
+        assert name in data.bl_rna.properties, name
+        self.calls.append(("prop", name))
+
+    def prop_search(self, data, name, search_data, search_prop, **kwargs):
+        assert name in data.bl_rna.properties, name
+        assert search_prop in search_data.bl_rna.properties, search_prop
+        self.calls.append(("prop_search", name))
+
+    def operator(self, idname, **kwargs):
+        module, op = idname.split(".")
+        assert op in dir(getattr(bpy.ops, module)), idname
+        self.calls.append(("operator", idname))
+
+    def label(self, **kwargs):
+        self.calls.append(("label", kwargs.get("text", "")))
+
+    def template_list(self, list_type, list_id, data, prop, active_data, active_prop, **kwargs):
+        assert list_type in dir(bpy.types), list_type
+        assert prop in data.bl_rna.properties and active_prop in active_data.bl_rna.properties
+        self.calls.append(("list", prop))
+
+
+def test_panels_draw_every_setting_and_the_key_pose_list(registered, synth_dancer_scene):
+    from types import SimpleNamespace
+
+    from dance_keypose import panels
+
+    ss = synth_dancer_scene
+    context = SimpleNamespace(scene=ss.scene, active_object=ss.armature)
+    run_op(bpy.ops.dance.detect_key_poses, ss.armature)
+    calls = []
+    panel_classes = [c for c in panels.CLASSES if issubclass(c, bpy.types.Panel)]
+    assert {c.bl_space_type for c in panel_classes} == {"DOPESHEET_EDITOR", "VIEW_3D"}
+    assert all(c.bl_category == "Dance" and c.bl_region_type == "UI" for c in panel_classes)
+    for cls in panel_classes:
+        cls.draw(SimpleNamespace(layout=RecordingLayout(calls)), context)
+    drawn = {name for kind, name in calls if kind in ("prop", "prop_search")}
+    from dance_keypose.properties import DanceKeyposeSettings
+
+    settings = {"armature", "sound_strip", "beat_source", "mode", "bands", "tempo_min_bpm", "tempo_max_bpm",
+                "min_speed_mps", "max_speed_mps", "foot_length_m", "sigma_s", "window_fraction",
+                "adjust_tempo", "adjust_shift_ms", "hand_l", "waist"}
+    assert settings <= drawn and settings - {"hand_l", "waist"} <= set(DanceKeyposeSettings.bl_rna.properties.keys())
+    assert {name for kind, name in calls if kind == "operator"} == {
+        "dance.detect_beats", "dance.detect_key_poses", "dance.clear_results", "dance.adjust_beats",
+        "dance.jump_to_key_pose"}
+    assert ("list", "key_poses") in calls and any("BPM" in name for kind, name in calls if kind == "label")
+    row_calls = []
+    item = ss.scene.dance_keypose.key_poses[0]
+    panels.DANCE_UL_key_poses.draw_item(None, context, RecordingLayout(row_calls), ss.scene.dance_keypose, item,
+                                        0, None, "key_pose_index")
+    assert ("label", f"f{item.frame}") in row_calls
