@@ -42,6 +42,17 @@ make_scenes = _load_make_scenes()
 NAMES = [s.name for s in make_scenes.SCENES]
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _unregister_properties_afterwards():
+    """Undo the property group a run registers on the fly: left registered, bpy 4.5 hangs at exit."""
+    had = hasattr(bpy.types.Scene, "dance_keypose")
+    yield
+    if not had and hasattr(bpy.types.Scene, "dance_keypose"):
+        from dance_keypose import properties
+
+        properties.unregister()
+
+
 @pytest.fixture(scope="module")
 def rebuilt(tmp_path_factory):
     """Every scene generated afresh: name -> {"blend", "audio", "truth"} paths."""
@@ -120,3 +131,24 @@ def test_scene_opens_and_joints_match(name, rebuilt):
     np.testing.assert_array_equal(ours.frames, fresh.frames)
     for role, xyz in ours.positions.items():
         assert np.max(np.abs(xyz - fresh.positions[role])) < POSITION_TOL_M, role
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_full_method_finds_the_stored_key_poses(name, tmp_path):
+    """Detect Key Poses (paper mode) on a copy of the scene finds every stored true key pose."""
+    import shutil
+
+    from dance_keypose.blender import run
+    from dance_keypose.core.evaluate import score_key_poses
+    from dance_keypose.options import RunOptions
+
+    truth = json.loads(_committed(name)["truth"].read_text(encoding="utf-8"))
+    for path in (_committed(name)["blend"], _committed(name)["audio"]):  # a run writes beside the .blend
+        shutil.copy(path, tmp_path / path.name)
+    bpy.ops.wm.open_mainfile(filepath=str(tmp_path / f"{name}.blend"), load_ui=False)
+    report = run.detect_key_poses_in_scene(bpy.context.scene, RunOptions(armature=truth["armature"]))
+    fps, first = truth["fps"], truth["take_frames"][0]
+    found_s = (np.asarray([kp["frame"] for kp in report["key_poses"]], dtype=float) - first) / fps
+    true = np.asarray(truth["key_poses"]["take_s"], dtype=float)
+    score = score_key_poses(true, found_s, tolerance_s=1.0 / fps)  # on the key pose's frame
+    assert (score.correct, score.undetected, score.mis_detected) == (true.size, 0, 0)
