@@ -58,12 +58,15 @@ def run_modes(scene_name: str, modes) -> list[dict]:
 
 def markdown(rows: list[dict]) -> str:
     """The table of §4.2: per scene and mode, correct / undetected / mis-detected and accuracy."""
-    lines = ["| scene | mode | true | detected | correct | undetected | mis-detected | accuracy |",
-             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| scene | mode | true | detected | correct | undetected | mis-detected | accuracy | F |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
+        n = r["n_true"] + r["n_found"]
+        f = 2 * r["correct"] / n if n else 1.0  # harmonic mean of precision and recall
         lines.append(f"| {r['scenario']} | {r['mode']} | {r['n_true']} | {r['n_found']} | {r['correct']} | "
-                     f"{r['undetected']} | {r['mis_detected']} | {100 * r['accuracy']:.0f}% |")
-    lines += ["", "Accuracy = correct / true key poses (paper §4.2); a detected key pose is correct when it lies "
+                     f"{r['undetected']} | {r['mis_detected']} | {100 * r['accuracy']:.0f}% | {f:.2f} |")
+    lines += ["", "Accuracy = correct / true key poses (paper §4.2), F = 2 correct / (true + detected), which also "
+              "counts the mis-detections; a detected key pose is correct when it lies "
               f"within {MATCH_FRACTION:g} of the median beat interval of a true one, matched one to one.", "",
               "Modes:", ""]
     lines += [f"- `{mode}`: {note}" for mode, note in MODE_NOTES.items()]
