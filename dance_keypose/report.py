@@ -318,9 +318,10 @@ def write_figure(core: Mapping, path, *, truth_key_pose_times_s=None, title: str
     ax = axes["keys"]
     interval = float(np.median(np.diff(beat_take_s))) if beat_take_s.size > 1 else None
     window = MATCH_FRACTION * interval if interval else MATCH_FALLBACK_S
-    ax.set_ylim(-0.6, 2.6)
-    ax.set_yticks([0, 1, 2])
-    ax.set_yticklabels(["true", "detected", "beats"], fontsize=8)
+    rows_shown = (["true"] if truth is not None else []) + ["detected", "beats"]
+    ax.set_ylim(2.6 - 1.0 * len(rows_shown) - 0.2, 2.6)
+    ax.set_yticks([0, 1, 2][3 - len(rows_shown):])
+    ax.set_yticklabels(rows_shown, fontsize=8)
     if beat_take_s.size:
         colors = [_KEY_COLOR if k else _BEAT_COLOR for k in
                   (beat_is_key if beat_is_key.size == beat_take_s.size else np.zeros(beat_take_s.size, bool))]

@@ -26,6 +26,8 @@ POSITION_TOL_M = 1e-5
 #: Music of the committed and the rebuilt file, and of the synthesised samples, agree within
 #: one 16-bit step (full scale 1.0).
 AUDIO_TOL = 1.0 / 32768 + 1e-7
+#: What to do when the committed scenes no longer match the generator.
+REBUILD = "the generator changed since the scenes were committed: run `make scenes` and commit sample_scenes/"
 #: All committed sample files together stay below this (bytes).
 MAX_TOTAL_BYTES = 9_000_000
 
@@ -85,7 +87,7 @@ def test_committed_files_are_small():
 def test_truth_matches_exactly(name, rebuilt):
     committed = json.loads(_committed(name)["truth"].read_text(encoding="utf-8"))
     fresh = json.loads(rebuilt[name]["truth"].read_text(encoding="utf-8"))
-    assert committed == fresh
+    assert committed == fresh, REBUILD
     # every true key pose sits on a true beat (within a frame) inside the take
     first, last = committed["take_frames"]
     beat_frames = np.asarray(committed["beats"]["frames"])
@@ -100,7 +102,7 @@ def test_music_matches(name, rebuilt):
     fresh, sr_fresh = sf.read(str(rebuilt[name]["audio"]), dtype="float32")
     assert sr == sr_fresh
     assert ours.shape == fresh.shape
-    assert float(np.max(np.abs(ours - fresh))) < AUDIO_TOL
+    assert float(np.max(np.abs(ours - fresh))) < AUDIO_TOL, REBUILD
     spec = next(s for s in make_scenes.SCENES if s.name == name)
     from dance_keypose.core.synth import make_scenario
 
@@ -130,7 +132,7 @@ def test_scene_opens_and_joints_match(name, rebuilt):
     assert set(ours.positions) == set(fresh.positions)
     np.testing.assert_array_equal(ours.frames, fresh.frames)
     for role, xyz in ours.positions.items():
-        assert np.max(np.abs(xyz - fresh.positions[role])) < POSITION_TOL_M, role
+        assert np.max(np.abs(xyz - fresh.positions[role])) < POSITION_TOL_M, f"{role}: {REBUILD}"
 
 
 @pytest.mark.parametrize("name", NAMES)
