@@ -490,12 +490,13 @@ def _pick_scene(name: str | None):
 
 def _figure_module():
     """``dance_keypose.report``, imported only for ``--figure`` (it needs matplotlib)."""
+    import importlib
+
     try:
-        from .. import report
+        return importlib.import_module("..report", __package__)
     except ImportError as exc:
         raise DanceKeyposeError(f"--figure needs dance_keypose.report and matplotlib, which cannot be "
                                 f"imported here ({exc}); install matplotlib or drop --figure") from None
-    return report
 
 
 def write_report(report: Mapping, path: str | os.PathLike) -> Path:
