@@ -19,10 +19,21 @@ def _blender_command():
     return blender_command
 
 
+@bpy.app.handlers.persistent
+def _catalogs_on_save(*args) -> None:
+    """``save_pre``: pose assets made before the file had a path get their take's catalog now."""
+    from .blender import write
+
+    path = args[0] if args and isinstance(args[0], str) else bpy.data.filepath
+    write.assign_missing_catalogs(path)
+
+
 def register() -> None:
     # the property group first (idempotent: the command line may have registered it already)
     properties.register()
     _register_classes()
+    if _catalogs_on_save not in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.append(_catalogs_on_save)
     command = _blender_command()
     if command is not None:
         command.register()
@@ -32,5 +43,7 @@ def unregister() -> None:
     command = _blender_command()
     if command is not None:
         command.unregister()
+    if _catalogs_on_save in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.remove(_catalogs_on_save)
     _unregister_classes()
     properties.unregister()

@@ -30,6 +30,8 @@ OWNED_KEY = "dance_keypose_owned"
 SCENE_KEY = "dance_keypose_scene"
 SEGMENT_KEY = "dance_keypose_segment"
 FRAME_KEY = "dance_keypose_frame"
+TAKE_KEY = "dance_keypose_take"
+NO_CATALOG = "00000000-0000-0000-0000-000000000000"
 TAG = "dance_keypose"
 CATALOG_FILE = "blender_assets.cats.txt"
 CATALOG_ROOT = "Dance Key Poses"
@@ -373,6 +375,25 @@ def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
     return by_path[wanted[-1]]
 
 
+def assign_missing_catalogs(blend_path: str) -> int:
+    """Give our pose assets written while the file was unsaved their take's catalog.
+
+    Called when the file is saved (``save_pre``), so the catalog file lands beside the new .blend.
+    Returns how many assets got a catalog.
+    """
+    if not blend_path:
+        return 0
+    n = 0
+    for action in bpy.data.actions:
+        data = action.asset_data
+        take = action.get(TAKE_KEY)
+        if data is None or not action.get(OWNED_KEY) or not take or data.catalog_id != NO_CATALOG:
+            continue
+        data.catalog_id = ensure_catalog(str(take), blend_path=blend_path)
+        n += 1
+    return n
+
+
 # --------------------------------------------------------------------------- pose assets
 
 
@@ -453,6 +474,7 @@ def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, cat
     action.frame_end = end
     action[SEGMENT_KEY] = [start, end]
     action[FRAME_KEY] = int(spec.frame)
+    action[TAKE_KEY] = take_name
     action.asset_mark()
     data = action.asset_data
     data.description = (

@@ -100,3 +100,22 @@ def test_save_and_reopen_keeps_markers_assets_ranges_and_beats(registered, synth
         assert bpy.ops.dance.clear_results() == {"FINISHED"}
     assert not [m for m in bpy.context.scene.timeline_markers if m.name.startswith("dkp_")]
     assert not any(a.get("dance_keypose_owned") for a in bpy.data.actions)
+
+
+def test_assets_made_unsaved_get_their_catalog_when_the_file_is_saved(registered, synth_dancer_scene, tmp_path):
+    ss = synth_dancer_scene
+    assert bpy.data.filepath == ""
+    with ui_context(ss.armature):
+        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+    ours = [a for a in bpy.data.actions if a.get("dance_keypose_owned") and a.asset_data]
+    assert ours and all(a.asset_data.catalog_id == "00000000-0000-0000-0000-000000000000" for a in ours)
+    path = tmp_path / "later.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(path))
+    ids = {a.asset_data.catalog_id for a in ours}
+    assert len(ids) == 1 and "00000000-0000-0000-0000-000000000000" not in ids
+    cats = (tmp_path / "blender_assets.cats.txt").read_text()
+    assert f"{ids.pop()}:Dance Key Poses/{ours[0]['dance_keypose_take']}:" in cats
+    bpy.ops.wm.open_mainfile(filepath=str(path))
+    reopened = [a for a in bpy.data.actions if a.get("dance_keypose_owned") and a.asset_data]
+    assert len(reopened) == len(ours)
+    assert all(a.asset_data.catalog_id not in ("", "00000000-0000-0000-0000-000000000000") for a in reopened)
