@@ -16,10 +16,17 @@ from ..core.errors import DanceKeyposeError
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with bad usage reported as one line (plus where to look), exit 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser(prog: str = "python -m dance_keypose") -> argparse.ArgumentParser:
     from . import beats, detect
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog=prog,
         description="Beats from the music and key poses from the motion (Shiratori et al., VSMM 2004).",
     )

@@ -31,6 +31,7 @@ from pathlib import Path
 
 from ..core.errors import DanceKeyposeError, InvalidInputError
 from ..core.params import MODES, KeyPoseParams
+from ..core.keyposes import COMPONENTS
 from ..options import RunOptions
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from .options import add_beat_options, beat_params_from_args
@@ -186,8 +187,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                       help="scale the speed thresholds from the take's own speeds (default: %(default)s)")
     keys.add_argument("--coincidence-window", type=_positive, default=_KEY.coincidence_window_s, metavar="S",
                       help="no_music/speed_only: candidates must coincide within this, s (default: %(default)s)")
-    keys.add_argument("--min-parts", type=int, default=_KEY.min_parts, metavar="N",
-                      help="hands/feet that must stop with the CM (default: %(default)s)")
+    keys.add_argument("--min-parts", type=int, choices=range(1, len(COMPONENTS) + 1), default=_KEY.min_parts,
+                      metavar="N", help="moving components (left hand, right hand, feet) that must stop with "
+                                        "the CM, 1-3 (default: %(default)s)")
 
     out = p.add_argument_group("output")
     out.add_argument("--output", metavar="OUT.blend",
@@ -235,8 +237,6 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         raise UsageError(f"--tempo-min {args.tempo_min:g} must be below --tempo-max {args.tempo_max:g}")
     if args.min_speed >= args.max_speed:
         raise UsageError(f"--min-speed {args.min_speed:g} m/s must be below --max-speed {args.max_speed:g} m/s")
-    if args.min_parts < 0:
-        raise UsageError(f"--min-parts must be >= 0, got {args.min_parts}")
 
     if args.beats in ("audio", "markers"):
         source, beat_file = args.beats, None
