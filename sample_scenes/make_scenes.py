@@ -10,8 +10,12 @@ exactly:
 - ``<name>.flac``   the music (16-bit FLAC, lossless and small; the strip's path is
   relative, ``//<name>.flac``);
 - ``<name>.truth.json`` the true beats (audio seconds and scene frames), the
-  true key poses (take seconds and scene frames), fps, tempo, scenario, seed
-  and generator version.
+  true key poses (take seconds and scene frames), fps, tempo and its drift,
+  scenario, seed, ``generator_version`` (``dance_keypose.core.synth.GENERATOR_VERSION``)
+  and ``layout_version`` (:data:`LAYOUT_VERSION`).
+
+Every scene's music drifts slightly in tempo (2-3 % faster mid-piece and back),
+as the live folk music of the paper's takes does; the dancer follows the beats.
 
 Usage::
 
@@ -36,8 +40,9 @@ ROOT = HERE.parent
 if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
-#: Version of this script's output layout; bump when the files it writes change shape.
-LAYOUT_VERSION = 1
+#: Version of this script's output layout; bump when the files it writes change shape
+#: (2: ``tempo_drift``; ``generator_version`` and ``layout_version`` as separate fields).
+LAYOUT_VERSION = 2
 #: Decimal places kept for times (s) and frames in the truth JSON, so that it compares exactly
 #: across numpy versions (1 µs, 1e-6 frame).
 TRUTH_DECIMALS = 6
@@ -46,34 +51,30 @@ ARMATURE_NAME = "Dancer"
 
 @dataclass(frozen=True)
 class SceneSpec:
-    """One sample scene: which synthetic scenario, with which seed and rates."""
+    """One sample scene: which synthetic scenario, with which seed, tempo drift and rates.
+
+    ``drift`` is the peak relative tempo change of the music (``make_scenario(drift=...)``).
+    """
 
     name: str
     scenario: str
     description: str
+    drift: float
     seed: int = 0
     fps: float = 120.0
     sr: int = 32000
 
 
 SCENES = (
-    # the ``drift`` scenario is ``clean`` with the music's tempo swinging by a few per cent
-    SceneSpec("aizu_clean", "drift",
+    SceneSpec("aizu_clean", "clean",
               "calm folk dance (like Aizu-bandaisan): clear whole-body stops on chosen beats, "
-              "music with slight tempo drift"),
+              "music with slight tempo drift", drift=0.03),
     SceneSpec("aizu_misstep", "misstep",
-              "the same dance with missteps: hands and feet keep drifting while the body stops"),
+              "the same dance with missteps: hands and feet keep drifting while the body stops, "
+              "music with slight tempo drift", drift=0.025),
     SceneSpec("jongara_fast", "fast",
-              "fast dance (like Jongara-bushi) with short stops"),
+              "fast dance (like Jongara-bushi) with short stops, music with slight tempo drift", drift=0.02),
 )
-
-
-def _generator_version() -> str:
-    """The synthetic generator's version, plus this script's layout version."""
-    from dance_keypose.core import synth
-
-    version = getattr(synth, "GENERATOR_VERSION", None) or getattr(synth, "__version__", None) or "unversioned"
-    return f"{version}+layout{LAYOUT_VERSION}"
 
 
 def _rounded(values) -> list[float]:
@@ -99,7 +100,7 @@ def build_scene(spec: SceneSpec, out_dir: Path) -> dict[str, Path]:
 
     from dance_keypose.blender import read, timing
     from dance_keypose.blender.build import build_scene_from_scenario
-    from dance_keypose.core.synth import make_scenario
+    from dance_keypose.core.synth import GENERATOR_VERSION, make_scenario
 
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -112,7 +113,7 @@ def build_scene(spec: SceneSpec, out_dir: Path) -> dict[str, Path]:
         bpy.data.objects.remove(obj, do_unlink=True)
     scene.name = spec.name
     scene.render.filepath = "//render/"  # not the factory /tmp/
-    scenario = make_scenario(spec.scenario, seed=spec.seed, fps=spec.fps, sr=spec.sr)
+    scenario = make_scenario(spec.scenario, seed=spec.seed, fps=spec.fps, sr=spec.sr, drift=spec.drift)
     # build beside the result (Blender remembers the folder it imported from, relative to the .blend),
     # then delete the intermediate BVH and audio
     scratch = [out_dir / f"{ARMATURE_NAME}.bvh", out_dir / f"{ARMATURE_NAME}.flac"]
@@ -136,11 +137,13 @@ def build_scene(spec: SceneSpec, out_dir: Path) -> dict[str, Path]:
             "description": spec.description,
             "scenario": spec.scenario,
             "seed": spec.seed,
-            "generator_version": _generator_version(),
+            "generator_version": GENERATOR_VERSION,
+            "layout_version": LAYOUT_VERSION,
             "licence": "CC0-1.0",
             "fps": round(float(fps), TRUTH_DECIMALS),
             "sr": int(scenario.sr),
             "tempo_bpm": round(float(scenario.tempo_bpm), TRUTH_DECIMALS),  # at the start
+            "tempo_drift": round(float(scenario.drift), TRUTH_DECIMALS),  # peak relative change
             # the drifting music's average: 60 s over the mean beat interval
             "tempo_mean_bpm": round(60.0 / float(np.mean(np.diff(scenario.beat_times_s))), TRUTH_DECIMALS),
             "armature": armature.name,

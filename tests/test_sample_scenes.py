@@ -78,6 +78,27 @@ def _open_and_read(blend_path):
     return scene, take
 
 
+@pytest.mark.parametrize("name", NAMES)
+def test_committed_scenes_come_from_this_generator_version(name):
+    """Cheap first check (no rebuild): the committed truth names the current generator and layout."""
+    from dance_keypose.core.synth import GENERATOR_VERSION
+
+    truth = json.loads(_committed(name)["truth"].read_text(encoding="utf-8"))
+    committed = (truth.get("generator_version"), truth.get("layout_version"))
+    assert committed == (GENERATOR_VERSION, make_scenes.LAYOUT_VERSION), (
+        f"{name}: committed generator/layout version {committed}, current "
+        f"{(GENERATOR_VERSION, make_scenes.LAYOUT_VERSION)}: {REBUILD}")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_music_drifts_slightly(name):
+    """Issue 6: every scene's music drifts slightly in tempo, as live folk music does."""
+    truth = json.loads(_committed(name)["truth"].read_text(encoding="utf-8"))
+    iv = np.diff(truth["beats"]["audio_s"])
+    swing = (iv.max() - iv.min()) / iv.mean()
+    assert 0.015 < swing < 0.04 and 0.015 <= truth["tempo_drift"] <= 0.035, (swing, truth["tempo_drift"])
+
+
 def test_committed_files_are_small():
     total = sum(p.stat().st_size for name in NAMES for p in _committed(name).values())
     assert total < MAX_TOTAL_BYTES, f"sample scenes take {total / 1e6:.1f} MB"
@@ -106,7 +127,8 @@ def test_music_matches(name, rebuilt):
     spec = next(s for s in make_scenes.SCENES if s.name == name)
     from dance_keypose.core.synth import make_scenario
 
-    synth = np.asarray(make_scenario(spec.scenario, seed=spec.seed, fps=spec.fps, sr=spec.sr).samples)
+    synth = np.asarray(make_scenario(spec.scenario, seed=spec.seed, fps=spec.fps, sr=spec.sr,
+                                     drift=spec.drift).samples)
     assert ours.shape == synth.shape
     assert float(np.max(np.abs(ours - synth))) < AUDIO_TOL
 

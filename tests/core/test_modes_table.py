@@ -1,5 +1,8 @@
 """The paper's §4.2 comparison on the synthetic scenarios: all four modes on every scenario.
 
+Scenarios: the four named ones, plus ``misstep~`` and ``fast~``: ``misstep`` and ``fast`` with the
+slight tempo drift their sample scenes ask for (issue 6), so the scenes' music is covered too.
+
 Targets (issue 3): the full method F = 1.0 on ``clean`` and ``misstep``, >= 0.9 on ``fast``; each
 baseline visibly worse on the scenario that defeats it (``speed_only`` over-segments ``clean``,
 ``no_cm`` mis-detects on ``misstep``, ``no_music`` misses on ``fast``). Matching: one-to-one within
@@ -10,6 +13,9 @@ Run with ``-s`` to see the table.
 
 from __future__ import annotations
 
+import importlib.util
+import sys
+
 import numpy as np
 import pytest
 
@@ -17,18 +23,37 @@ from dance_keypose.core.evaluate import match_times, score_key_poses
 from dance_keypose.core.keyposes import detect_key_poses
 from dance_keypose.core.params import MODES, KeyPoseParams
 from dance_keypose.core.synth import make_scenario
+from tests.conftest import ROOT
 
 mir_eval = pytest.importorskip("mir_eval")
 
-SCENARIO_NAMES = ("clean", "misstep", "fast", "drift")
+
+def _sample_scene_drifts() -> dict:
+    """scenario -> the tempo drift its sample scene asks for (``sample_scenes/make_scenes.py``)."""
+    module = sys.modules.get("make_scenes")  # tests/test_sample_scenes.py may have loaded it
+    if module is None:
+        spec = importlib.util.spec_from_file_location("make_scenes", ROOT / "sample_scenes" / "make_scenes.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["make_scenes"] = module  # dataclasses look their module up there
+        spec.loader.exec_module(module)
+    return {s.scenario: s.drift for s in module.SCENES}
+
+
+#: label -> (scenario, drift): the named scenarios with their own drift, and ``misstep`` and
+#: ``fast`` with the slight tempo drift of their sample scenes (``drift`` is ``clean`` drifting).
+SCENARIO_NAMES = ("clean", "misstep", "fast", "drift", "misstep~", "fast~")
+_DRIFTS = _sample_scene_drifts()
+CONFIGS = {name: (name, None) for name in SCENARIO_NAMES[:4]}
+CONFIGS.update({"misstep~": ("misstep", _DRIFTS["misstep"]), "fast~": ("fast", _DRIFTS["fast"])})
 SEEDS = (0, 1, 2)
 TOLERANCE_BEATS = 0.25  # a quarter of the beat interval
 
 
 def _table(seed):
     rows = {}
-    for name in SCENARIO_NAMES:
-        sc = make_scenario(name, seed=seed, fps=120.0, with_music=False)
+    for label in SCENARIO_NAMES:
+        name, drift = CONFIGS[label]
+        sc = make_scenario(name, seed=seed, fps=120.0, with_music=False, drift=drift)
         pos = sc.take.positions()
         tol = TOLERANCE_BEATS * float(np.median(np.diff(sc.beat_times_s)))
         for mode in MODES:
@@ -36,9 +61,15 @@ def _table(seed):
                                    params=KeyPoseParams(mode=mode))
             score = score_key_poses(sc.key_pose_times_s, res.key_pose_times_s, tolerance_s=tol)
             ref = mir_eval.util.match_events(sc.key_pose_times_s, res.key_pose_times_s, tol)
-            assert len(ref) == score.correct, (name, mode)
-            rows[name, mode] = score
+            assert len(ref) == score.correct, (label, mode)
+            rows[label, mode] = score
     return rows
+
+
+def test_sample_scene_music_drifts_slightly():
+    """Issue 6: every sample scene's music drifts slightly (2-3 %), so the table covers it."""
+    assert set(_DRIFTS) == {"clean", "misstep", "fast"}
+    assert all(0.015 <= abs(d) <= 0.035 for d in _DRIFTS.values()), _DRIFTS
 
 
 @pytest.fixture(scope="module", params=SEEDS, ids=[f"seed{s}" for s in SEEDS])
@@ -55,27 +86,30 @@ def table(request):
 
 
 def test_full_method_meets_the_targets(table):
-    assert table["clean", "paper"].f_measure == 1.0
-    assert table["misstep", "paper"].f_measure == 1.0
-    assert table["fast", "paper"].f_measure >= 0.9
-    assert table["drift", "paper"].f_measure >= 0.9
+    for label in ("clean", "misstep", "drift", "misstep~"):
+        assert table[label, "paper"].f_measure == 1.0, label
+    for label in ("fast", "fast~"):
+        assert table[label, "paper"].f_measure >= 0.9, label
 
 
-def test_speed_only_over_segments_clean(table):
-    s = table["clean", "speed_only"]
-    assert s.mis_detected >= 1 and s.f_measure <= table["clean", "paper"].f_measure - 0.05
+@pytest.mark.parametrize("label", ["clean", "drift"])
+def test_speed_only_over_segments_clean(table, label):
+    s = table[label, "speed_only"]
+    assert s.mis_detected >= 1 and s.f_measure <= table[label, "paper"].f_measure - 0.05
 
 
-def test_no_cm_mis_detects_on_misstep(table):
-    s = table["misstep", "no_cm"]
+@pytest.mark.parametrize("label", ["misstep", "misstep~"])
+def test_no_cm_mis_detects_on_misstep(table, label):
+    s = table[label, "no_cm"]
     assert s.mis_detected >= 5 and s.f_measure <= 0.85
     assert s.undetected == 0  # the beats still find every true stop: the CM rule removes the false ones
 
 
-def test_no_music_misses_on_fast(table):
+@pytest.mark.parametrize("label", ["fast", "fast~"])
+def test_no_music_misses_on_fast(table, label):
     # staggered short stops: the parts' candidates do not all coincide within coincidence_window_s
-    s = table["fast", "no_music"]
-    assert s.undetected >= 3 and s.f_measure <= table["fast", "paper"].f_measure - 0.08
+    s = table[label, "no_music"]
+    assert s.undetected >= 3 and s.f_measure <= table[label, "paper"].f_measure - 0.08
 
 
 def test_every_baseline_is_worse_somewhere(table):

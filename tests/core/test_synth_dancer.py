@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.params import KeyPoseParams
-from dance_keypose.core.synth import SCENARIOS, Scenario, SynthTake, beat_grid, make_scenario
+from dance_keypose.core.synth import DEFAULT_DRIFT, SCENARIOS, Scenario, SynthTake, beat_grid, make_scenario
 from dance_keypose.core.synth.bvh import Z_UP_TO_Y_UP, matrix_to_euler_zxy, to_bvh
 from dance_keypose.core.synth.dancer import SKELETON, euler_zxy_to_matrix, forward_kinematics
 
@@ -182,8 +182,12 @@ def test_misstep_has_drifting_parts_and_false_stops():
 
 def test_scenario_tempi_and_drift():
     fast = make_scenario("fast", seed=0, **SMALL)
-    assert fast.tempo_bpm >= 104
+    assert fast.tempo_bpm >= 104 and fast.drift == DEFAULT_DRIFT["fast"] == 0.0
     np.testing.assert_allclose(np.median(np.diff(fast.beat_times_s)), 60 / fast.tempo_bpm, rtol=1e-6)
+    # tempo_bpm is the starting tempo: drifting music speeds up from there towards mid-piece
+    live = make_scenario("fast", seed=0, drift=0.02, **SMALL)
+    np.testing.assert_allclose(np.diff(live.beat_times_s)[0], 60 / live.tempo_bpm, rtol=1e-6)
+    assert np.diff(live.beat_times_s).min() < 60 / live.tempo_bpm / 1.015
     drift = make_scenario("drift", seed=0, with_music=False)
     iv = np.diff(drift.beat_times_s)
     assert 0.025 < (iv.max() - iv.min()) / iv.mean() < 0.04  # ±3 % swing of the tempo
@@ -191,6 +195,42 @@ def test_scenario_tempi_and_drift():
     np.testing.assert_allclose(clean.beat_times_s, beat_grid(tempo_bpm=85.0, n_beats=40, start_s=0.6))
     assert np.all(np.isin(clean.key_pose_times_s, clean.beat_times_s))
     assert clean.samples.size == 0
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_drift_keyword_sets_the_music_tempo_drift(name):
+    """``drift=None`` is the scenario's own; any other value goes to ``beat_grid`` unchanged."""
+    n = 16
+    own = make_scenario(name, seed=1, **SMALL)
+    assert own.drift == DEFAULT_DRIFT[name]
+    for drift in (0.0, 0.03, -0.02):
+        sc = make_scenario(name, seed=1, drift=drift, **SMALL)
+        tempo = 108.0 if name == "fast" else 85.0
+        np.testing.assert_allclose(sc.beat_times_s, beat_grid(tempo_bpm=tempo, n_beats=n, drift=drift,
+                                                              start_s=0.6, seed=1), rtol=0, atol=1e-12)
+        assert sc.drift == drift and np.all(np.isin(sc.key_pose_times_s, sc.beat_times_s))
+    # the same key beats whatever the drift: only their times move
+    steady = make_scenario(name, seed=1, drift=0.0, **SMALL)
+    fast_mid = make_scenario(name, seed=1, drift=0.03, **SMALL)
+    key_idx = np.searchsorted(steady.beat_times_s, steady.key_pose_times_s)
+    np.testing.assert_array_equal(key_idx, np.searchsorted(fast_mid.beat_times_s, fast_mid.key_pose_times_s))
+    assert fast_mid.beat_times_s[-1] < steady.beat_times_s[-1]  # 3 % faster mid-piece: ends earlier
+
+
+def test_only_the_drift_scenario_drifts_by_default():
+    for name in SCENARIOS:
+        iv = np.diff(make_scenario(name, seed=0, with_music=False).beat_times_s)
+        swing = (iv.max() - iv.min()) / iv.mean()
+        if name == "drift":
+            assert 0.025 < swing < 0.04, swing
+        else:
+            assert swing < 1e-9, (name, swing)
+
+
+@pytest.mark.parametrize("drift", [float("nan"), 0.5, -0.7, float("inf")])
+def test_bad_drift_raises(drift):
+    with pytest.raises(InvalidInputError, match="drift"):
+        make_scenario("clean", drift=drift, **SMALL)
 
 
 def test_unknown_scenario_and_bad_fps_raise():

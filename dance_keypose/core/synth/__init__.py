@@ -2,6 +2,13 @@
 
 from .dancer import SynthTake
 from .grid import beat_grid
-from .scenarios import SCENARIOS, Scenario, make_scenario
+from .scenarios import DEFAULT_DRIFT, SCENARIOS, Scenario, make_scenario
 
-__all__ = ["make_scenario", "Scenario", "SynthTake", "beat_grid", "SCENARIOS"]
+#: Version of the generator's output: bump it whenever the same call can give different motion,
+#: music or truth (the sample scenes record it; ``tests/test_sample_scenes.py`` asks for
+#: ``make scenes`` when it differs). History: 1 = the first versioned generator (make_scenario
+#: gained ``drift=``; the same calls as before give the same output).
+GENERATOR_VERSION = 1
+
+__all__ = ["make_scenario", "Scenario", "SynthTake", "beat_grid", "SCENARIOS", "DEFAULT_DRIFT",
+           "GENERATOR_VERSION"]

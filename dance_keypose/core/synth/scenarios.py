@@ -6,7 +6,12 @@
 - ``misstep`` (Aizu-bandaisan, male): at some key poses one hand or foot keeps drifting while the
   body and the CM stop; on some non-key beats the arms stop while the body travels on (the CM moves).
 - ``fast`` (Jongara-bushi): ~108 BPM, short stops, limbs not stopping in perfect unison.
-- ``drift``: like ``clean`` with the tempo swinging by ±3 %.
+- ``drift``: like ``clean`` with the tempo swinging by 3 %.
+
+Each scenario's own tempo drift is :data:`DEFAULT_DRIFT` (only ``drift`` drifts, so the other
+three keep the exact grid the tests were pinned on); any scenario takes another drift through
+``make_scenario(..., drift=...)``. The sample scenes, like the paper's live music, ask for a
+slight drift on every take (``sample_scenes/make_scenes.py``).
 """
 
 from __future__ import annotations
@@ -19,6 +24,11 @@ from .dancer import DancePlan, SynthTake, dance
 from .grid import beat_grid
 
 SCENARIOS = ("clean", "misstep", "fast", "drift")
+#: Peak relative tempo change of each scenario's music (``beat_grid(drift=...)``): the tempo rises
+#: by this fraction towards mid-piece and comes back, as live folk music drifts.
+DEFAULT_DRIFT = {"clean": 0.0, "misstep": 0.0, "fast": 0.0, "drift": 0.03}
+#: Largest ``|drift|`` accepted (the tempo factor ``1 + drift * sin(...)`` stays well above 0).
+MAX_DRIFT = 0.5
 
 
 @dataclass(frozen=True)
@@ -34,6 +44,7 @@ class Scenario:
     beat_times_s : np.ndarray, the true beats (s)
     key_pose_times_s : np.ndarray, the true key poses (s), a subset of the beats
     tempo_bpm : float, the starting tempo
+    drift : float, peak relative tempo change of the music (``beat_grid(drift=...)``)
     """
 
     name: str
@@ -43,6 +54,7 @@ class Scenario:
     beat_times_s: np.ndarray
     key_pose_times_s: np.ndarray
     tempo_bpm: float
+    drift: float = 0.0
 
 
 def _key_beats(rng: np.random.Generator, n_beats: int, gaps: tuple, first: int = 2) -> np.ndarray:
@@ -54,13 +66,13 @@ def _key_beats(rng: np.random.Generator, n_beats: int, gaps: tuple, first: int =
     return np.array(keys, dtype=int)
 
 
-def _plan(name: str, seed: int, n_beats: int | None) -> tuple[DancePlan, float]:
+def _plan(name: str, seed: int, n_beats: int | None, drift: float | None = None) -> tuple[DancePlan, float]:
+    drift = DEFAULT_DRIFT.get(name, 0.0) if drift is None else drift
     rng = np.random.default_rng([seed, 7919])
     if name in ("clean", "drift", "misstep"):
         tempo = 85.0
         n = n_beats or 40
-        beats = beat_grid(tempo_bpm=tempo, n_beats=n, drift=0.03 if name == "drift" else 0.0,
-                          start_s=0.6, seed=seed)
+        beats = beat_grid(tempo_bpm=tempo, n_beats=n, drift=drift, start_s=0.6, seed=seed)
         keys = _key_beats(rng, n, (2, 3, 3, 4))
         dips = []
         false_stops = {}
@@ -84,7 +96,7 @@ def _plan(name: str, seed: int, n_beats: int | None) -> tuple[DancePlan, float]:
     if name == "fast":
         tempo = 108.0
         n = n_beats or 48
-        beats = beat_grid(tempo_bpm=tempo, n_beats=n, start_s=0.6, seed=seed)
+        beats = beat_grid(tempo_bpm=tempo, n_beats=n, drift=drift, start_s=0.6, seed=seed)
         keys = _key_beats(rng, n, (1, 2, 2, 3))
         plan = DancePlan(beat_times_s=beats, key_beats=keys, hold_s=0.16,
                          duration_s=float(beats[-1] + 0.6), stagger_s=0.09)
@@ -93,7 +105,8 @@ def _plan(name: str, seed: int, n_beats: int | None) -> tuple[DancePlan, float]:
 
 
 def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 32000,
-                  with_music: bool = True, n_beats: int | None = None) -> Scenario:
+                  with_music: bool = True, n_beats: int | None = None,
+                  drift: float | None = None) -> Scenario:
     """Build the scenario ``name`` (one of :data:`SCENARIOS`).
 
     Parameters
@@ -108,6 +121,10 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
         ``samples`` empty (motion-only tests).
     n_beats : int, optional
         Length of the take in beats (default 40, 48 for ``fast``).
+    drift : float, optional
+        Peak relative tempo change of the music, ``-MAX_DRIFT < drift < MAX_DRIFT`` (0.03: up to
+        3 % faster mid-piece; see :func:`~.grid.beat_grid`). ``None`` takes the scenario's own
+        (:data:`DEFAULT_DRIFT`). The dancer follows the drifting beats.
     """
     from ..errors import InvalidInputError
 
@@ -115,7 +132,10 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
         raise InvalidInputError(f"unknown scenario {name!r}; choose one of {SCENARIOS}")
     if not (np.isfinite(fps) and fps > 0):
         raise InvalidInputError(f"fps must be > 0, got {fps!r}")
-    plan, tempo = _plan(name, seed, n_beats)
+    drift = DEFAULT_DRIFT[name] if drift is None else drift
+    if not (np.isfinite(drift) and abs(drift) < MAX_DRIFT):
+        raise InvalidInputError(f"drift must be a finite fraction with |drift| < {MAX_DRIFT}, got {drift!r}")
+    plan, tempo = _plan(name, seed, n_beats, float(drift))
     take = dance(plan, fps=fps, seed=seed)
     if with_music:
         from .music import render_music  # lazy: written by the audio side
@@ -125,4 +145,5 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
     else:
         samples = np.zeros(0, dtype=np.float32)
     return Scenario(name=name, take=take, samples=samples, sr=int(sr), beat_times_s=plan.beat_times_s,
-                    key_pose_times_s=plan.beat_times_s[plan.key_beats], tempo_bpm=tempo)
+                    key_pose_times_s=plan.beat_times_s[plan.key_beats], tempo_bpm=tempo,
+                    drift=float(drift))
