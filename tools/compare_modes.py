@@ -7,6 +7,14 @@ stored truth (correct / undetected / mis-detected). Writes
 ``out/compare/modes.md`` (a markdown table like §4.2, also printed) and
 ``docs/modes.png`` (:func:`dance_keypose.report.write_modes_figure`).
 
+The table also has one supplementary row per scene, ``no_cm (all 3)``: ``no_cm`` asking all three
+moving components (both hands and the feet) to stop (``min_parts=3``, ``detect --min-parts 3``).
+With the paper's rule (CM AND at least two components), dropping the CM can only ADD key poses, so
+our ``no_cm`` fails on the misstep scene by mis-detecting; the paper's §4.2.2 baseline instead
+MISSED key poses (3 correct, 8 undetected), which is what a baseline that, lacking the CM, needs
+the whole body -- every hand and foot -- to stop does at missteps where one limb keeps drifting.
+The figure shows the four modes only.
+
 Usage: python tools/compare_modes.py [--out DIR] [--no-docs]
 """
 
@@ -36,8 +44,13 @@ MODE_NOTES = {
 }
 
 
-def run_modes(scene_name: str, modes) -> list[dict]:
-    """One row per mode for one sample scene (opened in the running ``bpy``)."""
+#: Supplementary rows of the table: label -> (mode, other ``KeyPoseParams`` fields).
+VARIANTS = {"no_cm (all 3)": ("no_cm", {"min_parts": 3})}
+
+
+def run_modes(scene_name: str, modes, variants=None) -> list[dict]:
+    """One row per mode (then per variant, see :data:`VARIANTS`) for one sample scene (opened in
+    the running ``bpy``)."""
     import bpy
 
     from dance_keypose.blender import run
@@ -47,11 +60,12 @@ def run_modes(scene_name: str, modes) -> list[dict]:
     truth = load_truth(scene_name)
     bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_scenes" / f"{scene_name}.blend"), load_ui=False)
     rows = []
-    for mode in modes:
-        options = RunOptions(armature=truth["armature"], keypose=KeyPoseParams(mode=mode))
+    runs = [(mode, mode, {}) for mode in modes] + [(label, m, kw) for label, (m, kw) in (variants or {}).items()]
+    for label, mode, extra in runs:
+        options = RunOptions(armature=truth["armature"], keypose=KeyPoseParams(mode=mode, **extra))
         report = run.detect_key_poses_in_scene(bpy.context.scene, options)
         s = score(truth, [kp["frame"] for kp in report["key_poses"]])
-        rows.append({"scenario": scene_name, "mode": mode, **s})
+        rows.append({"scenario": scene_name, "mode": label, **s})
         run.clear_results(bpy.context.scene)
     return rows
 
@@ -70,6 +84,11 @@ def markdown(rows: list[dict]) -> str:
               f"within {MATCH_FRACTION:g} of the median beat interval of a true one, matched one to one.", "",
               "Modes:", ""]
     lines += [f"- `{mode}`: {note}" for mode, note in MODE_NOTES.items()]
+    lines += [f"- `{label}` (supplementary): `{mode}` with " + ", ".join(f"{k}={v}" for k, v in kw.items())
+              + ": every moving component must stop. With the paper's rule dropping the CM can only add key "
+              "poses, so `no_cm` fails on missteps by mis-detecting; the paper's baseline missed them "
+              "instead, as this stricter rule does where one limb keeps drifting."
+              for label, (mode, kw) in VARIANTS.items()]
     return "\n".join(lines) + "\n"
 
 
@@ -86,9 +105,10 @@ def main(argv: list[str] | None = None) -> int:
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
     with catalog_moved_to(out):
-        rows = [row for name in SCENES for row in run_modes(name, MODES)]
+        rows = [row for name in SCENES for row in run_modes(name, MODES, VARIANTS)]
     table = markdown(rows)
     (out / "modes.md").write_text(table, encoding="utf-8")
+    rows = [r for r in rows if r["mode"] in MODES]  # the figure: the four modes
     report.write_modes_figure(rows, out / "modes.png")
     print(table)
     print(f"wrote {out / 'modes.md'} and {out / 'modes.png'}")
