@@ -17,6 +17,7 @@ seconds from the take's first frame for the core, and back.
 
 from __future__ import annotations
 
+import atexit
 import dataclasses
 import json
 import math
@@ -60,7 +61,19 @@ def settings(scene):
         from .. import properties
 
         properties.register()
+        write.ensure_save_handler()
+        atexit.register(_unregister_on_the_fly)  # left registered, bpy 4.5 can hang at exit
     return scene.dance_keypose
+
+
+def _unregister_on_the_fly() -> None:
+    from .. import properties
+
+    try:
+        write.remove_save_handler()
+        properties.unregister()
+    except Exception:  # noqa: BLE001 - interpreter shutdown: nothing left to report to
+        pass
 
 
 def _num(value) -> float | None:

@@ -343,16 +343,12 @@ def _clean(text: str) -> str:
     return re.sub(r"[:/\\\n\r]+", "-", text).strip() or "take"
 
 
-def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
-    """The catalog UUID for a take, written to ``blender_assets.cats.txt`` beside the .blend.
+def _catalog_path(take_name: str) -> str:
+    return f"{CATALOG_ROOT}/{_clean(take_name)}"
 
-    Returns None when the file is not saved (no place for the catalog file). Existing lines of
-    the file (the user's catalogs) are kept as they are; a catalog already defined for the take's
-    path is reused. UUIDs are derived from the catalog path so re-runs agree.
-    """
-    if not blend_path:
-        return None
-    cats = Path(blend_path).resolve().parent / CATALOG_FILE
+
+def _read_catalogs(cats: Path) -> tuple[str, dict[str, str]]:
+    """(text, catalog path -> UUID) of a catalog definition file (the header when it is absent)."""
     text = cats.read_text(encoding="utf-8") if cats.exists() else _CATALOG_HEADER
     by_path = {}
     for line in text.splitlines():
@@ -362,7 +358,34 @@ def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
         parts = line.split(":", 2)
         if len(parts) >= 2:
             by_path[parts[1]] = parts[0]
-    wanted = [CATALOG_ROOT, f"{CATALOG_ROOT}/{_clean(take_name)}"]
+    return text, by_path
+
+
+def catalog_for(take_name: str, *, blend_path: str = "") -> str:
+    """The catalog UUID of a take, without writing anything.
+
+    The UUID an existing ``blender_assets.cats.txt`` beside ``blend_path`` gives the take's catalog
+    path, else one derived from the path (so every run and every file agree).
+    """
+    path = _catalog_path(take_name)
+    if blend_path:
+        _, by_path = _read_catalogs(Path(blend_path).resolve().parent / CATALOG_FILE)
+        if path in by_path:
+            return by_path[path]
+    return str(uuid.uuid5(_CATALOG_NAMESPACE, path))
+
+
+def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
+    """Define the take's catalog in ``blender_assets.cats.txt`` beside ``blend_path``; return its UUID.
+
+    Returns None without a path. Existing lines of the file (the user's catalogs) are kept as they
+    are; a catalog already defined for the take's path is reused.
+    """
+    if not blend_path:
+        return None
+    cats = Path(blend_path).resolve().parent / CATALOG_FILE
+    text, by_path = _read_catalogs(cats)
+    wanted = [CATALOG_ROOT, _catalog_path(take_name)]
     additions = []
     for path in wanted:
         if path not in by_path:
@@ -375,11 +398,13 @@ def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
     return by_path[wanted[-1]]
 
 
-def assign_missing_catalogs(blend_path: str) -> int:
-    """Give our pose assets written while the file was unsaved their take's catalog.
+def write_catalogs(blend_path: str) -> int:
+    """Define the catalog of every take our pose assets belong to beside ``blend_path``.
 
-    Called when the file is saved (``save_pre``), so the catalog file lands beside the new .blend.
-    Returns how many assets got a catalog.
+    Called when the file is saved (``save_pre``, with the path being written), so the catalog
+    file lands beside the saved .blend and never beside a file that is only read. Assets follow
+    the UUID that file defines. Returns how many assets were checked; nothing is written when the
+    file holds none of ours.
     """
     if not blend_path:
         return 0
@@ -387,11 +412,30 @@ def assign_missing_catalogs(blend_path: str) -> int:
     for action in bpy.data.actions:
         data = action.asset_data
         take = action.get(TAKE_KEY)
-        if data is None or not action.get(OWNED_KEY) or not take or data.catalog_id != NO_CATALOG:
+        if data is None or not action.get(OWNED_KEY) or not take:
             continue
-        data.catalog_id = ensure_catalog(str(take), blend_path=blend_path)
+        catalog_id = ensure_catalog(str(take), blend_path=blend_path)
+        if data.catalog_id != catalog_id:
+            data.catalog_id = catalog_id
         n += 1
     return n
+
+
+@bpy.app.handlers.persistent
+def _write_catalogs_on_save(*args) -> None:
+    path = args[0] if args and isinstance(args[0], str) else bpy.data.filepath
+    write_catalogs(path)
+
+
+def ensure_save_handler() -> None:
+    """Write our catalogs whenever a file is saved (idempotent)."""
+    if _write_catalogs_on_save not in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.append(_write_catalogs_on_save)
+
+
+def remove_save_handler() -> None:
+    while _write_catalogs_on_save in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.remove(_write_catalogs_on_save)
 
 
 # --------------------------------------------------------------------------- pose assets
@@ -411,7 +455,8 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
     channel (location, rotation per the bone's rotation mode, scale) at the key pose's frame
     holding the pose Blender shows there, so ``pose.apply_pose_from_action`` at any evaluation
     time reproduces it. Metadata: description (take, frame, segment), tags (``dance_keypose``,
-    mode, take), a catalog per take when the file is saved, ``dance_keypose_segment`` (inclusive
+    mode, take), a catalog per take (defined beside the .blend when it is saved, see
+    :func:`write_catalogs`), ``dance_keypose_segment`` (inclusive
     [start, end] frames) and ``dance_keypose_frame`` on the Action and its asset data, the manual
     frame range set to the segment, and a stick-figure preview.
 
@@ -426,7 +471,7 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
     bones = list(armature.pose.bones)
     index = {pb.name: i for i, pb in enumerate(bones)}
     parents = [index[pb.parent.name] if pb.parent is not None else -1 for pb in bones]
-    catalog_id = ensure_catalog(take_name, blend_path=bpy.data.filepath)
+    catalog_id = catalog_for(take_name, blend_path=bpy.data.filepath)
     # One template with every channel; each asset is a copy (made in C) whose keys are then set.
     template = _pose_template(scene, armature, samples[0])
     names = []
@@ -466,7 +511,7 @@ def _pose_template(scene, armature, sample: _PoseSample):
     return action
 
 
-def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, catalog_id: str | None) -> None:
+def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, catalog_id: str) -> None:
     """Frame range, ID properties and asset metadata of one pose asset."""
     start, end = int(spec.segment[0]), int(spec.segment[1])
     action.use_frame_range = True
@@ -488,8 +533,7 @@ def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, cat
     data[SEGMENT_KEY] = [start, end]
     data[FRAME_KEY] = int(spec.frame)
     data[OWNED_KEY] = True
-    if catalog_id:
-        data.catalog_id = catalog_id
+    data.catalog_id = catalog_id
 
 
 # --------------------------------------------------------------------------- analysis curves

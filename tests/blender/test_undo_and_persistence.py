@@ -102,20 +102,30 @@ def test_save_and_reopen_keeps_markers_assets_ranges_and_beats(registered, synth
     assert not any(a.get("dance_keypose_owned") for a in bpy.data.actions)
 
 
-def test_assets_made_unsaved_get_their_catalog_when_the_file_is_saved(registered, synth_dancer_scene, tmp_path):
+def test_catalogs_are_written_beside_the_saved_file_only(registered, synth_dancer_scene, tmp_path):
     ss = synth_dancer_scene
+    arm_name = ss.armature.name
+    source, target = tmp_path / "in", tmp_path / "out"
+    source.mkdir()
+    target.mkdir()
     assert bpy.data.filepath == ""
     with ui_context(ss.armature):
         assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+    bpy.ops.wm.save_as_mainfile(filepath=str(source / "take.blend"))  # an unsaved run, saved later
     ours = [a for a in bpy.data.actions if a.get("dance_keypose_owned") and a.asset_data]
-    assert ours and all(a.asset_data.catalog_id == "00000000-0000-0000-0000-000000000000" for a in ours)
-    path = tmp_path / "later.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(path))
     ids = {a.asset_data.catalog_id for a in ours}
-    assert len(ids) == 1 and "00000000-0000-0000-0000-000000000000" not in ids
-    cats = (tmp_path / "blender_assets.cats.txt").read_text()
-    assert f"{ids.pop()}:Dance Key Poses/{ours[0]['dance_keypose_take']}:" in cats
-    bpy.ops.wm.open_mainfile(filepath=str(path))
-    reopened = [a for a in bpy.data.actions if a.get("dance_keypose_owned") and a.asset_data]
-    assert len(reopened) == len(ours)
-    assert all(a.asset_data.catalog_id not in ("", "00000000-0000-0000-0000-000000000000") for a in reopened)
+    assert len(ours) >= 1 and len(ids) == 1
+    take_id = ids.pop()
+    cats = (source / "blender_assets.cats.txt").read_text()
+    assert f"{take_id}:Dance Key Poses/{ours[0]['dance_keypose_take']}:" in cats
+    (source / "blender_assets.cats.txt").unlink()
+    # open the saved file, run again, save a copy elsewhere (as the command line does)
+    bpy.ops.wm.open_mainfile(filepath=str(source / "take.blend"))
+    from dance_keypose.blender import run
+    from dance_keypose.options import RunOptions
+
+    run.detect_key_poses_in_scene(bpy.context.scene, RunOptions(armature=arm_name))
+    assert not (source / "blender_assets.cats.txt").exists()  # running never writes beside the input
+    bpy.ops.wm.save_as_mainfile(filepath=str(target / "result.blend"), copy=True)
+    assert take_id in (target / "blender_assets.cats.txt").read_text()
+    assert not (source / "blender_assets.cats.txt").exists()

@@ -135,9 +135,12 @@ def test_catalog_per_take_keeps_the_users_catalogs(make_rig, tmp_path):
     user_uuid = str(uuid.uuid4())
     user_text = ("# my catalogs\nVERSION 1\n\n" f"{user_uuid}:Props/Chairs:Props-Chairs\n")
     cats.write_text(user_text)
-    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "take.blend"))
+    blend = tmp_path / "take.blend"
+    bpy.ops.wm.save_as_mainfile(filepath=str(blend))
     names = write.write_pose_assets(scene, obj, [write.KeyPoseSpec(1, 5, (1, 5))], take_name="Take A",
                                     mode="paper")
+    assert cats.read_text() == user_text  # a run writes no file: only saving does
+    assert write.write_catalogs(str(blend)) == 1  # what the save_pre handler does
     text = cats.read_text()
     assert text.startswith(user_text)
     lines = [line for line in text.splitlines() if ":" in line and not line.startswith("#")]
@@ -148,17 +151,24 @@ def test_catalog_per_take_keeps_the_users_catalogs(make_rig, tmp_path):
     # a second run and a second take: the same UUID for the same take, a new one for the other
     write.write_pose_assets(scene, obj, [write.KeyPoseSpec(2, 9, (6, 9))], take_name="Take A", mode="paper")
     write.write_pose_assets(scene, obj, [write.KeyPoseSpec(1, 9, (1, 9))], take_name="Take B", mode="paper")
+    write.write_catalogs(str(blend))
     text2 = cats.read_text()
     assert text2.count(f":{write.CATALOG_ROOT}/Take A:") == 1 and f":{write.CATALOG_ROOT}/Take B:" in text2
+    # a catalog the user gave the take (another UUID) is followed
+    edited = text2.replace(take_uuid, user_uuid.replace(user_uuid[:8], "aaaaaaaa"))
+    cats.write_text(edited)
+    write.write_catalogs(str(blend))
+    assert bpy.data.actions[names[0]].asset_data.catalog_id == user_uuid.replace(user_uuid[:8], "aaaaaaaa")
 
 
-def test_no_catalog_when_unsaved(make_rig):
+def test_unsaved_file_gets_the_takes_catalog_id_and_no_file(make_rig):
     obj = make_rig(n_keys=2)
     assert bpy.data.filepath == ""
     names = write.write_pose_assets(obj.users_scene[0], obj, [write.KeyPoseSpec(1, 5, (1, 5))],
                                     take_name="T", mode="no_cm")
     data = bpy.data.actions[names[0]].asset_data
-    assert data.catalog_id == "00000000-0000-0000-0000-000000000000"
+    assert data.catalog_id == write.catalog_for("T") != write.NO_CATALOG
+    assert write.write_catalogs("") == 0
     assert {t.name for t in data.tags} == {"dance_keypose", "no_cm", "T"}
 
 
