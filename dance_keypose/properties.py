@@ -20,6 +20,7 @@ from .core.beats import METHODS as BEAT_METHODS
 from .core.body import ALL_ROLES, REQUIRED_ROLES
 from .core.errors import InvalidInputError
 from .core.params import MODES, BeatParams, KeyPoseParams
+from .core.keyposes import COMPONENTS
 from .options import BEAT_SOURCES, RunOptions
 
 _RUN = RunOptions()
@@ -60,7 +61,7 @@ def parse_bands(text: str) -> tuple[tuple[float, float], ...]:
     """``"0-200,200-400"`` -> bands in Hz; raises :class:`InvalidInputError` naming a bad band."""
     import argparse
 
-    from .cli.detect import parse_bands as parse
+    from .cli.options import parse_bands as parse
 
     try:
         return parse(text)
@@ -166,8 +167,9 @@ class DanceKeyposeSettings(PropertyGroup):
                                         soft_max=1.0, precision=3,
                                         description="Without music: stops of the parts must coincide "
                                                     "within this (seconds)")
-    min_parts: IntProperty(name="Min parts", default=_KEY.min_parts, min=1, max=4,
-                           description="Moving parts (hands, feet) that must stop together (§3.2.3)")
+    min_parts: IntProperty(name="Min components", default=_KEY.min_parts, min=1, max=len(COMPONENTS),
+                           description="Moving components (left hand, right hand, feet) that must stop "
+                                       "with the centre of mass (§3.2.3)")
 
     # --- correcting the beat grid by hand
     adjust_tempo: EnumProperty(name="Tempo", default="keep", items=[

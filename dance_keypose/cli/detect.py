@@ -35,7 +35,6 @@ from ..core.keyposes import COMPONENTS
 from ..options import RunOptions
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from .options import add_beat_options, beat_params_from_args
-from .options import parse_bands  # noqa: F401  (re-exported: properties.py reads it from here)
 
 #: Suffix of the result file and report written beside (or for) each input.
 RESULT_SUFFIX = "_keyposes"
