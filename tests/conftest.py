@@ -23,3 +23,25 @@ def shared_data(*parts: str) -> Path:
     if not path.exists():
         pytest.skip(f"real data not available: {path} is absent (it lives in ../shared, never in the repo)")
     return path
+
+
+_EXIT_STATUS: dict[str, int] = {}
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _EXIT_STATUS["status"] = int(exitstatus)
+
+
+@pytest.hookimpl(trylast=True)
+def pytest_unconfigure(config):
+    """Leave without Blender 4.5's module teardown once pytest has reported everything.
+
+    The bpy 4.5 module can hang in its exit teardown (seen on this project's machines, rarely, after
+    every test had passed); the suite's outcome is final here, so exit with it directly.
+    """
+    bpy = sys.modules.get("bpy")
+    if bpy is None or "status" not in _EXIT_STATUS or bpy.app.version >= (5, 0, 0):
+        return
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(_EXIT_STATUS["status"])
