@@ -2,7 +2,8 @@
 #   make demo       set up .venv and run Detect Key Poses on the first sample scene
 #   make test       set up .venv (Python 3.13, bpy 5.3.1) and run the whole suite
 #   make test-lts   the same in .venv-lts (Python 3.11, bpy 4.5 LTS)
-#   make bench      benchmarks; writes figures to BENCHMARKS.md's source files in out/bench/
+#   make bench      benchmarks (beats, key poses, whole Blender run); figures in out/bench/*.json
+#   make bench-lts  the whole Blender run on Blender 4.5 LTS
 #   make scenes     regenerate sample_scenes/ (with Blender 4.5 so every version opens them)
 #   make extension  build installable extension zips into dist/
 
@@ -13,7 +14,7 @@ PY_LTS    := $(VENV_LTS)/bin/python
 export BLENDER_USER_RESOURCES ?= $(CURDIR)/build/blender-user
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 
-.PHONY: demo test test-lts bench scenes extension clean
+.PHONY: demo test test-lts bench bench-lts scenes extension clean
 
 $(VENV)/.stamp: requirements.txt
 	@test -x $(PY) || "$$(tools/find_python.sh 3.13)" -m venv $(VENV)
@@ -36,6 +37,9 @@ demo: $(VENV)/.stamp
 
 bench: $(VENV)/.stamp
 	$(PY) tools/bench.py
+
+bench-lts: $(VENV_LTS)/.stamp
+	$(PY_LTS) tools/bench_blender.py
 
 scenes: $(VENV_LTS)/.stamp
 	$(PY_LTS) sample_scenes/make_scenes.py
