@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import atexit
 import dataclasses
+import hashlib
 import json
 import math
 import os
@@ -134,11 +135,13 @@ class Beats:
                    key=d.get("key", ""), strip=d.get("strip"), adjusted=d.get("adjusted", ""))
 
 
-def beat_key(options: RunOptions, scene=None, strip=None) -> str:
-    """Identity of a beat request: the source, its inputs, the tracker's parameters and, for audio,
-    the strip's sound and timing (so moving or replacing the music invalidates kept beats)."""
+def beat_key(options: RunOptions, scene=None, strip=None, *, state=None) -> str:
+    """Identity of a beat request: the source, its inputs, the tracker's parameters, the strip's
+    sound and timing when one maps the times, and ``state`` (:func:`_source_state`: the user's
+    matching markers, the beats file's bytes), so moving the music, a beat marker or editing the
+    file invalidates kept beats."""
     key = {"source": options.beat_source, "strip": options.sound_strip, "file": options.beat_file,
-           "glob": options.beat_marker_glob, "beat": dataclasses.asdict(options.beat)}
+           "glob": options.beat_marker_glob, "beat": dataclasses.asdict(options.beat), "state": state}
     if strip is not None:
         from . import timing
 
@@ -149,17 +152,41 @@ def beat_key(options: RunOptions, scene=None, strip=None) -> str:
     return json.dumps(key, sort_keys=True)
 
 
-def _current_beat_key(scene, options: RunOptions) -> str | None:
-    """:func:`beat_key` of the scene as it is now, or None when the strip cannot be found."""
-    if options.beat_source != "audio":
-        return beat_key(options)
+def _source_state(scene, options: RunOptions):
+    """What beats from markers or a file were made of: the frames of the user's matching markers,
+    or the SHA-1 of the beats file (None when unreadable; audio: None, the strip state says it)."""
+    if options.beat_source == "markers":
+        from . import read
+
+        ours = {item.name for item in settings(scene).owned_markers}
+        frames = read.read_beat_markers(scene, options.beat_marker_glob, exclude_names=ours)
+        return [float(f) for f in np.unique(frames)]
+    if options.beat_source == "file":
+        try:
+            with open(bpy.path.abspath(options.beat_file or ""), "rb") as fh:
+                return hashlib.sha1(fh.read()).hexdigest()
+        except OSError:
+            return None
+    return None
+
+
+def _strip_for_beats(scene, options: RunOptions):
+    """The strip mapping the beat times (audio; a file when the scene has sound), or None."""
     from . import read
 
+    if options.beat_source == "audio" or (options.beat_source == "file"
+                                          and (options.sound_strip or _has_sound_strips(scene))):
+        return read.find_sound_strip(scene, options.sound_strip)
+    return None
+
+
+def _current_beat_key(scene, options: RunOptions) -> str | None:
+    """:func:`beat_key` of the scene as it is now, or None when the strip cannot be found."""
     try:
-        strip = read.find_sound_strip(scene, options.sound_strip)
+        strip = _strip_for_beats(scene, options)
     except SceneError:
         return None
-    return beat_key(options, scene, strip)
+    return beat_key(options, scene, strip, state=_source_state(scene, options))
 
 
 def _tempo_from_frames(frames: np.ndarray, fps: float) -> float | None:
@@ -219,7 +246,7 @@ def _beats_from_markers(scene, options: RunOptions) -> Beats:
                          f"are never used); markers: {', '.join(map(repr, names)) or '(none)'}")
     return Beats(frames=frames, audio_s=None, strength=None,
                  tempo_bpm=_tempo_from_frames(frames, timing.fps_eff(scene)), source="markers",
-                 key=beat_key(options))
+                 key=beat_key(options, state=[float(f) for f in frames]))
 
 
 def parse_beat_file(path: str) -> np.ndarray:
@@ -279,19 +306,20 @@ def parse_beat_file(path: str) -> np.ndarray:
 
 
 def _beats_from_file(scene, options: RunOptions) -> Beats:
-    from . import read, timing
+    from . import timing
 
     times = parse_beat_file(options.beat_file or "")
     fps = timing.fps_eff(scene)
-    if options.sound_strip or _has_sound_strips(scene):
-        strip = read.find_sound_strip(scene, options.sound_strip)
+    strip = _strip_for_beats(scene, options)
+    if strip is not None:
         frames = np.asarray(timing.audio_time_to_frame(scene, strip, times), dtype=float).reshape(-1)
         keep, warnings = _audible(scene, strip, frames)
         frames, audio_s, name = frames[keep], times[keep], strip.name
     else:  # seconds from the scene's first frame
         frames, audio_s, name, warnings = scene.frame_start + times * fps, None, None, []
     return Beats(frames=frames, audio_s=audio_s, strength=None, tempo_bpm=_tempo_from_frames(frames, fps),
-                 source="file", key=beat_key(options), strip=name, warnings=tuple(warnings))
+                 source="file", key=beat_key(options, scene, strip, state=_source_state(scene, options)),
+                 strip=name, warnings=tuple(warnings))
 
 
 def get_beats(scene, options: RunOptions, progress=None) -> Beats:

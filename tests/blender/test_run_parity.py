@@ -213,3 +213,34 @@ def test_progress_goes_from_zero_to_one(registered, synth_dancer_scene):
                                   progress=seen.append)
     assert seen[-1] == 1.0 and all(0.0 <= f <= 1.0 for f in seen) and len(seen) > 3
     assert all(b >= a - 1e-12 for a, b in zip(seen, seen[1:]))
+
+
+def test_kept_beats_are_not_reused_after_the_markers_or_the_file_changed(registered, synth_dancer_scene, tmp_path):
+    """Reuse (the panel's default) must notice an edited beat marker or beats file."""
+    ss = synth_dancer_scene
+    scene = ss.scene
+    from dance_keypose.blender import run
+
+    fps = scene.render.fps / scene.render.fps_base
+    grid = scene.frame_start + np.round(np.asarray(ss.scenario.beat_times_s) * fps)
+    for i, frame in enumerate(grid):
+        scene.timeline_markers.new(f"beat{i:02d}", frame=int(frame))
+    opts = RunOptions(armature=ss.armature.name, beat_source="markers", beat_marker_glob="beat*")
+    first = run.detect_key_poses_in_scene(scene, opts, reuse_beats=True)
+    assert [b["frame"] for b in first["beats"]] == grid.tolist()
+    scene.timeline_markers["beat03"].frame += 5  # the animator corrects one beat
+    again = run.detect_key_poses_in_scene(scene, opts, reuse_beats=True)
+    assert grid[3] + 5 in [b["frame"] for b in again["beats"]] and grid[3] not in [b["frame"] for b in again["beats"]]
+    # unchanged markers: the kept (possibly hand-adjusted) beats are reused
+    shifted = run.adjust_beats_in_scene(scene, opts, shift_ms=1000.0 / fps)
+    kept = run.detect_key_poses_in_scene(scene, opts, reuse_beats=True)
+    assert [b["frame"] for b in kept["beats"]] == [b["frame"] for b in shifted["beats"]]
+    # a beats file edited in place
+    path = tmp_path / "beats.txt"
+    times = np.asarray(ss.scenario.beat_times_s)
+    path.write_text("\n".join(f"{t:.6f}" for t in times))
+    fopts = dataclasses.replace(opts, beat_source="file", beat_file=str(path))
+    one = run.detect_key_poses_in_scene(scene, fopts, reuse_beats=True)
+    path.write_text("\n".join(f"{t:.6f}" for t in times[:-2]))
+    two = run.detect_key_poses_in_scene(scene, fopts, reuse_beats=True)
+    assert len(two["beats"]) == len(one["beats"]) - 2
