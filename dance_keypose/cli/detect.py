@@ -11,6 +11,10 @@ Batch: several ``.blend`` files and/or folders (every ``*.blend`` inside, our ow
 result file and one report per take plus ``summary.json``; a take that fails is
 reported and the others still run.
 
+``--truth TRUTH.json`` scores the run against known key poses (the sample scenes'
+``*.truth.json``): the report gains ``accuracy`` and the figure draws the true poses.
+The batch machinery (workers, progress, ``summary.json``) is :mod:`.batch`.
+
 Every take goes through :func:`dance_keypose.blender.run.detect_key_poses_in_scene`,
 the same function as the add-on's operator. ``bpy`` is imported only when a take
 runs, so ``--help`` and bad usage need no Blender. Exit codes: 0 success, 1 a take
@@ -34,12 +38,16 @@ from ..core.params import MODES, KeyPoseParams
 from ..core.keyposes import COMPONENTS
 from ..options import RunOptions
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from .batch import describe, outcome, run_batch, write_json, write_summary
 from .options import add_beat_options, beat_params_from_args
 
 #: Suffix of the result file and report written beside (or for) each input.
 RESULT_SUFFIX = "_keyposes"
 _KEY = KeyPoseParams()
 _RUN = RunOptions()
+#: ``--truth``: a detected and a true key pose match within this fraction of the median beat
+#: interval unless ``--truth-tolerance`` is given (the sample scenes' scoring, paper §4.2).
+TRUTH_TOLERANCE_BEATS = 0.25
 
 
 class UsageError(Exception):
@@ -65,7 +73,14 @@ class Job:
     output: str | None = None  # .blend to save; None = do not save
     report: str | None = None  # JSON report to write
     figure: str | None = None  # PNG to draw
+    truth: str | None = None  # JSON of the true key poses to score against (and draw)
+    truth_tolerance_s: float | None = None  # None = TRUTH_TOLERANCE_BEATS of the beat interval
     debug: bool = False
+
+    @property
+    def source(self) -> str | None:
+        """The input file (.blend or BVH); None for the file already open."""
+        return self.blend or self.bvh
 
 
 # --------------------------------------------------------------------------------------------
@@ -196,6 +211,14 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                           "overwritten only when named here)")
     out.add_argument("--report", metavar="REPORT.json", help="write the JSON report")
     out.add_argument("--figure", metavar="PNG", help="draw the run (needs matplotlib)")
+    out.add_argument("--truth", metavar="TRUTH.json",
+                     help="true key poses to score against: a JSON with key_poses.frames (scene frames) or "
+                          "key_poses.take_s (s from take_frames[0], else from the first analysed frame), as "
+                          "the sample scenes' *.truth.json; adds an 'accuracy' block {correct, undetected, "
+                          "mis_detected, tolerance_s} to the report and draws them in --figure")
+    out.add_argument("--truth-tolerance", type=_positive, default=None, metavar="S", dest="truth_tolerance_s",
+                     help=f"with --truth: match window, s (default: {TRUTH_TOLERANCE_BEATS:g} of the median "
+                          "beat interval)")
     out.add_argument("--out-dir", metavar="DIR", help="batch: folder for results, reports and summary.json "
                                                       "(default: beside each input)")
     out.add_argument("--figures", action="store_true", help=f"batch: also draw <name>{RESULT_SUFFIX}.png per take")
@@ -261,8 +284,15 @@ def _result_path(source: str | os.PathLike, out_dir: str | None, ext: str) -> st
     return str((folder / f"{src.stem}{RESULT_SUFFIX}{ext}").absolute())
 
 
+def _same_file_key(path: str | os.PathLike) -> str:
+    """What makes two spellings of a path the same file: symlinks and ``..`` resolved."""
+    return os.path.normcase(os.path.realpath(path))
+
+
 def expand_inputs(inputs: Sequence[str]) -> tuple[list[str], bool]:
     """Files as given, folders -> their ``*.blend`` (sorted, our results excepted).
+
+    A file named twice (also through a symlink, or as a file and inside a folder) is one take.
 
     Returns
     -------
@@ -284,7 +314,9 @@ def expand_inputs(inputs: Sequence[str]) -> tuple[list[str], bool]:
             raise UsageError(f"{item!r} is not a .blend file{hint}")
         else:
             paths.append(str(path.absolute()))
-    return paths, batch
+    seen: set[str] = set()
+    unique = [p for p in paths if not (_same_file_key(p) in seen or seen.add(_same_file_key(p)))]
+    return unique, batch
 
 
 def jobs_from_args(args: argparse.Namespace, options: RunOptions) -> tuple[list[Job], bool]:
@@ -293,12 +325,17 @@ def jobs_from_args(args: argparse.Namespace, options: RunOptions) -> tuple[list[
     Raises
     ------
     UsageError
-        For contradictory inputs (``--bvh`` with scene files, batch with ``--output``, ...).
+        For contradictory inputs (``--bvh`` with scene files, batch with ``--output``, ...) and
+        for a batch whose results would overwrite one of its inputs.
     """
     bvh_only = [name for name, value in (("--audio", args.audio), ("--bvh-scale", args.bvh_scale)) if value]
     if args.audio_offset_s:
         bvh_only.append("--audio-offset")
+    if args.truth_tolerance_s is not None and not args.truth:
+        raise UsageError("--truth-tolerance goes with --truth TRUTH.json")
     common = dict(options=options, scene=args.scene, debug=args.debug)
+    single = dict(report=_abs(args.report), figure=_abs(args.figure), truth=_abs(args.truth),
+                  truth_tolerance_s=args.truth_tolerance_s, **common)
     if args.bvh:
         if args.inputs:
             raise UsageError("give either SCENE.blend input(s) or --bvh, not both")
@@ -310,7 +347,7 @@ def jobs_from_args(args: argparse.Namespace, options: RunOptions) -> tuple[list[
         job = Job(label=os.path.basename(args.bvh), bvh=os.path.abspath(args.bvh),
                   audio=os.path.abspath(args.audio) if args.audio else None, audio_offset_s=args.audio_offset_s,
                   bvh_scale=args.bvh_scale, output=_abs(args.output) or _result_path(args.bvh, None, ".blend"),
-                  report=_abs(args.report), figure=_abs(args.figure), **common)
+                  **single)
         return [job], False
     if bvh_only:
         raise UsageError(f"{', '.join(bvh_only)} only go with --bvh")
@@ -323,17 +360,17 @@ def jobs_from_args(args: argparse.Namespace, options: RunOptions) -> tuple[list[
         current = bpy.data.filepath
         output = _abs(args.output) or (_result_path(current, None, ".blend") if current else None)
         label = os.path.basename(current) if current else "(unsaved file)"
-        return [Job(label=label, output=output, report=_abs(args.report), figure=_abs(args.figure), **common)], False
+        return [Job(label=label, output=output, **single)], False
 
     paths, batch = expand_inputs(args.inputs)
     if not batch:
         _no_batch_options(args)
         job = Job(label=os.path.basename(paths[0]), blend=paths[0],
-                  output=_abs(args.output) or _result_path(paths[0], None, ".blend"),
-                  report=_abs(args.report), figure=_abs(args.figure), **common)
+                  output=_abs(args.output) or _result_path(paths[0], None, ".blend"), **single)
         return [job], False
 
-    for flag, value in (("--output", args.output), ("--report", args.report), ("--figure", args.figure)):
+    for flag, value in (("--output", args.output), ("--report", args.report), ("--figure", args.figure),
+                        ("--truth", args.truth)):
         if value:
             raise UsageError(f"{flag} names one file: a batch writes <name>{RESULT_SUFFIX}.* per take "
                              f"(use --out-dir{' and --figures' if flag == '--figure' else ''})")
@@ -342,17 +379,20 @@ def jobs_from_args(args: argparse.Namespace, options: RunOptions) -> tuple[list[
         stem = Path(path).stem
         out_dir = args.out_dir or str(Path(path).parent)
         base, n = Path(out_dir) / stem, 2
-        while str(base) in taken:  # the same name from two folders into one --out-dir
+        while _same_file_key(base) in taken:  # the same name from two folders into one --out-dir
             base, n = Path(out_dir) / f"{stem}_{n}", n + 1
-        taken.add(str(base))
+        taken.add(_same_file_key(base))
         target = base.with_name(base.name + ".blend")
         jobs.append(Job(
             label=os.path.basename(path), blend=path,
             output=_result_path(target, None, ".blend"), report=_result_path(target, None, ".json"),
             figure=_result_path(target, None, ".png") if args.figures else None, **common))
-    clash = {j.output for j in jobs} & set(paths)
-    if clash:
-        raise UsageError(f"a result would overwrite an input: {sorted(clash)[0]} (rename it or use --out-dir)")
+    inputs = {_same_file_key(p): p for p in paths}
+    for job in jobs:
+        for written in filter(None, (job.output, job.report, job.figure)):
+            if _same_file_key(written) in inputs:
+                raise UsageError(f"a result would overwrite an input: {inputs[_same_file_key(written)]} "
+                                 "(rename it or use --out-dir)")
     return jobs, True
 
 
@@ -377,7 +417,7 @@ def check_files(job: Job) -> None:
     InvalidInputError
     """
     named = [("scene file", job.blend), ("BVH file", job.bvh), ("audio file", job.audio),
-             ("beats file", job.options.beat_file)]
+             ("beats file", job.options.beat_file), ("truth file", job.truth)]
     for what, path in named:
         if path and not os.path.isfile(path):
             raise InvalidInputError(f"{what} not found: {path}")
@@ -389,8 +429,8 @@ def run_job(job: Job) -> dict:
     Returns
     -------
     dict
-        The take's outcome for the progress line and ``summary.json``: ``input, output, report,
-        figure, ok, error, scene, armature, n_beats, n_key_poses, tempo_bpm, warnings, seconds``.
+        The take's outcome for the progress line and ``summary.json``
+        (:func:`dance_keypose.cli.batch.outcome`: status, output paths, tempo, counts, accuracy, ...).
 
     Raises
     ------
@@ -399,6 +439,7 @@ def run_job(job: Job) -> dict:
     """
     start = time.perf_counter()
     check_files(job)
+    truth = load_truth(job.truth) if job.truth else None
     if job.figure:
         _figure_module()
     import bpy
@@ -407,13 +448,13 @@ def run_job(job: Job) -> dict:
 
     registered = hasattr(bpy.types.Scene, "dance_keypose")
     try:
-        return _run_job(job, blender_run, start)
+        return _run_job(job, blender_run, start, truth)
     finally:
         if not registered:  # leave Blender as found: bpy 4.5 hangs at exit with our properties registered
             _unregister_properties()
 
 
-def _run_job(job: Job, blender_run, start: float) -> dict:
+def _run_job(job: Job, blender_run, start: float, truth: Mapping | None) -> dict:
     import bpy
 
     if job.blend:
@@ -424,24 +465,114 @@ def _run_job(job: Job, blender_run, start: float) -> dict:
     scene = _pick_scene(job.scene)
     full = blender_run.detect_key_poses_in_scene(scene, options)
     report = {k: v for k, v in full.items() if k != "_core"}
+    core = full.get("_core")
+    if core is None and hasattr(blender_run, "last_results"):
+        core = blender_run.last_results(scene)
+    true_s = None
+    if truth is not None:
+        true_s = truth_times_s(truth, frame0=float(core["frame0"]), fps=float(core["fps"]), path=job.truth)
+        report["accuracy"] = accuracy(report, core, true_s, tolerance_s=job.truth_tolerance_s)
     if job.output:
         Path(job.output).parent.mkdir(parents=True, exist_ok=True)
         bpy.ops.wm.save_as_mainfile(filepath=job.output, check_existing=False, copy=True)
     if job.report:
-        write_report(report, job.report)
+        write_json(report, job.report)
     if job.figure:
-        core = full.get("_core")
-        if core is None and hasattr(blender_run, "last_results"):
-            core = blender_run.last_results(scene)
-        _figure_module().write_figure(core, job.figure, title=job.label)
+        _figure_module().write_figure(core, job.figure, title=job.label, truth_key_pose_times_s=true_s)
     tempo = report.get("tempo_bpm")
-    return dict(
-        input=job.blend or job.bvh or bpy.data.filepath or None, output=job.output, report=job.report,
-        figure=job.figure, ok=True, error=None, scene=report.get("scene"), armature=report.get("armature"),
+    return outcome(
+        input=job.source or bpy.data.filepath or None, start=start, output=job.output, report=job.report,
+        figure=job.figure, scene=report.get("scene"), armature=report.get("armature"),
         n_beats=len(report.get("beats", ())), n_key_poses=len(report.get("key_poses", ())),
-        tempo_bpm=None if tempo is None else float(tempo), warnings=[str(w) for w in report.get("warnings", ())],
-        seconds=round(time.perf_counter() - start, 3),
+        tempo_bpm=None if tempo is None else float(tempo), accuracy=report.get("accuracy"),
+        warnings=[str(w) for w in report.get("warnings", ())],
     )
+
+
+# --------------------------------------------------------------------------------------------
+# --truth
+
+
+def load_truth(path: str | os.PathLike) -> dict:
+    """Read a truth file (the sample scenes' ``*.truth.json`` format).
+
+    Raises
+    ------
+    InvalidInputError
+        Naming the file when it is not JSON or has neither ``key_poses.frames`` nor ``key_poses.take_s``.
+    """
+    try:
+        truth = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InvalidInputError(f"truth file {path}: not readable JSON ({exc})") from None
+    key_poses = truth.get("key_poses") if isinstance(truth, Mapping) else None
+    if not isinstance(key_poses, Mapping) or not ({"frames", "take_s"} & set(key_poses)):
+        raise InvalidInputError(f"truth file {path}: wants {{\"key_poses\": {{\"frames\": [...]}}}} "
+                                "or key_poses.take_s")
+    return truth
+
+
+def truth_times_s(truth: Mapping, *, frame0: float, fps: float, path=None):
+    """The true key poses on the run's take clock (s, 0 = scene frame ``frame0``).
+
+    ``key_poses.frames`` are scene frames; ``key_poses.take_s`` are seconds from
+    ``take_frames[0]`` when the truth gives it, else from ``frame0``.
+
+    Returns
+    -------
+    np.ndarray [shape=(k,)], seconds
+    """
+    import numpy as np
+
+    kp = truth["key_poses"]
+    try:
+        if "frames" in kp:
+            frames = np.asarray(kp["frames"], dtype=float).reshape(-1)
+        else:
+            first = float(truth["take_frames"][0]) if truth.get("take_frames") else frame0
+            frames = first + np.asarray(kp["take_s"], dtype=float).reshape(-1) * fps  # s * frames/s
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"truth file {path}: key poses are not numbers ({exc})") from None
+    if not np.all(np.isfinite(frames)):
+        raise InvalidInputError(f"truth file {path}: key poses are not finite")
+    return np.sort(frames - frame0) / fps  # frames / (frames/s) = s
+
+
+def accuracy(report: Mapping, core: Mapping, true_s, *, tolerance_s: float | None = None) -> dict:
+    """Correct / undetected / mis-detected key poses against the truth (paper §4.2).
+
+    Parameters
+    ----------
+    report : mapping
+        The run's report (its ``beats`` give the default tolerance).
+    core : mapping
+        The run's core results (``keyposes.key_pose_times_s`` on the take clock, ``fps``).
+    true_s : array-like [shape=(k,)], seconds on the take clock
+    tolerance_s : float > 0, optional
+        Match window; default :data:`TRUTH_TOLERANCE_BEATS` of the median beat interval
+        (of the run's beats; 0.1 s when it has fewer than two).
+
+    Returns
+    -------
+    dict ``{correct, undetected, mis_detected, tolerance_s, n_true, n_detected}``
+    """
+    import numpy as np
+
+    from ..core import evaluate
+
+    keyposes = core.get("keyposes")
+    found_s = np.zeros(0) if keyposes is None else np.asarray(keyposes.key_pose_times_s, dtype=float)
+    if tolerance_s is None:
+        beat_frames = np.asarray([b["frame"] for b in report.get("beats", ())], dtype=float)
+        interval_s = float(np.median(np.diff(beat_frames))) / float(core["fps"]) if beat_frames.size > 1 else 0.4
+        tolerance_s = TRUTH_TOLERANCE_BEATS * interval_s
+    s = evaluate.score_key_poses(true_s, found_s, tolerance_s=tolerance_s)
+    return {"correct": int(s.correct), "undetected": int(s.undetected), "mis_detected": int(s.mis_detected),
+            "tolerance_s": float(tolerance_s), "n_true": int(np.size(true_s)), "n_detected": int(found_s.size)}
+
+
+# --------------------------------------------------------------------------------------------
+# Scene set-up
 
 
 def _unregister_properties() -> None:
@@ -498,172 +629,6 @@ def _figure_module():
                                 f"imported here ({exc}); install matplotlib or drop --figure") from None
 
 
-def write_report(report: Mapping, path: str | os.PathLike) -> Path:
-    """Write the report dict as JSON (numpy values converted, NaN/inf as null)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(_jsonable(report), indent=2, allow_nan=False)
-    path.write_text(text + "\n", encoding="utf-8")
-    return path
-
-
-def _jsonable(value):
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if hasattr(value, "tolist"):  # numpy arrays and scalars
-        return _jsonable(value.tolist())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, (str, int, float, bool)) or value is None:
-        return value
-    if isinstance(value, os.PathLike):
-        return os.fspath(value)
-    return str(value)
-
-
-def _error_text(exc: BaseException) -> str:
-    """One line: a project error as its message, anything else with its type."""
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    return text if isinstance(exc, DanceKeyposeError) else f"{type(exc).__name__}: {text}"
-
-
-def _failed(job: Job, exc: BaseException, start: float) -> dict:
-    return dict(input=job.blend or job.bvh, output=None, report=None, figure=None, ok=False,
-                error=_error_text(exc), seconds=round(time.perf_counter() - start, 3))
-
-
-def _describe(outcome: Mapping) -> str:
-    if not outcome["ok"]:
-        return f"FAILED: {outcome['error']}"
-    tempo = f" at {outcome['tempo_bpm']:.1f} BPM" if outcome.get("tempo_bpm") else ""
-    where = f" -> {outcome['output']}" if outcome.get("output") else " (not saved: give --output)"
-    return (f"{outcome['n_beats']} beats{tempo}, {outcome['n_key_poses']} key poses{where} "
-            f"({outcome['seconds']:.1f} s)")
-
-
-# --------------------------------------------------------------------------------------------
-# Batch
-
-
-def _worker(job: Job, conn, python_path: Sequence[str]) -> None:
-    """Worker process body (spawned): import bpy here, run one take, send its outcome back.
-
-    ``python_path`` is the parent's ``sys.path`` without the folders an imported bpy added
-    (its ``scripts/modules`` holds Blender's internal ``bpy`` package, which would shadow the
-    bpy module in a fresh process).
-    """
-    start = time.perf_counter()
-    sys.path[:] = python_path
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 1)  # Blender's "Read blend:" chatter would garble the progress lines
-        outcome = run_job(job)
-    except BaseException as exc:  # noqa: BLE001 - every failure is this take's, reported to the parent
-        outcome = _failed(job, exc, start)
-        if job.debug:
-            import traceback
-
-            traceback.print_exc()
-    conn.send(outcome)
-    conn.close()
-    sys.stderr.flush()
-    os._exit(0)  # the outcome is sent and the files are written: skip Blender's exit teardown
-
-
-def run_batch(jobs: Sequence[Job], *, n_jobs: int, log=print) -> list[dict]:
-    """Run every take, at most ``n_jobs`` at a time, each in a fresh spawned process.
-
-    A take that fails (or whose worker dies) is reported and the others go on. Inside a
-    real Blender (not the bpy module) the takes run one after another in this process:
-    a worker there could not import bpy.
-    """
-    outcomes: list[dict | None] = [None] * len(jobs)
-    done = 0
-
-    def finish(i: int, outcome: dict) -> None:
-        nonlocal done
-        done += 1
-        outcomes[i] = outcome
-        log(f"[{done}/{len(jobs)}] {jobs[i].label}: {_describe(outcome)}", flush=True)
-
-    pending = []
-    for i, job in enumerate(jobs):
-        start = time.perf_counter()
-        try:
-            check_files(job)
-            pending.append(i)
-        except DanceKeyposeError as exc:
-            finish(i, _failed(job, exc, start))
-
-    if _inside_blender():
-        for i in pending:
-            start = time.perf_counter()
-            try:
-                finish(i, run_job(jobs[i]))
-            except Exception as exc:  # noqa: BLE001 - reported, the batch goes on
-                finish(i, _failed(jobs[i], exc, start))
-        return outcomes
-
-    import multiprocessing
-    from multiprocessing.connection import wait
-
-    ctx = multiprocessing.get_context("spawn")
-    python_path = _python_path_without_blender()
-    running: dict = {}  # sentinel -> (index, process, connection, start)
-    queue = list(pending)
-    while queue or running:
-        while queue and len(running) < n_jobs:
-            i = queue.pop(0)
-            receive, send = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_worker, args=(jobs[i], send, python_path), name=f"dance_keypose-{i}")
-            proc.start()
-            send.close()
-            running[proc.sentinel] = (i, proc, receive, time.perf_counter())
-        for sentinel in wait(list(running)):
-            i, proc, receive, start = running.pop(sentinel)
-            outcome = None
-            try:
-                if receive.poll():
-                    outcome = receive.recv()
-            except (EOFError, OSError):
-                outcome = None
-            proc.join()
-            receive.close()
-            if outcome is None:
-                outcome = _failed(jobs[i], RuntimeError(f"worker process died (exit code {proc.exitcode})"), start)
-            finish(i, outcome)
-    return outcomes
-
-
-def _python_path_without_blender() -> list[str]:
-    """``sys.path`` less the script folders of an already imported bpy module."""
-    bpy = sys.modules.get("bpy")
-    if bpy is None:
-        return list(sys.path)
-    roots = [os.path.abspath(r) for r in (bpy.utils.resource_path(k) for k in ("LOCAL", "SYSTEM", "USER")) if r]
-
-    def blender_owned(entry: str) -> bool:
-        path = os.path.abspath(entry) if entry else ""
-        return bool(path) and any(path == r or path.startswith(r + os.sep) for r in roots)
-
-    return [p for p in sys.path if not blender_owned(p)]
-
-
-def _inside_blender() -> bool:
-    bpy = sys.modules.get("bpy")
-    return bpy is not None and not getattr(bpy.app, "module", True)
-
-
-def write_summary(outcomes: Sequence[Mapping], path: str | os.PathLike) -> Path:
-    """``summary.json``: every take's outcome and the counts."""
-    n_ok = sum(1 for o in outcomes if o["ok"])
-    summary = {"schema": 1, "n_takes": len(outcomes), "n_ok": n_ok, "n_failed": len(outcomes) - n_ok,
-               "takes": list(outcomes)}
-    return write_report(summary, path)
-
-
 def _summary_path(args: argparse.Namespace, jobs: Sequence[Job]) -> str:
     if args.out_dir:
         return str(Path(args.out_dir).absolute() / "summary.json")
@@ -694,15 +659,20 @@ def run(args: argparse.Namespace) -> int:
         job = jobs[0]
         start = time.perf_counter()
         try:
-            outcome = run_job(job)
+            row = run_job(job)
         except Exception as exc:  # noqa: BLE001 - one line per error; --debug shows the traceback
             if job.debug:
                 raise
-            print(f"error: {job.label}: {_failed(job, exc, start)['error']}", file=sys.stderr)
+            print(f"error: {job.label}: {outcome(input=job.source, start=start, error=exc)['error']}",
+                  file=sys.stderr)
             return EXIT_FAILED
-        for warning in outcome["warnings"]:
+        for warning in row["warnings"]:
             print(f"warning: {warning}", file=sys.stderr)
-        print(f"{job.label}: {_describe(outcome)}", flush=True)
+        print(f"{job.label}: {describe(row)}", flush=True)
+        if row["accuracy"]:
+            a = row["accuracy"]
+            print(f"accuracy: {a['correct']} correct, {a['undetected']} undetected, {a['mis_detected']} "
+                  f"mis-detected (of {a['n_true']} true, within ±{a['tolerance_s']:.3f} s)")
         if job.report:
             print(f"report: {job.report}")
         if job.figure:
@@ -711,8 +681,8 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out_dir:
         Path(args.out_dir).mkdir(parents=True, exist_ok=True)
-    outcomes = run_batch(jobs, n_jobs=args.jobs)
-    summary = write_summary(outcomes, _summary_path(args, jobs))
-    n_failed = sum(1 for o in outcomes if not o["ok"])
+    rows = run_batch(jobs, n_jobs=args.jobs, run_one=run_job, check=check_files)
+    summary = write_summary(rows, _summary_path(args, jobs), options=dataclasses.asdict(options))
+    n_failed = sum(1 for r in rows if not r["ok"])
     print(f"{len(jobs) - n_failed} of {len(jobs)} takes done, {n_failed} failed; summary: {summary}", flush=True)
     return EXIT_FAILED if n_failed else EXIT_OK

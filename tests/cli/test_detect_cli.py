@@ -22,7 +22,7 @@ from tests.conftest import ROOT
 bpy = pytest.importorskip("bpy", reason="the bpy module is not installed")
 
 from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main  # noqa: E402
-from dance_keypose.cli import detect  # noqa: E402
+from dance_keypose.cli import batch, detect  # noqa: E402
 from dance_keypose.core.body import ALL_ROLES, CM_ROLES, REQUIRED_ROLES  # noqa: E402
 from dance_keypose.options import RunOptions  # noqa: E402
 
@@ -173,6 +173,9 @@ def test_help_lists_every_role(capsys):
         (["detect", "a.blend", "b.blend", "--output", "o.blend"], "--output names one file"),
         (["detect", "a.blend", "b.blend", "--figure", "o.png"], "--figures"),
         (["detect", "take.bvh"], "not a .blend file (a BVH take goes with --bvh"),
+        (["detect", "a.blend", "b.blend", "--truth", "t.json"], "--truth names one file"),
+        (["detect", "a.blend", "--truth-tolerance", "0.1"], "goes with --truth"),
+        (["detect", "a.blend", "--truth", "t.json", "--truth-tolerance", "0"], "must be > 0"),
         (["nonsense"], "invalid choice"),
     ],
 )
@@ -316,6 +319,12 @@ def test_batch_reports_the_failing_take_and_runs_the_others(takes, tmp_path, cap
     assert (summary["n_takes"], summary["n_ok"], summary["n_failed"]) == (4, 2, 2)
     by_name = {Path(t["input"]).name: t for t in summary["takes"]}
     assert set(by_name) == {"a.blend", "b.blend", "c_empty.blend", "missing.blend"}
+    # every take has the same keys: status, error, output paths, tempo, counts
+    assert all(set(t) == set(batch.OUTCOME_KEYS) for t in summary["takes"])
+    assert sorted(t["status"] for t in summary["takes"]) == ["failed", "failed", "ok", "ok"]
+    for failed in (by_name["missing.blend"], by_name["c_empty.blend"]):
+        assert failed["output"] is None and failed["n_key_poses"] is None and failed["error"]
+    assert summary["options"]["keypose"]["mode"] == "paper" and summary["options"]["beat_source"] == "audio"
     assert "not found" in by_name["missing.blend"]["error"]
     assert not by_name["c_empty.blend"]["ok"] and "armature" in by_name["c_empty.blend"]["error"].lower()
     reference = None
@@ -333,7 +342,7 @@ def test_batch_reports_the_failing_take_and_runs_the_others(takes, tmp_path, cap
 
 def test_batch_inside_blender_runs_in_this_process(takes, tmp_path, monkeypatch, capsys):
     """In a real Blender (bpy.app.module False) a worker could not import bpy: takes run in turn here."""
-    monkeypatch.setattr(detect, "_inside_blender", lambda: True)
+    monkeypatch.setattr(batch, "_inside_blender", lambda: True)
     import multiprocessing
 
     monkeypatch.setattr(multiprocessing, "get_context", None)  # no worker may be started
@@ -343,3 +352,120 @@ def test_batch_inside_blender_runs_in_this_process(takes, tmp_path, monkeypatch,
     assert [t["ok"] for t in summary["takes"]] == [True, False]
     assert (tmp_path / "take_keyposes.blend").exists() and (tmp_path / "take_keyposes.json").exists()
     assert "[2/2]" in capsys.readouterr().out
+
+
+# ----------------------------------------------------------------------------------- inputs never overwritten
+
+
+def _jobs(argv):
+    parser = detect.add_parser(__import__("argparse").ArgumentParser().add_subparsers())
+    args = parser.parse_args(argv[1:])  # the sub-parser itself: without the "detect"
+    return detect.jobs_from_args(args, detect.options_from_args(args))
+
+
+def test_the_same_file_twice_is_one_take(tmp_path):
+    """Named twice, through a symlinked folder, or as a file and inside its folder: one take, one result."""
+    folder = tmp_path / "x"
+    folder.mkdir()
+    (folder / "a.blend").write_bytes(b"")
+    link = tmp_path / "link"
+    link.symlink_to(folder, target_is_directory=True)
+    jobs, batch = _jobs(["detect", str(folder / "a.blend"), str(link / "a.blend"), str(folder)])
+    assert batch and [j.blend for j in jobs] == [str(folder / "a.blend")]
+    assert [j.output for j in jobs] == [str(folder / "a_keyposes.blend")]
+
+
+def test_a_batch_never_overwrites_an_input_through_a_symlink(tmp_path, capsys):
+    """a.blend's result a_keyposes.blend is also an input, named through a symlinked folder: refused (exit 2)."""
+    folder = tmp_path / "x"
+    folder.mkdir()
+    for name in ("a.blend", "a_keyposes.blend"):
+        (folder / name).write_bytes(b"")
+    link = tmp_path / "link"
+    link.symlink_to(folder, target_is_directory=True)
+    argv = ["detect", str(folder / "a.blend"), str(link / "a_keyposes.blend")]
+    with pytest.raises(detect.UsageError, match="would overwrite an input"):
+        _jobs(argv)
+    assert main(argv) == EXIT_USAGE
+    # --out-dir naming the input folder through the link: the results still avoid the inputs
+    jobs, _ = _jobs(["detect", str(folder / "a.blend"), str(folder / "b.blend"), "--out-dir", str(link)])
+    assert [Path(j.output).name for j in jobs] == ["a_keyposes.blend", "b_keyposes.blend"]
+
+
+# ----------------------------------------------------------------------------------- --truth
+
+
+def test_truth_file_errors_are_one_line_exit_1(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"key_poses": {"times": [1, 2]}}')
+    for truth, message in ((tmp_path / "none.json", "truth file not found"), (bad, "key_poses.frames")):
+        proc = _cli("detect", tmp_path / "a.blend", "--truth", truth)
+        assert proc.returncode == EXIT_FAILED
+        if message == "truth file not found":  # checked before the (missing) scene is opened
+            assert "not found" in proc.stderr
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    (tmp_path / "a.blend").write_bytes(b"")
+    proc = _cli("detect", tmp_path / "a.blend", "--truth", bad)
+    assert proc.returncode == EXIT_FAILED
+    assert proc.stderr.strip().splitlines() == [
+        f"error: a.blend: truth file {bad}: wants {{\"key_poses\": {{\"frames\": [...]}}}} or key_poses.take_s"]
+
+
+def test_truth_scores_the_run_and_reaches_the_figure(takes, subprocess_report, tmp_path, monkeypatch, capsys):
+    """--truth adds report['accuracy'] (paper §4.2 counts) and hands the true key poses to the figure."""
+    reference = json.loads(subprocess_report["report_path"].read_text())
+    fps = SCENARIO["fps"]
+    found = [k["frame"] for k in reference["key_poses"]]
+    assert len(found) >= 3
+    first = 1.0  # the take's first frame (build_scene_from_scenario starts at 1)
+    drawn = {}
+
+    class FakeReport:
+        @staticmethod
+        def write_figure(core, path, **kwargs):
+            drawn.update(kwargs, frame0=core["frame0"])
+
+    monkeypatch.setattr(detect, "_figure_module", lambda: FakeReport)
+    # scene frames: every found key pose but the first, and one pose far from any beat
+    truth = {"key_poses": {"frames": found[1:] + [found[-1] + 3 * fps]}}
+    (tmp_path / "t.json").write_text(json.dumps(truth))
+    argv = ["detect", str(takes["take"]), "--output", str(tmp_path / "o.blend"), "--report", str(tmp_path / "r.json"),
+            "--truth", str(tmp_path / "t.json"), "--figure", str(tmp_path / "f.png")]
+    assert main(argv) == EXIT_OK
+    acc = json.loads((tmp_path / "r.json").read_text())["accuracy"]
+    beat_s = (reference["beats"][1]["frame"] - reference["beats"][0]["frame"]) / fps
+    assert (acc["correct"], acc["undetected"], acc["mis_detected"]) == (len(found) - 1, 1, 1)
+    assert (acc["n_true"], acc["n_detected"]) == (len(found), len(found))
+    assert acc["tolerance_s"] == pytest.approx(0.25 * beat_s, rel=0.05)
+    assert drawn["frame0"] == first
+    assert drawn["truth_key_pose_times_s"] == pytest.approx([(f - first) / fps for f in truth["key_poses"]["frames"]])
+    capsys.readouterr()
+
+    # the same truth as seconds from take_frames[0], and a fixed tolerance (> the half frame a key
+    # pose's frame may lie from its beat)
+    truth_s = {"take_frames": [first, 999], "key_poses": {"take_s": [(f - first) / fps for f in found]}}
+    (tmp_path / "ts.json").write_text(json.dumps(truth_s))
+    argv[argv.index("--truth") + 1] = str(tmp_path / "ts.json")
+    assert main(argv + ["--truth-tolerance", "0.02"]) == EXIT_OK
+    acc = json.loads((tmp_path / "r.json").read_text())["accuracy"]
+    assert (acc["correct"], acc["undetected"], acc["mis_detected"], acc["tolerance_s"]) == (len(found), 0, 0, 0.02)
+    assert f"accuracy: {len(found)} correct, 0 undetected, 0 mis-detected" in capsys.readouterr().out
+
+
+def test_batch_with_jobs_from_a_fresh_interpreter(takes, tmp_path):
+    """``python -m dance_keypose detect A B --jobs 2``: spawned workers import bpy themselves."""
+    folder = tmp_path / "in"
+    shutil.copytree(takes["folder"] / "media", folder / "media")
+    shutil.copy(takes["take"], folder / "a.blend")
+    shutil.copy(takes["empty"], folder / "c_empty.blend")
+    proc = _cli("detect", folder, "--jobs", "2")
+    assert proc.returncode == EXIT_FAILED, proc.stderr
+    assert "Traceback" not in proc.stderr + proc.stdout
+    lines = proc.stdout.strip().splitlines()
+    assert sorted(line.split("]")[0] for line in lines if line.startswith("[")) == ["[1/2", "[2/2"]
+    assert lines[-1].startswith("1 of 2 takes done, 1 failed; summary: ")
+    summary = json.loads((folder / "summary.json").read_text())  # beside the inputs without --out-dir
+    ok = [t for t in summary["takes"] if t["ok"]]
+    assert [Path(t["input"]).name for t in ok] == ["a.blend"] and ok[0]["n_key_poses"] > 0
+    assert Path(ok[0]["output"]) == folder / "a_keyposes.blend" and Path(ok[0]["output"]).exists()
