@@ -9,7 +9,9 @@ the report dict of the command line's JSON schema (issue 5)::
      "key_poses": [{"frame", "segment", "asset"}], "segments", "warnings",
      "_core": {...}}    # core results for figures; the CLI strips it before writing JSON
 
-Nothing is written before everything has been computed, so an error changes nothing; a run that
+Nothing is written before everything has been computed, so an error changes nothing. Should
+writing itself fail (a bug), what it had written is removed again (:class:`_Written`): the
+previous results are gone, as after Clear Results, and nothing unlisted is left. A run that
 finds nothing to write (silent music, no beats) changes nothing either and says so in the
 warnings (``_core["written"]`` is False). Time conversions happen here, once: beat frames ->
 seconds from the take's first frame for the core, and back.
@@ -414,6 +416,25 @@ def _onset_at_frames(scene, beats: Beats, frames: np.ndarray, fps: float) -> np.
 # --------------------------------------------------------------------------- writing and storing
 
 
+class _Written:
+    """What a run has written so far; removed again when a later step fails, so nothing of ours is
+    ever left unlisted (Clear Results and re-runs find only what ``Scene.dance_keypose`` lists)."""
+
+    def __init__(self, scene):
+        self.scene, self.markers, self.assets, self.analysis = scene, [], [], ("", "")
+
+    def __enter__(self) -> "_Written":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is not None:
+            obj, action = self.analysis
+            write.remove_markers(self.scene, self.markers)
+            write.remove_owned(self.scene, action_names=[*self.assets, action] if action else self.assets,
+                               object_names=[obj] if obj else [])
+        return False
+
+
 def clear_results(scene) -> int:
     """Remove everything our runs wrote into ``scene`` (only that); return how many items."""
     s = settings(scene)
@@ -514,28 +535,30 @@ def detect_beats_in_scene(scene, options: RunOptions, *, progress: Progress | No
     written = beats.frames.size > 0
     markers: list[tuple[str, int]] = []
     analysis = ("", "")
-    if written:
-        clear_results(scene)
-        markers = write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
-        first, last = int(np.floor(beats.frames.min())), int(np.ceil(beats.frames.max()))
-        frames = np.arange(min(first, scene.frame_start), max(last, scene.frame_end) + 1, dtype=float)
-        onset = _onset_at_frames(scene, beats, frames, fps)
-        if onset is not None:
-            analysis = write.write_analysis_curves(scene, frames=frames, curves={"onset_D": onset},
-                                                   descriptions=_CURVE_HELP)
-    else:
+    if not written:
         warnings.append("no beats found: nothing was written")
     report = {
         "schema": SCHEMA, "scene": scene.name, "armature": None, "fps": float(fps),
         "mode": options.keypose.mode, "params": _params(options, beats), "bones": {},
-        "tempo_bpm": _num(beats.tempo_bpm), "beats": _beat_rows(beats, markers), "key_poses": [],
-        "segments": [], "warnings": warnings,
+        "tempo_bpm": _num(beats.tempo_bpm), "beats": [], "key_poses": [], "segments": [], "warnings": warnings,
     }
     report["_core"] = {"beats": beats.result, "keyposes": None, "frame0": float(scene.frame_start),
                        "fps": float(fps), "audio": beats.audio,
                        "audio_t0_s": _audio_t0_s(scene, beats, scene.frame_start), "written": written}
     if written:
-        _store(scene, beats=beats, markers=markers, assets=[], analysis=analysis, key_rows=[], report=report)
+        first, last = int(np.floor(beats.frames.min())), int(np.ceil(beats.frames.max()))
+        frames = np.arange(min(first, scene.frame_start), max(last, scene.frame_end) + 1, dtype=float)
+        onset = _onset_at_frames(scene, beats, frames, fps)
+        clear_results(scene)
+        with _Written(scene) as out:
+            out.markers = markers = write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
+            if onset is not None:
+                out.analysis = analysis = write.write_analysis_curves(
+                    scene, frames=frames, curves={"onset_D": onset}, descriptions=_CURVE_HELP)
+            report["beats"] = _beat_rows(beats, markers)
+            _store(scene, beats=beats, markers=markers, assets=[], analysis=analysis, key_rows=[], report=report)
+    else:
+        report["beats"] = _beat_rows(beats, markers)
     _LAST[scene.name] = report["_core"]
     if progress:
         progress(1.0)
@@ -608,12 +631,13 @@ def adjust_beats_in_scene(scene, options: RunOptions, *, tempo: str = "keep", ke
             "mode": options.keypose.mode, "params": _params(options, beats), "bones": {},
             "tempo_bpm": _num(beats.tempo_bpm), "beats": [], "key_poses": [], "segments": [], "warnings": [],
         }
-        clear_results(scene)
-        markers = write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
-        report["beats"] = _beat_rows(beats, markers)
         report["_core"] = {"beats": None, "keyposes": None, "frame0": float(scene.frame_start),
                            "fps": report["fps"], "written": True}
-        _store(scene, beats=beats, markers=markers, assets=[], analysis=("", ""), key_rows=[], report=report)
+        clear_results(scene)
+        with _Written(scene) as out:
+            out.markers = markers = write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
+            report["beats"] = _beat_rows(beats, markers)
+            _store(scene, beats=beats, markers=markers, assets=[], analysis=("", ""), key_rows=[], report=report)
         return report
     if not options.armature:
         options = dataclasses.replace(options, armature=last["armature"])
@@ -671,14 +695,6 @@ def _run_key_poses(scene, options: RunOptions, *, beats: Beats | None, fetch_bea
     specs = [write.KeyPoseSpec(number=n + 1, frame=int(take_frames[i]),
                                segment=seg_by_end.get(int(i), (int(take_frames[0]), int(take_frames[i]))))
              for n, i in enumerate(key_idx)]
-    clear_results(scene)
-    beat_markers = [] if beats is None else write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
-    key_markers = write.write_markers(scene, [s.frame for s in specs], prefix=write.KEY_PREFIX)
-    take_name = _take_name(armature)
-    assets = write.write_pose_assets(
-        scene, armature, specs, take_name=take_name, mode=mode,
-        lateral_bones=(bone_map["hip_l"], bone_map["hip_r"]) if "hip_l" in bone_map and "hip_r" in bone_map
-        else None)
     curves = {}
     for part, speed in kp.speeds.items():
         speed = np.asarray(speed, dtype=float)
@@ -688,12 +704,7 @@ def _run_key_poses(scene, options: RunOptions, *, beats: Beats | None, fetch_bea
     onset = None if beats is None else _onset_at_frames(scene, beats, take.frames, fps)
     if onset is not None:
         curves["onset_D"] = onset
-    analysis = write.write_analysis_curves(scene, frames=take.frames, curves=curves, descriptions=_CURVE_HELP)
-    if progress:
-        progress(0.95)
-
-    key_rows = [{"frame": s.frame, "segment": [s.segment[0], s.segment[1]], "asset": a, "marker": m[0]}
-                for s, a, m in zip(specs, assets, key_markers)]
+    hips = (bone_map["hip_l"], bone_map["hip_r"]) if "hip_l" in bone_map and "hip_r" in bone_map else None
     report = {
         "schema": SCHEMA, "scene": scene.name, "armature": armature.name, "fps": fps, "mode": mode,
         "params": _params(options, beats, {"thresholds": {k: float(v) for k, v in kp.thresholds.items()},
@@ -701,15 +712,30 @@ def _run_key_poses(scene, options: RunOptions, *, beats: Beats | None, fetch_bea
                                            "cm_method": kp.cm_method,
                                            "take_frames": [int(take_frames[0]), int(take_frames[-1])]}),
         "bones": dict(bone_map), "tempo_bpm": None if beats is None else _num(beats.tempo_bpm),
-        "beats": _beat_rows(beats, beat_markers, kp.beats),
-        "key_poses": [{k: r[k] for k in ("frame", "segment", "asset")} for r in key_rows],
-        "segments": [list(s) for s in seg_frames], "warnings": warnings,
+        "beats": [], "key_poses": [], "segments": [list(s) for s in seg_frames], "warnings": warnings,
     }
     report["_core"] = {"beats": None if beats is None else beats.result, "keyposes": kp, "frame0": frame0,
                        "fps": fps, "audio": None if beats is None else beats.audio,
                        "audio_t0_s": _audio_t0_s(scene, beats, frame0), "take": take, "written": True}
-    _store(scene, beats=beats, markers=beat_markers + key_markers, assets=assets, analysis=analysis,
-           key_rows=key_rows, report=report)
+    clear_results(scene)
+    with _Written(scene) as out:
+        if beats is not None:
+            out.markers += write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
+        beat_markers = list(out.markers)
+        key_markers = write.write_markers(scene, [s.frame for s in specs], prefix=write.KEY_PREFIX)
+        out.markers += key_markers
+        out.assets = assets = write.write_pose_assets(scene, armature, specs, take_name=_take_name(armature),
+                                                      mode=mode, lateral_bones=hips)
+        out.analysis = analysis = write.write_analysis_curves(scene, frames=take.frames, curves=curves,
+                                                              descriptions=_CURVE_HELP)
+        if progress:
+            progress(0.95)
+        key_rows = [{"frame": s.frame, "segment": [s.segment[0], s.segment[1]], "asset": a, "marker": m[0]}
+                    for s, a, m in zip(specs, assets, key_markers)]
+        report["beats"] = _beat_rows(beats, beat_markers, kp.beats)
+        report["key_poses"] = [{k: r[k] for k in ("frame", "segment", "asset")} for r in key_rows]
+        _store(scene, beats=beats, markers=out.markers, assets=assets, analysis=analysis, key_rows=key_rows,
+               report=report)
     _LAST[scene.name] = report["_core"]
     if progress:
         progress(1.0)

@@ -98,14 +98,18 @@ def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
     frames = np.asarray(frames, dtype=float).reshape(-1)
     taken = {m.name for m in scene.timeline_markers}
     out = []
-    for name, frame in zip(marker_names(prefix, frames.size), frames):
-        unique, n = name, 1
-        while unique in taken:
-            unique, n = f"{name}.{n}", n + 1
-        taken.add(unique)
-        marker = scene.timeline_markers.new(unique, frame=int(np.floor(frame + 0.5)))
-        marker.select = False
-        out.append((marker.name, int(marker.frame)))
+    try:
+        for name, frame in zip(marker_names(prefix, frames.size), frames):
+            unique, n = name, 1
+            while unique in taken:
+                unique, n = f"{name}.{n}", n + 1
+            taken.add(unique)
+            marker = scene.timeline_markers.new(unique, frame=int(np.floor(frame + 0.5)))
+            marker.select = False
+            out.append((marker.name, int(marker.frame)))
+    except BaseException:  # nothing half-written stays behind
+        remove_markers(scene, out)
+        raise
     return out
 
 
@@ -474,10 +478,11 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
     catalog_id = catalog_for(take_name, blend_path=bpy.data.filepath)
     # One template with every channel; each asset is a copy (made in C) whose keys are then set.
     template = _pose_template(scene, armature, samples[0])
-    names = []
+    names, made = [], []
     try:
         for spec, sample in zip(specs, samples):
             action = template.copy()
+            made.append(action)
             action.name = pose_asset_name(take_name, spec.number, spec.frame)
             channelbag = action.layers[0].strips[0].channelbag(action.slots[0])
             values = [v for _, channels in sample.channels.items() for _, vals in channels for v in vals]
@@ -491,6 +496,10 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
             _set_preview(action, stick_figure_rgba(sample.heads_w, sample.tails_w, parents, lateral=lateral),
                          PREVIEW_SIZE_PX)
             names.append(action.name)
+    except BaseException:  # nothing half-written stays behind
+        for action in made:
+            bpy.data.actions.remove(action)
+        raise
     finally:
         bpy.data.actions.remove(template)
     return names
@@ -559,29 +568,37 @@ def write_analysis_curves(scene, *, frames, curves: Mapping[str, np.ndarray],
     (object name, action name)
     """
     frames = np.asarray(frames, dtype=float).reshape(-1)
+    curves = {name: np.asarray(values, dtype=float).reshape(-1) for name, values in curves.items()}
+    for name, values in curves.items():
+        if values.size != frames.size:
+            raise ValueError(f"curve {name!r} has {values.size} values for {frames.size} frames")
     obj = bpy.data.objects.new(ANALYSIS_NAME, None)
+    action = bpy.data.actions.new(ANALYSIS_NAME)
+    try:
+        _fill_analysis(scene, obj, action, frames, curves, descriptions or {})
+    except BaseException:  # nothing half-written stays behind
+        bpy.data.objects.remove(obj)
+        bpy.data.actions.remove(action)
+        raise
+    return obj.name, action.name
+
+
+def _fill_analysis(scene, obj, action, frames, curves, descriptions) -> None:
     obj.empty_display_size = 0.1
     obj.hide_render = True
     _mark_owned(obj, scene)
+    _mark_owned(action, scene)
     scene.collection.objects.link(obj)
-    descriptions = descriptions or {}
     for name in curves:
         obj[name] = 0.0
         try:
             obj.id_properties_ui(name).update(description=descriptions.get(name, name))
         except (AttributeError, TypeError):  # pragma: no cover - very old API
             pass
-    action = bpy.data.actions.new(ANALYSIS_NAME)
-    _mark_owned(action, scene)
     slot, channelbag = _new_channelbag(action, obj.name)
     group = channelbag.groups.new("Dance analysis")
     for name, values in curves.items():
-        values = np.asarray(values, dtype=float).reshape(-1)
-        if values.size != frames.size:
-            raise ValueError(f"curve {name!r} has {values.size} values for {frames.size} frames")
-        fcurve = _new_fcurve(channelbag, f'["{name}"]', 0, group)
-        _set_keys(fcurve, frames, values, interpolation="LINEAR")
+        _set_keys(_new_fcurve(channelbag, f'["{name}"]', 0, group), frames, values, interpolation="LINEAR")
     obj.animation_data_create()
     obj.animation_data.action = action
     obj.animation_data.action_slot = slot
-    return obj.name, action.name

@@ -366,3 +366,37 @@ def test_panels_draw_every_setting_and_the_key_pose_list(registered, synth_dance
     panels.DANCE_UL_key_poses.draw_item(None, context, RecordingLayout(row_calls), ss.scene.dance_keypose, item,
                                         0, None, "key_pose_index")
     assert ("label", f"f{item.frame}") in row_calls
+
+
+@pytest.mark.parametrize("failing, nth", [("write_analysis_curves", 1), ("stick_figure_rgba", 2),
+                                          ("write_markers", 2)])
+def test_a_failure_while_writing_leaves_nothing_unlisted(failing, nth, registered, synth_dancer_scene, monkeypatch):
+    """A bug half-way through writing: what was written is removed again, the operator cancels, and
+    nothing of ours is left that Clear Results or a re-run could not find."""
+    ss = synth_dancer_scene
+    scene = ss.scene
+    run_op(bpy.ops.dance.detect_key_poses, ss.armature)
+    user = scene.timeline_markers.new("chorus", frame=33)
+    user.select = True
+    from dance_keypose.blender import write
+
+    real, calls = getattr(write, failing), []
+
+    def fail_late(*args, **kwargs):  # the nth call fails (the curves, the 2nd preview, the key markers)
+        calls.append(1)
+        if len(calls) >= nth:
+            raise MemoryError("out of memory")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(write, failing, fail_late)
+    with pytest.raises(RuntimeError, match="Unexpected error .MemoryError"):
+        run_op(bpy.ops.dance.detect_key_poses, ss.armature)
+    s = scene.dance_keypose
+    assert not [m.name for m in scene.timeline_markers if m.name.startswith("dkp_")]
+    assert not [a.name for a in bpy.data.actions if a.get("dance_keypose_owned")]
+    assert not [o.name for o in bpy.data.objects if o.get("dance_keypose_owned")]
+    assert not (len(s.owned_markers) or len(s.owned_assets) or s.analysis_object or len(s.key_poses))
+    assert [(m.name, m.frame, m.select) for m in scene.timeline_markers] == [("chorus", 33, True)]
+    monkeypatch.undo()
+    assert run_op(bpy.ops.dance.detect_key_poses, ss.armature) == {"FINISHED"}
+    assert not any(a.name.endswith(".001") for a in bpy.data.actions)
