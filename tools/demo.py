@@ -8,8 +8,14 @@ arguments) on ``sample_scenes/aizu_clean.blend`` and writes, in ``out/demo/``:
 - ``aizu_clean.png``            the figure (waveform, spectrogram, D(t), speeds, key poses,
   with the stored true key poses), also copied to ``docs/figure_aizu_clean.png`` for the README.
 
-Then prints a summary: tempo, beats, key poses, and the accuracy against the
-scene's stored truth (correct / undetected / mis-detected, as in the paper's §4.2).
+The truth is handed to the run with ``detect --truth sample_scenes/<name>.truth.json``
+(matched within :data:`MATCH_FRACTION` of the true beat interval, ``--truth-tolerance``),
+so the report's ``accuracy`` block and the figure's true key poses come from the CLI
+itself. Then prints a summary: tempo, beats, key poses, and that accuracy (correct /
+undetected / mis-detected, as in the paper's §4.2).
+
+``load_truth``, ``score``, ``match_window_s`` and ``catalog_moved_to`` are also used by
+``tools/compare_modes.py``.
 
 Usage: python tools/demo.py [SCENE_NAME] [--out DIR] [--no-docs]
 """
@@ -40,6 +46,13 @@ def load_truth(scene_name: str) -> dict:
     return json.loads((ROOT / "sample_scenes" / f"{scene_name}.truth.json").read_text(encoding="utf-8"))
 
 
+def match_window_s(truth: dict) -> float:
+    """The match window of a scene: :data:`MATCH_FRACTION` of its median true beat interval, s."""
+    import numpy as np
+
+    return MATCH_FRACTION * float(np.median(np.diff(np.asarray(truth["beats"]["audio_s"], dtype=float))))
+
+
 def score(truth: dict, found_frames) -> dict:
     """Correct / undetected / mis-detected key poses against a scene's truth (paper §4.2).
 
@@ -65,49 +78,11 @@ def score(truth: dict, found_frames) -> dict:
     first = float(truth["take_frames"][0])
     true_s = (np.asarray(truth["key_poses"]["frames"], dtype=float) - first) / fps
     found_s = (np.asarray(found_frames, dtype=float) - first) / fps
-    beats_s = np.asarray(truth["beats"]["audio_s"], dtype=float)
-    window_s = MATCH_FRACTION * float(np.median(np.diff(beats_s)))
+    window_s = match_window_s(truth)
     s = evaluate.score_key_poses(true_s, found_s, tolerance_s=window_s)
     return {"correct": int(s.correct), "undetected": int(s.undetected), "mis_detected": int(s.mis_detected),
             "n_true": int(true_s.size), "n_found": int(found_s.size),
             "accuracy": (s.correct / true_s.size) if true_s.size else float("nan"), "window_s": window_s}
-
-
-@contextlib.contextmanager
-def figure_with_truth(truth: dict, title: str):
-    """While active, the CLI's figure also shows the stored true key poses.
-
-    ``detect --figure`` draws what the run saw; the truth is known only to the
-    sample scenes, so the demo hands it to :func:`dance_keypose.report.write_figure`
-    (with the scene's music, should the run's results not carry it).
-    """
-    import numpy as np
-    import soundfile as sf
-
-    from dance_keypose import report
-
-    fps = float(truth["fps"])
-    first = float(truth["take_frames"][0])
-    true_s = [(f - first) / fps for f in truth["key_poses"]["frames"]]
-    # music time heard at the take's first frame, from the true beats on both clocks
-    audio_t0_s = float(np.median(np.asarray(truth["beats"]["audio_s"])
-                                 - (np.asarray(truth["beats"]["frames"]) - first) / fps))
-    original = report.write_figure
-
-    def write_figure(core, path, **kwargs):
-        core = dict(core)
-        if core.get("audio") is None:
-            samples, sr = sf.read(str(ROOT / "sample_scenes" / truth["audio"]), dtype="float32")
-            core["audio"] = (samples, sr)
-            core.setdefault("audio_t0_s", audio_t0_s)
-        kwargs.update(truth_key_pose_times_s=true_s, title=title)
-        return original(core, path, **kwargs)
-
-    report.write_figure = write_figure
-    try:
-        yield
-    finally:
-        report.write_figure = original
 
 
 @contextlib.contextmanager
@@ -140,26 +115,28 @@ def main(argv: list[str] | None = None) -> int:
     result, report_path, figure = (out / f"{name}_keyposes.blend", out / f"{name}_report.json",
                                    out / f"{name}.png")
     truth = load_truth(name)
-    title = f"{name} (sample scene, {truth['scenario']} scenario)"
-    with catalog_moved_to(out), figure_with_truth(truth, title=title):
+    window_s = match_window_s(truth)
+    with catalog_moved_to(out):
         code = cli.main(["detect", str(blend), "--output", str(result), "--report", str(report_path),
-                         "--figure", str(figure)])
+                         "--figure", str(figure), "--truth", str(ROOT / "sample_scenes" / f"{name}.truth.json"),
+                         "--truth-tolerance", f"{window_s:.6f}"])
     if code != 0:
         print(f"demo: detect failed with exit code {code}", file=sys.stderr)
         return code
     report = json.loads(report_path.read_text(encoding="utf-8"))
     found = [kp["frame"] for kp in report["key_poses"]]
-    s = score(truth, found)
+    acc = report["accuracy"]  # detect --truth: paper §4.2 counts
     tempo = report.get("tempo_bpm")
     print()
     print(f"scene        {blend.relative_to(ROOT)}  ({truth['description']})")
     print(f"tempo        {tempo:.1f} BPM (true {truth['tempo_mean_bpm']:.1f} on average, "
           f"{truth['tempo_bpm']:.1f} at the start)" if tempo else "tempo        -")
     print(f"beats        {len(report['beats'])} tracked (true {len(truth['beats']['audio_s'])})")
-    print(f"key poses    {len(found)} detected (true {s['n_true']}) at frames "
+    print(f"key poses    {len(found)} detected (true {acc['n_true']}) at frames "
           + ", ".join(str(f) for f in found))
-    print(f"accuracy     {s['correct']} correct, {s['undetected']} undetected, {s['mis_detected']} mis-detected"
-          f"  -> {100 * s['accuracy']:.0f}% (match within ±{s['window_s']:.2f} s, paper §4.2)")
+    rate = f"  -> {100 * acc['correct'] / acc['n_true']:.0f}%" if acc["n_true"] else ""
+    print(f"accuracy     {acc['correct']} correct, {acc['undetected']} undetected, {acc['mis_detected']} "
+          f"mis-detected{rate} (match within ±{acc['tolerance_s']:.2f} s, paper §4.2)")
     for warning in report.get("warnings", []):
         print(f"warning      {warning}")
     for i, path in enumerate((result, report_path, figure)):

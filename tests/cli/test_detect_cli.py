@@ -469,3 +469,26 @@ def test_batch_with_jobs_from_a_fresh_interpreter(takes, tmp_path):
     ok = [t for t in summary["takes"] if t["ok"]]
     assert [Path(t["input"]).name for t in ok] == ["a.blend"] and ok[0]["n_key_poses"] > 0
     assert Path(ok[0]["output"]) == folder / "a_keyposes.blend" and Path(ok[0]["output"]).exists()
+
+
+def test_demo_scores_through_detect_truth(tmp_path, monkeypatch, capsys):
+    """tools/demo.py hands the stored truth to ``detect --truth``: the report carries the accuracy and the
+    figure gets the true key poses from the CLI (no patched report.write_figure)."""
+    import importlib.util
+
+    from dance_keypose import report as report_module
+
+    truth = json.loads((ROOT / "sample_scenes" / "aizu_clean.truth.json").read_text())
+    drawn = {}
+    monkeypatch.setattr(report_module, "write_figure", lambda core, path, **kw: drawn.update(kw))
+    spec = importlib.util.spec_from_file_location("dkp_demo", ROOT / "tools" / "demo.py")
+    demo = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(demo)
+    assert demo.main(["aizu_clean", "--out", str(tmp_path), "--no-docs"]) == 0
+    report = json.loads((tmp_path / "aizu_clean_report.json").read_text())
+    n_true = len(truth["key_poses"]["frames"])
+    assert report["accuracy"]["n_true"] == n_true
+    assert report["accuracy"]["tolerance_s"] == pytest.approx(demo.match_window_s(truth), abs=1e-6)
+    assert len(drawn["truth_key_pose_times_s"]) == n_true
+    a = report["accuracy"]
+    assert f"accuracy     {a['correct']} correct, {a['undetected']} undetected" in capsys.readouterr().out
