@@ -1,4 +1,6 @@
-"""The "Dance" sidebar tab, in the Dope Sheet/Timeline and in the 3D View.
+"""The "Dance" sidebar tab in the Dope Sheet, the Graph Editor and the 3D View, and a "Dance"
+popover in the Timeline's header (the Timeline has no sidebar in Blender 4.5 or 5.x: its View
+menu offers none, so a sidebar panel alone would never be seen there).
 
 Main panel: armature, sound strip, beat source, mode and the three buttons; sub-panels (closed
 by default): bone mapping, beat tracking (bands, tempo range), thresholds with their units,
@@ -11,8 +13,11 @@ import bpy
 
 from .core.body import ALL_ROLES, REQUIRED_ROLES
 
-SPACES = ("DOPESHEET_EDITOR", "VIEW_3D")
+#: Editors whose sidebar (region ``UI``) gets the "Dance" tab -> the panels' id infix.
+SPACES = {"DOPESHEET_EDITOR": "DS", "GRAPH_EDITOR": "GRAPH", "VIEW_3D": "VIEW3D"}
 CATEGORY = "Dance"
+#: The panel the Timeline's header popover shows (with its sub-panels).
+TIMELINE_POPOVER = "DANCE_PT_DS_main"
 
 
 class DANCE_UL_key_poses(bpy.types.UIList):
@@ -174,8 +179,7 @@ _PANELS = (
 
 def _make_panels() -> tuple:
     classes = []
-    for space in SPACES:
-        short = "DS" if space == "DOPESHEET_EDITOR" else "VIEW3D"
+    for space, short in SPACES.items():
         parent_id = f"DANCE_PT_{short}_main"
         for suffix, label, draw, is_sub in _PANELS:
             attrs = {"bl_idname": f"DANCE_PT_{short}_{suffix}", "bl_label": label, "bl_space_type": space,
@@ -188,3 +192,19 @@ def _make_panels() -> tuple:
 
 
 CLASSES = (DANCE_UL_key_poses,) + _make_panels()
+
+
+def draw_timeline_header(self, context) -> None:
+    """Appended to ``DOPESHEET_HT_header``: a "Dance" popover when the editor is the Timeline."""
+    if getattr(context.space_data, "mode", None) == "TIMELINE" and _Base.poll(context):
+        self.layout.popover(panel=TIMELINE_POPOVER, text="Dance", icon="POSE_HLT")
+
+
+def register_headers() -> None:
+    """Add the Timeline's popover (idempotent)."""
+    unregister_headers()
+    bpy.types.DOPESHEET_HT_header.append(draw_timeline_header)
+
+
+def unregister_headers() -> None:
+    bpy.types.DOPESHEET_HT_header.remove(draw_timeline_header)

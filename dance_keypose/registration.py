@@ -24,6 +24,7 @@ def register() -> None:
     # the property group first (idempotent: the command line may have registered it already)
     properties.register()
     _register_classes()
+    panels.register_headers()  # the Timeline has no sidebar: a popover in its header
     write.ensure_save_handler()  # catalogs are defined beside the .blend when it is saved
     command = _blender_command()
     if command is not None:
@@ -35,5 +36,6 @@ def unregister() -> None:
     if command is not None:
         command.unregister()
     write.remove_save_handler()
+    panels.unregister_headers()
     _unregister_classes()
     properties.unregister()

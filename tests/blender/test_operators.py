@@ -330,6 +330,11 @@ class RecordingLayout:
     def label(self, **kwargs):
         self.calls.append(("label", kwargs.get("text", "")))
 
+    def popover(self, panel, **kwargs):
+        assert isinstance(getattr(bpy.types, panel, None), type) and issubclass(getattr(bpy.types, panel),
+                                                                              bpy.types.Panel), panel
+        self.calls.append(("popover", panel))
+
     def template_list(self, list_type, list_id, data, prop, active_data, active_prop, **kwargs):
         assert list_type in dir(bpy.types), list_type
         assert prop in data.bl_rna.properties and active_prop in active_data.bl_rna.properties
@@ -346,7 +351,7 @@ def test_panels_draw_every_setting_and_the_key_pose_list(registered, synth_dance
     run_op(bpy.ops.dance.detect_key_poses, ss.armature)
     calls = []
     panel_classes = [c for c in panels.CLASSES if issubclass(c, bpy.types.Panel)]
-    assert {c.bl_space_type for c in panel_classes} == {"DOPESHEET_EDITOR", "VIEW_3D"}
+    assert {c.bl_space_type for c in panel_classes} == {"DOPESHEET_EDITOR", "GRAPH_EDITOR", "VIEW_3D"}
     assert all(c.bl_category == "Dance" and c.bl_region_type == "UI" for c in panel_classes)
     for cls in panel_classes:
         cls.draw(SimpleNamespace(layout=RecordingLayout(calls)), context)
@@ -400,3 +405,52 @@ def test_a_failure_while_writing_leaves_nothing_unlisted(failing, nth, registere
     monkeypatch.undo()
     assert run_op(bpy.ops.dance.detect_key_poses, ss.armature) == {"FINISHED"}
     assert not any(a.name.endswith(".001") for a in bpy.data.actions)
+
+
+def test_the_timeline_without_a_sidebar_gets_a_header_popover(registered, fresh_blend):
+    """Blender 4.5's and 5.x's Timeline (a Dope Sheet in TIMELINE mode) offers no sidebar, so the
+    "Dance" panels are reached there through a popover in its header; the Dope Sheet, the Graph
+    Editor (where the analysis curves are) and the 3D View show the sidebar tab."""
+    from types import SimpleNamespace
+
+    from dance_keypose import panels
+
+    timeline = next(a for a in bpy.context.window_manager.windows[0].screen.areas
+                    if a.type == "DOPESHEET_EDITOR" and a.spaces.active.mode == "TIMELINE")
+    view_menu = bpy.types.TIME_MT_view if hasattr(bpy.types, "TIME_MT_view") else None
+    calls = []
+    if view_menu is not None:  # the Timeline's own View menu: no "Sidebar" toggle to be found
+        class Probe(RecordingLayout):
+            def prop(self, data, name, **kwargs):
+                self.calls.append(("prop", name))
+
+            def operator(self, idname, **kwargs):
+                self.calls.append(("operator", idname))
+
+            def menu(self, *args, **kwargs):
+                pass
+
+            def separator(self, **kwargs):
+                pass
+
+        context = SimpleNamespace(scene=fresh_blend, space_data=timeline.spaces.active)
+        view_menu.draw(SimpleNamespace(layout=Probe(calls)), context)
+        assert ("prop", "show_region_hud") in calls and ("prop", "show_region_ui") not in calls
+    draws = bpy.types.DOPESHEET_HT_header._dyn_ui_initialize()
+    assert draws.count(panels.draw_timeline_header) == 1
+    for mode, want in (("TIMELINE", [("popover", "DANCE_PT_DS_main")]), ("DOPESHEET", [])):
+        calls = []
+        context = SimpleNamespace(scene=fresh_blend, space_data=SimpleNamespace(mode=mode))
+        panels.draw_timeline_header(SimpleNamespace(layout=RecordingLayout(calls)), context)
+        assert calls == want, mode
+    for space in ("DOPESHEET_EDITOR", "GRAPH_EDITOR", "VIEW_3D"):
+        main = [c for c in panels.CLASSES if getattr(c, "bl_space_type", "") == space and not
+                getattr(c, "bl_parent_id", "")]
+        assert len(main) == 1 and main[0].bl_region_type == "UI" and main[0].bl_category == "Dance"
+    import dance_keypose
+
+    dance_keypose.unregister()
+    try:
+        assert panels.draw_timeline_header not in bpy.types.DOPESHEET_HT_header._dyn_ui_initialize()
+    finally:
+        dance_keypose.register()
