@@ -116,6 +116,17 @@ def test_zip_bundles_this_pythons_wheels_and_their_licences(linux_zip):
     assert "Success" in builder.validate(linux_zip)
 
 
+def test_rebuild_is_byte_identical(linux_zip, tmp_path):
+    """Reproducible: the same sources and cached wheels give the same zip (sorted entries, one time stamp)."""
+    (again,) = builder.build(["linux-x64"], [PY], stage_dir=tmp_path / "stage", wheels_dir=ROOT / "build" / "wheels",
+                             dist_dir=tmp_path / "dist", offline=True, log=lambda *a, **k: None)
+    assert again.read_bytes() == linux_zip.read_bytes()
+    with zipfile.ZipFile(again) as zf:
+        infos = zf.infolist()
+    assert [i.filename for i in infos] == sorted(i.filename for i in infos)
+    assert {i.date_time for i in infos} == {(2026, 1, 1, 0, 0, 0)}
+
+
 INSTALL_SCRIPT = textwrap.dedent(
     """
     import importlib, json, os, sys

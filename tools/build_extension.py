@@ -12,7 +12,9 @@ Steps:
    write the licence texts of the bundled libraries into ``THIRD_PARTY_LICENSES/``;
 4. validate the staged folder and run Blender's own builder
    (``<bpy>/<X.Y>/scripts/addons_core/bl_pkg/cli/blender_ext.py build --split-platforms``),
-   which writes ``dist/dance_keypose-<version>-<platform>.zip``; validate every zip.
+   which writes ``dist/dance_keypose-<version>-<platform>.zip``; rewrite it with sorted entries
+   and one timestamp (``SOURCE_DATE_EPOCH``), so the same inputs give the same bytes; validate
+   every zip.
 
 Quick mode for tests: ``python tools/build_extension.py --platform linux-x64 --python 3.13``.
 """
@@ -82,6 +84,10 @@ PLATFORMS = {
 
 #: Files and folders never staged from the package.
 STAGE_EXCLUDE = ("__pycache__", "*.pyc", "*.pyo", "tests", "test_*.py", "*.blend1", ".DS_Store")
+
+#: Timestamp of every zip entry (zip times start in 1980), so the same sources and wheels give
+#: the same bytes; ``SOURCE_DATE_EPOCH`` (seconds since 1970, UTC) overrides it.
+DEFAULT_EPOCH = 1767225600  # 2026-01-01T00:00:00Z
 
 _LICENCE_NAME = re.compile(r"^(licen[cs]e|copying|notice|authors)([._-].*)?$", re.IGNORECASE)
 
@@ -359,8 +365,37 @@ def _build_platform(name: str, wheels: Mapping[str, Path], *, stage_dir: Path, d
     proc = blender_ext("build", "--source-dir", stage_dir, "--output-dir", dist_dir, "--split-platforms")
     if proc.returncode != 0 or not zip_path.exists():
         raise BuildError(f"Blender's builder did not write {zip_path.name}: {(proc.stdout + proc.stderr).strip()}")
+    make_reproducible(zip_path)
     log(f"built {zip_path.relative_to(ROOT) if zip_path.is_relative_to(ROOT) else zip_path} "
         f"({zip_path.stat().st_size / 1e6:.1f} MB): {validate(zip_path)}")
+    return zip_path
+
+
+def make_reproducible(zip_path: Path, *, epoch_s: int | None = None) -> Path:
+    """Rewrite a zip with its entries sorted by name and one timestamp, so a rebuild is byte-identical.
+
+    Blender's builder stamps each entry with the file's mtime (a checkout's, or the moment the
+    licences were extracted) and the manifest it generates with the current time.
+
+    Parameters
+    ----------
+    zip_path : Path
+        Rewritten in place (contents, compression and permissions kept).
+    epoch_s : int, optional
+        Seconds since 1970 (UTC); default ``SOURCE_DATE_EPOCH`` or :data:`DEFAULT_EPOCH`.
+    """
+    import time
+
+    if epoch_s is None:
+        epoch_s = int(os.environ.get("SOURCE_DATE_EPOCH") or DEFAULT_EPOCH)
+    stamp = time.gmtime(max(epoch_s, 315532800))[:6]  # 1980-01-01: the earliest zip time
+    temp = zip_path.with_name(zip_path.name + ".tmp")
+    with zipfile.ZipFile(zip_path) as src, zipfile.ZipFile(temp, "w") as dst:
+        for info in sorted(src.infolist(), key=lambda i: i.filename):
+            out = zipfile.ZipInfo(info.filename, date_time=stamp)
+            out.compress_type, out.external_attr, out.create_system = (info.compress_type, info.external_attr, 3)
+            dst.writestr(out, src.read(info), compresslevel=9)
+    temp.replace(zip_path)
     return zip_path
 
 
