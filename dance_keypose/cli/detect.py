@@ -178,7 +178,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     beats.add_argument("--beats", default=_RUN.beat_source, metavar="audio|markers|FILE",
                        help="where the beats come from: the sound strip's audio, existing timeline markers, "
                             "or a FILE of times (one second value per line, or `beats --json` output; "
-                            "audio time when the scene has a sound strip) (default: %(default)s)")
+                            "in the sound strip's audio time when the scene has one, else seconds from the "
+                            "scene's first frame) (default: %(default)s)")
     beats.add_argument("--beat-markers", default=_RUN.beat_marker_glob, metavar="GLOB",
                        help="with --beats markers: marker names to use, never ours (default: %(default)s)")
     add_beat_options(beats, method_flag="--beat-method")  # one definition, shared with `beats`
@@ -262,6 +263,8 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
 
     if args.beats in ("audio", "markers"):
         source, beat_file = args.beats, None
+    elif not Path(args.beats).suffix and not os.path.exists(args.beats):  # a misspelt source, not a file
+        raise UsageError(f"--beats wants audio, markers or a FILE of times; no file named {args.beats!r}")
     else:
         source, beat_file = "file", os.path.abspath(args.beats)
     beat = beat_params_from_args(args)

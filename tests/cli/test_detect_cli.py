@@ -175,6 +175,7 @@ def test_help_lists_every_role(capsys):
         (["detect", "take.bvh"], "not a .blend file (a BVH take goes with --bvh"),
         (["detect", "a.blend", "b.blend", "--truth", "t.json"], "--truth names one file"),
         (["detect", "a.blend", "--truth-tolerance", "0.1"], "goes with --truth"),
+        (["detect", "a.blend", "--beats", "audoi"], "--beats wants audio, markers or a FILE"),
         (["detect", "a.blend", "--truth", "t.json", "--truth-tolerance", "0"], "must be > 0"),
         (["nonsense"], "invalid choice"),
     ],
@@ -492,3 +493,40 @@ def test_demo_scores_through_detect_truth(tmp_path, monkeypatch, capsys):
     assert len(drawn["truth_key_pose_times_s"]) == n_true
     a = report["accuracy"]
     assert f"accuracy     {a['correct']} correct, {a['undetected']} undetected" in capsys.readouterr().out
+
+
+# ----------------------------------------------------------------------------------- beat sources
+
+
+def test_beats_file_from_beats_json_in_audio_time_with_and_without_a_strip(takes, subprocess_report, tmp_path):
+    """``beats MUSIC --json`` feeds ``detect --beats FILE``: audio time through the strip, or, for a
+    scene without one, seconds from the first frame; and ``--beats markers`` never takes our own."""
+    reference = json.loads(subprocess_report["report_path"].read_text())
+    proc = _cli("beats", takes["audio"], "--json")
+    assert proc.returncode == EXIT_OK, proc.stderr
+    beats_json = tmp_path / "beats.json"
+    beats_json.write_text(proc.stdout)
+    ref_frames = [b["frame"] for b in reference["beats"]]
+
+    # with the strip: the same beats and key poses as the audio run (times mapped through the strip)
+    r1 = tmp_path / "file.json"
+    assert main(["detect", str(takes["take"]), "--beats", str(beats_json), "--output", str(tmp_path / "f.blend"),
+                 "--report", str(r1)]) == EXIT_OK
+    rep = json.loads(r1.read_text())
+    assert [b["frame"] for b in rep["beats"]] == pytest.approx(ref_frames, abs=0.05)
+    assert [k["frame"] for k in rep["key_poses"]] == [k["frame"] for k in reference["key_poses"]]
+
+    # a BVH without music: the file's seconds count from the take's first frame (music time 0 played there)
+    r2 = tmp_path / "bvh.json"
+    assert main(["detect", "--bvh", str(takes["bvh"]), "--beats", str(beats_json), "--output",
+                 str(tmp_path / "b.blend"), "--report", str(r2)]) == EXIT_OK
+    rep = json.loads(r2.read_text())
+    assert all(b["audio_s"] is None for b in rep["beats"])
+    assert [b["frame"] for b in rep["beats"]] == pytest.approx(ref_frames, abs=0.05)
+
+    # the saved result holds only our markers: --beats markers finds none of the user's
+    assert _sha(tmp_path / "f.blend")
+    proc = _cli("detect", tmp_path / "f.blend", "--beats", "markers", "--output", tmp_path / "m.blend")
+    assert proc.returncode == EXIT_FAILED
+    (line,) = proc.stderr.strip().splitlines()
+    assert "no timeline marker matches '*'" in line, proc.stderr
