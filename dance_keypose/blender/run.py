@@ -646,14 +646,23 @@ def adjust_beats_in_scene(scene, options: RunOptions, *, tempo: str = "keep", ke
 
 def _run_key_poses(scene, options: RunOptions, *, beats: Beats | None, fetch_beats: bool,
                    progress: Progress | None) -> dict:
-    from ..core.keyposes import MUSIC_MODES, detect_key_poses
     from . import bones as bone_mapping
+    from . import read
+
+    armature = read.get_armature(scene, options.armature)
+    bone_map = bone_mapping.map_bones(armature, dict(options.bones) or None)
+    with write.keep_pose(armature):  # reading and writing change frames: an unkeyed pose survives
+        return _key_poses_of(scene, options, armature, bone_map, beats=beats, fetch_beats=fetch_beats,
+                             progress=progress)
+
+
+def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beats | None, fetch_beats: bool,
+                  progress: Progress | None) -> dict:
+    from ..core.keyposes import MUSIC_MODES, detect_key_poses
     from . import read
 
     mode = options.keypose.mode
     warnings: list[str] = []
-    armature = read.get_armature(scene, options.armature)
-    bone_map = bone_mapping.map_bones(armature, dict(options.bones) or None)
     take = read.read_take(scene, armature, bone_map, frame_range=options.frame_range,
                           progress=_sub(progress, 0.0, _STAGES["take"]))
     fps, frame0 = float(take.fps), float(take.frames[0])

@@ -14,6 +14,7 @@ Frames here are scene frames; the conversion from seconds happens in :mod:`.run`
 
 from __future__ import annotations
 
+import contextlib
 import re
 import uuid
 from collections.abc import Collection, Mapping, Sequence
@@ -229,29 +230,70 @@ class _PoseSample:
     tails_w: np.ndarray  # (n_bones, 3)
 
 
-def sample_poses(scene, armature, frames: Sequence[int]) -> list[_PoseSample]:
-    """The armature's animated pose at each frame, read after ``scene.frame_set``.
+#: Pose-bone transform channels and their sizes (all of them, whatever the rotation mode).
+_POSE_PROPS = (("location", 3), ("rotation_quaternion", 4), ("rotation_euler", 3),
+               ("rotation_axis_angle", 4), ("scale", 3))
 
-    Reading the pose bones after ``frame_set`` gives exactly what Blender shows (NLA, drivers
-    and F-curve modifiers included). ``frame_current`` is restored in ``finally``; nothing else
-    changes.
+
+@contextlib.contextmanager
+def keep_pose(armature):
+    """Put every pose bone's transform channels back as they were when the block ends.
+
+    ``scene.frame_set`` writes the animated values over the pose bones, which would throw away a
+    pose the animator changed without keying it; a run's frame changes must not.
     """
-    bones = list(armature.pose.bones)
-    world = np.array(armature.matrix_world, dtype=float)
-    old_frame, old_sub = scene.frame_current, scene.frame_subframe
-    samples = []
+    bones = armature.pose.bones
+    saved = []
+    for prop, size in _POSE_PROPS:
+        buf = np.empty(size * len(bones), dtype=np.float32)
+        bones.foreach_get(prop, buf)
+        saved.append((prop, buf))
     try:
-        for frame in frames:
-            scene.frame_set(int(frame))
-            heads = np.array([pb.head for pb in bones], dtype=float).reshape(-1, 3)
-            tails = np.array([pb.tail for pb in bones], dtype=float).reshape(-1, 3)
-            samples.append(_PoseSample(
-                channels={pb.name: _bone_channels(pb) for pb in bones},
-                heads_w=heads @ world[:3, :3].T + world[:3, 3],
-                tails_w=tails @ world[:3, :3].T + world[:3, 3],
-            ))
+        yield
     finally:
-        scene.frame_set(old_frame, subframe=old_sub)
+        for prop, buf in saved:
+            bones.foreach_set(prop, buf)
+
+
+def _depsgraph(scene):
+    """The depsgraph ``scene.frame_set`` evaluates (the window's for the context scene)."""
+    return (bpy.context.evaluated_depsgraph_get() if bpy.context.scene == scene
+            else scene.view_layers[0].depsgraph)
+
+
+def sample_poses(scene, armature, frames: Sequence[int]) -> list[_PoseSample]:
+    """The armature's animated pose at each frame, read from its evaluated copy after ``frame_set``.
+
+    The evaluated copy holds what Blender shows (NLA, drivers and F-curve modifiers included),
+    also for a scene that is not the window's and for an armature hidden in viewports (shown while
+    sampling). The channels are the pose bones' own (what a pose asset sets; constraints act on
+    top of them), the heads and tails the evaluated ones. ``frame_current``, the visibility and
+    the pose bones' channels (:func:`keep_pose`) are put back in ``finally``; nothing changes.
+    """
+    names = [pb.name for pb in armature.pose.bones]
+    old_frame, old_sub = scene.frame_current, scene.frame_subframe
+    hidden = armature.hide_viewport
+    samples = []
+    with keep_pose(armature):
+        try:
+            if hidden:  # not in the depsgraph otherwise
+                armature.hide_viewport = False
+            for frame in frames:
+                scene.frame_set(int(frame))
+                ev = armature.evaluated_get(_depsgraph(scene))
+                bones = [ev.pose.bones[name] for name in names]
+                world = np.array(ev.matrix_world, dtype=float)
+                heads = np.array([pb.head for pb in bones], dtype=float).reshape(-1, 3)
+                tails = np.array([pb.tail for pb in bones], dtype=float).reshape(-1, 3)
+                samples.append(_PoseSample(
+                    channels={pb.name: _bone_channels(pb) for pb in bones},
+                    heads_w=heads @ world[:3, :3].T + world[:3, 3],
+                    tails_w=tails @ world[:3, :3].T + world[:3, 3],
+                ))
+        finally:
+            if hidden:
+                armature.hide_viewport = True
+            scene.frame_set(old_frame, subframe=old_sub)
     return samples
 
 

@@ -244,3 +244,32 @@ def test_kept_beats_are_not_reused_after_the_markers_or_the_file_changed(registe
     path.write_text("\n".join(f"{t:.6f}" for t in times[:-2]))
     two = run.detect_key_poses_in_scene(scene, fopts, reuse_beats=True)
     assert len(two["beats"]) == len(one["beats"]) - 2
+
+
+def test_a_run_on_a_constrained_rig_keeps_an_unkeyed_pose_and_its_assets_apply(registered, synth_dancer_scene):
+    """Exact path (a constraint on the hips): reading steps frame_set over the take, which must not
+    throw away the animator's unkeyed pose; the assets hold the bones' own channels, so applying
+    one under the same constraint reproduces the pose at its frame."""
+    ss = synth_dancer_scene
+    scene, arm = ss.scene, ss.armature
+    from dance_keypose.blender import bones, run
+
+    waist = arm.pose.bones[bones.map_bones(arm)["waist"]]
+    limit = waist.constraints.new("LIMIT_ROTATION")
+    limit.use_limit_x, limit.min_x, limit.max_x = True, -0.05, 0.05
+    scene.frame_set(scene.frame_start + 3)
+    tweak = arm.pose.bones[bones.map_bones(arm)["hand_l"]]
+    tweak.rotation_mode = "XYZ" if tweak.rotation_mode == "QUATERNION" else tweak.rotation_mode
+    tweak.rotation_euler = (0.25, -0.5, 0.75)
+    report = run.detect_key_poses_in_scene(scene, RunOptions(armature=arm.name))
+    assert report["params"]["read_method"] == "exact" and report["key_poses"]
+    assert tuple(tweak.rotation_euler) == pytest.approx((0.25, -0.5, 0.75), abs=1e-7)
+    for k in report["key_poses"]:
+        scene.frame_set(k["frame"])
+        want = {pb.name: (np.array(pb.matrix_basis), np.array(pb.matrix)) for pb in arm.pose.bones}
+        scene.frame_set(scene.frame_start)
+        arm.pose.apply_pose_from_action(bpy.data.actions[k["asset"]], evaluation_time=1.0)
+        bpy.context.view_layer.update()
+        for pb in arm.pose.bones:
+            np.testing.assert_allclose(np.array(pb.matrix_basis), want[pb.name][0], atol=1e-5)
+            np.testing.assert_allclose(np.array(pb.matrix), want[pb.name][1], atol=1e-5)

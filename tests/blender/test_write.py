@@ -191,3 +191,49 @@ def test_analysis_curves_hold_the_values_at_scene_frames(fresh_blend):
     assert obj["speed_hand_l"] == pytest.approx(curves["speed_hand_l"][10], abs=1e-6)
     assert write.remove_owned(scene, action_names=[action_name], object_names=[obj_name]) == 2
     assert obj_name not in bpy.data.objects and action_name not in bpy.data.actions
+
+
+def _keyed_channels(obj, frame) -> dict:
+    """Every keyed channel of the take evaluated at ``frame`` (data path, index) -> value."""
+    from bpy_extras.anim_utils import action_get_channelbag_for_slot
+
+    ad = obj.animation_data
+    bag = action_get_channelbag_for_slot(ad.action, ad.action_slot)
+    return {(fc.data_path, fc.array_index): fc.evaluate(frame) for fc in bag.fcurves}
+
+
+def _asset_channels(action) -> dict:
+    bag = action.layers[0].strips[0].channelbag(action.slots[0])
+    return {(fc.data_path, fc.array_index): fc.keyframe_points[0].co[1] for fc in bag.fcurves}
+
+
+def test_an_unkeyed_pose_change_survives_writing_pose_assets(make_rig):
+    obj = make_rig(n_keys=4)
+    scene = obj.users_scene[0]
+    scene.frame_set(5)
+    hand, hips = obj.pose.bones["LeftHand"], obj.pose.bones["Hips"]
+    hand.location = (0.5, -0.25, 0.125)  # the animator's tweak, not keyed
+    hips.rotation_quaternion = (0.0, 1.0, 0.0, 0.0)
+    names = write.write_pose_assets(scene, obj, [write.KeyPoseSpec(1, 9, (1, 9))], take_name="T", mode="paper")
+    assert tuple(hand.location) == (0.5, -0.25, 0.125) and tuple(hips.rotation_quaternion) == (0.0, 1.0, 0.0, 0.0)
+    got, want = _asset_channels(bpy.data.actions[names[0]]), _keyed_channels(obj, 9)
+    for key, value in want.items():  # the asset holds the keyed pose, not the tweak
+        assert got[key] == pytest.approx(value, abs=POSE_TOL), key
+
+
+def test_pose_assets_of_another_scene_and_of_a_hidden_rig_hold_the_animated_pose(make_rig):
+    """The scene being written need not be the window's (the CLI's --scene), the rig may be hidden."""
+    window_scene = bpy.context.scene
+    other = bpy.data.scenes.new("Other")
+    obj = make_rig(n_keys=4, seed=3)
+    window_scene.collection.objects.unlink(obj)
+    other.collection.objects.link(obj)
+    want = _keyed_channels(obj, 9)
+    for hide in (False, True):
+        obj.hide_viewport = hide
+        names = write.write_pose_assets(other, obj, [write.KeyPoseSpec(1, 9, (1, 9))], take_name=f"T{hide}",
+                                        mode="paper")
+        got = _asset_channels(bpy.data.actions[names[0]])
+        for key, value in want.items():
+            assert got[key] == pytest.approx(value, abs=POSE_TOL), (hide, key)
+        assert obj.hide_viewport is hide and bpy.context.scene == window_scene
