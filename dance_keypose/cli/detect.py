@@ -368,9 +368,11 @@ def jobs_from_args(args: argparse.Namespace, options: RunOptions) -> tuple[list[
     paths, batch = expand_inputs(args.inputs)
     if not batch:
         _no_batch_options(args)
-        job = Job(label=os.path.basename(paths[0]), blend=paths[0],
-                  output=_abs(args.output) or _result_path(paths[0], None, ".blend"), **single)
-        return [job], False
+        output = _abs(args.output) or _result_path(paths[0], None, ".blend")
+        if not args.output and _same_file_key(output) == _same_file_key(paths[0]):
+            raise UsageError(f"the default result {output} is the input itself (a symlink): name the result "
+                             "with --output")
+        return [Job(label=os.path.basename(paths[0]), blend=paths[0], output=output, **single)], False
 
     for flag, value in (("--output", args.output), ("--report", args.report), ("--figure", args.figure),
                         ("--truth", args.truth)):
@@ -633,10 +635,14 @@ def _figure_module():
 
 
 def _summary_path(args: argparse.Namespace, jobs: Sequence[Job]) -> str:
+    """``--out-dir``/summary.json, else in the inputs' common folder (the working folder when none)."""
     if args.out_dir:
         return str(Path(args.out_dir).absolute() / "summary.json")
-    folders = {os.path.dirname(j.blend) for j in jobs}
-    return str(Path(os.path.commonpath(sorted(folders))) / "summary.json")
+    try:
+        folder = os.path.commonpath(sorted({os.path.dirname(j.blend) for j in jobs}))
+    except ValueError:  # inputs on different drives (Windows)
+        folder = os.getcwd()
+    return str(Path(folder) / "summary.json")
 
 
 # --------------------------------------------------------------------------------------------

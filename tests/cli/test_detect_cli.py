@@ -393,6 +393,30 @@ def test_a_batch_never_overwrites_an_input_through_a_symlink(tmp_path, capsys):
     assert [Path(j.output).name for j in jobs] == ["a_keyposes.blend", "b_keyposes.blend"]
 
 
+def test_a_single_take_never_overwrites_its_input_through_a_symlink(tmp_path):
+    """a.blend -> a_keyposes.blend (a symlink): the default result would be the input itself."""
+    target = tmp_path / "a_keyposes.blend"
+    target.write_bytes(b"the user's take")
+    (tmp_path / "a.blend").symlink_to(target)
+    with pytest.raises(detect.UsageError, match="is the input itself"):
+        _jobs(["detect", str(tmp_path / "a.blend")])
+    assert main(["detect", str(tmp_path / "a.blend")]) == EXIT_USAGE
+    assert target.read_bytes() == b"the user's take"
+    (job,), _ = _jobs(["detect", str(tmp_path / "a.blend"), "--output", str(target)])  # asked for: allowed
+    assert job.output == str(target)
+
+
+def test_summary_of_inputs_on_different_drives_goes_to_the_working_folder(monkeypatch, tmp_path):
+    def no_common(paths):
+        raise ValueError("Paths don't have the same drive")
+
+    monkeypatch.setattr(detect.os.path, "commonpath", no_common)
+    monkeypatch.chdir(tmp_path)
+    jobs, _ = _jobs(["detect", "C.blend", "D.blend"])
+    args = __import__("argparse").Namespace(out_dir=None)
+    assert detect._summary_path(args, jobs) == str(tmp_path / "summary.json")
+
+
 # ----------------------------------------------------------------------------------- --truth
 
 
