@@ -554,3 +554,20 @@ def test_beats_file_from_beats_json_in_audio_time_with_and_without_a_strip(takes
     assert proc.returncode == EXIT_FAILED
     (line,) = proc.stderr.strip().splitlines()
     assert "no timeline marker matches '*'" in line, proc.stderr
+
+
+def test_bvh_scale_is_honoured(takes, tmp_path):
+    """--bvh-scale FACTOR multiplies the BVH's units (here metres) instead of the detected scale."""
+
+    def thigh_length_m(scale: str) -> float:
+        out = tmp_path / f"s{scale}.blend"
+        assert main(["detect", "--bvh", str(takes["bvh"]), "--audio", str(takes["audio"]), "--bvh-scale", scale,
+                     "--output", str(out), "--report", str(tmp_path / f"s{scale}.json")]) == EXIT_OK
+        bpy.ops.wm.open_mainfile(filepath=str(out))
+        arm = next(o for o in bpy.data.objects if o.type == "ARMATURE")
+        report = json.loads((tmp_path / f"s{scale}.json").read_text())
+        bone = arm.data.bones[report["bones"]["hip_l"]]
+        return (arm.matrix_world.to_scale()[0] * bone.length) if bone.length else 0.0
+
+    one, two = thigh_length_m("1"), thigh_length_m("2")
+    assert one > 0 and two == pytest.approx(2 * one, rel=1e-4)
