@@ -36,14 +36,23 @@ def _options(context):
     return options
 
 
-def _has_armature(context) -> bool:
-    s = _settings(context)
+def _armature_poll_message(context) -> str | None:
+    """Why no armature would be found (the same choice as ``read.get_armature``), or None."""
+    s, scene = _settings(context), context.scene
     if s is not None and s.armature:
-        return s.armature in context.scene.objects
+        obj = scene.objects.get(s.armature)
+        if obj is None:
+            return f"The Dance panel names {s.armature!r}, which is not in this scene"
+        return None if obj.type == "ARMATURE" else f"The Dance panel names {s.armature!r}, which is not an armature"
     obj = getattr(context, "active_object", None)
     if obj is not None and obj.type == "ARMATURE":
-        return True
-    return any(o.type == "ARMATURE" for o in context.scene.objects)
+        return None
+    armatures = [o for o in scene.objects if o.type == "ARMATURE"]
+    if len(armatures) == 1:
+        return None
+    if not armatures:
+        return "No armature in this scene: import or add the dancer's rig"
+    return "Several armatures: select the dancer's (or name it in the Dance panel)"
 
 
 def _beats_poll_message(context) -> str | None:
@@ -136,9 +145,12 @@ class DANCE_OT_detect_key_poses(_RunMixin, bpy.types.Operator):
 
     @classmethod
     def why_disabled(cls, context):
-        if not _has_armature(context):
-            return "Select the dancer's armature (or name it in the Dance panel)"
-        if context.scene.dance_keypose.mode in ("paper", "no_cm"):
+        from .core.keyposes import MUSIC_MODES
+
+        message = _armature_poll_message(context)
+        if message:
+            return message
+        if context.scene.dance_keypose.mode in MUSIC_MODES:
             message = _beats_poll_message(context)
             if message:
                 return message + "; or use a mode without music"

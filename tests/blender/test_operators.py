@@ -454,3 +454,33 @@ def test_the_timeline_without_a_sidebar_gets_a_header_popover(registered, fresh_
         assert panels.draw_timeline_header not in bpy.types.DOPESHEET_HT_header._dyn_ui_initialize()
     finally:
         dance_keypose.register()
+
+
+def test_poll_finds_the_armature_the_run_would_find(registered, fresh_blend, make_rig):
+    """The button is enabled exactly when the run can pick an armature, and says why not."""
+    from dance_keypose.blender import read
+
+    first = make_rig(name="A")
+    s = fresh_blend.dance_keypose
+    s.mode, s.beat_source = "no_music", "markers"
+    fresh_blend.timeline_markers.new("beat", frame=3)
+    camera = fresh_blend.camera
+
+    def poll(active):
+        bpy.context.view_layer.objects.active = active
+        with ui_context():
+            with bpy.context.temp_override(active_object=active):
+                return bpy.ops.dance.detect_key_poses.poll()
+
+    assert poll(camera)  # the scene's only armature
+    make_rig(name="B")
+    assert not poll(camera)  # two armatures, the active object is neither
+    with pytest.raises(Exception, match="select the dancer"):
+        read.get_armature(fresh_blend, None, active=camera)
+    assert poll(first)
+    s.armature = camera.name
+    assert not poll(first)  # named, but not an armature
+    s.armature = "Nobody"
+    assert not poll(first)
+    s.armature = "B"
+    assert poll(camera)
