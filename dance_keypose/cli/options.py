@@ -74,11 +74,11 @@ def add_beat_options(parser_or_group, *, method_flag: str = "--method") -> None:
     g.add_argument("--bands", type=parse_bands, default=_BEAT.bands_hz, metavar="LO-HI,...",
                    help=f"frequency bands in Hz summed into D(t), eq. (3) (default: {bands_text(_BEAT.bands_hz)})")
     g.add_argument("--tempo-min", type=tempo_bpm, default=_BEAT.tempo_min_bpm, metavar="BPM",
-                   help="slowest tempo considered (default: %(default)s)")
+                   help="slowest tempo considered, BPM (default: %(default)s)")
     g.add_argument("--tempo-max", type=tempo_bpm, default=_BEAT.tempo_max_bpm, metavar="BPM",
-                   help="fastest tempo considered (default: %(default)s)")
+                   help="fastest tempo considered, BPM (default: %(default)s)")
     g.add_argument("--tempo-hint", type=tempo_bpm, default=_BEAT.tempo_hint_bpm, metavar="BPM",
-                   help="prefer tempi near this one (default: none)")
+                   help="prefer tempi near this one, BPM (default: none)")
     g.add_argument(method_flag, dest="method", choices=METHODS, default=_BEAT.method,
                    help="'paper' as printed, 'robust' with the measured improvements (default: %(default)s)")
 

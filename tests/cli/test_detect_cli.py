@@ -571,3 +571,20 @@ def test_bvh_scale_is_honoured(takes, tmp_path):
 
     one, two = thigh_length_m("1"), thigh_length_m("2")
     assert one > 0 and two == pytest.approx(2 * one, rel=1e-4)
+
+
+#: Every numeric option of ``detect`` and the unit its --help must name.
+OPTION_UNITS = {"--audio-offset": "(s)", "--bvh-scale": "metres", "--frame-range": "frames", "--bands": "Hz",
+                "--tempo-min": "BPM", "--tempo-max": "BPM", "--tempo-hint": "BPM", "--min-speed": "m/s",
+                "--max-speed": "m/s", "--foot-length": ", m ", "--sigma": ", s ", "--window": "beat interval",
+                "--coincidence-window": ", s ", "--truth-tolerance": ", s "}
+
+
+def test_help_names_every_numeric_options_unit():
+    parser = detect.add_parser(__import__("argparse").ArgumentParser().add_subparsers())
+    helps = {a.option_strings[0]: a.help for a in parser._actions if a.option_strings}
+    for flag, unit in OPTION_UNITS.items():
+        assert unit in helps[flag] + " ", (flag, helps[flag])
+    numeric = {a.option_strings[0] for a in parser._actions
+               if a.option_strings and a.type not in (None, str) and a.dest not in ("jobs", "min_parts")}
+    assert numeric <= set(OPTION_UNITS), numeric - set(OPTION_UNITS)
