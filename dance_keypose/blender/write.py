@@ -487,10 +487,15 @@ def remove_save_handler() -> None:
 # --------------------------------------------------------------------------- pose assets
 
 
+def _fit(text: str, max_bytes: int) -> str:
+    """``text`` cut to at most ``max_bytes`` of UTF-8 (Blender's limits count bytes), whole characters."""
+    return text.encode("utf-8")[:max(0, max_bytes)].decode("utf-8", errors="ignore")
+
+
 def pose_asset_name(take_name: str, number: int, frame: int) -> str:
-    """Readable asset name, ``"<take> key 03 @ f120"``, within Blender's name limit."""
+    """Readable asset name, ``"<take> key 03 @ f120"``, within Blender's name limit (bytes)."""
     tail = f" key {number:02d} @ f{frame}"
-    return take_name[: max(1, MAX_NAME_LEN - len(tail))] + tail
+    return _fit(take_name, MAX_NAME_LEN - len(tail)) + tail
 
 
 def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_name: str, mode: str,
@@ -580,7 +585,7 @@ def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, cat
     )
     data.author = "dance_keypose"
     for tag in (TAG, mode, take_name):
-        data.tags.new(tag[:MAX_NAME_LEN], skip_if_exists=True)
+        data.tags.new(_fit(tag, MAX_NAME_LEN), skip_if_exists=True)
     data[SEGMENT_KEY] = [start, end]
     data[FRAME_KEY] = int(spec.frame)
     data[OWNED_KEY] = True

@@ -237,3 +237,16 @@ def test_pose_assets_of_another_scene_and_of_a_hidden_rig_hold_the_animated_pose
         for key, value in want.items():
             assert got[key] == pytest.approx(value, abs=POSE_TOL), (hide, key)
         assert obj.hide_viewport is hide and bpy.context.scene == window_scene
+
+
+def test_asset_names_of_a_long_non_ascii_take_keep_the_key_number(make_rig):
+    """Blender 4.5 limits ID names to 63 *bytes*: a take named in, e.g., German or Japanese must not
+    lose the " key NN @ fF" part (nor collide into ``.001`` names)."""
+    obj = make_rig(n_keys=4)
+    take = "Tänzerin-Übung-ダンス" * 3  # 22 characters, 32 bytes, three times
+    specs = [write.KeyPoseSpec(1, 9, (1, 9)), write.KeyPoseSpec(2, 17, (10, 17))]
+    names = write.write_pose_assets(obj.users_scene[0], obj, specs, take_name=take, mode="paper")
+    assert [n.rsplit(" key ", 1)[1] for n in names] == ["01 @ f9", "02 @ f17"]
+    assert all(len(n.encode("utf-8")) <= write.MAX_NAME_LEN for n in names)
+    assert names[0].startswith("Tänzerin-Übung-") and names == [write.pose_asset_name(take, 1, 9),
+                                                                  write.pose_asset_name(take, 2, 17)]
