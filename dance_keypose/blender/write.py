@@ -137,10 +137,18 @@ def _mark_owned(idblock, scene) -> None:
 
 
 def is_owned(idblock, scene=None) -> bool:
-    """True when ``idblock`` was written by this add-on (for ``scene`` when given)."""
+    """True when ``idblock`` was written by this add-on (for ``scene`` when given).
+
+    Written for ``scene`` means marked with its name, or with the name of a scene that no longer
+    exists (``scene`` was renamed since); a copy of the scene (Full Copy) keeps its hands off the
+    original's assets.
+    """
     if not bool(idblock.get(OWNED_KEY, False)):
         return False
-    return scene is None or idblock.get(SCENE_KEY) == scene.name
+    if scene is None:
+        return True
+    written_for = idblock.get(SCENE_KEY)
+    return written_for == scene.name or written_for not in bpy.data.scenes
 
 
 def remove_owned(scene, *, action_names: Collection[str] = (), object_names: Collection[str] = ()) -> int:

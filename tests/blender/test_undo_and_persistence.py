@@ -129,3 +129,28 @@ def test_catalogs_are_written_beside_the_saved_file_only(registered, synth_dance
     bpy.ops.wm.save_as_mainfile(filepath=str(target / "result.blend"), copy=True)
     assert take_id in (target / "blender_assets.cats.txt").read_text()
     assert not (source / "blender_assets.cats.txt").exists()
+
+
+def test_a_renamed_scene_still_replaces_and_clears_its_results(registered, synth_dancer_scene):
+    """The assets are marked with the scene's name: after a rename a re-run must still replace them
+    (no ``.001`` copies left behind) and Clear Results remove them, while a copy of the scene
+    never removes the original's."""
+    ss = synth_dancer_scene
+    scene = ss.scene
+    with ui_context(ss.armature):
+        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+        first = _our_state(scene)
+        scene.name = "Take 3"
+        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+    assert _our_state(scene) == first
+    assert not any(a.name.endswith(".001") for a in bpy.data.actions)
+    from dance_keypose.blender import run
+
+    copy = scene.copy()  # a copy of the scene: the same lists, another scene
+    run.clear_results(copy)
+    assert len([a for a in bpy.data.actions if a.get("dance_keypose_owned") and a.asset_data]) == len(
+        scene.dance_keypose.key_poses) > 0
+    bpy.data.scenes.remove(copy)
+    with ui_context(ss.armature):
+        assert bpy.ops.dance.clear_results() == {"FINISHED"}
+    assert not any(a.get("dance_keypose_owned") for a in bpy.data.actions)
