@@ -394,8 +394,13 @@ def adjusted_beats(beats: Beats, *, tempo: str = "keep", keep_odd: bool = False,
 
 
 def _onset_at_frames(scene, beats: Beats, frames: np.ndarray, fps: float) -> np.ndarray | None:
-    """D(t) (eq. 3) at scene frames, the maximum over each frame's span, scaled to 0..1."""
+    """D(t) (eq. 3) at scene frames, the maximum over each frame's span, scaled to 0..1.
+
+    Beats kept from the last run (reused or adjusted, no audio read) carry over its curve.
+    """
     result = beats.result
+    if result is None and beats.strip is not None:
+        return write.analysis_curve_at(scene, settings(scene).analysis_object, "onset_D", frames)
     if result is None or beats.strip is None or not getattr(result, "onset_fps", 0):
         return None
     from scipy.ndimage import maximum_filter1d
@@ -533,8 +538,6 @@ def detect_beats_in_scene(scene, options: RunOptions, *, progress: Progress | No
     warnings = list(beats.warnings)
     fps = timing.fps_eff(scene)
     written = beats.frames.size > 0
-    markers: list[tuple[str, int]] = []
-    analysis = ("", "")
     if not written:
         warnings.append("no beats found: nothing was written")
     report = {
@@ -546,22 +549,32 @@ def detect_beats_in_scene(scene, options: RunOptions, *, progress: Progress | No
                        "fps": float(fps), "audio": beats.audio,
                        "audio_t0_s": _audio_t0_s(scene, beats, scene.frame_start), "written": written}
     if written:
-        first, last = int(np.floor(beats.frames.min())), int(np.ceil(beats.frames.max()))
-        frames = np.arange(min(first, scene.frame_start), max(last, scene.frame_end) + 1, dtype=float)
-        onset = _onset_at_frames(scene, beats, frames, fps)
-        clear_results(scene)
-        with _Written(scene) as out:
-            out.markers = markers = write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
-            if onset is not None:
-                out.analysis = analysis = write.write_analysis_curves(
-                    scene, frames=frames, curves={"onset_D": onset}, descriptions=_CURVE_HELP)
-            report["beats"] = _beat_rows(beats, markers)
-            _store(scene, beats=beats, markers=markers, assets=[], analysis=analysis, key_rows=[], report=report)
+        _write_beats_only(scene, beats, report)
     else:
-        report["beats"] = _beat_rows(beats, markers)
+        report["beats"] = _beat_rows(beats, [])
     _LAST[scene.name] = report["_core"]
     if progress:
         progress(1.0)
+    return report
+
+
+def _write_beats_only(scene, beats: Beats, report: dict) -> dict:
+    """Replace our results by beat markers and the D(t) curve (frames around the beats and the
+    scene range); fill ``report["beats"]`` and store everything on ``Scene.dance_keypose``."""
+    from . import timing
+
+    first, last = int(np.floor(beats.frames.min())), int(np.ceil(beats.frames.max()))
+    frames = np.arange(min(first, scene.frame_start), max(last, scene.frame_end) + 1, dtype=float)
+    onset = _onset_at_frames(scene, beats, frames, timing.fps_eff(scene))
+    clear_results(scene)
+    with _Written(scene) as out:
+        out.markers = write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
+        if onset is not None:
+            out.analysis = write.write_analysis_curves(scene, frames=frames, curves={"onset_D": onset},
+                                                       descriptions=_CURVE_HELP)
+        report["beats"] = _beat_rows(beats, out.markers)
+        _store(scene, beats=beats, markers=out.markers, assets=[], analysis=out.analysis, key_rows=[],
+               report=report)
     return report
 
 
@@ -633,12 +646,7 @@ def adjust_beats_in_scene(scene, options: RunOptions, *, tempo: str = "keep", ke
         }
         report["_core"] = {"beats": None, "keyposes": None, "frame0": float(scene.frame_start),
                            "fps": report["fps"], "written": True}
-        clear_results(scene)
-        with _Written(scene) as out:
-            out.markers = markers = write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
-            report["beats"] = _beat_rows(beats, markers)
-            _store(scene, beats=beats, markers=markers, assets=[], analysis=("", ""), key_rows=[], report=report)
-        return report
+        return _write_beats_only(scene, beats, report)
     if not options.armature:
         options = dataclasses.replace(options, armature=last["armature"])
     return _run_key_poses(scene, options, beats=beats, fetch_beats=False, progress=progress)

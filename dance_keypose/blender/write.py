@@ -657,3 +657,25 @@ def _fill_analysis(scene, obj, action, frames, curves, descriptions) -> None:
     obj.animation_data_create()
     obj.animation_data.action = action
     obj.animation_data.action_slot = slot
+
+
+def analysis_curve_at(scene, object_name: str, name: str, frames) -> np.ndarray | None:
+    """Our analysis curve ``name`` (e.g. ``onset_D``) of the object ``object_name`` at scene
+    ``frames`` (0 outside its keys), or None when there is no such curve of ours.
+
+    A run that reuses or adjusts the kept beats does not read the audio again: it carries D(t)
+    over from the previous run's curve this way.
+    """
+    obj = bpy.data.objects.get(object_name) if object_name else None
+    ad = obj.animation_data if obj is not None and is_owned(obj, scene) else None
+    if ad is None or ad.action is None:
+        return None
+    from bpy_extras.anim_utils import action_get_channelbag_for_slot
+
+    bag = action_get_channelbag_for_slot(ad.action, ad.action_slot)
+    fcurve = None if bag is None else bag.fcurves.find(f'["{name}"]')
+    if fcurve is None or not len(fcurve.keyframe_points):
+        return None
+    co = np.empty(2 * len(fcurve.keyframe_points), dtype=np.float32)
+    fcurve.keyframe_points.foreach_get("co", co)
+    return np.interp(np.asarray(frames, dtype=float), co[0::2], co[1::2], left=0.0, right=0.0)

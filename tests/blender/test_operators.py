@@ -484,3 +484,33 @@ def test_poll_finds_the_armature_the_run_would_find(registered, fresh_blend, mak
     assert not poll(first)
     s.armature = "B"
     assert poll(camera)
+
+
+def test_reused_and_adjusted_beats_keep_the_onset_curve(registered, synth_dancer_scene):
+    """Detect Beats then Detect Key Poses (reusing the beats) and Adjust Beats do not read the audio
+    again, and must not lose the D(t) curve the animator looks at next to the markers."""
+    ss = synth_dancer_scene
+    scene = ss.scene
+    from bpy_extras.anim_utils import action_get_channelbag_for_slot
+
+    def onset_curve():
+        obj = bpy.data.objects[scene.dance_keypose.analysis_object]
+        ad = obj.animation_data
+        fc = action_get_channelbag_for_slot(ad.action, ad.action_slot).fcurves.find('["onset_D"]')
+        assert fc is not None, "no onset_D curve"
+        return {int(round(k.co[0])): k.co[1] for k in fc.keyframe_points}
+
+    assert run_op(bpy.ops.dance.detect_beats, ss.armature) == {"FINISHED"}
+    tracked = onset_curve()
+    assert 0.5 < max(tracked.values()) <= 1.0
+    for step in ({"op": bpy.ops.dance.detect_key_poses}, {"op": bpy.ops.dance.adjust_beats, "tempo": "double"}):
+        assert run_op(step.pop("op"), ss.armature, **step) == {"FINISHED"}
+        curve = onset_curve()
+        assert len(curve) > 100 and curve == pytest.approx({f: tracked[f] for f in curve}, abs=1e-6)
+    with ui_context(ss.armature):
+        assert bpy.ops.dance.clear_results() == {"FINISHED"}
+    assert run_op(bpy.ops.dance.detect_beats, ss.armature) == {"FINISHED"}
+    scene.dance_keypose.armature = ""
+    scene.dance_keypose.report_json = ""  # as after a beats-only run: adjusting rewrites markers only
+    assert run_op(bpy.ops.dance.adjust_beats, ss.armature, shift_ms=10.0) == {"FINISHED"}
+    assert onset_curve() == pytest.approx(tracked)
