@@ -16,9 +16,8 @@ import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 
 from .core.errors import DanceKeyposeError
+from .properties import TEMPO_ITEMS
 
-_TEMPO_ITEMS = [("keep", "Keep", "Keep the tempo"), ("halve", "Halve", "Keep every other beat"),
-                ("double", "Double", "Add a beat half-way between each pair")]
 
 
 def _settings(context):
@@ -172,7 +171,7 @@ class DANCE_OT_adjust_beats(_RunMixin, bpy.types.Operator):
     bl_label = "Adjust Beats"
     bl_options = {"REGISTER", "UNDO"}
 
-    tempo: EnumProperty(name="Tempo", items=_TEMPO_ITEMS, default="keep")
+    tempo: EnumProperty(name="Tempo", items=TEMPO_ITEMS, default="keep")
     keep_odd: BoolProperty(name="Odd beats", default=False, description="When halving, keep beats 2, 4, ...")
     shift_ms: FloatProperty(name="Shift (ms)", default=0.0, description="Move every beat by this many ms")
 

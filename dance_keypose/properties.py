@@ -42,6 +42,9 @@ _MODE_TEXT = {
     "no_cm": ("No CM", "Hands, feet and the music, without the centre of mass (§4.2.2)"),
     "no_music": ("No music", "Hands, feet and centre of mass, without the music (§4.2.3)"),
 }
+#: The beat-grid corrections (``run.TEMPO_ADJUSTMENTS``), for the panel and the operator.
+TEMPO_ITEMS = [("keep", "Keep", "Keep the tempo"), ("halve", "Halve", "Keep every other beat"),
+               ("double", "Double", "Add a beat half-way between each pair")]
 _BEAT_METHOD_TEXT = {
     "robust": ("Robust", "Compressed power, tempo prior and path choice (recommended)"),
     "paper": ("Paper", "The tracker exactly as printed in the paper (§2)"),
@@ -172,10 +175,7 @@ class DanceKeyposeSettings(PropertyGroup):
                                        "with the centre of mass (§3.2.3)")
 
     # --- correcting the beat grid by hand
-    adjust_tempo: EnumProperty(name="Tempo", default="keep", items=[
-        ("keep", "Keep", "Keep the tempo"),
-        ("halve", "Halve", "Keep every other beat"),
-        ("double", "Double", "Add a beat half-way between each pair")])
+    adjust_tempo: EnumProperty(name="Tempo", default="keep", items=TEMPO_ITEMS)
     adjust_keep_odd: BoolProperty(name="Odd beats", default=False,
                                   description="When halving, keep beats 2, 4, ... instead of 1, 3, ...")
     adjust_shift_ms: FloatProperty(name="Shift (ms)", default=0.0, soft_min=-500.0, soft_max=500.0,

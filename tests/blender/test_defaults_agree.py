@@ -99,3 +99,21 @@ def test_edited_panel_values_come_back_as_typed(rna, fresh_blend):
     assert options.beat.bands_hz == ((0.0, 200.0), (200.0, 8000.0)) and options.beat.tempo_hint_bpm == 96.5
     assert options.frame_range == (10, 90) and options.bones == (("hand_l", "Wrist.L"),)
     assert np.float32(s.min_speed_mps) == np.float32(0.3)
+
+
+def test_the_beat_grid_corrections_are_the_runs():
+    import dance_keypose
+    from dance_keypose import properties
+    from dance_keypose.blender.run import TEMPO_ADJUSTMENTS
+
+    had_properties = hasattr(bpy.types.Scene, "dance_keypose")  # the module's fixture
+    dance_keypose.register()
+    try:
+        panel = bpy.types.Scene.bl_rna.properties["dance_keypose"].fixed_type.properties["adjust_tempo"]
+        operator = bpy.ops.dance.adjust_beats.get_rna_type().properties["tempo"]
+        for prop in (panel, operator):
+            assert [i.identifier for i in prop.enum_items] == list(TEMPO_ADJUSTMENTS)
+    finally:
+        dance_keypose.unregister()
+        if had_properties:
+            properties.register()
