@@ -35,8 +35,8 @@ os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="dkp-ben
 TARGET_S = 1.5
 
 
-def _stage_times(scene, arm, options) -> dict:
-    """Each stage of the run once, on its own (s)."""
+def _stage_times(scene, arm, options) -> tuple[dict, object]:
+    """Each stage of the run once, on its own: ({stage: seconds}, the take read by the fast path)."""
     from dance_keypose.blender import bones, read
     from dance_keypose.core.beats import track_beats
     from dance_keypose.core.keyposes import detect_key_poses
