@@ -785,8 +785,3 @@ def last_results(scene) -> dict | None:
     """The last run's core results in this session (the ``_core`` dict), or None."""
     return _LAST.get(scene.name)
 
-
-def last_report(scene) -> dict | None:
-    """The last run's report as stored on ``Scene.dance_keypose`` (survives save and reopen)."""
-    text = settings(scene).report_json
-    return json.loads(text) if text else None

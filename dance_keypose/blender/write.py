@@ -212,18 +212,10 @@ def _set_keys(fcurve, frames: np.ndarray, values: np.ndarray, *, interpolation: 
     fcurve.update()
 
 
-def _rotation_path(pose_bone) -> tuple[str, int]:
-    mode = pose_bone.rotation_mode
-    if mode == "QUATERNION":
-        return "rotation_quaternion", 4
-    if mode == "AXIS_ANGLE":
-        return "rotation_axis_angle", 4
-    return "rotation_euler", 3
-
-
 def _bone_channels(pose_bone) -> list[tuple[str, tuple[float, ...]]]:
     """(property, values) of every transform channel of a pose bone, per its rotation mode."""
-    rot_path, _ = _rotation_path(pose_bone)
+    rot_path = {"QUATERNION": "rotation_quaternion", "AXIS_ANGLE": "rotation_axis_angle"}.get(
+        pose_bone.rotation_mode, "rotation_euler")
     return [
         ("location", tuple(pose_bone.location)),
         (rot_path, tuple(getattr(pose_bone, rot_path))),
