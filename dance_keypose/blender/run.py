@@ -666,7 +666,7 @@ def _run_key_poses(scene, options: RunOptions, *, beats: Beats | None, fetch_bea
 
 def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beats | None, fetch_beats: bool,
                   progress: Progress | None) -> dict:
-    from ..core.keyposes import MUSIC_MODES, detect_key_poses
+    from ..core.keyposes import MUSIC_MODES, detect_key_poses, segments_from_keys
     from . import read
 
     mode = options.keypose.mode
@@ -706,9 +706,14 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
 
     # ---- everything is known: write (only now)
     take_frames = np.rint(take.frames).astype(int)
-    key_idx = np.asarray(kp.key_pose_indices, dtype=int)
-    seg_frames = [(int(take_frames[a]), int(take_frames[b])) for a, b in kp.segments]
-    seg_by_end = {b: (int(take_frames[a]), int(take_frames[b])) for a, b in kp.segments}
+    key_idx, segments = np.asarray(kp.key_pose_indices, dtype=int), kp.segments
+    if beats is not None and mode in MUSIC_MODES and len(kp.beats) == beats.frames.size:  # on its beat's marker, rounded as the marker is
+        on_beat = [d.key_pose for d in kp.beats]
+        key_idx = np.unique(np.clip(write.nearest_frames(beats.frames[on_beat]) - take_frames[0], 0,
+                                    take_frames.size - 1))
+        segments = segments_from_keys(key_idx, take_frames.size)
+    seg_frames = [(int(take_frames[a]), int(take_frames[b])) for a, b in segments]
+    seg_by_end = {b: (int(take_frames[a]), int(take_frames[b])) for a, b in segments}
     specs = [write.KeyPoseSpec(number=n + 1, frame=int(take_frames[i]),
                                segment=seg_by_end.get(int(i), (int(take_frames[0]), int(take_frames[i]))))
              for n, i in enumerate(key_idx)]

@@ -79,6 +79,12 @@ def marker_names(prefix: str, n: int) -> list[str]:
 # --------------------------------------------------------------------------- markers
 
 
+def nearest_frames(frames) -> np.ndarray:
+    """The nearest whole scene frame of each (float) frame, halves rounded up: the one rounding of
+    beat markers and of the key poses placed on them. [shape=(n,)] int."""
+    return np.floor(np.asarray(frames, dtype=float).reshape(-1) + 0.5).astype(int)
+
+
 def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
     """Add one unselected timeline marker per frame, at the nearest whole frame.
 
@@ -96,7 +102,7 @@ def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
     -------
     list of (name, frame) : the markers written.
     """
-    frames = np.asarray(frames, dtype=float).reshape(-1)
+    frames = nearest_frames(frames)
     taken = {m.name for m in scene.timeline_markers}
     out = []
     try:
@@ -105,7 +111,7 @@ def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
             while unique in taken:
                 unique, n = f"{name}.{n}", n + 1
             taken.add(unique)
-            marker = scene.timeline_markers.new(unique, frame=int(np.floor(frame + 0.5)))
+            marker = scene.timeline_markers.new(unique, frame=int(frame))
             marker.select = False
             out.append((marker.name, int(marker.frame)))
     except BaseException:  # nothing half-written stays behind

@@ -273,3 +273,31 @@ def test_a_run_on_a_constrained_rig_keeps_an_unkeyed_pose_and_its_assets_apply(r
         for pb in arm.pose.bones:
             np.testing.assert_allclose(np.array(pb.matrix_basis), want[pb.name][0], atol=1e-5)
             np.testing.assert_allclose(np.array(pb.matrix), want[pb.name][1], atol=1e-5)
+
+
+@pytest.mark.parametrize("frame_start", [1, 2])
+def test_key_poses_on_half_frame_beats_sit_on_their_beat_markers(registered, synth_dancer_scene, tmp_path,
+                                                                  frame_start):
+    """A beat half-way between two frames (a doubled or shifted grid, a beats file): its key pose is
+    rounded exactly as its beat marker, so the dkp_key marker sits on the dkp_beat marker."""
+    ss = synth_dancer_scene
+    scene = ss.scene
+    se = scene.sequence_editor
+    (se.strips if hasattr(se, "strips") else se.sequences).remove(ss.strip)
+    scene.frame_start = frame_start
+    fps = scene.render.fps / scene.render.fps_base
+    times = (np.round(np.asarray(ss.scenario.beat_times_s) * fps) + 0.5) / fps  # every beat at a half frame
+    path = tmp_path / "half.txt"
+    path.write_text("\n".join(repr(float(t)) for t in times))
+    from dance_keypose.blender import run
+
+    report = run.detect_key_poses_in_scene(scene, RunOptions(armature=ss.armature.name, beat_source="file",
+                                                             beat_file=str(path)))
+    key_beats = [b for b in report["beats"] if b["key_pose"]]
+    assert key_beats and all(b["frame"] % 1 == 0.5 for b in key_beats)
+    markers = {m.name: m.frame for m in scene.timeline_markers}
+    assert [k["frame"] for k in report["key_poses"]] == [markers[b["marker"]] for b in key_beats]
+    assert [k["frame"] for k in report["key_poses"]] == [int(np.floor(b["frame"] + 0.5)) for b in key_beats]
+    segs = report["segments"]
+    assert all(b[0] == a[1] + 1 for a, b in zip(segs, segs[1:]))
+    assert [k["segment"][1] for k in report["key_poses"]] == [k["frame"] for k in report["key_poses"]]
