@@ -430,23 +430,26 @@ def catalog_for(take_name: str, *, blend_path: str = "") -> str:
 def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
     """Define the take's catalog in ``blender_assets.cats.txt`` beside ``blend_path``; return its UUID.
 
-    Returns None without a path. Existing lines of the file (the user's catalogs) are kept as they
-    are; a catalog already defined for the take's path is reused.
+    Returns None without a path. The file's existing bytes (the user's catalogs, their line
+    endings) are kept as they are: missing lines are appended; a catalog already defined for the
+    take's path is reused.
     """
     if not blend_path:
         return None
     cats = Path(blend_path).resolve().parent / CATALOG_FILE
-    text, by_path = _read_catalogs(cats)
+    _, by_path = _read_catalogs(cats)
     wanted = [CATALOG_ROOT, _catalog_path(take_name)]
     additions = []
     for path in wanted:
         if path not in by_path:
             by_path[path] = str(uuid.uuid5(_CATALOG_NAMESPACE, path))
-            additions.append(f"{by_path[path]}:{path}:{path.replace('/', '-')}\n")
+            additions.append(f"{by_path[path]}:{path}:{path.replace('/', '-')}")
     if additions:
-        if not text.endswith("\n"):
-            text += "\n"
-        cats.write_text(text + "".join(additions), encoding="utf-8")
+        raw = cats.read_bytes() if cats.exists() else b""
+        newline = b"\r\n" if b"\r\n" in raw else b"\n"
+        head = _CATALOG_HEADER.encode("utf-8") if not raw else (b"" if raw.endswith(b"\n") else newline)
+        with open(cats, "ab") as fh:
+            fh.write(head + b"".join(line.encode("utf-8") + newline for line in additions))
     return by_path[wanted[-1]]
 
 

@@ -250,3 +250,23 @@ def test_asset_names_of_a_long_non_ascii_take_keep_the_key_number(make_rig):
     assert all(len(n.encode("utf-8")) <= write.MAX_NAME_LEN for n in names)
     assert names[0].startswith("Tänzerin-Übung-") and names == [write.pose_asset_name(take, 1, 9),
                                                                   write.pose_asset_name(take, 2, 17)]
+
+
+def test_catalog_lines_are_appended_to_the_users_bytes(make_rig, tmp_path):
+    """A catalog file written on Windows (CRLF, no final newline) keeps every byte of its lines."""
+    obj = make_rig(n_keys=2)
+    write.write_pose_assets(obj.users_scene[0], obj, [write.KeyPoseSpec(1, 5, (1, 5))], take_name="Take",
+                            mode="paper")
+    cats = tmp_path / write.CATALOG_FILE
+    user = f"# mine\r\nVERSION 1\r\n\r\n{uuid.uuid4()}:Props:Props".encode()
+    cats.write_bytes(user)
+    assert write.write_catalogs(str(tmp_path / "take.blend")) == 1
+    raw = cats.read_bytes()
+    assert raw.startswith(user + b"\r\n") and raw.endswith(b"\r\n") and b"\n" not in raw.replace(b"\r\n", b"")
+    assert raw.count(f":{write.CATALOG_ROOT}/Take:".encode()) == 1
+    write.write_catalogs(str(tmp_path / "take.blend"))
+    assert cats.read_bytes() == raw  # nothing to add the second time
+    (tmp_path / "new").mkdir()  # no file yet: Blender's header, then ours
+    write.write_catalogs(str(tmp_path / "new" / "take.blend"))
+    text = (tmp_path / "new" / write.CATALOG_FILE).read_text()
+    assert text.startswith("# This is an Asset Catalog Definition file") and "VERSION 1" in text
