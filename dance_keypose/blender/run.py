@@ -765,11 +765,16 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
 
 
 def _nothing_written(scene, options, armature, bone_map, beats, take, warnings, progress) -> dict:
+    """The report of a run that found no beats to refine with: no key poses, so the whole take
+    is one primitive motion (``segments``), and nothing was written."""
+    first, last = int(np.rint(take.frames[0])), int(np.rint(take.frames[-1]))
     report = {
         "schema": SCHEMA, "scene": scene.name, "armature": armature.name, "fps": float(take.fps),
-        "mode": options.keypose.mode, "params": _params(options, beats), "bones": dict(bone_map),
-        "tempo_bpm": None if beats is None else _num(beats.tempo_bpm), "beats": [], "key_poses": [],
-        "segments": [], "warnings": warnings,
+        "mode": options.keypose.mode,
+        "params": _params(options, beats, {"read_method": take.method, "read_reason": take.reason,
+                                           "take_frames": [first, last]}),
+        "bones": dict(bone_map), "tempo_bpm": None if beats is None else _num(beats.tempo_bpm), "beats": [],
+        "key_poses": [], "segments": [[first, last]], "warnings": warnings,
     }
     report["_core"] = {"beats": None if beats is None else beats.result, "keyposes": None,
                        "frame0": float(take.frames[0]), "fps": float(take.fps),

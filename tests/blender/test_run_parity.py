@@ -301,3 +301,18 @@ def test_key_poses_on_half_frame_beats_sit_on_their_beat_markers(registered, syn
     segs = report["segments"]
     assert all(b[0] == a[1] + 1 for a, b in zip(segs, segs[1:]))
     assert [k["segment"][1] for k in report["key_poses"]] == [k["frame"] for k in report["key_poses"]]
+
+
+def test_a_run_without_beats_reports_the_whole_take_as_one_segment(registered, synth_dancer_scene, tmp_path):
+    """Silent music in a music mode: nothing is written, no key poses, and ``segments`` still covers
+    the take (one primitive motion), as the schema says."""
+    from dance_keypose.blender import run
+
+    from .test_operators import add_silent_strip
+
+    ss = synth_dancer_scene
+    add_silent_strip(ss.scene, tmp_path / "silence.flac", seconds=ss.scene.frame_end / 60.0)
+    report = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name))
+    report.pop("_core")
+    assert set(report) == REPORT_KEYS and report["key_poses"] == [] and report["beats"] == []
+    assert report["segments"] == [report["params"]["take_frames"]] == [[ss.scene.frame_start, ss.scene.frame_end]]
