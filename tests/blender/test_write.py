@@ -88,6 +88,7 @@ def test_pose_assets_reproduce_the_pose_and_carry_metadata(make_rig, tmp_path):
     for spec, name in zip(specs, names):
         action = bpy.data.actions[name]
         assert len(action.slots) == 1 and action.slots[0].target_id_type == "OBJECT"
+        assert action.slots[0].name_display == obj.name  # one slot, named for the armature
         assert len(action.layers) == 1 and len(action.layers[0].strips) == 1
         bag = action.layers[0].strips[0].channelbag(action.slots[0])
         assert len(bag.fcurves) == n_channels
