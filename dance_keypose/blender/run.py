@@ -33,7 +33,8 @@ import numpy as np
 
 from ..core.errors import DanceKeyposeError, InvalidInputError, SceneError
 from ..options import BEAT_SOURCES, RunOptions
-from . import write
+from . import bones as bone_mapping
+from . import read, timing, write
 
 SCHEMA = 1
 #: Tempo corrections of :func:`adjust_beats_in_scene`.
@@ -145,7 +146,6 @@ def beat_key(options: RunOptions, scene=None, strip=None, *, state=None) -> str:
     key = {"source": options.beat_source, "strip": options.sound_strip, "file": options.beat_file,
            "glob": options.beat_marker_glob, "beat": dataclasses.asdict(options.beat), "state": state}
     if strip is not None:
-        from . import timing
 
         sound = getattr(strip, "sound", None)
         key["strip_state"] = [strip.name, getattr(sound, "filepath", None), timing.strip_content_start(strip),
@@ -158,7 +158,6 @@ def _source_state(scene, options: RunOptions):
     """What beats from markers or a file were made of: the frames of the user's matching markers,
     or the SHA-1 of the beats file (None when unreadable; audio: None, the strip state says it)."""
     if options.beat_source == "markers":
-        from . import read
 
         ours = {item.name for item in settings(scene).owned_markers}
         frames = read.read_beat_markers(scene, options.beat_marker_glob, exclude_names=ours)
@@ -174,7 +173,6 @@ def _source_state(scene, options: RunOptions):
 
 def _strip_for_beats(scene, options: RunOptions):
     """The strip mapping the beat times (audio; a file when the scene has sound), or None."""
-    from . import read
 
     if options.beat_source == "audio" or (options.beat_source == "file"
                                           and (options.sound_strip or _has_sound_strips(scene))):
@@ -201,15 +199,10 @@ def _tempo_from_frames(frames: np.ndarray, fps: float) -> float | None:
 
 
 def _has_sound_strips(scene) -> bool:
-    se = scene.sequence_editor
-    if se is None:
-        return False
-    strips = se.strips_all if hasattr(se, "strips_all") else se.sequences_all
-    return any(s.type == "SOUND" for s in strips)
+    return bool(timing.sound_strips(scene))
 
 
 def _audible(scene, strip, frames: np.ndarray) -> tuple[np.ndarray, list[str]]:
-    from . import timing
 
     first, end = timing.audible_frames(strip)
     keep = (frames >= first) & (frames < end)
@@ -222,7 +215,6 @@ def _audible(scene, strip, frames: np.ndarray) -> tuple[np.ndarray, list[str]]:
 
 def _beats_from_audio(scene, options: RunOptions, progress) -> Beats:
     from ..core.beats import track_beats
-    from . import read, timing
 
     strip = read.find_sound_strip(scene, options.sound_strip)
     audio = read.read_strip_audio(scene, strip)
@@ -238,7 +230,6 @@ def _beats_from_audio(scene, options: RunOptions, progress) -> Beats:
 
 
 def _beats_from_markers(scene, options: RunOptions) -> Beats:
-    from . import read, timing
 
     ours = {item.name for item in settings(scene).owned_markers}
     frames = np.unique(read.read_beat_markers(scene, options.beat_marker_glob, exclude_names=ours))
@@ -308,7 +299,6 @@ def parse_beat_file(path: str) -> np.ndarray:
 
 
 def _beats_from_file(scene, options: RunOptions) -> Beats:
-    from . import timing
 
     times = parse_beat_file(options.beat_file or "")
     fps = timing.fps_eff(scene)
@@ -405,7 +395,6 @@ def _onset_at_frames(scene, beats: Beats, frames: np.ndarray, fps: float) -> np.
         return None
     from scipy.ndimage import maximum_filter1d
 
-    from . import read, timing
 
     onset = np.asarray(result.onset, dtype=float)
     if onset.size == 0 or not np.max(onset) > 0:
@@ -510,7 +499,6 @@ def _beat_rows(beats: Beats | None, markers, decisions=()) -> list[dict]:
 def _audio_t0_s(scene, beats: Beats | None, frame0: float) -> float | None:
     if beats is None or beats.strip is None or beats.audio_s is None:
         return None
-    from . import read, timing
 
     try:
         strip = read.find_sound_strip(scene, beats.strip)
@@ -532,7 +520,6 @@ def detect_beats_in_scene(scene, options: RunOptions, *, progress: Progress | No
     -------
     dict : the report (``key_poses`` and ``segments`` empty, ``armature`` None).
     """
-    from . import timing
 
     beats = get_beats(scene, options, _sub(progress, 0.0, 0.9))
     warnings = list(beats.warnings)
@@ -561,7 +548,6 @@ def detect_beats_in_scene(scene, options: RunOptions, *, progress: Progress | No
 def _write_beats_only(scene, beats: Beats, report: dict) -> dict:
     """Replace our results by beat markers and the D(t) curve (frames around the beats and the
     scene range); fill ``report["beats"]`` and store everything on ``Scene.dance_keypose``."""
-    from . import timing
 
     first, last = int(np.floor(beats.frames.min())), int(np.ceil(beats.frames.max()))
     frames = np.arange(min(first, scene.frame_start), max(last, scene.frame_end) + 1, dtype=float)
@@ -631,7 +617,6 @@ def adjust_beats_in_scene(scene, options: RunOptions, *, tempo: str = "keep", ke
     SceneError
         No beats were detected yet.
     """
-    from . import timing
 
     stored = stored_beats(scene)
     if stored is None or stored.frames.size == 0:
@@ -654,8 +639,6 @@ def adjust_beats_in_scene(scene, options: RunOptions, *, tempo: str = "keep", ke
 
 def _run_key_poses(scene, options: RunOptions, *, beats: Beats | None, fetch_beats: bool,
                    progress: Progress | None) -> dict:
-    from . import bones as bone_mapping
-    from . import read
 
     armature = read.get_armature(scene, options.armature)
     bone_map = bone_mapping.map_bones(armature, dict(options.bones) or None)
@@ -667,7 +650,6 @@ def _run_key_poses(scene, options: RunOptions, *, beats: Beats | None, fetch_bea
 def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beats | None, fetch_beats: bool,
                   progress: Progress | None) -> dict:
     from ..core.keyposes import MUSIC_MODES, detect_key_poses, segments_from_keys
-    from . import read
 
     mode = options.keypose.mode
     warnings: list[str] = []
