@@ -31,6 +31,7 @@ import numpy as np
 
 from ..core.errors import AudioError, InvalidInputError, SceneError
 from . import timing
+from .pose_state import keep_pose
 
 METHODS = ("auto", "fast", "exact")
 _BONE_PROPS = ("location", "rotation_euler", "rotation_quaternion", "rotation_axis_angle", "scale")
@@ -717,28 +718,29 @@ def _read_exact(scene, armature, names: Collection[str], frames: np.ndarray, pro
     # a rig disabled in viewports is not in the depsgraph: show it while sampling
     shown = [armature] if armature.hide_viewport else []
     step = max(1, frames.size // 50)
-    try:
-        for obj in hidden:
-            obj.hide_viewport = True
-        for obj in shown:
-            obj.hide_viewport = False
-        for i, frame in enumerate(frames.tolist()):
-            scene.frame_set(int(frame))
-            ev = armature.evaluated_get(_depsgraph(scene))
-            if not ev.is_evaluated:
-                raise _not_evaluated_error(scene, armature)
-            ev.pose.bones.foreach_get("head", buf)
-            world = _matrix(ev.matrix_world)
-            heads = buf.reshape(n_bones, 3)[idx].astype(float)
-            out[i] = heads @ world[:3, :3].T + world[:3, 3]
-            if progress is not None and i % step == 0:
-                progress(0.95 * i / frames.size)
-    finally:
-        for obj in hidden:
-            obj.hide_viewport = False
-        for obj in shown:
-            obj.hide_viewport = True
-        scene.frame_set(frame0, subframe=sub0)
+    with keep_pose(armature):  # frame_set writes the animated values over an unkeyed pose
+        try:
+            for obj in hidden:
+                obj.hide_viewport = True
+            for obj in shown:
+                obj.hide_viewport = False
+            for i, frame in enumerate(frames.tolist()):
+                scene.frame_set(int(frame))
+                ev = armature.evaluated_get(_depsgraph(scene))
+                if not ev.is_evaluated:
+                    raise _not_evaluated_error(scene, armature)
+                ev.pose.bones.foreach_get("head", buf)
+                world = _matrix(ev.matrix_world)
+                heads = buf.reshape(n_bones, 3)[idx].astype(float)
+                out[i] = heads @ world[:3, :3].T + world[:3, 3]
+                if progress is not None and i % step == 0:
+                    progress(0.95 * i / frames.size)
+        finally:
+            for obj in hidden:
+                obj.hide_viewport = False
+            for obj in shown:
+                obj.hide_viewport = True
+            scene.frame_set(frame0, subframe=sub0)
     return {n: out[:, j] for j, n in enumerate(names)}
 
 

@@ -14,7 +14,6 @@ Frames here are scene frames; the conversion from seconds happens in :mod:`.run`
 
 from __future__ import annotations
 
-import contextlib
 import re
 import uuid
 from collections.abc import Collection, Mapping, Sequence
@@ -23,6 +22,8 @@ from pathlib import Path
 
 import bpy
 import numpy as np
+
+from .pose_state import keep_pose
 
 BEAT_PREFIX = "dkp_beat_"
 KEY_PREFIX = "dkp_key_"
@@ -237,30 +238,6 @@ class _PoseSample:
 
 
 #: Pose-bone transform channels and their sizes (all of them, whatever the rotation mode).
-_POSE_PROPS = (("location", 3), ("rotation_quaternion", 4), ("rotation_euler", 3),
-               ("rotation_axis_angle", 4), ("scale", 3))
-
-
-@contextlib.contextmanager
-def keep_pose(armature):
-    """Put every pose bone's transform channels back as they were when the block ends.
-
-    ``scene.frame_set`` writes the animated values over the pose bones, which would throw away a
-    pose the animator changed without keying it; a run's frame changes must not.
-    """
-    bones = armature.pose.bones
-    saved = []
-    for prop, size in _POSE_PROPS:
-        buf = np.empty(size * len(bones), dtype=np.float32)
-        bones.foreach_get(prop, buf)
-        saved.append((prop, buf))
-    try:
-        yield
-    finally:
-        for prop, buf in saved:
-            bones.foreach_set(prop, buf)
-
-
 def _depsgraph(scene):
     """The depsgraph ``scene.frame_set`` evaluates (the window's for the context scene)."""
     return (bpy.context.evaluated_depsgraph_get() if bpy.context.scene == scene

@@ -419,6 +419,9 @@ def test_reading_modifies_nothing_and_restores_the_frame(make_rig, method):
     unkeyed.rotation_euler = (0.1, 0.2, 0.3)
     unkeyed.scale = (1.1, 0.9, 1.2)
     scene.frame_set(17, subframe=0.25)
+    # an animator's unkeyed change to a keyed bone (before keying it): frame changes must not undo it
+    keyed = rig.pose.bones["Hips"]
+    keyed.location = (0.4, -0.3, 0.2)
     keys = _keys(rig)
     pose = [tuple(pb.location) + tuple(pb.rotation_euler) + tuple(pb.rotation_quaternion) + tuple(pb.scale)
             for pb in rig.pose.bones]
@@ -440,6 +443,7 @@ def test_reading_modifies_nothing_and_restores_the_frame(make_rig, method):
     assert pose == [tuple(pb.location) + tuple(pb.rotation_euler) + tuple(pb.rotation_quaternion) + tuple(pb.scale)
                     for pb in rig.pose.bones]
     assert tuple(unkeyed.scale) == pytest.approx((1.1, 0.9, 1.2))
+    assert tuple(keyed.location) == pytest.approx((0.4, -0.3, 0.2))
     assert (bpy.context.view_layer.objects.active, rig.mode, rig.hide_get()) == (active, mode, hide)
     assert seen and seen[-1] == 1.0 and all(0.0 <= f <= 1.0 for f in seen)
     assert all(b >= a for a, b in zip(seen, seen[1:]))
