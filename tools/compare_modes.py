@@ -31,7 +31,7 @@ for path in (ROOT, ROOT / "tools"):
     if str(path) not in sys.path:
         sys.path.insert(0, str(path))
 
-from demo import MATCH_FRACTION, catalog_moved_to, load_truth, score  # noqa: E402  (tools/demo.py, same folder)
+from demo import MATCH_FRACTION, load_truth, score  # noqa: E402  (tools/demo.py, same folder)
 
 SCENES = ("aizu_clean", "aizu_misstep", "jongara_fast")
 
@@ -104,8 +104,7 @@ def main(argv: list[str] | None = None) -> int:
 
     out = args.out.resolve()
     out.mkdir(parents=True, exist_ok=True)
-    with catalog_moved_to(out):
-        rows = [row for name in SCENES for row in run_modes(name, MODES, VARIANTS)]
+    rows = [row for name in SCENES for row in run_modes(name, MODES, VARIANTS)]
     table = markdown(rows)
     (out / "modes.md").write_text(table, encoding="utf-8")
     rows = [r for r in rows if r["mode"] in MODES]  # the figure: the four modes

@@ -14,7 +14,7 @@ so the report's ``accuracy`` block and the figure's true key poses come from the
 itself. Then prints a summary: tempo, beats, key poses, and that accuracy (correct /
 undetected / mis-detected, as in the paper's §4.2).
 
-``load_truth``, ``score``, ``match_window_s`` and ``catalog_moved_to`` are also used by
+``load_truth``, ``score`` and ``match_window_s`` are also used by
 ``tools/compare_modes.py``.
 
 Usage: python tools/demo.py [SCENE_NAME] [--out DIR] [--no-docs]
@@ -23,7 +23,6 @@ Usage: python tools/demo.py [SCENE_NAME] [--out DIR] [--no-docs]
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import os
 import shutil
@@ -36,7 +35,6 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 #: Blender's asset catalog file, written beside the open .blend when pose assets are made.
-CATALOG_FILE = "blender_assets.cats.txt"
 #: A detected and a true key pose match within this fraction of the median beat interval.
 MATCH_FRACTION = 0.25
 
@@ -85,19 +83,6 @@ def score(truth: dict, found_frames) -> dict:
             "accuracy": (s.correct / true_s.size) if true_s.size else float("nan"), "window_s": window_s}
 
 
-@contextlib.contextmanager
-def catalog_moved_to(out_dir: Path):
-    """Keep ``sample_scenes/`` clean: a pose-asset catalog file a run writes beside the open
-    (input) .blend is moved into ``out_dir``, beside the results it belongs to."""
-    catalog = ROOT / "sample_scenes" / CATALOG_FILE
-    had_catalog = catalog.exists()
-    try:
-        yield
-    finally:
-        if catalog.exists() and not had_catalog:
-            shutil.move(str(catalog), str(Path(out_dir) / CATALOG_FILE))
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scene", nargs="?", default="aizu_clean", help="sample scene name (default aizu_clean)")
@@ -116,10 +101,9 @@ def main(argv: list[str] | None = None) -> int:
                                    out / f"{name}.png")
     truth = load_truth(name)
     window_s = match_window_s(truth)
-    with catalog_moved_to(out):
-        code = cli.main(["detect", str(blend), "--output", str(result), "--report", str(report_path),
-                         "--figure", str(figure), "--truth", str(ROOT / "sample_scenes" / f"{name}.truth.json"),
-                         "--truth-tolerance", f"{window_s:.6f}"])
+    code = cli.main(["detect", str(blend), "--output", str(result), "--report", str(report_path),
+                     "--figure", str(figure), "--truth", str(ROOT / "sample_scenes" / f"{name}.truth.json"),
+                     "--truth-tolerance", f"{window_s:.6f}"])
     if code != 0:
         print(f"demo: detect failed with exit code {code}", file=sys.stderr)
         return code
