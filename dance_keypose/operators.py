@@ -15,6 +15,7 @@ import traceback
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 
+from .blender import timing
 from .core.errors import DanceKeyposeError
 from .properties import TEMPO_ITEMS
 
@@ -58,9 +59,7 @@ def _beats_poll_message(context) -> str | None:
     """Why beats cannot be had from the chosen source, or None."""
     s = context.scene.dance_keypose
     if s.beat_source == "audio":
-        se = context.scene.sequence_editor
-        strips = [] if se is None else (se.strips_all if hasattr(se, "strips_all") else se.sequences_all)
-        if not any(st.type == "SOUND" for st in strips):
+        if not timing.sound_strips(context.scene):
             return ("No sound strip: add the music in the Video Sequencer (Add > Sound), "
                     "or take the beats from markers or a file")
     elif s.beat_source == "markers":
@@ -94,7 +93,7 @@ class _RunMixin(_PollMixin):
         wm = context.window_manager
         wm.progress_begin(0, 1000)
         try:
-            report = call(lambda f: wm.progress_update(int(round(1000 * f))))
+            result = call(lambda f: wm.progress_update(int(round(1000 * f))))
         except DanceKeyposeError as err:
             self.report({"ERROR"}, str(err))
             return {"CANCELLED"}
@@ -104,14 +103,15 @@ class _RunMixin(_PollMixin):
             return {"CANCELLED"}
         finally:
             wm.progress_end()
-        for warning in report.get("warnings", ()):
-            self.report({"WARNING"}, str(warning))
-        if not report.get("_core", {}).get("written", True):
+        for warning in result.warnings:
+            self.report({"WARNING"}, warning)
+        if result.written is None:
             return {"CANCELLED"}
-        tempo = f" at {report['tempo_bpm']:.1f} BPM" if report.get("tempo_bpm") else ""
-        what = f"{len(report['beats'])} beats{tempo}"
-        if report.get("armature"):
-            what += f", {len(report['key_poses'])} key poses"
+        beats = result.beats
+        tempo = f" at {beats.tempo_bpm:.1f} BPM" if beats is not None and beats.tempo_bpm else ""
+        what = f"{0 if beats is None else beats.frames.size} beats{tempo}"
+        if result.armature:
+            what += f", {result.key_pose_frames().size} key poses"
         self.report({"INFO"}, f"Dance: {what}")
         return {"FINISHED"}
 

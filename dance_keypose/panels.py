@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import bpy
 
+from .blender import timing
 from .core.body import ALL_ROLES, REQUIRED_ROLES
 
 #: Editors whose sidebar (region ``UI``) gets the "Dance" tab -> the panels' id infix.
@@ -36,7 +37,7 @@ def _strips_owner(scene):
     se = scene.sequence_editor
     if se is None:
         return None, None
-    return se, ("strips_all" if hasattr(se, "strips_all") else "sequences_all")
+    return se, timing.all_strips_attr(se)
 
 
 def _armature(context, s):

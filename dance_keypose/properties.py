@@ -1,6 +1,6 @@
 """``Scene.dance_keypose``: the panel's settings (mirroring RunOptions) and the last run's results.
 
-Every setting's default is read from :class:`~dance_keypose.options.RunOptions`,
+Every setting's default is read from :class:`~dance_keypose.run_options.RunOptions`,
 :class:`~dance_keypose.core.params.BeatParams` and :class:`~dance_keypose.core.params.KeyPoseParams`
 (one source of defaults; ``tests/blender/test_defaults_agree.py`` checks each one), and
 :func:`to_run_options` turns the settings back into a ``RunOptions``. Results: the beats in full
@@ -21,7 +21,7 @@ from .core.body import ALL_ROLES, REQUIRED_ROLES
 from .core.errors import InvalidInputError
 from .core.params import MODES, BeatParams, KeyPoseParams
 from .core.keyposes import COMPONENTS
-from .options import BEAT_SOURCES, RunOptions
+from .run_options import BEAT_SOURCES, RunOptions
 
 _RUN = RunOptions()
 _BEAT = BeatParams()

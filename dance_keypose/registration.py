@@ -1,6 +1,9 @@
-"""Register the add-on: properties, operators, panels and ``blender --command dance_keypose``."""
+"""Register the add-on: properties, operators, panels and ``blender --command dance_keypose``;
+``properties_registered()``: only the properties, for the length of a script's ``with``."""
 
 from __future__ import annotations
+
+import contextlib
 
 import bpy
 
@@ -39,3 +42,26 @@ def unregister() -> None:
     panels.unregister_headers()
     _unregister_classes()
     properties.unregister()
+
+
+@contextlib.contextmanager
+def properties_registered():
+    """``Scene.dance_keypose`` (and the catalog save handler) for a script or test that calls
+    ``dance_keypose.blender.run`` without the add-on enabled; removed again on exit.
+
+    A no-op when the add-on (or an outer ``with``) registered them already. The bpy module of
+    Blender 4.5 can hang at exit with our properties left registered, hence the explicit scope::
+
+        with properties_registered():
+            result = run.detect_key_poses_in_scene(bpy.context.scene, RunOptions())
+    """
+    if hasattr(bpy.types.Scene, "dance_keypose"):
+        yield
+        return
+    properties.register()
+    write.ensure_save_handler()
+    try:
+        yield
+    finally:
+        write.remove_save_handler()
+        properties.unregister()

@@ -157,7 +157,7 @@ INSTALL_SCRIPT = textwrap.dedent(
         out["result"] = sorted(bpy.ops.dance.detect_key_poses())
     out["key_markers"] = sorted(m.name for m in scene.timeline_markers if m.name.startswith("dkp_key_"))
     out["n_true_keys"] = int(len(scenario.key_pose_times_s))
-    out["report_imported"] = (name + ".report") in sys.modules or "matplotlib" in sys.modules
+    out["figures_imported"] = (name + ".figures") in sys.modules or "matplotlib" in sys.modules
     bpy.ops.extensions.package_uninstall(repo_index=repo_index, pkg_id="dance_keypose")
     out["left_after_uninstall"] = os.path.exists(os.path.join(repos[repo_index].directory, "dance_keypose"))
     print("RESULT " + json.dumps(out))
@@ -183,5 +183,5 @@ def test_installed_zip_registers_and_runs_the_operator(linux_zip, tmp_path):
     assert {"scipy", "soundfile.py", "cffi", "pycparser", "typing_extensions.py"} <= set(out["bundled"])
     assert out["result"] == ["FINISHED"]
     assert 0 < len(out["key_markers"]) <= out["n_true_keys"] + 2
-    assert not out["report_imported"], "the add-on must not import report.py / matplotlib"
+    assert not out["figures_imported"], "the add-on must not import figures/ / matplotlib"
     assert not out["left_after_uninstall"]

@@ -45,14 +45,12 @@ NAMES = [s.name for s in make_scenes.SCENES]
 
 
 @pytest.fixture(scope="module", autouse=True)
-def _unregister_properties_afterwards():
-    """Undo the property group a run registers on the fly: left registered, bpy 4.5 hangs at exit."""
-    had = hasattr(bpy.types.Scene, "dance_keypose")
-    yield
-    if not had and hasattr(bpy.types.Scene, "dance_keypose"):
-        from dance_keypose import properties
+def _properties_registered():
+    """The run's property group for this module's runs (left registered, bpy 4.5 hangs at exit)."""
+    from dance_keypose.registration import properties_registered
 
-        properties.unregister()
+    with properties_registered():
+        yield
 
 
 @pytest.fixture(scope="module")
@@ -164,13 +162,14 @@ def test_full_method_finds_the_stored_key_poses(name, tmp_path):
 
     from dance_keypose.blender import run
     from dance_keypose.core.evaluate import score_key_poses
-    from dance_keypose.options import RunOptions
+    from dance_keypose.report import report_dict
+    from dance_keypose.run_options import RunOptions
 
     truth = json.loads(_committed(name)["truth"].read_text(encoding="utf-8"))
     for path in (_committed(name)["blend"], _committed(name)["audio"]):  # a run writes beside the .blend
         shutil.copy(path, tmp_path / path.name)
     bpy.ops.wm.open_mainfile(filepath=str(tmp_path / f"{name}.blend"), load_ui=False)
-    report = run.detect_key_poses_in_scene(bpy.context.scene, RunOptions(armature=truth["armature"]))
+    report = report_dict(run.detect_key_poses_in_scene(bpy.context.scene, RunOptions(armature=truth["armature"])))
     fps, first = truth["fps"], truth["take_frames"][0]
     found_s = (np.asarray([kp["frame"] for kp in report["key_poses"]], dtype=float) - first) / fps
     true = np.asarray(truth["key_poses"]["take_s"], dtype=float)

@@ -96,13 +96,15 @@ def main(argv: list[str] | None = None) -> int:
 
     from dance_keypose.blender import build, run
     from dance_keypose.core.synth import make_scenario
-    from dance_keypose.options import RunOptions
+    from dance_keypose.run_options import RunOptions
 
     startup_s = time.perf_counter() - t_start
     bpy.ops.wm.read_homefile(use_factory_startup=True)
     n_beats = int(np.ceil(args.seconds * 85 / 60)) + 1
     scenario = make_scenario("clean", seed=0, fps=args.fps, sr=args.sr, n_beats=n_beats)
-    with tempfile.TemporaryDirectory(prefix="dkp-bench-") as workdir:
+    from dance_keypose.registration import properties_registered
+
+    with tempfile.TemporaryDirectory(prefix="dkp-bench-") as workdir, properties_registered():
         t0 = time.perf_counter()
         arm, strip = build.build_scene_from_scenario(scenario, workdir=workdir)
         build_s = time.perf_counter() - t0
@@ -111,10 +113,10 @@ def main(argv: list[str] | None = None) -> int:
         frame_range = (scene.frame_start, scene.frame_start + n_frames - 1)
         options = RunOptions(armature=arm.name, frame_range=frame_range)
         run.detect_key_poses_in_scene(scene, options)  # warm-up (imports, caches)
-        times, report = [], None
+        times, result = [], None
         for _ in range(runs):
             t0 = time.perf_counter()
-            report = run.detect_key_poses_in_scene(scene, options)
+            result = run.detect_key_poses_in_scene(scene, options)
             times.append(time.perf_counter() - t0)
         stages, take = _stage_times(scene, arm, options)
         frame_set_s, frame_set_diff_m = _frame_set_read(scene, arm, take)
@@ -132,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         "audio_s": audio_s, "sr": args.sr, "runs": runs,
         "detect_key_poses_run_median_s": median, "detect_key_poses_run_times_s": times,
         "target_s": TARGET_S, "meets_target": median <= TARGET_S,
-        "n_beats": len(report["beats"]), "n_key_poses": len(report["key_poses"]),
+        "n_beats": int(result.beats.frames.size), "n_key_poses": int(result.key_pose_frames().size),
         "stages_s": stages, "frame_set_read_s": frame_set_s, "frame_set_over_fast_ratio": ratio,
         "frame_set_vs_fast_max_diff_m": frame_set_diff_m, "read_method": report["params"]["read_method"],
         "bpy_import_s": startup_s, "scene_build_s": build_s,

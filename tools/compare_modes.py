@@ -5,7 +5,7 @@ For every sample scene and every mode (``paper``, ``speed_only``, ``no_cm``,
 behind the operator and the CLI) and scores the key poses against the scene's
 stored truth (correct / undetected / mis-detected). Writes
 ``out/compare/modes.md`` (a markdown table like §4.2, also printed) and
-``docs/modes.png`` (:func:`dance_keypose.report.write_modes_figure`).
+``docs/modes.png`` (:func:`dance_keypose.figures.write_modes_figure`).
 
 The table also has one supplementary row per scene, ``no_cm (all 3)``: ``no_cm`` asking all three
 moving components (both hands and the feet) to stop (``min_parts=3``, ``detect --min-parts 3``).
@@ -55,18 +55,21 @@ def run_modes(scene_name: str, modes, variants=None) -> list[dict]:
 
     from dance_keypose.blender import run
     from dance_keypose.core.params import KeyPoseParams
-    from dance_keypose.options import RunOptions
+    from dance_keypose.run_options import RunOptions
+
+    from dance_keypose.registration import properties_registered
 
     truth = load_truth(scene_name)
     bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_scenes" / f"{scene_name}.blend"), load_ui=False)
     rows = []
     runs = [(mode, mode, {}) for mode in modes] + [(label, m, kw) for label, (m, kw) in (variants or {}).items()]
-    for label, mode, extra in runs:
-        options = RunOptions(armature=truth["armature"], keypose=KeyPoseParams(mode=mode, **extra))
-        report = run.detect_key_poses_in_scene(bpy.context.scene, options)
-        s = score(truth, [kp["frame"] for kp in report["key_poses"]])
-        rows.append({"scenario": scene_name, "mode": label, **s})
-        run.clear_results(bpy.context.scene)
+    with properties_registered():
+        for label, mode, extra in runs:
+            options = RunOptions(armature=truth["armature"], keypose=KeyPoseParams(mode=mode, **extra))
+            result = run.detect_key_poses_in_scene(bpy.context.scene, options)
+            s = score(truth, result.key_pose_frames().tolist())
+            rows.append({"scenario": scene_name, "mode": label, **s})
+            run.clear_results(bpy.context.scene)
     return rows
 
 
@@ -99,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="dkp-blender-user-"))
 
-    from dance_keypose import report
+    from dance_keypose import figures
     from dance_keypose.core.params import MODES
 
     out = args.out.resolve()
@@ -108,11 +111,11 @@ def main(argv: list[str] | None = None) -> int:
     table = markdown(rows)
     (out / "modes.md").write_text(table, encoding="utf-8")
     rows = [r for r in rows if r["mode"] in MODES]  # the figure: the four modes
-    report.write_modes_figure(rows, out / "modes.png")
+    figures.write_modes_figure(rows, out / "modes.png")
     print(table)
     print(f"wrote {out / 'modes.md'} and {out / 'modes.png'}")
     if not args.no_docs:
-        report.write_modes_figure(rows, ROOT / "docs" / "modes.png")
+        figures.write_modes_figure(rows, ROOT / "docs" / "modes.png")
         print("wrote docs/modes.png")
     return 0
 

@@ -193,9 +193,7 @@ def import_bvh(path, *, scene=None, scale: float | None = None):
 
 
 def _free_channel(scene) -> int:
-    se = scene.sequence_editor
-    strips = list(se.strips_all if hasattr(se, "strips_all") else se.sequences_all)
-    return max((s.channel for s in strips), default=0) + 1
+    return max((s.channel for s in timing.all_strips(scene)), default=0) + 1
 
 
 def add_sound_strip(scene, audio_path, *, audio_offset_s: float = 0.0, frame: int | None = None,
@@ -223,7 +221,7 @@ def add_sound_strip(scene, audio_path, *, audio_offset_s: float = 0.0, frame: in
         raise InvalidInputError(f"audio file not found: {str(audio_path)!r}")
     frame = scene.frame_start if frame is None else int(frame)
     se = scene.sequence_editor or scene.sequence_editor_create()
-    strips = se.strips if hasattr(se, "strips") else se.sequences
+    strips = timing.top_strips(se)
     fps = timing.fps_eff(scene)
     # a delayed music (negative offset) starts its strip where music time 0 plays, so its end is
     # not cut by the strip's right handle; the sub-frame rest goes into sound_offset

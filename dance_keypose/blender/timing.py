@@ -70,13 +70,26 @@ def strip_trim_start(strip) -> float:
     return float(strip_value(strip, "animation_offset_start"))
 
 
+def all_strips_attr(se) -> str:
+    """Name of the collection of every strip, inside metas too: ``strips_all`` (Blender 5.x) or
+    ``sequences_all`` (4.5): the one place that knows both."""
+    return "strips_all" if hasattr(se, "strips_all") else "sequences_all"
+
+
+def top_strips(se):
+    """The sequencer's top-level strips (``strips``, 4.5: ``sequences``), where new ones are added."""
+    return se.strips if hasattr(se, "strips") else se.sequences
+
+
+def all_strips(scene) -> list:
+    """Every strip of the scene, inside meta strips too (none without a sequence editor)."""
+    se = scene.sequence_editor
+    return [] if se is None else list(getattr(se, all_strips_attr(se)))
+
+
 def sound_strips(scene) -> list:
     """Every sound strip of the scene, inside meta strips too."""
-    se = scene.sequence_editor
-    if se is None:
-        return []
-    strips = se.strips_all if hasattr(se, "strips_all") else se.sequences_all
-    return [s for s in strips if s.type == "SOUND"]
+    return [s for s in all_strips(scene) if s.type == "SOUND"]
 
 
 def parent_metas(strip) -> list:

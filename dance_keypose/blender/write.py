@@ -23,6 +23,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from ..run_result import TakeClock
 from .pose_state import keep_pose
 
 BEAT_PREFIX = "dkp_beat_"
@@ -80,12 +81,6 @@ def marker_names(prefix: str, n: int) -> list[str]:
 # --------------------------------------------------------------------------- markers
 
 
-def nearest_frames(frames) -> np.ndarray:
-    """The nearest whole scene frame of each (float) frame, halves rounded up: the one rounding of
-    beat markers and of the key poses placed on them. [shape=(n,)] int."""
-    return np.floor(np.asarray(frames, dtype=float).reshape(-1) + 0.5).astype(int)
-
-
 def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
     """Add one unselected timeline marker per frame, at the nearest whole frame.
 
@@ -103,7 +98,7 @@ def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
     -------
     list of (name, frame) : the markers written.
     """
-    frames = nearest_frames(frames)
+    frames = TakeClock.nearest(frames)  # the one rounding rule (halves up)
     taken = {m.name for m in scene.timeline_markers}
     out = []
     try:

@@ -36,7 +36,8 @@ from pathlib import Path
 from ..core.errors import DanceKeyposeError, InvalidInputError
 from ..core.params import MODES, KeyPoseParams
 from ..core.keyposes import COMPONENTS
-from ..options import RunOptions
+from ..report import MATCH_TOLERANCE_BEATS, accuracy, report_dict
+from ..run_options import RunOptions
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from .batch import describe, outcome, run_batch, write_json, write_summary
 from .options import add_beat_options, beat_params_from_args
@@ -45,9 +46,6 @@ from .options import add_beat_options, beat_params_from_args
 RESULT_SUFFIX = "_keyposes"
 _KEY = KeyPoseParams()
 _RUN = RunOptions()
-#: ``--truth``: a detected and a true key pose match within this fraction of the median beat
-#: interval unless ``--truth-tolerance`` is given (the sample scenes' scoring, paper §4.2).
-TRUTH_TOLERANCE_BEATS = 0.25
 
 
 class UsageError(Exception):
@@ -74,7 +72,7 @@ class Job:
     report: str | None = None  # JSON report to write
     figure: str | None = None  # PNG to draw
     truth: str | None = None  # JSON of the true key poses to score against (and draw)
-    truth_tolerance_s: float | None = None  # None = TRUTH_TOLERANCE_BEATS of the beat interval
+    truth_tolerance_s: float | None = None  # None = MATCH_TOLERANCE_BEATS of the beat interval
     debug: bool = False
 
     @property
@@ -218,7 +216,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                           "the sample scenes' *.truth.json; adds an 'accuracy' block {correct, undetected, "
                           "mis_detected, tolerance_s} to the report and draws them in --figure")
     out.add_argument("--truth-tolerance", type=_positive, default=None, metavar="S", dest="truth_tolerance_s",
-                     help=f"with --truth: match window, s (default: {TRUTH_TOLERANCE_BEATS:g} of the median "
+                     help=f"with --truth: match window, s (default: {MATCH_TOLERANCE_BEATS:g} of the median "
                           "beat interval)")
     out.add_argument("--out-dir", metavar="DIR", help="batch: folder for results, reports and summary.json "
                                                       "(default: beside each input)")
@@ -450,13 +448,10 @@ def run_job(job: Job) -> dict:
     import bpy
 
     from ..blender import run as blender_run
+    from ..registration import properties_registered
 
-    registered = hasattr(bpy.types.Scene, "dance_keypose")
-    try:
+    with properties_registered():  # left as found: bpy 4.5 hangs at exit with our properties registered
         return _run_job(job, blender_run, start, truth)
-    finally:
-        if not registered:  # leave Blender as found: bpy 4.5 hangs at exit with our properties registered
-            _unregister_properties()
 
 
 def _run_job(job: Job, blender_run, start: float, truth: Mapping | None) -> dict:
@@ -468,22 +463,19 @@ def _run_job(job: Job, blender_run, start: float, truth: Mapping | None) -> dict
     if job.bvh:
         options = _build_bvh_scene(job)
     scene = _pick_scene(job.scene)
-    full = blender_run.detect_key_poses_in_scene(scene, options)
-    report = {k: v for k, v in full.items() if k != "_core"}
-    core = full.get("_core")
-    if core is None and hasattr(blender_run, "last_results"):
-        core = blender_run.last_results(scene)
+    result = blender_run.detect_key_poses_in_scene(scene, options)
+    report = report_dict(result)
     true_s = None
     if truth is not None:
-        true_s = truth_times_s(truth, frame0=float(core["frame0"]), fps=float(core["fps"]), path=job.truth)
-        report["accuracy"] = accuracy(report, core, true_s, tolerance_s=job.truth_tolerance_s)
+        true_s = truth_times_s(truth, frame0=float(result.clock.frame0), fps=result.clock.fps, path=job.truth)
+        report["accuracy"] = accuracy(result, true_s, tolerance_s=job.truth_tolerance_s)
     if job.output:
         Path(job.output).parent.mkdir(parents=True, exist_ok=True)
         bpy.ops.wm.save_as_mainfile(filepath=job.output, check_existing=False, copy=True)
     if job.report:
         write_json(report, job.report)
     if job.figure:
-        _figure_module().write_figure(core, job.figure, title=job.label, truth_key_pose_times_s=true_s)
+        _figure_module().write_figure(result, job.figure, title=job.label, truth_key_pose_times_s=true_s)
     tempo = report.get("tempo_bpm")
     return outcome(
         input=job.source or bpy.data.filepath or None, start=start, output=job.output, report=job.report,
@@ -543,51 +535,8 @@ def truth_times_s(truth: Mapping, *, frame0: float, fps: float, path=None):
     return np.sort(frames - frame0) / fps  # frames / (frames/s) = s
 
 
-def accuracy(report: Mapping, core: Mapping, true_s, *, tolerance_s: float | None = None) -> dict:
-    """Correct / undetected / mis-detected key poses against the truth (paper §4.2).
-
-    Parameters
-    ----------
-    report : mapping
-        The run's report (its ``beats`` give the default tolerance).
-    core : mapping
-        The run's core results (``keyposes.key_pose_times_s`` on the take clock, ``fps``).
-    true_s : array-like [shape=(k,)], seconds on the take clock
-    tolerance_s : float > 0, optional
-        Match window; default :data:`TRUTH_TOLERANCE_BEATS` of the median beat interval
-        (of the run's beats; 0.1 s when it has fewer than two).
-
-    Returns
-    -------
-    dict ``{correct, undetected, mis_detected, tolerance_s, n_true, n_detected}``
-    """
-    import numpy as np
-
-    from ..core import evaluate
-
-    keyposes = core.get("keyposes")
-    found_s = np.zeros(0) if keyposes is None else np.asarray(keyposes.key_pose_times_s, dtype=float)
-    if tolerance_s is None:
-        beat_frames = np.asarray([b["frame"] for b in report.get("beats", ())], dtype=float)
-        interval_s = float(np.median(np.diff(beat_frames))) / float(core["fps"]) if beat_frames.size > 1 else 0.4
-        tolerance_s = TRUTH_TOLERANCE_BEATS * interval_s
-    s = evaluate.score_key_poses(true_s, found_s, tolerance_s=tolerance_s)
-    return {"correct": int(s.correct), "undetected": int(s.undetected), "mis_detected": int(s.mis_detected),
-            "tolerance_s": float(tolerance_s), "n_true": int(np.size(true_s)), "n_detected": int(found_s.size)}
-
-
 # --------------------------------------------------------------------------------------------
 # Scene set-up
-
-
-def _unregister_properties() -> None:
-    """Remove ``Scene.dance_keypose`` when the run registered it (the add-on itself was not)."""
-    import bpy
-
-    if hasattr(bpy.types.Scene, "dance_keypose"):
-        from .. import properties
-
-        properties.unregister()
 
 
 def _build_bvh_scene(job: Job) -> RunOptions:
@@ -624,13 +573,13 @@ def _pick_scene(name: str | None):
 
 
 def _figure_module():
-    """``dance_keypose.report``, imported only for ``--figure`` (it needs matplotlib)."""
+    """``dance_keypose.figures``, imported only for ``--figure`` (it needs matplotlib)."""
     import importlib
 
     try:
-        return importlib.import_module("..report", __package__)
+        return importlib.import_module("..figures", __package__)
     except ImportError as exc:
-        raise DanceKeyposeError(f"--figure needs dance_keypose.report and matplotlib, which cannot be "
+        raise DanceKeyposeError(f"--figure needs dance_keypose.figures and matplotlib, which cannot be "
                                 f"imported here ({exc}); install matplotlib or drop --figure") from None
 
 

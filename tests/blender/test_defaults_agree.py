@@ -10,7 +10,7 @@ import pytest
 
 import bpy
 from dance_keypose.core.params import MODES, BeatParams, KeyPoseParams
-from dance_keypose.options import BEAT_SOURCES, RunOptions
+from dance_keypose.run_options import BEAT_SOURCES, RunOptions
 
 #: dataclass field -> (property on Scene.dance_keypose, how the property stores the default)
 RUN_FIELDS = {

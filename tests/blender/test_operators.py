@@ -283,8 +283,8 @@ def test_error_paths_report_cancel_and_change_nothing(case, registered, synth_da
         with pytest.raises(DanceKeyposeError, match=message):
             run.detect_key_poses_in_scene(scene, to_run_options(scene.dance_keypose))
     else:
-        report = run.detect_key_poses_in_scene(scene, to_run_options(scene.dance_keypose))
-        assert report["_core"]["written"] is False and any("silent" in w for w in report["warnings"])
+        result = run.detect_key_poses_in_scene(scene, to_run_options(scene.dance_keypose))
+        assert result.written is None and any("silent" in w for w in result.warnings)
     assert snapshot(scene) == before
 
 

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import bpy
-from dance_keypose.options import RunOptions
+from dance_keypose.report import report_dict
+from dance_keypose.run_options import RunOptions
 
 from .test_operators import registered, ui_context  # noqa: F401  (fixture)
 
@@ -49,21 +50,23 @@ def test_operator_api_and_core_agree_on_the_same_arrays(registered, synth_dancer
     op_report = json.loads(s.report_json)
     np.testing.assert_array_equal(json.loads(s.beats_json)["frames"], frames)
     assert [k.frame for k in s.key_poses] == key_frames.tolist()
-    api = run.detect_key_poses_in_scene(scene, RunOptions(armature=arm.name))
-    core = api.pop("_core")
+    result = run.detect_key_poses_in_scene(scene, RunOptions(armature=arm.name))
+    api = report_dict(result)
     assert json.loads(json.dumps(api)) == op_report
     assert [k["frame"] for k in api["key_poses"]] == key_frames.tolist()
-    np.testing.assert_array_equal(core["keyposes"].key_pose_indices, kp.key_pose_indices)
-    assert core["frame0"] == scene.frame_start and core["fps"] == pytest.approx(ss.scenario.take.fps, rel=1e-5)
-    np.testing.assert_allclose(core["keyposes"].speeds["cm"], kp.speeds["cm"])
+    np.testing.assert_array_equal(result.keyposes.key_pose_indices, kp.key_pose_indices)
+    np.testing.assert_array_equal(result.key_pose_indices(), kp.key_pose_indices)  # no half-frame beat here
+    assert result.clock.frame0 == scene.frame_start
+    assert result.clock.fps == pytest.approx(ss.scenario.take.fps, rel=1e-5)
+    np.testing.assert_allclose(result.keyposes.speeds["cm"], kp.speeds["cm"])
 
 
 def test_report_follows_the_schema(registered, synth_dancer_scene):
     ss = synth_dancer_scene
     from dance_keypose.blender import run
 
-    report = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name))
-    core = report.pop("_core")
+    result = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name))
+    report = report_dict(result)
     assert set(report) == REPORT_KEYS and report["schema"] == 1
     json.dumps(report, allow_nan=False)  # plain JSON
     assert report["armature"] == ss.armature.name and report["mode"] == "paper"
@@ -82,7 +85,7 @@ def test_report_follows_the_schema(registered, synth_dancer_scene):
     for k in report["key_poses"]:
         assert k["segment"][1] == k["frame"] and list(k["segment"]) in segs
         assert bpy.data.actions[k["asset"]]["dance_keypose_frame"] == k["frame"]
-    assert core["keyposes"] is not None and core["beats"] is not None
+    assert result.keyposes is not None and result.beat_result is not None and result.written is not None
 
 
 def test_beats_from_markers_and_files_agree_with_the_audio(registered, synth_dancer_scene, tmp_path):
@@ -91,7 +94,7 @@ def test_beats_from_markers_and_files_agree_with_the_audio(registered, synth_dan
     from dance_keypose.blender import run
 
     base = RunOptions(armature=arm.name)
-    audio = run.detect_key_poses_in_scene(scene, base)
+    audio = report_dict(run.detect_key_poses_in_scene(scene, base))
     audio_keys = [k["frame"] for k in audio["key_poses"]]
     audio_s = [b["audio_s"] for b in audio["beats"]]
     # a file of audio times, as text and as `beats --json`: the same beats
@@ -100,8 +103,8 @@ def test_beats_from_markers_and_files_agree_with_the_audio(registered, synth_dan
     js = tmp_path / "beats.json"
     js.write_text(json.dumps({"tempo_bpm": 85.0, "beats_s": audio_s, "strength": []}))
     for path in (text, js):
-        report = run.detect_key_poses_in_scene(scene, dataclasses.replace(base, beat_source="file",
-                                                                          beat_file=str(path)))
+        report = report_dict(run.detect_key_poses_in_scene(scene, dataclasses.replace(base, beat_source="file",
+                                                                          beat_file=str(path))))
         np.testing.assert_allclose([b["frame"] for b in report["beats"]], [b["frame"] for b in audio["beats"]])
         assert [k["frame"] for k in report["key_poses"]] == audio_keys
         assert report["beats"][0]["strength"] is None
@@ -110,7 +113,7 @@ def test_beats_from_markers_and_files_agree_with_the_audio(registered, synth_dan
         scene.timeline_markers.new(f"beat{i}", frame=int(np.floor(b["frame"] + 0.5)))
     opts = dataclasses.replace(base, beat_source="markers", beat_marker_glob="*")
     for _ in range(2):
-        report = run.detect_key_poses_in_scene(scene, opts)
+        report = report_dict(run.detect_key_poses_in_scene(scene, opts))
         assert len(report["beats"]) == len(audio["beats"])
         assert all(b["audio_s"] is None for b in report["beats"])
         found = np.array([k["frame"] for k in report["key_poses"]])
@@ -129,8 +132,8 @@ def test_file_beats_without_a_strip_count_from_the_first_frame(registered, synth
     path.write_text("\n".join(f"{t:.6f}, extra column" for t in times))
     from dance_keypose.blender import run
 
-    report = run.detect_key_poses_in_scene(scene, RunOptions(armature=ss.armature.name, beat_source="file",
-                                                             beat_file=str(path)))
+    report = report_dict(run.detect_key_poses_in_scene(scene, RunOptions(armature=ss.armature.name, beat_source="file",
+                                                             beat_file=str(path))))
     np.testing.assert_allclose([b["frame"] for b in report["beats"]], 1 + np.round(times, 6) * fps, atol=1e-6)
     truth = 1 + np.rint(ss.scenario.key_pose_times_s * fps)
     found = np.array([k["frame"] for k in report["key_poses"]])
@@ -144,8 +147,8 @@ def test_no_music_mode_runs_without_a_strip_and_says_so(registered, synth_dancer
     from dance_keypose.blender import run
     from dance_keypose.core.params import KeyPoseParams
 
-    report = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name,
-                                                                keypose=KeyPoseParams(mode="no_music")))
+    report = report_dict(run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name,
+                                                                keypose=KeyPoseParams(mode="no_music"))))
     assert report["beats"] == [] and report["tempo_bpm"] is None
     assert any("beats not reported" in w for w in report["warnings"])
     assert report["key_poses"] and not [m for m in ss.scene.timeline_markers if m.name.startswith("dkp_beat_")]
@@ -155,7 +158,7 @@ def test_frame_range_limits_the_take(registered, synth_dancer_scene):
     ss = synth_dancer_scene
     from dance_keypose.blender import run
 
-    report = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name, frame_range=(100, 300)))
+    report = report_dict(run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name, frame_range=(100, 300))))
     assert report["segments"][0][0] == 100 and report["segments"][-1][1] == 300
     assert all(100 <= k["frame"] <= 300 for k in report["key_poses"])
 
@@ -164,7 +167,7 @@ def test_detect_beats_only(registered, synth_dancer_scene):
     ss = synth_dancer_scene
     from dance_keypose.blender import run
 
-    report = run.detect_beats_in_scene(ss.scene, RunOptions())
+    report = report_dict(run.detect_beats_in_scene(ss.scene, RunOptions()))
     assert report["armature"] is None and report["key_poses"] == [] and len(report["beats"]) >= 10
     assert abs(report["tempo_bpm"] - ss.scenario.tempo_bpm) / ss.scenario.tempo_bpm < 0.02
     ours = [m for m in ss.scene.timeline_markers if m.name.startswith("dkp_beat_")]
@@ -189,8 +192,8 @@ def test_real_bvh_end_to_end_with_a_beat_file(registered, fresh_blend, tmp_path)
     beats = tmp_path / "grid.txt"
     beats.write_text("\n".join(f"{t:.4f}" for t in grid))
     fresh_blend.frame_start = first
-    report = run.detect_key_poses_in_scene(fresh_blend, RunOptions(
-        armature=arm.name, beat_source="file", beat_file=str(beats), frame_range=(first, last)))
+    report = report_dict(run.detect_key_poses_in_scene(fresh_blend, RunOptions(
+        armature=arm.name, beat_source="file", beat_file=str(beats), frame_range=(first, last))))
     assert report["bones"]["hand_l"] == "Hand_L" and report["params"]["read_method"] == "fast"
     assert len(report["beats"]) == grid.size
     assert report["segments"][0][0] == first and report["segments"][-1][1] == last
@@ -226,23 +229,23 @@ def test_kept_beats_are_not_reused_after_the_markers_or_the_file_changed(registe
     for i, frame in enumerate(grid):
         scene.timeline_markers.new(f"beat{i:02d}", frame=int(frame))
     opts = RunOptions(armature=ss.armature.name, beat_source="markers", beat_marker_glob="beat*")
-    first = run.detect_key_poses_in_scene(scene, opts, reuse_beats=True)
+    first = report_dict(run.detect_key_poses_in_scene(scene, opts, reuse_beats=True))
     assert [b["frame"] for b in first["beats"]] == grid.tolist()
     scene.timeline_markers["beat03"].frame += 5  # the animator corrects one beat
-    again = run.detect_key_poses_in_scene(scene, opts, reuse_beats=True)
+    again = report_dict(run.detect_key_poses_in_scene(scene, opts, reuse_beats=True))
     assert grid[3] + 5 in [b["frame"] for b in again["beats"]] and grid[3] not in [b["frame"] for b in again["beats"]]
     # unchanged markers: the kept (possibly hand-adjusted) beats are reused
-    shifted = run.adjust_beats_in_scene(scene, opts, shift_ms=1000.0 / fps)
-    kept = run.detect_key_poses_in_scene(scene, opts, reuse_beats=True)
+    shifted = report_dict(run.adjust_beats_in_scene(scene, opts, shift_ms=1000.0 / fps))
+    kept = report_dict(run.detect_key_poses_in_scene(scene, opts, reuse_beats=True))
     assert [b["frame"] for b in kept["beats"]] == [b["frame"] for b in shifted["beats"]]
     # a beats file edited in place
     path = tmp_path / "beats.txt"
     times = np.asarray(ss.scenario.beat_times_s)
     path.write_text("\n".join(f"{t:.6f}" for t in times))
     fopts = dataclasses.replace(opts, beat_source="file", beat_file=str(path))
-    one = run.detect_key_poses_in_scene(scene, fopts, reuse_beats=True)
+    one = report_dict(run.detect_key_poses_in_scene(scene, fopts, reuse_beats=True))
     path.write_text("\n".join(f"{t:.6f}" for t in times[:-2]))
-    two = run.detect_key_poses_in_scene(scene, fopts, reuse_beats=True)
+    two = report_dict(run.detect_key_poses_in_scene(scene, fopts, reuse_beats=True))
     assert len(two["beats"]) == len(one["beats"]) - 2
 
 
@@ -261,7 +264,7 @@ def test_a_run_on_a_constrained_rig_keeps_an_unkeyed_pose_and_its_assets_apply(r
     tweak = arm.pose.bones[bones.map_bones(arm)["hand_l"]]
     tweak.rotation_mode = "XYZ" if tweak.rotation_mode == "QUATERNION" else tweak.rotation_mode
     tweak.rotation_euler = (0.25, -0.5, 0.75)
-    report = run.detect_key_poses_in_scene(scene, RunOptions(armature=arm.name))
+    report = report_dict(run.detect_key_poses_in_scene(scene, RunOptions(armature=arm.name)))
     assert report["params"]["read_method"] == "exact" and report["key_poses"]
     assert tuple(tweak.rotation_euler) == pytest.approx((0.25, -0.5, 0.75), abs=1e-7)
     for k in report["key_poses"]:
@@ -291,8 +294,8 @@ def test_key_poses_on_half_frame_beats_sit_on_their_beat_markers(registered, syn
     path.write_text("\n".join(repr(float(t)) for t in times))
     from dance_keypose.blender import run
 
-    report = run.detect_key_poses_in_scene(scene, RunOptions(armature=ss.armature.name, beat_source="file",
-                                                             beat_file=str(path)))
+    report = report_dict(run.detect_key_poses_in_scene(scene, RunOptions(armature=ss.armature.name, beat_source="file",
+                                                             beat_file=str(path))))
     key_beats = [b for b in report["beats"] if b["key_pose"]]
     assert key_beats and all(b["frame"] % 1 == 0.5 for b in key_beats)
     markers = {m.name: m.frame for m in scene.timeline_markers}
@@ -312,7 +315,8 @@ def test_a_run_without_beats_reports_the_whole_take_as_one_segment(registered, s
 
     ss = synth_dancer_scene
     add_silent_strip(ss.scene, tmp_path / "silence.flac", seconds=ss.scene.frame_end / 60.0)
-    report = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name))
-    report.pop("_core")
+    result = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name))
+    assert result.written is None and result.keyposes is None
+    report = report_dict(result)
     assert set(report) == REPORT_KEYS and report["key_poses"] == [] and report["beats"] == []
     assert report["segments"] == [report["params"]["take_frames"]] == [[ss.scene.frame_start, ss.scene.frame_end]]

@@ -122,7 +122,7 @@ def test_catalogs_are_written_beside_the_saved_file_only(registered, synth_dance
     # open the saved file, run again, save a copy elsewhere (as the command line does)
     bpy.ops.wm.open_mainfile(filepath=str(source / "take.blend"))
     from dance_keypose.blender import run
-    from dance_keypose.options import RunOptions
+    from dance_keypose.run_options import RunOptions
 
     run.detect_key_poses_in_scene(bpy.context.scene, RunOptions(armature=arm_name))
     assert not (source / "blender_assets.cats.txt").exists()  # running never writes beside the input

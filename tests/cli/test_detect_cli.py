@@ -24,7 +24,7 @@ bpy = pytest.importorskip("bpy", reason="the bpy module is not installed")
 from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main  # noqa: E402
 from dance_keypose.cli import batch, detect  # noqa: E402
 from dance_keypose.core.body import ALL_ROLES, CM_ROLES, REQUIRED_ROLES  # noqa: E402
-from dance_keypose.options import RunOptions  # noqa: E402
+from dance_keypose.run_options import RunOptions  # noqa: E402
 
 #: Scenario of the test takes: short so building and detecting stay fast.
 SCENARIO = {"name": "clean", "seed": 0, "fps": 30.0, "sr": 16000, "n_beats": 12}
@@ -203,11 +203,11 @@ def test_missing_file_exits_1_with_one_line(tmp_path):
 
 
 def test_figure_without_report_module_is_one_clear_error(monkeypatch, tmp_path, capsys):
-    monkeypatch.setitem(sys.modules, "dance_keypose.report", None)  # import -> ImportError
+    monkeypatch.setitem(sys.modules, "dance_keypose.figures", None)  # import -> ImportError
     code = main(["detect", str(tmp_path / "a.blend"), "--figure", str(tmp_path / "f.png")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == EXIT_FAILED
-    assert len(err) == 1 and "--figure needs dance_keypose.report and matplotlib" in err[0]
+    assert len(err) == 1 and "--figure needs dance_keypose.figures and matplotlib" in err[0]
 
 
 # ----------------------------------------------------------------------------------- one take
@@ -446,12 +446,12 @@ def test_truth_scores_the_run_and_reaches_the_figure(takes, subprocess_report, t
     first = 1.0  # the take's first frame (build_scene_from_scenario starts at 1)
     drawn = {}
 
-    class FakeReport:
+    class FakeFigures:
         @staticmethod
-        def write_figure(core, path, **kwargs):
-            drawn.update(kwargs, frame0=core["frame0"])
+        def write_figure(result, path, **kwargs):
+            drawn.update(kwargs, frame0=result.clock.frame0)
 
-    monkeypatch.setattr(detect, "_figure_module", lambda: FakeReport)
+    monkeypatch.setattr(detect, "_figure_module", lambda: FakeFigures)
     # scene frames: every found key pose but the first, and one pose far from any beat
     truth = {"key_poses": {"frames": found[1:] + [found[-1] + 3 * fps]}}
     (tmp_path / "t.json").write_text(json.dumps(truth))
@@ -498,14 +498,14 @@ def test_batch_with_jobs_from_a_fresh_interpreter(takes, tmp_path):
 
 def test_demo_scores_through_detect_truth(tmp_path, monkeypatch, capsys):
     """tools/demo.py hands the stored truth to ``detect --truth``: the report carries the accuracy and the
-    figure gets the true key poses from the CLI (no patched report.write_figure)."""
+    figure gets the true key poses from the CLI (no patched figures.write_figure)."""
     import importlib.util
 
-    from dance_keypose import report as report_module
+    from dance_keypose import figures
 
     truth = json.loads((ROOT / "sample_scenes" / "aizu_clean.truth.json").read_text())
     drawn = {}
-    monkeypatch.setattr(report_module, "write_figure", lambda core, path, **kw: drawn.update(kw))
+    monkeypatch.setattr(figures, "write_figure", lambda result, path, **kw: drawn.update(kw))
     spec = importlib.util.spec_from_file_location("dkp_demo", ROOT / "tools" / "demo.py")
     demo = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(demo)

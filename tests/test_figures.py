@@ -1,15 +1,19 @@
-"""Figures are written: non-empty PNGs of the expected size (pixels are not asserted)."""
+"""Figures: what they draw (the timeline of beats, key poses and the truth match) and the PNGs."""
 
 from __future__ import annotations
 
+import dataclasses
 import struct
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
-from dance_keypose import report
+from dance_keypose import figures
+from dance_keypose.figures import audio as figure_audio
 from dance_keypose.core.errors import InvalidInputError
+from dance_keypose.run_options import RunOptions
+from dance_keypose.run_result import Beats, RunResult, TakeClock
 
 SR = 8000
 FPS = 60.0
@@ -54,16 +58,24 @@ def _fake_core(*, with_beats=True):
     for b in beat_audio_s:
         i = int(b * SR)
         samples[i:i + 400] += np.exp(-np.arange(400) / 80.0) * rng.normal(0, 0.5, 400)[: samples[i:i + 400].size]
-    core = {"keyposes": keyposes, "beats": beats if with_beats else None, "frame0": 1.0, "fps": FPS}
-    return core, samples.astype(np.float32), key
+    return _result(keyposes, beats if with_beats else None), samples.astype(np.float32), key
+
+
+def _result(keyposes, beat_result, *, audio=None, audio_t0_s=None, fps=FPS) -> RunResult:
+    """A RunResult around core-shaped results (the figure reads the clock, beats and key poses)."""
+    beats = None if beat_result is None else Beats(
+        frames=1.0 + (np.asarray(beat_result.beat_times_s) - AUDIO_T0_S) * fps, audio_s=None, strength=None,
+        tempo_bpm=beat_result.tempo_bpm, source="audio", key="", result=beat_result, audio=audio)
+    return RunResult(scene="fake", options=RunOptions(), clock=TakeClock(fps=fps, frame0=1), beats=beats,
+                     keyposes=keyposes, audio_t0_s=audio_t0_s)
 
 
 def test_write_figure_with_audio_and_truth(tmp_path):
-    core, samples, key = _fake_core()
-    out = report.write_figure(core, tmp_path / "sub" / "run.png", truth_key_pose_times_s=key[:-1] + 0.01,
+    result, samples, key = _fake_core()
+    out = figures.write_figure(result, tmp_path / "sub" / "run.png", truth_key_pose_times_s=key[:-1] + 0.01,
                               title="fake", audio=(samples, SR))
     width, height = _png_size(out)
-    assert width == int(report.FIGURE_WIDTH_IN * report.FIGURE_DPI)
+    assert width == int(figures.FIGURE_WIDTH_IN * figures.FIGURE_DPI)
     assert height > 900  # seven panels
     assert out.stat().st_size > 20_000
 
@@ -76,47 +88,46 @@ def test_write_figure_from_the_core_results(tmp_path):
     s = make_scenario("fast", fps=60.0, sr=16000, n_beats=16)
     beats = track_beats(s.samples, sr=s.sr)
     keyposes = detect_key_poses(s.take.positions(), fps=s.take.fps, beat_times_s=beats.beat_times_s)
-    core = {"beats": beats, "keyposes": keyposes, "frame0": 1.0, "fps": s.take.fps}
-    out = report.write_figure(core, tmp_path / "fast.png", audio=(s.samples, s.sr),
+    result = _result(keyposes, beats, fps=s.take.fps)
+    out = figures.write_figure(result, tmp_path / "fast.png", audio=(s.samples, s.sr),
                               truth_key_pose_times_s=s.key_pose_times_s)
-    assert _png_size(out)[0] == int(report.FIGURE_WIDTH_IN * report.FIGURE_DPI)
+    assert _png_size(out)[0] == int(figures.FIGURE_WIDTH_IN * figures.FIGURE_DPI)
     # the music starts with the take here, so the two beat clocks agree
-    assert report._audio_t0_s(core, beats, keyposes) == pytest.approx(0.0, abs=1e-9)
+    assert figure_audio.audio_t0_s(None, beats, keyposes) == pytest.approx(0.0, abs=1e-9)
 
 
 def test_audio_offset_is_found_from_the_beats():
-    core, _, _ = _fake_core()
-    assert report._audio_t0_s(core, core["beats"], core["keyposes"]) == pytest.approx(AUDIO_T0_S)
-    core["audio_t0_s"] = 0.1
-    assert report._audio_t0_s(core, core["beats"], core["keyposes"]) == 0.1
+    result, _, _ = _fake_core()
+    assert figure_audio.audio_t0_s(None, result.beat_result, result.keyposes) == pytest.approx(AUDIO_T0_S)
+    assert figure_audio.audio_t0_s(0.1, result.beat_result, result.keyposes) == 0.1
 
 
 def test_write_figure_without_music_panels(tmp_path):
-    core, _, _ = _fake_core(with_beats=False)
-    out = report.write_figure(core, tmp_path / "nomusic.png")
-    full = report.write_figure(_fake_core()[0], tmp_path / "onset.png")
+    result, _, _ = _fake_core(with_beats=False)
+    out = figures.write_figure(result, tmp_path / "nomusic.png")
+    full = figures.write_figure(_fake_core()[0], tmp_path / "onset.png")
     assert _png_size(out)[1] < _png_size(full)[1]  # fewer panels, shorter figure
 
 
 def test_write_figure_needs_something_to_draw(tmp_path):
-    with pytest.raises(InvalidInputError, match="keyposes"):
-        report.write_figure({"beats": None, "fps": FPS}, tmp_path / "x.png")
+    with pytest.raises(InvalidInputError, match="key poses .a KeyPoseResult. or the beats or audio"):
+        figures.write_figure(_result(None, None), tmp_path / "x.png")
 
 
 def test_write_figure_of_a_run_without_key_poses(tmp_path):
-    core, samples, _ = _fake_core()
-    core["keyposes"] = None  # e.g. no beats in the take's range: nothing was written
-    out = report.write_figure(core, tmp_path / "nokeys.png", audio=(samples, SR))
-    assert _png_size(out)[0] == int(report.FIGURE_WIDTH_IN * report.FIGURE_DPI)
+    result, samples, _ = _fake_core()
+    result = dataclasses.replace(result, keyposes=None)  # e.g. no beats in the take's range: nothing was written
+    out = figures.write_figure(result, tmp_path / "nokeys.png", audio=(samples, SR))
+    assert _png_size(out)[0] == int(figures.FIGURE_WIDTH_IN * figures.FIGURE_DPI)
 
 
 def test_write_modes_figure(tmp_path):
     table = [dict(scenario=s, mode=m, correct=c, undetected=9 - c, mis_detected=e)
              for s in ("aizu_clean", "aizu_misstep", "jongara_fast")
              for m, c, e in (("paper", 9, 0), ("speed_only", 7, 5), ("no_cm", 3, 1), ("no_music", 6, 2))]
-    out = report.write_modes_figure(table, tmp_path / "modes.png")
+    out = figures.write_modes_figure(table, tmp_path / "modes.png")
     width, height = _png_size(out)
-    assert width == pytest.approx(3.6 * 3 * report.FIGURE_DPI, abs=2)
-    assert height == pytest.approx(4.6 * report.FIGURE_DPI, abs=2)
+    assert width == pytest.approx(3.6 * 3 * figures.FIGURE_DPI, abs=2)
+    assert height == pytest.approx(4.6 * figures.FIGURE_DPI, abs=2)
     with pytest.raises(InvalidInputError, match="lacks"):
-        report.write_modes_figure([{"scenario": "a", "mode": "paper"}], tmp_path / "bad.png")
+        figures.write_modes_figure([{"scenario": "a", "mode": "paper"}], tmp_path / "bad.png")

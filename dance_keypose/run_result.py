@@ -1,0 +1,245 @@
+"""What one run produced: :class:`RunResult` (frozen), its :class:`TakeClock` and its beats.
+
+Pure Python and numpy (no Blender import), so the JSON report (:mod:`dance_keypose.report`),
+the figures (:mod:`dance_keypose.figures`) and the command line read a run without Blender.
+``dance_keypose.blender.run`` is the only code that builds one.
+
+Frames appear only at the Blender edge, through one :class:`TakeClock`: scene frames <->
+seconds from the take's first frame, and one rounding rule to whole frames (halves up), used
+by the markers, the key poses' frames and the ``--truth`` scoring alike.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .run_options import RunOptions
+
+
+def finite_or_none(value) -> float | None:
+    """``float(value)``, or None for None, NaN and infinities (JSON has no NaN)."""
+    if value is None:
+        return None
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+#: Float noise (frames) of a frame -> seconds -> frame round trip, far below any real timing.
+HALF_FRAME_SLACK = 1e-6
+
+
+@dataclass(frozen=True)
+class TakeClock:
+    """The take's clock: scene frames <-> seconds from the take's first frame.
+
+    Attributes
+    ----------
+    fps : float > 0
+        Effective scene frame rate (frames per second).
+    frame0 : int
+        Scene frame at take time 0 (the take's first frame; the scene's start for beats only).
+    n_frames : int >= 0
+        Frames (samples) in the take; 0 when the run read no take.
+    """
+
+    fps: float
+    frame0: int
+    n_frames: int = 0
+
+    @staticmethod
+    def nearest(frames) -> np.ndarray:
+        """The nearest whole frame of each (float) frame, halves rounded up. [shape=(n,)] int.
+
+        A frame within :data:`HALF_FRAME_SLACK` below a half counts as the half: a beat on a half
+        frame, taken to seconds for the core and back, must round as its marker does.
+        """
+        return np.floor(np.asarray(frames, dtype=float).reshape(-1) + (0.5 + HALF_FRAME_SLACK)).astype(int)
+
+    def seconds(self, frames) -> np.ndarray:
+        """Scene frames -> seconds on the take clock: (frame - frame0) / fps."""
+        return (np.asarray(frames, dtype=float) - self.frame0) / self.fps  # frames / (frames/s) = s
+
+    def frames(self, seconds_s) -> np.ndarray:
+        """Seconds on the take clock -> (float) scene frames: frame0 + t * fps."""
+        return self.frame0 + np.asarray(seconds_s, dtype=float) * self.fps  # s * frames/s = frames
+
+    def frame_of(self, indices) -> np.ndarray:
+        """Sample index of the take -> its scene frame. [shape=(n,)] int."""
+        return self.frame0 + np.asarray(indices, dtype=int).reshape(-1)
+
+    @property
+    def last_frame(self) -> int:
+        """The take's last scene frame (``frame0`` without a take)."""
+        return self.frame0 + max(self.n_frames - 1, 0)
+
+
+def _array_json(a):
+    return None if a is None else [finite_or_none(v) for v in a]
+
+
+def _array_from_json(a):
+    return None if a is None else np.array([np.nan if v is None else v for v in a], dtype=float)
+
+
+@dataclass(frozen=True)
+class Beats:
+    """Beats on the scene's clock, wherever they came from.
+
+    Attributes
+    ----------
+    frames : np.ndarray [shape=(n,)] float scene frames, increasing
+    audio_s : np.ndarray [shape=(n,)] or None
+        Time in the sound file (NaN where unknown); None when the beats have no audio time.
+    strength : np.ndarray [shape=(n,)] or None
+        0..1 confidence from the tracker (NaN where unknown).
+    tempo_bpm : float or None
+    source : str
+        ``audio``, ``markers``, ``file`` (and how it was adjusted, in ``adjusted``).
+    key : str
+        What produced them (source and parameters): beats are reused only for the same key.
+    strip : str or None
+        The sound strip that maps audio times to frames.
+    adjusted : str
+        The hand corrections applied (halved, doubled, shifted), comma-separated.
+    result : BeatResult or None
+        The tracker's result when tracked from the audio in this run.
+    audio : object or None
+        ``blender.read.StripAudio`` when tracked from the audio in this run.
+    warnings : tuple of str
+    """
+
+    frames: np.ndarray
+    audio_s: np.ndarray | None
+    strength: np.ndarray | None
+    tempo_bpm: float | None
+    source: str
+    key: str
+    strip: str | None = None
+    adjusted: str = ""
+    result: object = None
+    audio: object = None
+    warnings: tuple = ()
+
+    def to_json(self) -> str:
+        return json.dumps({"frames": [float(f) for f in self.frames], "audio_s": _array_json(self.audio_s),
+                           "strength": _array_json(self.strength), "tempo_bpm": finite_or_none(self.tempo_bpm),
+                           "source": self.source, "key": self.key, "strip": self.strip,
+                           "adjusted": self.adjusted})
+
+    @classmethod
+    def from_json(cls, text: str) -> "Beats":
+        d = json.loads(text)
+        return cls(frames=np.asarray(d["frames"], dtype=float), audio_s=_array_from_json(d.get("audio_s")),
+                   strength=_array_from_json(d.get("strength")), tempo_bpm=d.get("tempo_bpm"), source=d["source"],
+                   key=d.get("key", ""), strip=d.get("strip"), adjusted=d.get("adjusted", ""))
+
+
+@dataclass(frozen=True)
+class Written:
+    """What a run wrote into the scene (all of it ours).
+
+    Attributes
+    ----------
+    beat_markers, key_markers : tuple of (name, frame)
+        One per beat / key pose, in order.
+    assets : tuple of str or None
+        The pose asset (Action name) of each key pose, None where none could be made.
+    analysis : (object name, action name)
+        The analysis curves' carrier, ``("", "")`` when none was written.
+    """
+
+    beat_markers: tuple = ()
+    key_markers: tuple = ()
+    assets: tuple = ()
+    analysis: tuple = ("", "")
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """One run of Detect Beats / Detect Key Poses / Adjust Beats.
+
+    Attributes
+    ----------
+    scene : str
+        Scene name.
+    options : RunOptions
+        What the run was asked (the armature filled in when it was chosen for the user).
+    clock : TakeClock
+    beats : Beats or None
+        The beats on the scene clock (None: a mode that does not use the music found none).
+    armature : str or None
+        The dancer's armature object (None for beats only).
+    bones : mapping role -> bone name
+    take : object or None
+        ``blender.read.Take`` (joint positions) when the run read the take.
+    keyposes : KeyPoseResult or None
+        The core's result, used as it is: its key poses and segments are the written ones.
+    written : Written or None
+        What the run wrote; None when it wrote nothing (e.g. silent music).
+    audio_t0_s : float or None
+        The audio time that plays at the take's first frame (``clock.frame0``), when known.
+    warnings : tuple of str
+    """
+
+    scene: str
+    options: RunOptions
+    clock: TakeClock
+    beats: Beats | None = None
+    armature: str | None = None
+    bones: Mapping[str, str] = field(default_factory=dict)
+    take: object = None
+    keyposes: object = None
+    written: Written | None = None
+    audio_t0_s: float | None = None
+    warnings: tuple[str, ...] = ()
+
+    @property
+    def beat_result(self):
+        """The tracker's ``BeatResult`` when the beats were tracked from the audio in this run."""
+        return None if self.beats is None else self.beats.result
+
+    @property
+    def audio(self):
+        """The audio the beats were tracked from in this run (``.samples``, ``.sr``), or None."""
+        return None if self.beats is None else self.beats.audio
+
+    @property
+    def mode(self) -> str:
+        return self.options.keypose.mode
+
+    def key_pose_indices(self) -> np.ndarray:
+        """Take sample index of each key pose: the core's key pose times on the clock, rounded by
+        the one rule (:meth:`TakeClock.nearest`, halves up, as the beat markers are). [shape=(k,)] int."""
+        if self.keyposes is None:
+            return np.zeros(0, dtype=int)
+        frames = self.clock.nearest(self.clock.frames(self.keyposes.key_pose_times_s))
+        return np.unique(np.clip(frames - self.clock.frame0, 0, max(self.clock.n_frames - 1, 0)))
+
+    def key_pose_frames(self) -> np.ndarray:
+        """Scene frame of each key pose (where its marker and pose asset are). [shape=(k,)] int."""
+        return self.clock.frame_of(self.key_pose_indices())
+
+    def key_pose_times_s(self) -> np.ndarray:
+        """Seconds on the take clock of the key poses' frames (what the markers show). [shape=(k,)]"""
+        return self.clock.seconds(self.key_pose_frames())
+
+    def segment_frames(self) -> list[tuple[int, int]]:
+        """Inclusive scene-frame ranges of the primitive motions, each ending at a key pose but the
+        last (the core's ``segments_from_keys``); the whole take without key poses; empty without
+        a take."""
+        if not self.clock.n_frames:
+            return []
+        from .core.keyposes import segments_from_keys
+
+        segments = segments_from_keys(self.key_pose_indices(), self.clock.n_frames)
+        return [(int(self.clock.frame0 + a), int(self.clock.frame0 + b)) for a, b in segments]
+
+    def key_pose_segments(self) -> list[tuple[int, int]]:
+        """The segment ending at each key pose (from the take's start when none ends there)."""
+        by_end = {b: (a, b) for a, b in self.segment_frames()}
+        return [by_end.get(int(f), (self.clock.frame0, int(f))) for f in self.key_pose_frames()]
