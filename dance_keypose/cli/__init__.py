@@ -1,8 +1,10 @@
 """Command line: ``python -m dance_keypose <command> ...``.
 
 Each sub-command lives in its own module with ``add_parser(subparsers)`` and
-``run(args) -> int``. ``beats`` needs no Blender; ``detect`` imports ``bpy``
-lazily. Exit codes: 0 success, 1 a take/file failed, 2 bad usage.
+``run(args) -> int``. Building the parser imports neither numpy, scipy nor bpy (a
+sub-command's help that needs them is built when printed); ``detect`` imports ``bpy``
+and the analysis when a take runs. Exit codes: 0 success, 1 a take/file failed,
+2 bad usage, 130/143 stopped by SIGINT/SIGTERM.
 """
 
 from __future__ import annotations
@@ -14,13 +16,21 @@ from collections.abc import Sequence
 from ..core.errors import DanceKeyposeError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+#: Ctrl-C (SIGINT) outside a take: 128 + SIGINT, as shells report it.
+EXIT_INTERRUPTED = 130
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with bad usage reported as one line (plus where to look), exit 2."""
+    """argparse with bad usage reported as one line (plus where to look), exit 2, and an
+    ``epilog`` that may be a function (called when the help is printed)."""
 
     def error(self, message: str):
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+    def format_help(self) -> str:
+        if callable(self.epilog):
+            self.epilog = self.epilog()
+        return super().format_help()
 
 
 def build_parser(prog: str = "python -m dance_keypose") -> argparse.ArgumentParser:
@@ -49,4 +59,4 @@ def main(argv: Sequence[str] | None = None, *, prog: str = "python -m dance_keyp
         return EXIT_FAILED
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return EXIT_FAILED
+        return EXIT_INTERRUPTED

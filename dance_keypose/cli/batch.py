@@ -1,65 +1,33 @@
-"""Batch of ``detect`` takes: worker processes, a progress line per take, ``summary.json``.
+"""Batch of ``detect`` takes: worker processes, a progress line per take, a clean stop on a signal.
 
-:func:`run_batch` runs each take with the function it is given (``detect.run_job``), in a
+:func:`run_batch` runs each take with the function it is given (``take.run_job``), in a
 fresh *spawned* process per take (``--jobs N`` at a time), so one take's crash or Blender
-state never reaches another. A take that fails is reported and the others go on. Every
-take's outcome has the same keys (see :func:`outcome`); ``summary.json`` lists them.
+state never reaches another. A take that fails is reported and the others go on; a take
+whose result and report are complete and up to date is kept (:mod:`.resume`).
+
+SIGINT (Ctrl-C) or SIGTERM stops the batch: no new take starts, the running ones are
+stopped (a take that is writing its files finishes them first, :mod:`.interrupts`), and
+every take is returned with its status (``ok``, ``empty``, ``failed``, ``interrupted``,
+``not_started``) so the summary lists them all. Workers start with SIGINT blocked and
+stop on SIGTERM without a traceback.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import os
+import signal
 import sys
 import time
-from collections.abc import Callable, Mapping, Sequence
-from pathlib import Path
+from collections.abc import Callable, Sequence
 
 from ..core.errors import DanceKeyposeError
+from . import interrupts
+from .outputs import remove_leftovers
+from .summary import OUTCOME_KEYS, describe, outcome  # noqa: F401 - OUTCOME_KEYS: the rows' keys, read here
 
-#: Keys of one take's outcome (the progress line and ``summary.json``).
-OUTCOME_KEYS = ("input", "status", "ok", "error", "output", "report", "figure", "scene", "armature",
-                "tempo_bpm", "n_beats", "n_key_poses", "accuracy", "warnings", "seconds")
-
-
-def outcome(*, input: str | None, start: float, error: BaseException | None = None, **fields) -> dict:
-    """One take's outcome with every key of :data:`OUTCOME_KEYS` (None when not known).
-
-    Parameters
-    ----------
-    input : str or None
-        The take's source file.
-    start : float
-        ``time.perf_counter()`` when the take started (for ``seconds``).
-    error : exception, optional
-        Why the take failed; ``status`` is then ``"failed"`` and no output is listed.
-    **fields
-        The other keys of a successful take.
-    """
-    row = dict.fromkeys(OUTCOME_KEYS)
-    row.update(warnings=[], input=input)
-    if error is None:
-        row.update(fields, status="ok", ok=True)
-    else:
-        row.update(status="failed", ok=False, error=error_text(error))
-    row["seconds"] = round(time.perf_counter() - start, 3)
-    return row
-
-
-def error_text(exc: BaseException) -> str:
-    """One line: a project error as its message, anything else with its type."""
-    text = " ".join(str(exc).split()) or type(exc).__name__
-    return text if isinstance(exc, DanceKeyposeError) else f"{type(exc).__name__}: {text}"
-
-
-def describe(row: Mapping) -> str:
-    """The progress text of one outcome."""
-    if not row["ok"]:
-        return f"FAILED: {row['error']}"
-    tempo = f" at {row['tempo_bpm']:.1f} BPM" if row.get("tempo_bpm") else ""
-    where = f" -> {row['output']}" if row.get("output") else " (not saved: give --output)"
-    return f"{row['n_beats']} beats{tempo}, {row['n_key_poses']} key poses{where} ({row['seconds']:.1f} s)"
+#: A worker that does not stop within this after SIGTERM (it is mid-way through a save) is waited
+#: for this long before it is killed.
+STOP_GRACE_S = 60.0
 
 
 def _worker(run_one: Callable, job, conn, python_path: Sequence[str]) -> None:
@@ -70,29 +38,39 @@ def _worker(run_one: Callable, job, conn, python_path: Sequence[str]) -> None:
     bpy module in a fresh process).
     """
     start = time.perf_counter()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides; it forwards SIGTERM
     sys.path[:] = python_path
     try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, 1)  # Blender's "Read blend:" chatter would garble the progress lines
-        row = run_one(job)
-    except BaseException as exc:  # noqa: BLE001 - every failure is this take's, reported to the parent
-        row = outcome(input=job.source, start=start, error=exc)
-        if job.debug:
-            import traceback
+        with interrupts.catch((signal.SIGTERM,)):
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 1)  # Blender's "Read blend:" chatter would garble the progress lines
+            try:
+                row = run_one(job)
+            except interrupts.Interrupted:
+                row = outcome(input=job.source, start=None, status="interrupted")
+            except BaseException as exc:  # noqa: BLE001 - every failure is this take's, reported to the parent
+                row = outcome(input=job.source, start=start, error=exc)
+                if job.debug:
+                    import traceback
 
-            traceback.print_exc()
-    conn.send(row)
-    conn.close()
+                    traceback.print_exc()
+            with interrupts.writing():
+                conn.send(row)
+                conn.close()
+    except interrupts.Interrupted:  # before the take started or after it was sent
+        pass
     sys.stderr.flush()
     os._exit(0)  # the outcome is sent and the files are written: skip Blender's exit teardown
 
 
-def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable, log=print) -> list[dict]:
+def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable,
+              reuse: Callable | None = None, log=print) -> tuple[list[dict], int | None]:
     """Run every take, at most ``n_jobs`` at a time, each in a fresh spawned process.
 
     Parameters
     ----------
-    jobs : sequence of ``detect.Job``
+    jobs : sequence of ``jobs.Job``
     n_jobs : int >= 1
         Worker processes at a time.
     run_one : callable ``job -> outcome dict``
@@ -100,8 +78,15 @@ def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable
     check : callable ``job -> None``
         Raises :class:`DanceKeyposeError` for a take that cannot start (a missing file);
         such a take is reported without starting a worker.
+    reuse : callable ``job -> outcome dict or None``, optional
+        The outcome of an earlier complete and up-to-date run of the take, which is then kept.
     log : callable
         Gets one progress line per finished take.
+
+    Returns
+    -------
+    (rows, signum) : (list of dict, int or None)
+        Every take's outcome, in the order of ``jobs``; the signal that stopped the batch.
 
     Inside a real Blender (not the bpy module) the takes run one after another in this
     process: a worker there could not import bpy.
@@ -120,50 +105,114 @@ def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable
         start = time.perf_counter()
         try:
             check(job)
-            pending.append(i)
         except DanceKeyposeError as exc:
             finish(i, outcome(input=job.source, start=start, error=exc))
+            continue
+        kept = reuse(job) if reuse else None
+        if kept is not None:
+            finish(i, kept)
+        else:
+            pending.append(i)
 
-    if _inside_blender():
+    run = _run_here if _inside_blender() else _run_in_workers
+    signum = run(jobs, pending, n_jobs=n_jobs, run_one=run_one, finish=finish)
+    for i, row in enumerate(rows):
+        if row is None:
+            rows[i] = outcome(input=jobs[i].source, start=None, status="not_started")
+    return rows, signum
+
+
+def _run_here(jobs, pending, *, n_jobs, run_one, finish) -> int | None:
+    """The takes one after another in this process (inside Blender)."""
+    with interrupts.catch():
         for i in pending:
             start = time.perf_counter()
             try:
                 finish(i, run_one(jobs[i]))
+            except interrupts.Interrupted as stop:
+                finish(i, outcome(input=jobs[i].source, start=None, status="interrupted"))
+                _clean(jobs[i])
+                return stop.signum
             except Exception as exc:  # noqa: BLE001 - reported, the batch goes on
                 finish(i, outcome(input=jobs[i].source, start=start, error=exc))
-        return rows
+        return interrupts.pending()
 
+
+def _run_in_workers(jobs, pending, *, n_jobs, run_one, finish) -> int | None:
     import multiprocessing
     from multiprocessing.connection import wait
 
     ctx = multiprocessing.get_context("spawn")
     python_path = _python_path_without_blender()
     running: dict = {}  # sentinel -> (index, process, connection, start)
+    stop: dict = {"signum": None, "at": None}
+
+    def on_signal(signum, frame) -> None:
+        if stop["signum"] is None:
+            stop.update(signum=signum, at=time.monotonic())
+        for _, proc, _, _ in list(running.values()):
+            _terminate(proc)
+
     queue = list(pending)
-    while queue or running:
-        while queue and len(running) < n_jobs:
-            i = queue.pop(0)
-            receive, send = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_worker, args=(run_one, jobs[i], send, python_path),
-                               name=f"dance_keypose-{i}")
-            proc.start()
-            send.close()
-            running[proc.sentinel] = (i, proc, receive, time.perf_counter())
-        for sentinel in wait(list(running)):
-            i, proc, receive, start = running.pop(sentinel)
-            row = None
-            try:
-                if receive.poll():
-                    row = receive.recv()
-            except (EOFError, OSError):
-                row = None
-            proc.join()
-            receive.close()
-            if row is None:
-                died = RuntimeError(f"worker process died (exit code {proc.exitcode})")
-                row = outcome(input=jobs[i].source, start=start, error=died)
-            finish(i, row)
-    return rows
+    old = {s: signal.signal(s, on_signal) for s in interrupts.SIGNALS}
+    try:
+        while (queue and stop["signum"] is None) or running:
+            while queue and len(running) < n_jobs and stop["signum"] is None:
+                i = queue.pop(0)
+                receive, send = ctx.Pipe(duplex=False)
+                proc = ctx.Process(target=_worker, args=(run_one, jobs[i], send, python_path),
+                                   name=f"dance_keypose-{i}")
+                old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})  # inherited by the worker
+                try:
+                    proc.start()
+                finally:
+                    signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
+                send.close()
+                running[proc.sentinel] = (i, proc, receive, time.perf_counter())
+            if stop["at"] is not None and time.monotonic() - stop["at"] > STOP_GRACE_S:
+                for _, proc, _, _ in running.values():
+                    proc.kill()
+            for sentinel in wait(list(running), timeout=0.5):
+                i, proc, receive, start = running.pop(sentinel)
+                finish(i, _collect(jobs[i], proc, receive, start, stopped=stop["signum"] is not None))
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    return stop["signum"]
+
+
+def _collect(job, proc, receive, start: float, *, stopped: bool) -> dict:
+    """The outcome a finished worker sent; a worker that died without one leaves nothing behind."""
+    row = None
+    try:
+        if receive.poll():
+            row = receive.recv()
+    except (EOFError, OSError):
+        row = None
+    proc.join()
+    receive.close()
+    if row is not None and row.get("status") != "interrupted":
+        return row
+    _clean(job)
+    if row is not None or stopped:
+        return outcome(input=job.source, start=None, status="interrupted")
+    return outcome(input=job.source, start=start,
+                   error=RuntimeError(f"worker process died (exit code {proc.exitcode})"))
+
+
+def _clean(job) -> None:
+    """Remove what a stopped take may have left half-written (temporary files; never a finished file)."""
+    for _, path, _ in job.outputs():
+        if path:
+            remove_leftovers(path)
+
+
+def _terminate(proc) -> None:
+    try:
+        if proc.pid is not None and proc.exitcode is None:
+            os.kill(proc.pid, signal.SIGTERM)
+    except (OSError, ValueError):
+        pass
 
 
 def _python_path_without_blender() -> list[str]:
@@ -183,40 +232,3 @@ def _python_path_without_blender() -> list[str]:
 def _inside_blender() -> bool:
     bpy = sys.modules.get("bpy")
     return bpy is not None and not getattr(bpy.app, "module", True)
-
-
-def write_summary(rows: Sequence[Mapping], path: str | os.PathLike, *, options: Mapping | None = None) -> Path:
-    """``summary.json``: the counts, the settings every take ran with, and every take's outcome.
-
-    ``{"schema": 1, "n_takes", "n_ok", "n_failed", "options": {...}, "takes": [outcome, ...]}``;
-    each outcome has the keys of :data:`OUTCOME_KEYS`.
-    """
-    n_ok = sum(1 for r in rows if r["ok"])
-    summary = {"schema": 1, "n_takes": len(rows), "n_ok": n_ok, "n_failed": len(rows) - n_ok,
-               "options": options, "takes": list(rows)}
-    return write_json(summary, path)
-
-
-def write_json(document: Mapping, path: str | os.PathLike) -> Path:
-    """Write a report or summary as JSON (numpy values converted, NaN/inf as null)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(_jsonable(document), indent=2, allow_nan=False)
-    path.write_text(text + "\n", encoding="utf-8")
-    return path
-
-
-def _jsonable(value):
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if hasattr(value, "tolist"):  # numpy arrays and scalars
-        return _jsonable(value.tolist())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, (str, int, float, bool)) or value is None:
-        return value
-    if isinstance(value, os.PathLike):
-        return os.fspath(value)
-    return str(value)

@@ -22,7 +22,7 @@ from tests.conftest import ROOT
 bpy = pytest.importorskip("bpy", reason="the bpy module is not installed")
 
 from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main  # noqa: E402
-from dance_keypose.cli import batch, detect  # noqa: E402
+from dance_keypose.cli import batch, detect, jobs as jobs_module, summary as summary_module, take  # noqa: E402
 from dance_keypose.core.body import ALL_ROLES, CM_ROLES, REQUIRED_ROLES  # noqa: E402
 from dance_keypose.options import RunOptions  # noqa: E402
 
@@ -84,6 +84,15 @@ def subprocess_report(takes):
     return {"proc": proc, "report_path": report_path, "input_sha_before": before}
 
 
+#: Report keys that name this run's own files (paths, mtimes): left out when two runs' reports are compared.
+RUN_KEYS = ("run", "input", "scripts")
+
+
+def same_run(report: dict) -> dict:
+    """The report without :data:`RUN_KEYS`."""
+    return {k: v for k, v in report.items() if k not in RUN_KEYS}
+
+
 def check_report(report: dict, *, fps: float) -> None:
     """The issue-5 report schema, and what its fields must agree on."""
     assert REPORT_KEYS <= set(report), REPORT_KEYS - set(report)
@@ -121,7 +130,7 @@ def test_defaults_come_from_the_dataclasses():
     """No option given -> exactly RunOptions() (BeatParams() and KeyPoseParams() inside)."""
     parser = detect.add_parser(__import__("argparse").ArgumentParser().add_subparsers())
     args = parser.parse_args(["take.blend"])
-    assert detect.options_from_args(args) == RunOptions()
+    assert jobs_module.options_from_args(args) == RunOptions()
 
 
 def test_options_reach_run_options():
@@ -131,7 +140,7 @@ def test_options_reach_run_options():
          "--max-speed", "0.9", "--foot-length", "0.1", "--sigma", "0.03", "--window", "0.2", "--auto-thresholds",
          "--bands", "0-200,200-4000", "--tempo-min", "60", "--tempo-max", "180", "--frame-range", "5", "90",
          "--beats", "markers", "--beat-markers", "beat*", "--armature", "Dancer", "--sound-strip", "Music"])
-    opts = detect.options_from_args(args)
+    opts = jobs_module.options_from_args(args)
     assert opts.bones == (("hand_l", "Wrist.L"), ("toe_r", "Toe.R"))
     assert (opts.armature, opts.sound_strip, opts.frame_range) == ("Dancer", "Music", (5, 90))
     assert (opts.beat_source, opts.beat_marker_glob, opts.beat_file) == ("markers", "beat*", None)
@@ -141,7 +150,7 @@ def test_options_reach_run_options():
     assert (k.mode, k.min_speed_mps, k.max_speed_mps, k.foot_length_m, k.sigma_s, k.window_fraction,
             k.auto_thresholds) == ("no_cm", 0.2, 0.9, 0.1, 0.03, 0.2, True)
     args = parser.parse_args(["t.blend", "--beats", "beats.txt"])
-    opts = detect.options_from_args(args)
+    opts = jobs_module.options_from_args(args)
     assert opts.beat_source == "file" and opts.beat_file == os.path.abspath("beats.txt")
 
 
@@ -160,12 +169,20 @@ def test_help_lists_every_role(capsys):
         (["detect", "a.blend", "--bone", "tail=Tail"], "unknown role 'tail'"),
         (["detect", "a.blend", "--bone", "hand_l=A", "--bone", "hand_l=B"], "given twice"),
         (["detect", "a.blend", "--mode", "fast"], "invalid choice"),
-        (["detect", "a.blend", "--min-speed", "-1"], "must be > 0"),
+        (["detect", "a.blend", "--min-speed", "-1"], "must be > 0 m/s"),
         (["detect", "a.blend", "--min-speed", "0.7"], "must be below --max-speed"),
         (["detect", "a.blend", "--tempo-min", "200", "--tempo-max", "100"], "must be below --tempo-max"),
         (["detect", "a.blend", "--frame-range", "10", "5"], "START 10 is after END 5"),
         (["detect", "a.blend", "--bands", "200-100"], "bad band '200-100'"),
-        (["detect", "a.blend", "--jobs", "0"], "must be >= 1"),
+        (["detect", "a.blend", "--jobs", "0"], "'0' is out of range: must be 1-256"),
+        (["detect", "a.blend", "--window", "0.6"], "'0.6' is out of range: must be > 0 and <= 0.5"),
+        (["detect", "a.blend", "--window", "nan"], "out of range"),
+        (["detect", "a.blend", "--min-parts", "4"], "'4' is out of range: must be 1-3"),
+        (["detect", "a.blend", "--sigma", "-0.1"], "must be >= 0 s"),
+        (["detect", "a.blend", "--foot-length", "x"], "not a number: 'x'"),
+        (["detect", "a.blend", "--frame-range", "1", "2.5"], "not an integer: '2.5'"),
+        (["detect", "a.blend", "--tempo-min", "500"], "outside 20-400 BPM"),
+        (["detect", "a.blend", "--tempo-hint", "250"], "must lie in --tempo-min..--tempo-max"),
         (["detect", "a.blend", "--jobs", "2"], "are for a batch"),
         (["detect", "a.blend", "--audio", "m.wav"], "only go with --bvh"),
         (["detect", "--bvh", "t.bvh"], "--bvh needs --audio"),
@@ -176,7 +193,18 @@ def test_help_lists_every_role(capsys):
         (["detect", "a.blend", "b.blend", "--truth", "t.json"], "--truth names one file"),
         (["detect", "a.blend", "--truth-tolerance", "0.1"], "goes with --truth"),
         (["detect", "a.blend", "--beats", "audoi"], "--beats wants audio, markers or a FILE"),
-        (["detect", "a.blend", "--truth", "t.json", "--truth-tolerance", "0"], "must be > 0"),
+        (["detect", "a.blend", "--truth", "t.json", "--truth-tolerance", "0"], "must be > 0 s"),
+        (["detect", "a.blend", "--output", "take.flac"], "must end in .blend"),
+        (["detect", "a.blend", "--output", "result"], "must end in .blend"),
+        (["detect", "a.blend", "--report", "a.blend"], "would overwrite an input, the scene file"),
+        (["detect", "a.blend", "--output", "r.blend", "--report", "r.blend"], "name the same file"),
+        (["detect", "a.blend", "--output", "r.blend", "--figure", "r.blend"], "name the same file"),
+        (["detect", "a.blend", "--report", "f.png", "--figure", "f.png"], "name the same file"),
+        (["detect", "a.blend", "--beats", "b.txt", "--report", "b.txt"], "the beats file"),
+        (["detect", "a.blend", "--truth", "t.json", "--report", "t.json"], "the truth file"),
+        (["detect", "--bvh", "t.bvh", "--audio", "m.wav", "--output", "m.wav"], "would overwrite an input, the music"),
+        (["detect", "--bvh", "t.bvh", "--audio", "m.wav", "--report", "m.wav"], "the music"),
+        (["detect", "--bvh", "t.bvh", "--audio", "m.wav", "--figure", "t.bvh"], "the BVH file"),
         (["nonsense"], "invalid choice"),
     ],
 )
@@ -240,7 +268,7 @@ def test_in_process_and_current_file_and_blender_command_agree(takes, subprocess
     out = tmp_path / "inproc.blend"
     assert main(["detect", str(takes["take"]), "--output", str(out), "--report", str(tmp_path / "a.json")]) == 0
     assert out.exists()
-    assert json.loads((tmp_path / "a.json").read_text()) == reference
+    assert same_run(json.loads((tmp_path / "a.json").read_text())) == same_run(reference)
 
     # no SCENE.blend with bpy imported = the open file (what `blender -b take.blend --command ...` sees)
     from dance_keypose.cli import blender_command
@@ -248,7 +276,7 @@ def test_in_process_and_current_file_and_blender_command_agree(takes, subprocess
     bpy.ops.wm.open_mainfile(filepath=str(takes["take"]))
     code = blender_command.command(["detect", "--report", str(tmp_path / "b.json"), "--output", str(tmp_path / "b.blend")])
     assert code == EXIT_OK
-    assert json.loads((tmp_path / "b.json").read_text()) == reference
+    assert same_run(json.loads((tmp_path / "b.json").read_text())) == same_run(reference)
     assert (tmp_path / "b.blend").exists()
     assert blender_command.command(["detect", "--bone", "nose=Nose"]) == EXIT_USAGE
     assert "unknown role 'nose'" in capsys.readouterr().err
@@ -316,7 +344,7 @@ def test_batch_reports_the_failing_take_and_runs_the_others(takes, tmp_path, cap
     assert code == EXIT_FAILED
     progress = [line for line in out.splitlines() if line.startswith("[")]
     assert sorted(line.split("]")[0] for line in progress) == ["[1/4", "[2/4", "[3/4", "[4/4"]
-    summary = json.loads((out_dir / "summary.json").read_text())
+    summary = json.loads((out_dir / summary_module.SUMMARY_NAME).read_text())
     assert (summary["n_takes"], summary["n_ok"], summary["n_failed"]) == (4, 2, 2)
     by_name = {Path(t["input"]).name: t for t in summary["takes"]}
     assert set(by_name) == {"a.blend", "b.blend", "c_empty.blend", "missing.blend"}
@@ -349,7 +377,7 @@ def test_batch_inside_blender_runs_in_this_process(takes, tmp_path, monkeypatch,
     monkeypatch.setattr(multiprocessing, "get_context", None)  # no worker may be started
     code = main(["detect", str(takes["take"]), str(takes["empty"]), "--jobs", "3", "--out-dir", str(tmp_path)])
     assert code == EXIT_FAILED
-    summary = json.loads((tmp_path / "summary.json").read_text())
+    summary = json.loads((tmp_path / summary_module.SUMMARY_NAME).read_text())
     assert [t["ok"] for t in summary["takes"]] == [True, False]
     assert (tmp_path / "take_keyposes.blend").exists() and (tmp_path / "take_keyposes.json").exists()
     assert "[2/2]" in capsys.readouterr().out
@@ -361,7 +389,7 @@ def test_batch_inside_blender_runs_in_this_process(takes, tmp_path, monkeypatch,
 def _jobs(argv):
     parser = detect.add_parser(__import__("argparse").ArgumentParser().add_subparsers())
     args = parser.parse_args(argv[1:])  # the sub-parser itself: without the "detect"
-    return detect.jobs_from_args(args, detect.options_from_args(args))
+    return jobs_module.jobs_from_args(args, jobs_module.options_from_args(args))
 
 
 def test_the_same_file_twice_is_one_take(tmp_path):
@@ -385,7 +413,7 @@ def test_a_batch_never_overwrites_an_input_through_a_symlink(tmp_path, capsys):
     link = tmp_path / "link"
     link.symlink_to(folder, target_is_directory=True)
     argv = ["detect", str(folder / "a.blend"), str(link / "a_keyposes.blend")]
-    with pytest.raises(detect.UsageError, match="would overwrite an input"):
+    with pytest.raises(jobs_module.UsageError, match="would overwrite an input"):
         _jobs(argv)
     assert main(argv) == EXIT_USAGE
     # --out-dir naming the input folder through the link: the results still avoid the inputs
@@ -398,23 +426,27 @@ def test_a_single_take_never_overwrites_its_input_through_a_symlink(tmp_path):
     target = tmp_path / "a_keyposes.blend"
     target.write_bytes(b"the user's take")
     (tmp_path / "a.blend").symlink_to(target)
-    with pytest.raises(detect.UsageError, match="is the input itself"):
+    with pytest.raises(jobs_module.UsageError, match="is the input itself"):
         _jobs(["detect", str(tmp_path / "a.blend")])
     assert main(["detect", str(tmp_path / "a.blend")]) == EXIT_USAGE
     assert target.read_bytes() == b"the user's take"
-    (job,), _ = _jobs(["detect", str(tmp_path / "a.blend"), "--output", str(target)])  # asked for: allowed
-    assert job.output == str(target)
+    with pytest.raises(jobs_module.UsageError, match="would overwrite an input, the scene file"):  # even when asked for
+        _jobs(["detect", str(tmp_path / "a.blend"), "--output", str(target)])
 
 
-def test_summary_of_inputs_on_different_drives_goes_to_the_working_folder(monkeypatch, tmp_path):
-    def no_common(paths):
-        raise ValueError("Paths don't have the same drive")
-
-    monkeypatch.setattr(detect.os.path, "commonpath", no_common)
-    monkeypatch.chdir(tmp_path)
-    jobs, _ = _jobs(["detect", "C.blend", "D.blend"])
-    args = __import__("argparse").Namespace(out_dir=None)
-    assert detect._summary_path(args, jobs) == str(tmp_path / "summary.json")
+def test_a_batch_over_several_folders_needs_out_dir(tmp_path, capsys):
+    """The summary goes into --out-dir or the inputs' one folder, never a common parent nobody named."""
+    for sub in ("x", "y"):
+        (tmp_path / sub).mkdir()
+        (tmp_path / sub / "a.blend").write_bytes(b"")
+    argv = ["detect", str(tmp_path / "x" / "a.blend"), str(tmp_path / "y" / "a.blend")]
+    assert main(argv) == EXIT_USAGE
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert "lie in 2 folders" in line and "give --out-dir DIR" in line
+    assert summary_module.summary_path(None, [str(tmp_path / "x" / "a.blend"), str(tmp_path / "x" / "b.blend")]) \
+        == str(tmp_path / "x" / summary_module.SUMMARY_NAME)
+    assert summary_module.summary_path(str(tmp_path / "o"), []) == str(tmp_path / "o" / summary_module.SUMMARY_NAME)
+    assert not list((tmp_path).glob("*.json")) and not (tmp_path / "o").exists()
 
 
 # ----------------------------------------------------------------------------------- --truth
@@ -451,7 +483,7 @@ def test_truth_scores_the_run_and_reaches_the_figure(takes, subprocess_report, t
         def write_figure(core, path, **kwargs):
             drawn.update(kwargs, frame0=core["frame0"])
 
-    monkeypatch.setattr(detect, "_figure_module", lambda: FakeReport)
+    monkeypatch.setattr(take, "figure_module", lambda: FakeReport)
     # scene frames: every found key pose but the first, and one pose far from any beat
     truth = {"key_poses": {"frames": found[1:] + [found[-1] + 3 * fps]}}
     (tmp_path / "t.json").write_text(json.dumps(truth))
@@ -489,8 +521,8 @@ def test_batch_with_jobs_from_a_fresh_interpreter(takes, tmp_path):
     assert "Traceback" not in proc.stderr + proc.stdout
     lines = proc.stdout.strip().splitlines()
     assert sorted(line.split("]")[0] for line in lines if line.startswith("[")) == ["[1/2", "[2/2"]
-    assert lines[-1].startswith("1 of 2 takes done, 1 failed; summary: ")
-    summary = json.loads((folder / "summary.json").read_text())  # beside the inputs without --out-dir
+    assert lines[-1].startswith("1 of 2 takes done, 0 without beats, 1 failed; summary: ")
+    summary = json.loads((folder / summary_module.SUMMARY_NAME).read_text())  # beside the inputs without --out-dir
     ok = [t for t in summary["takes"] if t["ok"]]
     assert [Path(t["input"]).name for t in ok] == ["a.blend"] and ok[0]["n_key_poses"] > 0
     assert Path(ok[0]["output"]) == folder / "a_keyposes.blend" and Path(ok[0]["output"]).exists()

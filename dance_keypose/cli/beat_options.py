@@ -1,0 +1,77 @@
+"""The beat-tracker options shared by every command (``beats``, ``detect``): one definition.
+
+``--bands LO-HI,...``, ``--tempo-min``, ``--tempo-max``, ``--tempo-hint`` and the
+tracker method, with their defaults read from
+:class:`~dance_keypose.core.params.BeatParams` and the same validators everywhere
+(a tempo must lie inside :data:`dance_keypose.core.beats.TEMPO_LIMITS_BPM`). The core's
+analysis modules are imported only when a value is checked, so building a parser (and
+``--help``) imports neither numpy nor scipy. ``--bands`` text is parsed by
+:func:`dance_keypose.cli.options.parse_bands`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+
+from ..core.params import BeatParams
+
+_BEAT = BeatParams()
+#: :data:`dance_keypose.core.beats.TEMPO_LIMITS_BPM` and ``METHODS``, spelt here so that building the
+#: parser need not import the tracker (scipy.signal); a test checks they agree with the core.
+TEMPO_LIMITS_BPM = (20.0, 400.0)
+METHODS = ("paper", "robust")
+
+
+def tempo_bpm(text: str) -> float:
+    """A tempo in BPM inside :data:`dance_keypose.core.beats.TEMPO_LIMITS_BPM` (argparse ``type=``)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    lo, hi = TEMPO_LIMITS_BPM
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise argparse.ArgumentTypeError(f"{text!r} is outside {lo:g}-{hi:g} BPM")
+    return value
+
+
+def add_beat_options(parser_or_group, *, method_flag: str = "--method") -> None:
+    """Add ``--bands``, ``--tempo-min``, ``--tempo-max``, ``--tempo-hint`` and the method option.
+
+    Parameters
+    ----------
+    parser_or_group : argparse.ArgumentParser or argument group
+    method_flag : str
+        Spelling of the method option (``detect`` says ``--beat-method``); its ``dest`` is
+        always ``method``.
+    """
+    import sys
+
+    from .options import bands_text, parse_bands
+
+    core = sys.modules.get("dance_keypose.core.beats")  # the core's own tuple once it is loaded
+    methods = core.METHODS if core is not None else METHODS
+    g = parser_or_group
+    lo, hi = TEMPO_LIMITS_BPM
+    g.add_argument("--bands", type=parse_bands, default=_BEAT.bands_hz, metavar="LO-HI,...",
+                   help=f"frequency bands in Hz summed into D(t), eq. (3) (default: {bands_text(_BEAT.bands_hz)})")
+    g.add_argument("--tempo-min", type=tempo_bpm, default=_BEAT.tempo_min_bpm, metavar="BPM",
+                   help=f"slowest tempo considered, BPM, {lo:g}-{hi:g} (default: %(default)s)")
+    g.add_argument("--tempo-max", type=tempo_bpm, default=_BEAT.tempo_max_bpm, metavar="BPM",
+                   help=f"fastest tempo considered, BPM, {lo:g}-{hi:g} (default: %(default)s)")
+    g.add_argument("--tempo-hint", type=tempo_bpm, default=_BEAT.tempo_hint_bpm, metavar="BPM",
+                   help=f"prefer tempi near this one, BPM, {lo:g}-{hi:g} (default: none)")
+    g.add_argument(method_flag, dest="method", choices=methods, default=_BEAT.method,
+                   help="'paper' as printed, 'robust' with the measured improvements (default: %(default)s)")
+
+
+def beat_params_from_args(args: argparse.Namespace) -> BeatParams:
+    """The :class:`BeatParams` a command line parsed with :func:`add_beat_options` asks for.
+
+    Range checks across options (``--tempo-min`` below ``--tempo-max``, the hint inside
+    the range) are :func:`dance_keypose.core.beats.check_params`' job.
+    """
+    return dataclasses.replace(_BEAT, bands_hz=tuple(args.bands), tempo_min_bpm=args.tempo_min,
+                               tempo_max_bpm=args.tempo_max, tempo_hint_bpm=args.tempo_hint,
+                               method=args.method)

@@ -1,0 +1,67 @@
+"""SIGINT/SIGTERM while a take runs: stop the analysis at once, never a write half done.
+
+:func:`catch` installs a handler that raises :class:`Interrupted` in the analysis and
+only notes the signal while the take writes its files (:func:`writing`); the take then
+finishes writing and ends normally. The exit status of an interrupted command is
+``128 + signal`` (130 for SIGINT / Ctrl-C, 143 for SIGTERM), as shells report it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+from collections.abc import Iterator
+
+SIGNALS = (signal.SIGINT, signal.SIGTERM)
+_state = {"writing": 0, "pending": None}
+
+
+class Interrupted(BaseException):
+    """A take was stopped by a signal (a BaseException, like KeyboardInterrupt: no handler swallows it)."""
+
+    def __init__(self, signum: int):
+        super().__init__(f"interrupted by {signal.Signals(signum).name}")
+        self.signum = signum
+
+
+def exit_status(signum: int) -> int:
+    """``128 + signum``: 130 for SIGINT, 143 for SIGTERM."""
+    return 128 + int(signum)
+
+
+def signal_name(signum: int) -> str:
+    return signal.Signals(signum).name
+
+
+def _handler(signum, frame) -> None:
+    if _state["writing"]:
+        _state["pending"] = signum
+        return
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def catch(signals=SIGNALS) -> Iterator[None]:
+    """Within the block, ``signals`` raise :class:`Interrupted` (deferred while :func:`writing`)."""
+    old = {s: signal.signal(s, _handler) for s in signals}
+    _state["pending"] = None
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+
+
+@contextlib.contextmanager
+def writing() -> Iterator[None]:
+    """A block that is never cut short by :func:`catch`'s signals (the take's writes)."""
+    _state["writing"] += 1
+    try:
+        yield
+    finally:
+        _state["writing"] -= 1
+
+
+def pending() -> int | None:
+    """The signal received while writing, if any."""
+    return _state["pending"]

@@ -1,0 +1,96 @@
+"""Re-running a batch: what a take's report records about its run, and when a result is kept.
+
+Each report written by the command line carries a ``"run"`` block (:func:`fingerprint`):
+the program version, every input's path, size and modification time, the run's options
+and its output paths. A re-run with the same command keeps a take (:func:`reused_row`)
+when its report is ours, complete (written last, atomically), records the same
+fingerprint, and its result file (and figure, when asked for) is on disk; every other
+take runs again.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+import os
+import re
+from pathlib import Path
+
+from .outputs import is_our_json, jsonable, read_json
+from .summary import outcome
+
+
+@functools.lru_cache(maxsize=1)
+def version() -> str:
+    """The extension's version (``blender_manifest.toml``), or ``"unknown"``."""
+    here = Path(__file__).resolve().parent.parent
+    for manifest in (here / "blender_manifest.toml", here.parent / "blender_manifest.toml"):
+        try:
+            match = re.search(r'^version\s*=\s*"([^"]+)"', manifest.read_text(encoding="utf-8"), re.M)
+        except OSError:
+            continue
+        if match:
+            return match.group(1)
+    return "unknown"
+
+
+def fingerprint(job) -> dict:
+    """What makes a run the same run: version, inputs (size, mtime), options and outputs.
+
+    Parameters
+    ----------
+    job : :class:`dance_keypose.cli.jobs.Job`
+
+    Returns
+    -------
+    dict (JSON-ready)
+    """
+    inputs = {}
+    for what, path in job.inputs().items():
+        if path:
+            try:
+                st = os.stat(path)
+                inputs[what] = {"path": path, "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+            except OSError:
+                inputs[what] = {"path": path, "size": None, "mtime_ns": None}
+    settings = {"options": dataclasses.asdict(job.options), "scene": job.scene,
+                "audio_offset_s": job.audio_offset_s, "bvh_scale": job.bvh_scale,
+                "truth_tolerance_s": job.truth_tolerance_s}
+    outputs = {flag: path for flag, path, _ in job.outputs()}
+    return jsonable({"version": version(), "inputs": inputs, "settings": settings, "outputs": outputs})
+
+
+def _same(a, b) -> bool:
+    return json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
+
+
+def reused_row(job) -> dict | None:
+    """The outcome of an earlier, identical and complete run of ``job``, or None to run it again."""
+    if not job.report or not os.path.isfile(job.report) or not is_our_json(job.report):
+        return None
+    report = read_json(job.report)
+    if not isinstance(report, dict) or not _same(report.get("run"), fingerprint(job)):
+        return None
+    status = report.get("status")
+    if status == "ok":
+        wanted = [job.output, job.figure]
+        if not all(p is None or (os.path.isfile(p) and os.path.getsize(p) > 0) for p in wanted):
+            return None
+    elif status != "empty":
+        return None
+    row = row_from_report(job, report, start=None, status=status)
+    row["reused"] = True
+    return row
+
+
+def row_from_report(job, report: dict, *, start: float | None, status: str) -> dict:
+    """A take's outcome from its (JSON) report."""
+    tempo = report.get("tempo_bpm")
+    saved = status == "ok"
+    return outcome(
+        input=job.source or report.get("input"), start=start, status=status,
+        output=job.output if saved else None, report=job.report, figure=job.figure if saved else None,
+        scene=report.get("scene"), armature=report.get("armature"), n_beats=len(report.get("beats", ())),
+        n_key_poses=len(report.get("key_poses", ())), tempo_bpm=None if tempo is None else float(tempo),
+        accuracy=report.get("accuracy"), warnings=[str(w) for w in report.get("warnings", ())])

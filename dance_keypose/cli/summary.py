@@ -1,0 +1,136 @@
+"""One take's outcome (a row) and the batch's ``dance_keypose_summary.json``.
+
+Every take's outcome has the keys of :data:`OUTCOME_KEYS`, whatever happened to it; its
+``status`` is one of :data:`STATUSES`. The summary lists every take of the batch, also
+those that failed, were interrupted or never started, and is written atomically into
+``--out-dir`` or the inputs' one folder (:func:`summary_path`); an existing file of that
+name is replaced only when we wrote it.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from ..core.errors import DanceKeyposeError
+from .outputs import GENERATOR, check_outputs, write_json
+from .validators import UsageError
+
+#: File name of the batch summary.
+SUMMARY_NAME = "dance_keypose_summary.json"
+#: ``ok``: beats and key poses written; ``empty``: the run found no beats, nothing was written or
+#: saved; ``failed``: an error (``error`` says which); ``interrupted``: stopped by SIGINT/SIGTERM
+#: while it ran, nothing of it written; ``not_started``: the batch was stopped before it.
+STATUSES = ("ok", "empty", "failed", "interrupted", "not_started")
+#: Keys of one take's outcome (the progress line and the summary). ``ok`` is true for a run
+#: without error (``ok`` and ``empty``); ``reused`` is true when an up-to-date result of an
+#: earlier run with the same inputs and options was kept instead of running again.
+OUTCOME_KEYS = ("input", "status", "ok", "error", "output", "report", "figure", "scene", "armature",
+                "tempo_bpm", "n_beats", "n_key_poses", "accuracy", "warnings", "seconds", "reused")
+
+
+def outcome(*, input: str | None, start: float | None, error: BaseException | None = None,
+            status: str | None = None, **fields) -> dict:
+    """One take's outcome with every key of :data:`OUTCOME_KEYS` (None when not known).
+
+    Parameters
+    ----------
+    input : str or None
+        The take's source file.
+    start : float or None
+        ``time.perf_counter()`` when the take started (for ``seconds``); None = did not run.
+    error : exception, optional
+        Why the take failed; ``status`` is then ``"failed"`` and no output is listed.
+    status : str, optional
+        ``"ok"`` (default without error), ``"empty"``, ``"interrupted"`` or ``"not_started"``.
+    **fields
+        The other keys of a take that ran.
+    """
+    row = dict.fromkeys(OUTCOME_KEYS)
+    row.update(warnings=[], input=input, reused=False)
+    if error is not None:
+        row.update(status="failed", ok=False, error=error_text(error))
+    else:
+        status = status or "ok"
+        if status not in STATUSES:
+            raise ValueError(f"unknown take status {status!r}")
+        row.update(fields, status=status, ok=status in ("ok", "empty"))
+    row["seconds"] = None if start is None else round(time.perf_counter() - start, 3)
+    return row
+
+
+def error_text(exc: BaseException) -> str:
+    """One line: a project error as its message, a file error with its path, anything else with its type."""
+    if isinstance(exc, OSError) and exc.strerror:
+        where = f": {exc.filename}" if exc.filename else ""
+        return f"{exc.strerror}{where}"
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if isinstance(exc, DanceKeyposeError) else f"{type(exc).__name__}: {text}"
+
+
+def describe(row: Mapping) -> str:
+    """The progress text of one outcome."""
+    status = row["status"]
+    if status == "failed":
+        return f"FAILED: {row['error']}"
+    if status in ("interrupted", "not_started"):
+        return status.replace("_", " ")
+    if status == "empty":
+        return "no beats found: nothing written, no result saved"
+    tempo = f" at {row['tempo_bpm']:.1f} BPM" if row.get("tempo_bpm") else ""
+    where = f" -> {row['output']}" if row.get("output") else " (not saved: give --output)"
+    took = "up to date, kept" if row.get("reused") else f"{row['seconds'] or 0:.1f} s"
+    return f"{row['n_beats']} beats{tempo}, {row['n_key_poses']} key poses{where} ({took})"
+
+
+def summary_path(out_dir: str | None, inputs: Sequence[str]) -> str:
+    """``<--out-dir>/dance_keypose_summary.json``, else in the inputs' folder when they all share one.
+
+    Raises
+    ------
+    UsageError
+        The inputs lie in several folders and no ``--out-dir`` was given.
+    """
+    if out_dir:
+        return os.path.join(os.path.abspath(out_dir), SUMMARY_NAME)
+    folders = sorted({os.path.dirname(os.path.abspath(p)) for p in inputs})
+    if len(folders) != 1:
+        raise UsageError(f"the inputs lie in {len(folders)} folders ({', '.join(folders[:3])}"
+                         f"{', ...' if len(folders) > 3 else ''}): give --out-dir DIR for the results "
+                         f"and {SUMMARY_NAME}")
+    return os.path.join(folders[0], SUMMARY_NAME)
+
+
+def check_summary_path(path: str, jobs: Sequence) -> None:
+    """The summary must overwrite no input and no take's output, and replace only a summary of ours.
+
+    Raises
+    ------
+    UsageError
+    """
+    inputs = [item for job in jobs for item in job.inputs().items()]
+    outputs = [(f"{job.label}'s {flag}", p, kind) for job in jobs for flag, p, kind in job.outputs()]
+    check_outputs(inputs, [*outputs, ("the summary", path, "json")], advice="use --out-dir")
+
+
+def counts(rows: Sequence[Mapping]) -> dict[str, int]:
+    """``{"n_takes", "n_ok", "n_empty", "n_failed", "n_interrupted", "n_not_started", "n_reused"}``."""
+    out = {"n_takes": len(rows)}
+    out.update({f"n_{s}": sum(1 for r in rows if r["status"] == s) for s in STATUSES})
+    out["n_reused"] = sum(1 for r in rows if r.get("reused"))
+    return out
+
+
+def write_summary(rows: Sequence[Mapping], path: str | os.PathLike, *, options: Mapping | None = None,
+                  interrupted_by: str | None = None) -> Path:
+    """Write the summary (atomically): the counts, the settings, and every take's outcome.
+
+    ``{"generator": "dance_keypose", "schema": 1, "complete", "interrupted_by", "n_takes", "n_ok",
+    "n_empty", "n_failed", "n_interrupted", "n_not_started", "n_reused", "options", "takes": [...]}``;
+    ``complete`` is false when the batch was stopped (``interrupted_by`` names the signal).
+    """
+    summary = {"generator": GENERATOR, "schema": 1, "complete": interrupted_by is None,
+               "interrupted_by": interrupted_by, **counts(rows), "options": options, "takes": list(rows)}
+    return write_json(summary, path)
