@@ -114,6 +114,7 @@ def _analyse(job) -> tuple[dict, dict]:
         except RuntimeError as exc:  # Blender's report: its first line, once
             raise InvalidInputError(f"cannot open {job.blend}: {_blender_error(exc)}") from None
     options = _build_bvh_scene(job) if job.bvh else job.options
+    _check_used_files(job)
     scene = _pick_scene(job.scene)
     options, notes = _checked_frame_range(scene, options)
     report, core = _run(scene, options)
@@ -167,6 +168,29 @@ def _finish(job, report: dict, core: Mapping, truth, start: float) -> dict:
     row = row_from_report(job, report, start=start, status=status)
     row["output"] = saved
     return row
+
+
+def _check_used_files(job) -> None:
+    """No output may be a file the open scene uses (its music, images, linked libraries).
+
+    Raises
+    ------
+    InvalidInputError
+    """
+    import bpy
+
+    from .outputs import same_file_key
+
+    used = {}
+    for datablocks in (bpy.data.sounds, bpy.data.images, bpy.data.libraries, bpy.data.movieclips):
+        for block in datablocks:
+            path = getattr(block, "filepath", "")
+            if path and not getattr(block, "packed_file", None):
+                used[same_file_key(bpy.path.abspath(path, library=getattr(block, "library", None)))] = block.name
+    for flag, path, _ in job.outputs():
+        if path and same_file_key(path) in used:
+            raise InvalidInputError(f"{flag} {path} is a file the scene uses ({used[same_file_key(path)]!r}): "
+                                    "it is never written; name another file")
 
 
 def _checked_frame_range(scene, options: RunOptions) -> tuple[RunOptions, list[str]]:

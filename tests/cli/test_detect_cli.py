@@ -7,11 +7,9 @@ to a temporary .blend, and analysed by ``python -m dance_keypose detect`` in a s
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
@@ -26,53 +24,16 @@ from dance_keypose.cli import batch, detect, jobs as jobs_module, summary as sum
 from dance_keypose.core.body import ALL_ROLES, CM_ROLES, REQUIRED_ROLES  # noqa: E402
 from dance_keypose.options import RunOptions  # noqa: E402
 
-#: Scenario of the test takes: short so building and detecting stay fast.
-SCENARIO = {"name": "clean", "seed": 0, "fps": 30.0, "sr": 16000, "n_beats": 12}
-#: Tempo tolerance of the known-answer check (house style: ±2 %).
-TEMPO_TOL = 0.02
+from tests.cli.takes import SCENARIO, TEMPO_TOL, _cli, _sha, build_takes  # noqa: E402
+
 REPORT_KEYS = {"schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
                "key_poses", "segments", "warnings"}
-
-
-def _needs_blender_side():
-    pytest.importorskip("dance_keypose.blender.run", reason="blender/run.py (detect_key_poses_in_scene) not landed")
-    pytest.importorskip("dance_keypose.core.synth.bvh", reason="core/synth/bvh.py (BVH writer) not landed")
-
-
-def _sha(path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
-def _env() -> dict:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(ROOT), env.get("PYTHONPATH")]))
-    return env
-
-
-def _cli(*args, cwd=None) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "dance_keypose", *map(str, args)], capture_output=True, text=True,
-                          env=_env(), cwd=cwd or ROOT, timeout=300)
 
 
 @pytest.fixture(scope="module")
 def takes(tmp_path_factory):
     """take.blend (a synthetic dancer with music), its BVH + FLAC, and a scene without an armature."""
-    _needs_blender_side()
-    from dance_keypose.blender import build
-    from dance_keypose.core.synth import make_scenario
-
-    folder = tmp_path_factory.mktemp("takes")
-    spec = dict(SCENARIO)
-    scenario = make_scenario(spec.pop("name"), **spec)
-    bpy.ops.wm.read_homefile(use_factory_startup=True)
-    build.build_scene_from_scenario(scenario, workdir=folder / "media", name="Dancer")
-    take = folder / "take.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(take))
-    bpy.ops.wm.read_homefile(use_factory_startup=True)
-    empty = folder / "no_armature.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(empty))
-    return {"folder": folder, "take": take, "empty": empty, "scenario": scenario,
-            "bvh": folder / "media" / "Dancer.bvh", "audio": folder / "media" / "Dancer.flac"}
+    return build_takes(tmp_path_factory.mktemp("takes"))
 
 
 @pytest.fixture(scope="module")
