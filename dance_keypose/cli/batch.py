@@ -41,7 +41,7 @@ def _worker(run_one: Callable, job, conn, python_path: Sequence[str]) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides; it forwards SIGTERM
     sys.path[:] = python_path
     try:
-        with interrupts.catch((signal.SIGTERM,)):
+        with interrupts.catch((signal.SIGTERM,), exit_now=True):
             signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, 1)  # Blender's "Read blend:" chatter would garble the progress lines
@@ -58,9 +58,8 @@ def _worker(run_one: Callable, job, conn, python_path: Sequence[str]) -> None:
             with interrupts.writing():
                 conn.send(row)
                 conn.close()
-    except interrupts.Interrupted:  # before the take started or after it was sent
-        pass
-    sys.stderr.flush()
+    finally:
+        sys.stderr.flush()
     os._exit(0)  # the outcome is sent and the files are written: skip Blender's exit teardown
 
 

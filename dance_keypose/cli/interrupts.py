@@ -9,11 +9,12 @@ finishes writing and ends normally. The exit status of an interrupted command is
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 from collections.abc import Iterator
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
-_state = {"writing": 0, "pending": None}
+_state = {"writing": 0, "pending": None, "exit_now": False}
 
 
 class Interrupted(BaseException):
@@ -37,17 +38,21 @@ def _handler(signum, frame) -> None:
     if _state["writing"]:
         _state["pending"] = signum
         return
+    if _state["exit_now"]:
+        os._exit(exit_status(signum))  # nothing was written yet: nothing to tidy
     raise Interrupted(signum)
 
 
 @contextlib.contextmanager
-def catch(signals=SIGNALS) -> Iterator[None]:
-    """Within the block, ``signals`` raise :class:`Interrupted` (deferred while :func:`writing`)."""
+def catch(signals=SIGNALS, *, exit_now: bool = False) -> Iterator[None]:
+    """Within the block, ``signals`` raise :class:`Interrupted` (``exit_now``: end the process with
+    ``128 + signal``), deferred while :func:`writing`."""
     old = {s: signal.signal(s, _handler) for s in signals}
-    _state["pending"] = None
+    _state.update(pending=None, exit_now=exit_now)
     try:
         yield
     finally:
+        _state["exit_now"] = False
         for s, h in old.items():
             signal.signal(s, h)
 
