@@ -214,13 +214,9 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_single(job, take) -> int:
     start = time.perf_counter()
-    try:
-        with interrupts.catch():
+    try:  # a signal ends the run at once (128 + signal) unless the files are being written
+        with interrupts.catch(exit_now=True, say=f"error: {job.label}: stopped before writing anything"):
             row = take.run_job(job)
-    except interrupts.Interrupted as stop:
-        print(f"{job.label}: interrupted by {interrupts.signal_name(stop.signum)}: nothing was written",
-              file=sys.stderr)
-        return interrupts.exit_status(stop.signum)
     except Exception as exc:  # noqa: BLE001 - one line per error; --debug shows the traceback
         if job.debug:
             raise

@@ -14,7 +14,7 @@ import signal
 from collections.abc import Iterator
 
 SIGNALS = (signal.SIGINT, signal.SIGTERM)
-_state = {"writing": 0, "pending": None, "exit_now": False}
+_state = {"writing": 0, "pending": None, "exit_now": False, "say": None, "stderr": None}
 
 
 class Interrupted(BaseException):
@@ -39,20 +39,26 @@ def _handler(signum, frame) -> None:
         _state["pending"] = signum
         return
     if _state["exit_now"]:
+        if _state["say"]:  # to the real stderr: Blender's output may be held back just now
+            os.write(_state["stderr"], f"{_state['say']} (interrupted by {signal_name(signum)})\n".encode())
         os._exit(exit_status(signum))  # nothing was written yet: nothing to tidy
     raise Interrupted(signum)
 
 
 @contextlib.contextmanager
-def catch(signals=SIGNALS, *, exit_now: bool = False) -> Iterator[None]:
-    """Within the block, ``signals`` raise :class:`Interrupted` (``exit_now``: end the process with
-    ``128 + signal``), deferred while :func:`writing`."""
+def catch(signals=SIGNALS, *, exit_now: bool = False, say: str | None = None) -> Iterator[None]:
+    """Within the block, ``signals`` raise :class:`Interrupted`, deferred while :func:`writing`.
+
+    ``exit_now``: end the process with ``128 + signal`` instead, after printing ``say`` (one line).
+    """
     old = {s: signal.signal(s, _handler) for s in signals}
-    _state.update(pending=None, exit_now=exit_now)
+    _state.update(pending=None, exit_now=exit_now, say=say, stderr=os.dup(2) if say else None)
     try:
         yield
     finally:
-        _state["exit_now"] = False
+        if _state["stderr"] is not None:
+            os.close(_state["stderr"])
+        _state.update(exit_now=False, say=None, stderr=None)
         for s, h in old.items():
             signal.signal(s, h)
 

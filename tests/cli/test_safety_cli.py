@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import json
 import shutil
+import signal
+import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +22,8 @@ bpy = pytest.importorskip("bpy", reason="the bpy module is not installed")
 from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main  # noqa: E402
 from dance_keypose.cli import outputs, summary as summary_module, take as take_module  # noqa: E402
 from dance_keypose.cli.beat_options import METHODS, TEMPO_LIMITS_BPM  # noqa: E402
-from tests.cli.takes import SCENARIO, _cli, _sha, build_takes  # noqa: E402
+from tests.cli.takes import SCENARIO, _cli, _env, _sha, build_takes  # noqa: E402
+from tests.conftest import ROOT  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -296,3 +300,26 @@ def test_batch_summary_is_ours_normalised_and_counts_empty_takes(takes, tmp_path
     assert [t["reused"] for t in summary["takes"]] == [True, True] and summary["n_reused"] == 2
     assert "up to date, kept" in capsys.readouterr().out
 
+
+
+# ---------------------------------------------------------------- 4: a single take stopped
+
+
+@pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGTERM])
+def test_a_single_take_stopped_writes_nothing_or_everything(takes, tmp_path, how):
+    """Stopped during the run: exit 128 + signal, one line, no file; a run that was writing finishes."""
+    out, report = tmp_path / "o.blend", tmp_path / "r.json"
+    proc = subprocess.Popen([sys.executable, "-m", "dance_keypose", "detect", str(takes["take"]), "--output",
+                             str(out), "--report", str(report)], cwd=ROOT, env=_env(), text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(2.0)
+    proc.send_signal(how)
+    stdout, stderr = proc.communicate(timeout=300)
+    if proc.returncode == 0:  # it had finished (a slow machine's start-up is not the point here)
+        assert out.exists() and json.loads(report.read_text())["status"] == "ok"
+    else:
+        assert proc.returncode == 128 + how, stderr
+        assert _one_error(stderr) == f"error: take.blend: stopped before writing anything " \
+                                     f"(interrupted by {signal.Signals(how).name})"
+        assert sorted(tmp_path.iterdir()) == []
+    _inputs_unchanged(takes)
