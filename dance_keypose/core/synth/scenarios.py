@@ -127,7 +127,10 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
         (:data:`DEFAULT_DRIFT`). The dancer follows the drifting beats.
     """
     from ..errors import InvalidInputError
+    from .flow import FLOW_SCENARIOS, make_flow_scenario  # lazy: flow.py builds on this module
 
+    if name in FLOW_SCENARIOS:  # flowing dances with known moves (synth/flow.py); n_beats does not apply
+        return make_flow_scenario(name, seed=seed, fps=fps, sr=sr, with_music=with_music, drift=drift)
     if name not in SCENARIOS:
         raise InvalidInputError(f"unknown scenario {name!r}; choose one of {SCENARIOS}")
     if not (np.isfinite(fps) and fps > 0):

@@ -1,0 +1,235 @@
+"""Primitive motions labelled by what repeats: segments compared with one another, in every mode.
+
+The paper cuts a dance into primitive motions at its key poses (§3) to find which of them repeat.
+Every segment (an inclusive ``(start, end)`` sample range, as ``KeyPoseResult.segments``) is
+resampled to ``n_samples`` points -- in beat time when beats are given, so a move danced slower or
+faster, or at a drifting tempo, is the same move -- of the body-local pose tracks of
+:func:`.moves.pose_tracks` (every role relative to the waist in the body frame, and the waist's
+velocity in that frame), each dimension standardised over the take. Two segments' distance is the
+root-mean-square difference of their resampled tracks plus ``duration_weight * |log(d_i / d_j)|``
+for their durations (beats, or seconds without beats). ``scipy.cluster.hierarchy`` clusters the
+segments (``linkage``); the cut is chosen from the take: the widest gap between successive merge
+heights inside ``cut_range`` times the median pairwise distance. Labels are ``"A"``, ``"B"``, ...
+in order of first appearance.
+
+Report (planned, wired by the integrator): ``segments[]`` become objects ``{frames, label,
+similar_to, distance}`` with ``"schema": 2``; :func:`schema2_segments` turns a schema-1 list of
+``[start, end]`` pairs into such objects (``label``, ``similar_to`` and ``distance`` None) so
+readers handle both.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import Mapping, Sequence
+
+import numpy as np
+from scipy.cluster.hierarchy import fcluster, linkage
+from scipy.spatial.distance import pdist, squareform
+
+from . import body
+from .errors import InvalidInputError
+from .move_params import LabelParams
+from .moves import _sample, pose_tracks
+
+#: Version of the report's ``segments[]`` with labels.
+SEGMENTS_SCHEMA = 2
+
+
+@dataclass(frozen=True)
+class LabelledSegment:
+    """One segment and its label.
+
+    Attributes
+    ----------
+    frames : tuple (start, end), inclusive sample indices
+    label : str, ``"A"``, ``"B"``, ... (segments sharing it are the same primitive motion)
+    similar_to : int or None, index of the nearest other segment
+    distance : float or None, distance to it (standardised units, see the module docstring)
+    """
+
+    frames: tuple
+    label: str
+    similar_to: int | None
+    distance: float | None
+
+    def as_dict(self) -> dict:
+        """Schema-2 report object ``{frames, label, similar_to, distance}``."""
+        return {"frames": [int(self.frames[0]), int(self.frames[1])], "label": self.label,
+                "similar_to": self.similar_to, "distance": self.distance}
+
+
+@dataclass(frozen=True)
+class SegmentLabels:
+    """Labels of every segment of a take.
+
+    Attributes
+    ----------
+    segments : tuple[LabelledSegment, ...]
+    counts : mapping label -> how many segments carry it
+    cut_distance : float, the linkage height the clusters were cut at (nan with < 3 segments)
+    distances : np.ndarray [shape=(n, n)], pairwise distances (read-only)
+    """
+
+    segments: tuple
+    counts: Mapping[str, int]
+    cut_distance: float
+    distances: np.ndarray
+
+    def __post_init__(self):
+        d = np.array(self.distances, dtype=np.float64)
+        d.setflags(write=False)
+        object.__setattr__(self, "distances", d)
+        object.__setattr__(self, "counts", MappingProxyType(dict(self.counts)))
+
+    @property
+    def labels(self) -> tuple:
+        return tuple(s.label for s in self.segments)
+
+
+def label_name(k: int) -> str:
+    """``0 -> "A"``, ``25 -> "Z"``, ``26 -> "AA"``, ... (spreadsheet column names)."""
+    name = ""
+    k += 1
+    while k > 0:
+        k, r = divmod(k - 1, 26)
+        name = chr(ord("A") + r) + name
+    return name
+
+
+def _check_segments(segments, n_frames: int) -> list:
+    out = []
+    for s in segments:
+        try:
+            a, b = (int(v) for v in s)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"each segment must be a (start, end) pair of sample indices, got {s!r}") from None
+        if not 0 <= a <= b < n_frames:
+            raise InvalidInputError(f"segment {s!r} is outside the take's samples 0..{n_frames - 1} or reversed")
+        out.append((a, b))
+    return out
+
+
+def _resample_times(a: int, b: int, *, fps: float, beats: np.ndarray | None, n: int) -> tuple[np.ndarray, float]:
+    """Sample times (s) of a segment, uniform in beat time when beats are given; its duration."""
+    t0, t1 = a / fps, (b + 1) / fps
+    if beats is None or beats.size < 2:
+        return np.linspace(t0, t1, n, endpoint=False), t1 - t0
+    idx = np.arange(beats.size, dtype=float)
+    slope0, slope1 = 1 / (beats[1] - beats[0]), 1 / (beats[-1] - beats[-2])
+
+    def to_beat(t):  # linear beyond the beats
+        return np.where(t < beats[0], (t - beats[0]) * slope0,
+                        np.where(t > beats[-1], idx[-1] + (t - beats[-1]) * slope1, np.interp(t, beats, idx)))
+
+    def to_time(u):
+        return np.where(u < 0, beats[0] + u / slope0,
+                        np.where(u > idx[-1], beats[-1] + (u - idx[-1]) / slope1, np.interp(u, idx, beats)))
+
+    u0, u1 = float(to_beat(t0)), float(to_beat(t1))
+    return to_time(np.linspace(u0, u1, n, endpoint=False)), u1 - u0
+
+
+def segment_distances(positions: Mapping[str, np.ndarray], *, fps: float, segments: Sequence,
+                      beat_times_s=None, params: LabelParams = LabelParams()) -> np.ndarray:
+    """Pairwise distances ``(n, n)`` of the segments (see the module docstring)."""
+    arrays, n_frames = body.validate_positions(positions, fps=fps)
+    segs = _check_segments(segments, n_frames)
+    beats = None if beat_times_s is None else np.asarray(beat_times_s, dtype=float)
+    tracks = pose_tracks(arrays, fps=float(fps), sigma_s=params.sigma_s)
+    sd = tracks.std(axis=0)
+    tracks = (tracks - tracks.mean(axis=0)) / np.where(sd > 1e-9, sd, 1.0)
+    vecs, durs = [], []
+    for a, b in segs:
+        times, dur = _resample_times(a, b, fps=float(fps), beats=beats, n=int(params.n_samples))
+        vecs.append(_sample(tracks, np.clip(times, 0, (n_frames - 1) / fps), float(fps)).ravel())
+        durs.append(max(dur, 1e-6))
+    if len(segs) < 2:
+        return np.zeros((len(segs), len(segs)))
+    vecs = np.asarray(vecs) / np.sqrt(len(vecs[0]))
+    log_d = np.log(np.asarray(durs))[:, None]
+    return squareform(pdist(vecs)) + params.duration_weight * squareform(pdist(log_d, "cityblock"))
+
+
+def choose_cut(heights: np.ndarray, median_distance: float, cut_range: tuple) -> float:
+    """The cut inside ``cut_range * median_distance`` at the widest gap between merge heights.
+
+    Returns the middle of the widest gap between successive sorted ``heights`` (with the range's
+    ends as extra bounds) that lies inside the range.
+    """
+    lo, hi = cut_range[0] * median_distance, cut_range[1] * median_distance
+    h = np.sort(np.concatenate([heights[(heights > lo) & (heights < hi)], [lo, hi]]))
+    k = int(np.argmax(np.diff(h)))
+    return float(0.5 * (h[k] + h[k + 1]))
+
+
+def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments: Sequence, beat_times_s=None,
+                   params: LabelParams = LabelParams()) -> SegmentLabels:
+    """Label the segments of a take so that repeated primitive motions share a label.
+
+    Parameters
+    ----------
+    positions : mapping role -> np.ndarray [shape=(n_frames, 3)], metres, z up
+    fps : float, frames per second
+    segments : sequence of (start, end), inclusive sample indices (e.g. ``KeyPoseResult.segments``)
+    beat_times_s : array-like, optional, seconds: segments are then compared in beat time
+    params : LabelParams
+
+    Returns
+    -------
+    SegmentLabels
+
+    Raises
+    ------
+    InvalidInputError
+        A segment outside the take or reversed, or the errors of :func:`.body.validate_positions`.
+    """
+    if params.linkage not in ("single", "complete", "average", "weighted"):
+        raise InvalidInputError(f"LabelParams.linkage must be single, complete, average or weighted, got {params.linkage!r}")
+    dist = segment_distances(positions, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params)
+    segs = [(int(a), int(b)) for a, b in segments]  # checked by segment_distances
+    n = len(segs)
+    if n == 0:
+        return SegmentLabels((), {}, float("nan"), np.zeros((0, 0)))
+    if n < 3:
+        clusters = np.arange(n) if n == 2 else np.zeros(1, dtype=int)
+        cut = float("nan")
+    else:
+        z = linkage(squareform(dist, checks=False), method=params.linkage)
+        cut = choose_cut(z[:, 2], float(np.median(squareform(dist, checks=False))), tuple(params.cut_range))
+        clusters = fcluster(z, t=cut, criterion="distance")
+    names: dict = {}
+    labels = [names.setdefault(int(c), label_name(len(names))) for c in clusters]
+    out = []
+    for i, (a, b) in enumerate(segs):
+        if n > 1:
+            row = dist[i].copy()
+            row[i] = np.inf
+            j = int(np.argmin(row))
+            out.append(LabelledSegment((a, b), labels[i], j, float(row[j])))
+        else:
+            out.append(LabelledSegment((a, b), labels[i], None, None))
+    return SegmentLabels(tuple(out), dict(Counter(labels)), cut, dist)
+
+
+def schema2_segments(segments: Sequence) -> list:
+    """Report ``segments`` of either schema as schema-2 objects ``{frames, label, similar_to, distance}``.
+
+    A schema-1 entry ``[start, end]`` becomes ``{"frames": [start, end], "label": None,
+    "similar_to": None, "distance": None}``; a schema-2 object is returned as a copy.
+    """
+    out = []
+    for s in segments:
+        if isinstance(s, Mapping):
+            out.append({"frames": [int(v) for v in s["frames"]], "label": s.get("label"),
+                        "similar_to": s.get("similar_to"), "distance": s.get("distance")})
+        else:
+            a, b = s
+            out.append({"frames": [int(a), int(b)], "label": None, "similar_to": None, "distance": None})
+    return out
+
+
+__all__ = ["label_segments", "segment_distances", "choose_cut", "schema2_segments", "LabelledSegment",
+           "SegmentLabels", "label_name", "SEGMENTS_SCHEMA"]

@@ -1,0 +1,325 @@
+"""The ``moves`` mode: cut a dance that never stops into moves at beats, from motion and music.
+
+The paper's key pose is a whole-body stop on a beat (§3.2.3); flowing dances (salsa, waltz) never
+stop, so their moves are found where the movement *changes* instead, as music structure analysis
+finds section boundaries (Foote 2000, "Automatic audio segmentation using a measure of audio
+novelty"):
+
+1. Beat-synchronous features: every role's position in the body-local frame of
+   :func:`.body.body_frame` (and the waist's velocity in that frame, so stepping forward differs
+   from stepping back), sampled at ``samples_per_beat`` phases of each beat, and the smoothed part
+   speeds (:func:`.body.part_speeds`, each over its own median) at the same phases. Each
+   dimension is standardised over the beats.
+2. A self-similarity matrix of the beats, ``S = exp(-d^2 / (2 median(d)^2))``, and Foote's novelty:
+   a Gaussian-tapered checkerboard kernel slid along its diagonal, at several half-widths
+   (``kernel_beats``), each curve in robust z-units (median 0, 1.4826 MAD 1), averaged.
+3. The dip of the whole-body speed at each beat relative to the beats around it
+   (``dip_context_beats``), in robust z-units, weighted by ``dip_weight``.
+4. A preference for bar lines when the meter is known: ``bar_weight`` is added at downbeats
+   (``beat_in_bar == 1``).
+
+Boundaries are the peaks of the score (``scipy.signal.find_peaks``: height ``min_score``, at
+least ``min_move_beats`` apart). Each boundary is a key pose of a :class:`~.keyposes.KeyPoseResult`
+with the reason per beat (novelty, dip, bar position). The analysis runs on beats, not frames.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+from scipy.signal import find_peaks
+from scipy.spatial.distance import cdist
+
+from . import body
+from .errors import InvalidInputError
+from .keyposes import BeatDecision, KeyPoseResult, segments_from_keys
+from .move_params import MoveParams
+from .params import PARTS
+
+MODE = "moves"
+
+
+@dataclass(frozen=True)
+class MoveAnalysis:
+    """The evidence of :func:`analyse_moves`, per analysed beat (the beats inside the take).
+
+    Attributes
+    ----------
+    beat_index : np.ndarray [shape=(n,), int], index of each analysed beat in the beats given
+    beat_times_s : np.ndarray [shape=(n,)], seconds
+    features : np.ndarray [shape=(n, d)], standardised beat-synchronous features
+    ssm : np.ndarray [shape=(n, n)], self-similarity of the beats, 0..1
+    novelty : np.ndarray [shape=(n,)], Foote novelty, robust z-units, averaged over the kernels
+    dip : np.ndarray [shape=(n,)], relative dip of the whole-body speed (1 = still, 0 = as around)
+    dip_z : np.ndarray [shape=(n,)], the dip in robust z-units
+    bar_position : np.ndarray [shape=(n,), int], ``beat_in_bar`` (0 when the meter is unknown)
+    score : np.ndarray [shape=(n,)], novelty + dip_weight * dip_z + bar_weight * downbeat
+    boundaries : np.ndarray [int], positions (into the analysed beats) of the move boundaries
+    """
+
+    beat_index: np.ndarray
+    beat_times_s: np.ndarray
+    features: np.ndarray
+    ssm: np.ndarray
+    novelty: np.ndarray
+    dip: np.ndarray
+    dip_z: np.ndarray
+    bar_position: np.ndarray
+    score: np.ndarray
+    boundaries: np.ndarray
+
+    @property
+    def boundary_times_s(self) -> np.ndarray:
+        return self.beat_times_s[self.boundaries]
+
+
+def _robust_z(x: np.ndarray) -> np.ndarray:
+    """``(x - median) / (1.4826 MAD)``; zeros when ``x`` does not vary."""
+    med = np.median(x)
+    mad = 1.4826 * np.median(np.abs(x - med))
+    if not np.isfinite(mad) or mad < 1e-12:
+        sd = np.std(x)
+        return np.zeros_like(x) if sd < 1e-12 else (x - med) / sd
+    return (x - med) / mad
+
+
+def foote_novelty(ssm: np.ndarray, half_width: int) -> np.ndarray:
+    """Foote's checkerboard novelty at every position of a self-similarity matrix.
+
+    The novelty at ``b`` compares the ``half_width`` beats before ``b`` with the ``half_width``
+    beats from ``b`` on (a boundary at ``b`` means a move starts at ``b``): Gaussian-weighted mean
+    similarity within the past and within the future, minus twice the mean across. Entries past
+    the matrix's edges are left out (weights renormalised); with no past or no future it is 0.
+
+    Parameters
+    ----------
+    ssm : np.ndarray [shape=(n, n)], similarities
+    half_width : int >= 1, beats
+
+    Returns
+    -------
+    np.ndarray [shape=(n,)]
+    """
+    n = ssm.shape[0]
+    offsets = np.arange(-half_width, half_width)
+    g = np.exp(-0.5 * ((offsets + 0.5) / max(half_width / 2.0, 0.5)) ** 2)
+    past = offsets < 0
+    out = np.zeros(n)
+    for b in range(1, n):
+        idx = b + offsets
+        ok = (idx >= 0) & (idx < n)
+        p, f = ok & past, ok & ~past
+        if not p.any() or not f.any():
+            continue
+        ip, jf = idx[p], idx[f]
+        wp, wf = g[p], g[f]
+        within_p = wp @ ssm[np.ix_(ip, ip)] @ wp / wp.sum() ** 2
+        within_f = wf @ ssm[np.ix_(jf, jf)] @ wf / wf.sum() ** 2
+        across = wp @ ssm[np.ix_(ip, jf)] @ wf / (wp.sum() * wf.sum())
+        out[b] = within_p + within_f - 2.0 * across
+    return out
+
+
+def _phase_times(beats: np.ndarray, samples_per_beat: int) -> np.ndarray:
+    """Times ``(n_beats, samples_per_beat)`` at the phases ``0, 1/s, ...`` of each beat (s)."""
+    iv = np.diff(beats)
+    iv = np.concatenate([iv, iv[-1:]]) if iv.size else np.ones(1)
+    return beats[:, None] + iv[:, None] * (np.arange(samples_per_beat) / samples_per_beat)[None, :]
+
+
+def _sample(track: np.ndarray, times_s: np.ndarray, rate_hz: float) -> np.ndarray:
+    """Linear interpolation of ``track`` ``(T, k)`` (sample ``i`` at ``i / rate_hz``) at ``times_s``."""
+    x = np.clip(np.asarray(times_s, dtype=float).ravel() * rate_hz, 0, track.shape[0] - 1)
+    i0 = np.minimum(np.floor(x).astype(int), track.shape[0] - 2)
+    w = (x - i0)[:, None]
+    out = track[i0] * (1 - w) + track[i0 + 1] * w
+    return out.reshape(np.shape(times_s) + track.shape[1:])
+
+
+def pose_tracks(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float) -> np.ndarray:
+    """Smoothed body-local positions of every role but the waist, and the waist's local velocity.
+
+    Parameters
+    ----------
+    arrays : mapping role -> np.ndarray [shape=(n_frames, 3)], metres, z up (validated)
+    fps : float, frames per second
+    sigma_s : float, Gaussian smoothing (s)
+
+    Returns
+    -------
+    np.ndarray [shape=(n_frames, 3 * n_roles)]: local positions (m) of the roles present except
+    the waist (in :data:`.body.ALL_ROLES` order), then the waist's velocity (m/s) in the body frame
+    """
+    roles = [r for r in body.ALL_ROLES if r in arrays]
+    stack = np.stack([arrays[r] for r in roles], axis=1)  # (T, R, 3)
+    if sigma_s > 0:
+        stack = gaussian_filter1d(stack, sigma_s * fps, axis=0, mode="nearest")
+    sm = {r: stack[:, i] for i, r in enumerate(roles)}
+    rot = body.body_frame(sm["waist"], sm["hip_l"], sm["hip_r"])
+    cols = [body.to_local(sm[r], sm["waist"], rot) for r in roles if r != "waist"]
+    vel = body.velocity(sm["waist"], fps=fps)
+    cols.append(np.einsum("tji,tj->ti", rot, vel))  # world velocity expressed in the body frame
+    return np.concatenate(cols, axis=1)
+
+
+def beat_features(tracks: np.ndarray, speeds: Mapping[str, np.ndarray], *, fps: float, grid_rate_hz: float,
+                  beats: np.ndarray, params: MoveParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Standardised beat-synchronous features, and the whole-body speed at each beat.
+
+    Returns
+    -------
+    features : np.ndarray [shape=(n_beats, d)]
+    pose_dims : int, how many of the first columns are pose features
+    body_speed : np.ndarray [shape=(n_beats,)], mean over the parts of speed / median speed,
+        averaged over the quarter beat around each beat
+    """
+    times = _phase_times(beats, params.samples_per_beat)
+    pose = _sample(tracks, times, fps).reshape(beats.size, -1)
+    sp = np.stack([speeds[p] / max(float(np.median(speeds[p])), 1e-6) for p in PARTS], axis=1)
+    spd = _sample(sp, times, grid_rate_hz).reshape(beats.size, -1)
+    iv = np.diff(beats)
+    iv = np.concatenate([iv, iv[-1:]])
+    around = beats[:, None] + iv[:, None] * np.linspace(-0.125, 0.125, 5)[None, :]
+    body_speed = _sample(sp, around, grid_rate_hz).mean(axis=(1, 2))
+
+    def standardise(x):
+        sd = x.std(axis=0)
+        return (x - x.mean(axis=0)) / np.where(sd > 1e-9, sd, 1.0) / np.sqrt(x.shape[1])
+
+    feats = np.concatenate([standardise(pose), params.speed_weight * standardise(spd)], axis=1)
+    return feats, pose.shape[1], body_speed
+
+
+def speed_dip(body_speed: np.ndarray, context_beats: int) -> np.ndarray:
+    """Relative dip of the speed at each beat: ``1 - speed / median(speed of the beats around)``."""
+    n = body_speed.size
+    out = np.zeros(n)
+    for b in range(n):
+        around = np.r_[body_speed[max(0, b - context_beats):b], body_speed[b + 1:b + 1 + context_beats]]
+        if around.size:
+            ref = float(np.median(around))
+            out[b] = 1.0 - body_speed[b] / ref if ref > 1e-9 else 0.0
+    return out
+
+
+def _check(params: MoveParams, beats, beat_in_bar):
+    if beats is None:
+        raise InvalidInputError("mode 'moves' cuts the dance at beats and needs beat_times_s")
+    beats = np.asarray(beats, dtype=np.float64)
+    if beats.ndim != 1 or not np.all(np.isfinite(beats)) or (beats.size > 1 and np.any(np.diff(beats) <= 0)):
+        raise InvalidInputError("beat_times_s must be a 1-D, finite, strictly increasing array of seconds")
+    if beat_in_bar is not None:
+        beat_in_bar = np.asarray(beat_in_bar)
+        if beat_in_bar.shape != beats.shape:
+            raise InvalidInputError(f"beat_in_bar must have one entry per beat ({beats.size}), got shape {beat_in_bar.shape}")
+        if not np.all(np.isfinite(beat_in_bar.astype(float))) or np.any(beat_in_bar < 1):
+            raise InvalidInputError("beat_in_bar must hold positions in the bar >= 1 (1 = downbeat)")
+    if int(params.samples_per_beat) < 1 or not params.kernel_beats or min(params.kernel_beats) < 1:
+        raise InvalidInputError("MoveParams.samples_per_beat and every kernel_beats must be >= 1")
+    if params.min_move_beats < 1 or params.dip_context_beats < 1:
+        raise InvalidInputError("MoveParams.min_move_beats and dip_context_beats must be >= 1")
+    return beats, beat_in_bar
+
+
+def analyse_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s, beat_in_bar=None,
+                  params: MoveParams = MoveParams(), _speeds=None) -> MoveAnalysis:
+    """Self-similarity, novelty, dips and boundaries of a take's beats (see the module docstring).
+
+    Parameters
+    ----------
+    positions : mapping role -> np.ndarray [shape=(n_frames, 3)], metres, z up
+    fps : float, frames per second
+    beat_times_s : array-like [shape=(n_beats,)], seconds, increasing
+    beat_in_bar : array-like [shape=(n_beats,), int], optional, 1 = downbeat
+    params : MoveParams
+
+    Returns
+    -------
+    MoveAnalysis (over the beats inside the take; fewer than 4 of them give no boundary)
+    """
+    beats_all, bib = _check(params, beat_times_s, beat_in_bar)
+    arrays, n_frames = body.validate_positions(positions, fps=fps)
+    fps = float(fps)
+    last_s = (n_frames - 1) / fps
+    inside = np.flatnonzero((beats_all >= 0) & (beats_all <= last_s))
+    beats = beats_all[inside]
+    bar = np.zeros(beats.size, dtype=int) if bib is None else np.asarray(bib)[inside].astype(int)
+    if _speeds is None:
+        _speeds = body.part_speeds(arrays, fps=fps, sigma_s=params.sigma_s)[:2]
+    speeds, grid_s = _speeds
+    if beats.size < 4:
+        z = np.zeros(beats.size)
+        return MoveAnalysis(inside, beats, np.zeros((beats.size, 0)), np.ones((beats.size, beats.size)),
+                            z, z, z, bar, z, np.zeros(0, dtype=int))
+    tracks = pose_tracks(arrays, fps=fps, sigma_s=params.sigma_s)
+    feats, _pose_dims, body_speed = beat_features(tracks, speeds, fps=fps, grid_rate_hz=1.0 / (grid_s[1] - grid_s[0]),
+                                                  beats=beats, params=params)
+    d = cdist(feats, feats)
+    scale = float(np.median(d[np.triu_indices(beats.size, 1)]))
+    ssm = np.exp(-0.5 * (d / max(scale, 1e-12)) ** 2)
+    novelty = np.mean([_robust_z(foote_novelty(ssm, int(k))) for k in params.kernel_beats], axis=0)
+    novelty[0] = min(novelty[0], 0.0)
+    dip = speed_dip(body_speed, int(params.dip_context_beats))
+    dip_z = _robust_z(dip)
+    score = novelty + params.dip_weight * dip_z + params.bar_weight * (bar == 1)
+    peaks, _ = find_peaks(score, height=params.min_score, distance=int(params.min_move_beats))
+    return MoveAnalysis(inside, beats, feats, ssm, novelty, dip, dip_z, bar, score, peaks.astype(int))
+
+
+def detect_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s, beat_in_bar=None,
+                 params: MoveParams = MoveParams()) -> KeyPoseResult:
+    """Move boundaries as key poses (mode ``"moves"``), with the reason at every beat.
+
+    Parameters are those of :func:`analyse_moves`. The result's ``speeds`` are the smoothed part
+    speeds at the frames (as every mode's), ``candidates`` the boundary times under
+    ``"moves"``, ``thresholds`` the parameters that decided.
+
+    Raises
+    ------
+    InvalidInputError
+        No beats, beats not increasing, ``beat_in_bar`` of another length or below 1, or the
+        errors of :func:`.body.validate_positions`.
+    """
+    beats_all, _ = _check(params, beat_times_s, beat_in_bar)
+    arrays, n_frames = body.validate_positions(positions, fps=fps)
+    fps = float(fps)
+    grid_speeds, grid_s, cm_method = body.part_speeds(arrays, fps=fps, sigma_s=params.sigma_s)
+    an = analyse_moves(arrays, fps=fps, beat_times_s=beats_all, beat_in_bar=beat_in_bar, params=params,
+                       _speeds=(grid_speeds, grid_s))
+    key_times = an.boundary_times_s
+    warnings = []
+    if an.beat_times_s.size < 4:
+        warnings.append(f"only {an.beat_times_s.size} beat(s) inside the take: no moves can be told apart")
+    elif key_times.size == 0:
+        warnings.append("no move boundaries: the movement does not change enough between beats")
+    position = {int(i): k for k, i in enumerate(an.beat_index)}
+    boundary_set = set(int(b) for b in an.boundaries)
+    decisions = []
+    for i, t in enumerate(beats_all):
+        k = position.get(i)
+        if k is None:
+            reason = f"the beat lies outside the take (0..{(n_frames - 1) / fps:.3f} s)"
+            decisions.append(BeatDecision(time_s=float(t), key_pose=False, stopped=(), not_stopped=(), reason=reason))
+            continue
+        bar = f"bar position {an.bar_position[k]}" + (" (downbeat)" if an.bar_position[k] == 1 else "") \
+            if an.bar_position[k] else "meter unknown"
+        reason = (f"novelty {an.novelty[k]:.2f}, dip depth {an.dip[k]:.2f}, {bar}; score {an.score[k]:.2f}"
+                  + (" -> move boundary" if k in boundary_set else f" (boundary needs a peak >= {params.min_score:g})"))
+        decisions.append(BeatDecision(time_s=float(t), key_pose=k in boundary_set, stopped=(), not_stopped=(),
+                                      reason=reason))
+    key_idx = np.clip(np.rint(key_times * fps).astype(int), 0, n_frames - 1)
+    key_idx, first = np.unique(key_idx, return_index=True)
+    thresholds = {"analysis_rate_hz": float(1.0 / (grid_s[1] - grid_s[0])), "min_score": float(params.min_score),
+                  "min_move_beats": float(params.min_move_beats), "dip_weight": float(params.dip_weight),
+                  "bar_weight": float(params.bar_weight)}
+    return KeyPoseResult(
+        key_pose_times_s=key_times[first], key_pose_indices=key_idx, segments=segments_from_keys(key_idx, n_frames),
+        beats=tuple(decisions), speeds={p: body.at_frames(grid_speeds[p], grid_s, n_frames=n_frames, fps=fps) for p in PARTS},
+        candidates={"moves": key_times}, thresholds=thresholds, fps=fps, mode=MODE, cm_method=cm_method,
+        warnings=tuple(warnings))
+
+
+__all__ = ["detect_moves", "analyse_moves", "MoveAnalysis", "foote_novelty", "speed_dip", "MODE"]

@@ -1,0 +1,197 @@
+"""Evaluate the ``moves`` mode and the segment labels on flowing synthetic dances and the real salsa take.
+
+Usage::
+
+    .venv/bin/python tools/eval_moves.py [--seeds 5] [--json OUT] [--only synth|salsa] [--set NAME=VALUE ...]
+
+Synthetic: every style of :data:`dance_keypose.core.synth.flow.FLOW_STYLES` (seeds 0..n-1), with
+and without the meter (``beat_in_bar``). Real: ``../shared/data/dance/salsa_3dlife_bertrand_c3_t1``
+(skipped when absent) with the 83 human beats (Kinect time = beat time + 13.85 s, see SALSA_BEAT_OFFSET_S) and their
+downbeats as the meter, and without the meter.
+
+Metrics, over the annotated span (first move start .. end of the last move, +- half a beat):
+
+- boundary F (``mir_eval.onset.f_measure``) of our boundaries against the true move starts and
+  the end of the last move, at 1/4 beat and at +-1 beat (the median beat interval);
+- chance F: as many boundaries as ours drawn at random among the beats inside the span (seeded,
+  median of 500 draws), at +-1 beat;
+- same-move pairs: each true move takes the label of our segment that overlaps it most; over all
+  pairs of true moves, recall = of the pairs that are the same move, the share we label alike;
+  precision = of the pairs we label alike, the share that are the same move. "Same move" on the
+  salsa take means the same human name (``suzie-q-a`` and ``suzie-q-b`` are the two different
+  halves of one figure, so they are NOT the same move; ``forward-basic-step`` danced four times
+  gives six same-move pairs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import json
+import re
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from dance_keypose.core.labels import label_segments  # noqa: E402
+from dance_keypose.core.move_params import LabelParams, MoveParams  # noqa: E402
+from dance_keypose.core.moves import detect_moves  # noqa: E402
+from dance_keypose.core.synth import make_scenario  # noqa: E402
+from dance_keypose.core.synth.flow import FLOW_SCENARIOS  # noqa: E402
+
+SALSA = ROOT.parent / "shared" / "data" / "dance" / "salsa_3dlife_bertrand_c3_t1"
+SALSA_FPS = 24.0  # measured (README): not stored in the file
+#: Kinect time (sample / 24) = beat time + 13.85 s. The data README writes "- 13.85 s"; read literally
+#: that puts every beat 27.7 s away from the moves, while "+" gives its quoted fit (downbeats on the
+#: move starts, rms 114 ms), so the README's sign is a slip.
+SALSA_BEAT_OFFSET_S = 13.85
+#: Kinect joint index of each role (README); the waist is the hips' midpoint.
+KINECT_JOINTS = {"head": 0, "neck": 1, "shoulder_l": 2, "elbow_l": 3, "hand_l": 4, "shoulder_r": 5,
+                 "elbow_r": 6, "hand_r": 7, "chest": 8, "hip_l": 9, "knee_l": 10, "foot_l": 11,
+                 "hip_r": 12, "knee_r": 13, "foot_r": 14}
+
+
+def load_salsa(folder: Path = SALSA) -> dict:
+    """The salsa take: positions (m, z up) of the tracked samples, fps, first sample, beats, moves.
+
+    The all-zero samples (skeleton not tracked: 0-87 and 876) are cut off the ends; a tracked run
+    is required between them. Jumps of the Kinect are tamed by a 5-sample running median.
+    """
+    import scipy.io
+    from scipy.ndimage import median_filter
+
+    sk = scipy.io.loadmat(folder / "bertrand_c3_t1_kinect_1.mat")["skdata"].astype(float)  # (T, 3, 15) mm
+    tracked = ~np.all(sk == 0, axis=(1, 2))
+    idx = np.flatnonzero(tracked)
+    first, last = int(idx[0]), int(idx[-1])
+    if not np.all(tracked[first:last + 1]):
+        raise SystemExit("the salsa take has gaps inside its tracked run: the loader only cuts the ends")
+    sk = median_filter(sk[first:last + 1], size=(5, 1, 1), mode="nearest")
+    zup = np.stack([sk[:, 0], -sk[:, 2], sk[:, 1]], axis=1) / 1000.0  # mm, y up -> m, z up (det +1)
+    positions = {role: np.ascontiguousarray(zup[:, :, j]) for role, j in KINECT_JOINTS.items()}
+    positions["waist"] = 0.5 * (positions["hip_l"] + positions["hip_r"])
+    text = (folder / "Bertrand_c3_t1_DanceAnnotationTool.svl").read_text()
+    points = [(int(f), lab) for f, lab in re.findall(r'<point frame="(\d+)" label="([^"]*)"', text)]
+    rows = [line.split() for line in (folder / "bertrand_c3_t1_feetcam-beats.txt").read_text().splitlines() if line.strip()]
+    beat_s = np.array([float(r[0]) for r in rows]) + SALSA_BEAT_OFFSET_S - first / SALSA_FPS  # take time
+    down = np.array([r[1] == "DownBeat" for r in rows])
+    beat_in_bar = np.zeros(beat_s.size, dtype=int)
+    k = 0
+    for i, d in enumerate(down):
+        k = 1 if d else k + 1
+        beat_in_bar[i] = max(k, 1) if np.any(down[:i + 1]) else 0
+    keep = (beat_s >= 0) & (beat_s <= (last - first) / SALSA_FPS)
+    starts_s = np.array([(f - first) / SALSA_FPS for f, _ in points])
+    return {"positions": positions, "fps": SALSA_FPS, "first_sample": first, "beats": beat_s[keep],
+            "beat_in_bar": beat_in_bar[keep], "bounds_s": starts_s, "labels": [lab for _, lab in points[:-1]]}
+
+
+def boundary_scores(ref_s, est_s, beats, rng, n_draws=500) -> dict:
+    """F at 1/4 beat and +-1 beat over the annotated span, and the chance F of as many random beats."""
+    import mir_eval
+
+    iv = float(np.median(np.diff(beats)))
+    lo, hi = ref_s[0] - iv / 2, ref_s[-1] + iv / 2
+    est = np.asarray(est_s)[(est_s >= lo) & (est_s <= hi)]
+    span_beats = beats[(beats >= lo) & (beats <= hi)]
+    f_q = mir_eval.onset.f_measure(ref_s, est, window=iv / 4)[0]
+    f_1 = mir_eval.onset.f_measure(ref_s, est, window=iv)[0]
+    draws = [mir_eval.onset.f_measure(ref_s, np.sort(rng.choice(span_beats, size=min(est.size, span_beats.size),
+                                                                replace=False)), window=iv)[0]
+             for _ in range(n_draws)] if est.size else [0.0]
+    return {"f_quarter": float(f_q), "f_beat": float(f_1), "chance_f_beat": float(np.median(draws)),
+            "n_est": int(est.size), "n_ref": int(len(ref_s))}
+
+
+def pair_scores(true_bounds_s, true_labels, segments, our_labels, fps) -> dict:
+    """Same-move pair recall and precision (see the module docstring)."""
+    seg_t = np.array([(a / fps, (b + 1) / fps) for a, b in segments])
+    ours = []
+    for t0, t1 in zip(true_bounds_s[:-1], true_bounds_s[1:]):
+        overlap = np.clip(np.minimum(seg_t[:, 1], t1) - np.maximum(seg_t[:, 0], t0), 0, None)
+        ours.append(our_labels[int(np.argmax(overlap))])
+    n = len(true_labels)
+    same_true = same_ours = both = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            st, so = true_labels[i] == true_labels[j], ours[i] == ours[j]
+            same_true += st
+            same_ours += so
+            both += st and so
+    return {"pair_recall": both / same_true if same_true else float("nan"),
+            "pair_precision": both / same_ours if same_ours else float("nan"),
+            "true_pairs": same_true, "our_pairs": same_ours, "our_labels": "".join(o if len(o) == 1 else f"[{o}]" for o in ours)}
+
+
+def run_take(positions, fps, beats, beat_in_bar, bounds_s, labels, rng, params=MoveParams(),
+             label_params=LabelParams()) -> dict:
+    res = detect_moves(positions, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar, params=params)
+    lab = label_segments(positions, fps=fps, segments=res.segments, beat_times_s=beats, params=label_params)
+    out = boundary_scores(np.asarray(bounds_s), res.key_pose_times_s, np.asarray(beats), rng)
+    out.update(pair_scores(np.asarray(bounds_s), list(labels), res.segments, lab.labels, fps))
+    return out
+
+
+def _mean(values) -> float:
+    values = np.asarray(values, dtype=float)
+    return float(np.mean(values[np.isfinite(values)])) if np.isfinite(values).any() else float("nan")
+
+
+def _fmt(name, r) -> str:
+    return (f"{name:28s} F@1/4 {r['f_quarter']:.2f}  F@1beat {r['f_beat']:.2f} (chance {r['chance_f_beat']:.2f})"
+            f"  pairs R {r['pair_recall']:.2f} P {r['pair_precision']:.2f}  ({r["n_est"]:.1f} vs {r['n_ref']} bounds)")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--json", type=Path)
+    ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                    help="override a MoveParams field (or LabelParams with label.NAME), Python literal")
+    ap.add_argument("--only", choices=("synth", "salsa"), help="evaluate one side only")
+    args = ap.parse_args(argv)
+    mp, lp = {}, {}
+    for item in args.set:
+        key, value = item.split("=", 1)
+        (lp if key.startswith("label.") else mp)[key.removeprefix("label.")] = ast.literal_eval(value)
+    params, label_params = replace(MoveParams(), **mp), replace(LabelParams(), **lp)
+    rng = np.random.default_rng(0)
+    results: dict = {}
+    for meter in ((True, False) if args.only != "salsa" else ()):
+        tag = "meter" if meter else "beats only"
+        print(f"== synthetic flowing dances ({tag}), seeds 0..{args.seeds - 1}: mean over seeds")
+        for name in FLOW_SCENARIOS:
+            rows = []
+            for seed in range(args.seeds):
+                sc = make_scenario(name, seed=seed, with_music=False)
+                pl = sc.plan
+                rows.append(run_take(sc.take.positions(), sc.take.fps, pl.beat_times_s,
+                                     pl.beat_in_bar if meter else None, pl.boundary_times_s, pl.labels, rng, params, label_params))
+            mean = {k: _mean([r[k] for r in rows]) for k in rows[0] if k != "our_labels"}
+            results[f"{name}/{tag}"] = mean
+            print(_fmt(name, mean))
+    if args.only == "synth":
+        pass
+    elif SALSA.exists():
+        take = load_salsa()
+        for meter in (True, False):
+            tag = "meter" if meter else "beats only"
+            r = run_take(take["positions"], take["fps"], take["beats"], take["beat_in_bar"] if meter else None,
+                         take["bounds_s"], take["labels"], rng, params, label_params)
+            results[f"salsa/{tag}"] = r
+            print(f"== real salsa take ({tag})")
+            print(_fmt("salsa_3dlife_bertrand_c3_t1", r), " labels", r["our_labels"])
+    else:
+        print(f"real salsa take absent ({SALSA}): skipped")
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
