@@ -9,7 +9,7 @@ velocity in that frame), each dimension standardised over the take. Two segments
 root-mean-square difference of their resampled tracks plus ``duration_weight * |log(d_i / d_j)|``
 for their durations (beats, or seconds without beats). ``scipy.cluster.hierarchy`` clusters the
 segments (``linkage``); the cut is chosen from the take: the widest gap between successive merge
-heights inside ``cut_range`` times the median pairwise distance. Labels are ``"A"``, ``"B"``, ...
+heights whose middle lies inside ``cut_range`` times the median pairwise distance. Labels are ``"A"``, ``"B"``, ...
 in order of first appearance.
 
 Report (planned, wired by the integrator): ``segments[]`` become objects ``{frames, label,
@@ -154,15 +154,25 @@ def segment_distances(positions: Mapping[str, np.ndarray], *, fps: float, segmen
 
 
 def choose_cut(heights: np.ndarray, median_distance: float, cut_range: tuple) -> float:
-    """The cut inside ``cut_range * median_distance`` at the widest gap between merge heights.
+    """The linkage height to cut at: the middle of the widest gap between successive merge heights.
 
-    Returns the middle of the widest gap between successive sorted ``heights`` (with the range's
-    ends as extra bounds) that lies inside the range.
+    Only gaps whose middle lies inside ``cut_range * median_distance`` count; without one the cut
+    is the range's upper end.
+
+    Parameters
+    ----------
+    heights : np.ndarray [shape=(n - 1,)], merge heights of the linkage
+    median_distance : float, median pairwise distance of the segments
+    cut_range : (low, high), fractions of ``median_distance``
     """
     lo, hi = cut_range[0] * median_distance, cut_range[1] * median_distance
-    h = np.sort(np.concatenate([heights[(heights > lo) & (heights < hi)], [lo, hi]]))
-    k = int(np.argmax(np.diff(h)))
-    return float(0.5 * (h[k] + h[k + 1]))
+    h = np.sort(np.asarray(heights, dtype=float))
+    mids, gaps = 0.5 * (h[1:] + h[:-1]), np.diff(h)
+    ok = (mids >= lo) & (mids <= hi)
+    if not ok.any():
+        return float(hi)
+    k = int(np.flatnonzero(ok)[np.argmax(gaps[ok])])
+    return float(mids[k])
 
 
 def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments: Sequence, beat_times_s=None,

@@ -13,11 +13,11 @@ from dataclasses import dataclass
 class MoveParams:
     """Parameters of the move boundaries (:func:`dance_keypose.core.moves.detect_moves`)."""
 
-    sigma_s: float = 0.05  # Gaussian smoothing of the positions (as KeyPoseParams.sigma_s)
+    sigma_s: float = 0.1  # Gaussian smoothing of the positions (s)
     #: Samples per beat of the beat-synchronous pose features (phases 0, 1/n, ... of each beat).
     samples_per_beat: int = 1
     #: Half-widths (beats) of Foote's checkerboard kernels; their novelty curves are averaged.
-    kernel_beats: tuple = (2, 4, 8)
+    kernel_beats: tuple = (4, 8)
     #: Weight of the speed features against the pose features in the self-similarity matrix.
     speed_weight: float = 0.5
     #: Beats on either side whose speeds make the reference of a beat's speed dip.
@@ -25,7 +25,7 @@ class MoveParams:
     #: Weight of the speed dip (0..1) added to the normalised novelty (median 0, MAD 1 units / 4).
     dip_weight: float = 0.0
     #: Score added at a downbeat when ``beat_in_bar`` is given.
-    bar_weight: float = 1.0
+    bar_weight: float = 1.25
     #: Shortest move (beats): peaks closer than this are thinned (``find_peaks(distance=...)``).
     min_move_beats: int = 2
     #: A boundary's score must exceed this (robust z-units of the novelty: (x - median) / (1.4826 MAD)).
@@ -45,4 +45,4 @@ class LabelParams:
     linkage: str = "average"
     #: Bounds of the cut, as fractions of the median pairwise distance; the cut is the widest gap
     #: between successive merge heights inside them.
-    cut_range: tuple = (0.25, 0.8)
+    cut_range: tuple = (0.3, 0.9)
