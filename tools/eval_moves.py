@@ -137,6 +137,38 @@ def run_take(positions, fps, beats, beat_in_bar, bounds_s, labels, rng, params=M
     return out
 
 
+def draw_figure(take: dict, out: Path, params, label_params) -> None:
+    """Self-similarity with boundaries and labels above a label ribbon (human moves below it)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from dance_keypose.core.moves import analyse_moves
+    from dance_keypose.figures.moves import plot_label_ribbon, plot_self_similarity, segment_times
+
+    pos, fps, beats = take["positions"], take["fps"], take["beats"]
+    an = analyse_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=take["beat_in_bar"], params=params)
+    res = detect_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=take["beat_in_bar"], params=params)
+    lab = label_segments(pos, fps=fps, segments=res.segments, beat_times_s=beats, params=label_params)
+    spans = segment_times(res.segments, fps=fps)
+    fig = Figure(figsize=(7, 9))
+    ax = fig.add_axes((0.1, 0.3, 0.85, 0.65))
+    plot_self_similarity(ax, an.ssm, an.beat_times_s, boundary_times_s=res.key_pose_times_s,
+                         segment_times_s=spans, labels=lab.labels)
+    rib = fig.add_axes((0.1, 0.17, 0.85, 0.04), sharex=None)
+    plot_label_ribbon(rib, spans, lab.labels)
+    human = fig.add_axes((0.1, 0.08, 0.85, 0.04))
+    b = take["bounds_s"]
+    names = sorted(set(take["labels"]))
+    plot_label_ribbon(human, list(zip(b[:-1], b[1:])), [chr(ord("a") + names.index(n)).upper() for n in take["labels"]])
+    human.set_ylabel("human", rotation=0, ha="right", va="center")
+    for a in (rib, human):
+        a.set_xlim(an.beat_times_s[0], an.beat_times_s[-1])
+    fig.savefig(out, dpi=90)
+    print(f"figure written: {out}")
+
+
 def _mean(values) -> float:
     values = np.asarray(values, dtype=float)
     return float(np.mean(values[np.isfinite(values)])) if np.isfinite(values).any() else float("nan")
@@ -154,6 +186,7 @@ def main(argv=None) -> int:
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="override a MoveParams field (or LabelParams with label.NAME), Python literal")
     ap.add_argument("--only", choices=("synth", "salsa"), help="evaluate one side only")
+    ap.add_argument("--figure", type=Path, help="also draw the salsa take's self-similarity and label ribbon (PNG)")
     args = ap.parse_args(argv)
     mp, lp = {}, {}
     for item in args.set:
@@ -186,6 +219,8 @@ def main(argv=None) -> int:
             results[f"salsa/{tag}"] = r
             print(f"== real salsa take ({tag})")
             print(_fmt("salsa_3dlife_bertrand_c3_t1", r), " labels", r["our_labels"])
+        if args.figure:
+            draw_figure(take, args.figure, params, label_params)
     else:
         print(f"real salsa take absent ({SALSA}): skipped")
     if args.json:

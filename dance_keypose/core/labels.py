@@ -9,7 +9,8 @@ velocity in that frame), each dimension standardised over the take. Two segments
 root-mean-square difference of their resampled tracks plus ``duration_weight * |log(d_i / d_j)|``
 for their durations (beats, or seconds without beats). ``scipy.cluster.hierarchy`` clusters the
 segments (``linkage``); the cut is chosen from the take: the widest gap between successive merge
-heights whose middle lies inside ``cut_range`` times the median pairwise distance. Labels are ``"A"``, ``"B"``, ...
+heights whose middle lies inside ``cut_range`` times the median distance between segments of
+comparable length (within 25 %). Labels are ``"A"``, ``"B"``, ...
 in order of first appearance.
 
 Report (planned, wired by the integrator): ``segments[]`` become objects ``{frames, label,
@@ -135,6 +136,11 @@ def _resample_times(a: int, b: int, *, fps: float, beats: np.ndarray | None, n: 
 def segment_distances(positions: Mapping[str, np.ndarray], *, fps: float, segments: Sequence,
                       beat_times_s=None, params: LabelParams = LabelParams()) -> np.ndarray:
     """Pairwise distances ``(n, n)`` of the segments (see the module docstring)."""
+    return _distances(positions, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params)[0]
+
+
+def _distances(positions, *, fps, segments, beat_times_s, params) -> tuple[np.ndarray, np.ndarray]:
+    """Pairwise distances and the pairwise ``|log(d_i / d_j)|`` of the durations."""
     arrays, n_frames = body.validate_positions(positions, fps=fps)
     segs = _check_segments(segments, n_frames)
     beats = None if beat_times_s is None else np.asarray(beat_times_s, dtype=float)
@@ -147,10 +153,10 @@ def segment_distances(positions: Mapping[str, np.ndarray], *, fps: float, segmen
         vecs.append(_sample(tracks, np.clip(times, 0, (n_frames - 1) / fps), float(fps)).ravel())
         durs.append(max(dur, 1e-6))
     if len(segs) < 2:
-        return np.zeros((len(segs), len(segs)))
+        return np.zeros((len(segs), len(segs))), np.zeros((len(segs), len(segs)))
     vecs = np.asarray(vecs) / np.sqrt(len(vecs[0]))
-    log_d = np.log(np.asarray(durs))[:, None]
-    return squareform(pdist(vecs)) + params.duration_weight * squareform(pdist(log_d, "cityblock"))
+    log_ratio = squareform(pdist(np.log(np.asarray(durs))[:, None], "cityblock"))
+    return squareform(pdist(vecs)) + params.duration_weight * log_ratio, log_ratio
 
 
 def choose_cut(heights: np.ndarray, median_distance: float, cut_range: tuple) -> float:
@@ -173,6 +179,14 @@ def choose_cut(heights: np.ndarray, median_distance: float, cut_range: tuple) ->
         return float(hi)
     k = int(np.flatnonzero(ok)[np.argmax(gaps[ok])])
     return float(mids[k])
+
+
+def _reference_distance(dist: np.ndarray, log_ratio: np.ndarray) -> float:
+    """Median distance between segments of comparable length (within 25 %; all pairs when none are),
+    the scale the cut is chosen on: a few long segments (a lead-in) must not inflate it."""
+    pairs = squareform(dist, checks=False)
+    similar = squareform(log_ratio, checks=False) <= np.log(1.25)
+    return float(np.median(pairs[similar] if similar.any() else pairs))
 
 
 def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments: Sequence, beat_times_s=None,
@@ -198,7 +212,7 @@ def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments:
     """
     if params.linkage not in ("single", "complete", "average", "weighted"):
         raise InvalidInputError(f"LabelParams.linkage must be single, complete, average or weighted, got {params.linkage!r}")
-    dist = segment_distances(positions, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params)
+    dist, log_ratio = _distances(positions, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params)
     segs = [(int(a), int(b)) for a, b in segments]  # checked by segment_distances
     n = len(segs)
     if n == 0:
@@ -208,7 +222,7 @@ def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments:
         cut = float("nan")
     else:
         z = linkage(squareform(dist, checks=False), method=params.linkage)
-        cut = choose_cut(z[:, 2], float(np.median(squareform(dist, checks=False))), tuple(params.cut_range))
+        cut = choose_cut(z[:, 2], _reference_distance(dist, log_ratio), tuple(params.cut_range))
         clusters = fcluster(z, t=cut, criterion="distance")
     names: dict = {}
     labels = [names.setdefault(int(c), label_name(len(names))) for c in clusters]

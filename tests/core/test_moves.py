@@ -1,0 +1,108 @@
+"""The ``moves`` mode (core/moves.py): boundaries of flowing dances at the true move starts."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from dance_keypose.core.errors import InvalidInputError
+from dance_keypose.core.move_params import MoveParams
+from dance_keypose.core.moves import analyse_moves, detect_moves, foote_novelty, speed_dip
+from dance_keypose.core.synth import make_scenario
+
+
+def _hits(est, ref, tol):
+    return sum(np.min(np.abs(np.asarray(est) - r)) <= tol for r in ref) if len(est) else 0
+
+
+def test_foote_novelty_peaks_where_the_blocks_change():
+    labels = np.repeat([0, 1, 0, 2], [6, 8, 5, 7])  # blocks start at 6, 14, 19
+    ssm = (labels[:, None] == labels[None, :]).astype(float)
+    for half in (2, 4):
+        nov = foote_novelty(ssm, half)
+        top = np.sort(np.argsort(nov)[-3:])
+        np.testing.assert_array_equal(top, [6, 14, 19])
+        assert nov[10] == pytest.approx(0.0) and nov[0] == 0.0
+        assert nov[6] == pytest.approx(2.0)  # within past 1 + within future 1 - 2 * across 0
+
+
+def test_speed_dip_is_relative_to_the_surrounding_beats():
+    speed = np.array([1.0, 1.0, 0.25, 1.0, 1.0, 2.0, 1.0])
+    dip = speed_dip(speed, 2)
+    assert dip[2] == pytest.approx(0.75)
+    assert dip[5] == pytest.approx(-1.0)
+    assert dip[0] == pytest.approx(1 - 1 / 0.625)  # around: 1.0 and 0.25 (median 0.625)
+    assert dip[1] == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("name", ["flow", "flow_salsa", "flow_mixed"])
+def test_boundaries_are_the_true_move_starts(name):
+    sc = make_scenario(name, seed=0, with_music=False)
+    plan = sc.plan
+    res = detect_moves(sc.take.positions(), fps=sc.take.fps, beat_times_s=plan.beat_times_s,
+                       beat_in_bar=plan.beat_in_bar)
+    iv = float(np.median(np.diff(plan.beat_times_s)))
+    ref = plan.boundary_times_s[1:-1]  # the move starts inside the take's moves
+    est = res.key_pose_times_s
+    inside = est[(est > plan.boundary_times_s[0] + iv / 2) & (est < plan.boundary_times_s[-1] - iv / 2)]
+    hits = _hits(inside, ref, iv / 4)
+    assert hits >= 0.9 * len(ref)
+    assert len(inside) <= len(ref) + 1
+    # boundaries are beats, and key poses are the boundaries' samples
+    assert all(np.min(np.abs(plan.beat_times_s - t)) < 1e-9 for t in est)
+    np.testing.assert_array_equal(res.key_pose_indices, np.rint(est * sc.take.fps).astype(int))
+
+
+def test_result_has_a_reason_per_beat_and_segments_cover_the_take():
+    sc = make_scenario("flow", seed=1, with_music=False)
+    plan = sc.plan
+    beats = np.concatenate([plan.beat_times_s, [sc.take.duration_s + 1.0]])  # one beat past the end
+    bib = np.concatenate([plan.beat_in_bar, [1]])
+    res = detect_moves(sc.take.positions(), fps=sc.take.fps, beat_times_s=beats, beat_in_bar=bib)
+    assert res.mode == "moves"
+    assert len(res.beats) == beats.size
+    assert "outside the take" in res.beats[-1].reason and not res.beats[-1].key_pose
+    for d in res.beats[:-1]:
+        assert "novelty" in d.reason and "dip depth" in d.reason and "bar position" in d.reason
+    assert [d.time_s for d in res.beats if d.key_pose] == pytest.approx(list(res.key_pose_times_s))
+    assert res.segments[0][0] == 0 and res.segments[-1][1] == sc.take.n_frames - 1
+    assert all(b[0] == a[1] + 1 for a, b in zip(res.segments[:-1], res.segments[1:]))
+    assert set(res.speeds) == {"hand_l", "hand_r", "foot_l", "foot_r", "cm"}
+    assert res.speeds["cm"].shape == (sc.take.n_frames,)
+
+
+def test_bar_lines_add_their_weight_to_the_score():
+    sc = make_scenario("flow_waltz", seed=0, with_music=False)
+    plan = sc.plan
+    pos = sc.take.positions()
+    with_bar = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s, beat_in_bar=plan.beat_in_bar)
+    without = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s)
+    np.testing.assert_allclose(with_bar.score - without.score,
+                               MoveParams().bar_weight * (plan.beat_in_bar == 1))
+    assert "meter unknown" in detect_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s).beats[3].reason
+
+
+def test_the_same_moves_at_another_frame_rate():
+    a = make_scenario("flow", seed=2, with_music=False)
+    b = make_scenario("flow", seed=2, fps=50.0, with_music=False)
+    ra = detect_moves(a.take.positions(), fps=120.0, beat_times_s=a.plan.beat_times_s, beat_in_bar=a.plan.beat_in_bar)
+    rb = detect_moves(b.take.positions(), fps=50.0, beat_times_s=b.plan.beat_times_s, beat_in_bar=b.plan.beat_in_bar)
+    np.testing.assert_allclose(ra.key_pose_times_s, rb.key_pose_times_s)
+
+
+def test_bad_input_is_refused():
+    sc = make_scenario("flow", seed=0, with_music=False)
+    pos, fps = sc.take.positions(), sc.take.fps
+    beats = sc.plan.beat_times_s
+    with pytest.raises(InvalidInputError, match="needs beat_times_s"):
+        detect_moves(pos, fps=fps, beat_times_s=None)
+    with pytest.raises(InvalidInputError, match="increasing"):
+        detect_moves(pos, fps=fps, beat_times_s=beats[::-1])
+    with pytest.raises(InvalidInputError, match="one entry per beat"):
+        detect_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=[1, 2])
+    with pytest.raises(InvalidInputError, match=">= 1"):
+        detect_moves(pos, fps=fps, beat_times_s=beats, params=replace(MoveParams(), kernel_beats=(0,)))
+    few = detect_moves(pos, fps=fps, beat_times_s=beats[:3])
+    assert few.key_pose_times_s.size == 0 and "only 3 beat" in few.warnings[0]
