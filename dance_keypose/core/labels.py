@@ -144,13 +144,13 @@ def _distances(positions, *, fps, segments, beat_times_s, params) -> tuple[np.nd
     arrays, n_frames = body.validate_positions(positions, fps=fps)
     segs = _check_segments(segments, n_frames)
     beats = None if beat_times_s is None else np.asarray(beat_times_s, dtype=float)
-    tracks = pose_tracks(arrays, fps=float(fps), sigma_s=params.sigma_s)
+    tracks, rate = pose_tracks(arrays, fps=float(fps), sigma_s=params.sigma_s)
     sd = tracks.std(axis=0)
     tracks = (tracks - tracks.mean(axis=0)) / np.where(sd > 1e-9, sd, 1.0)
     vecs, durs = [], []
     for a, b in segs:
         times, dur = _resample_times(a, b, fps=float(fps), beats=beats, n=int(params.n_samples))
-        vecs.append(_sample(tracks, np.clip(times, 0, (n_frames - 1) / fps), float(fps)).ravel())
+        vecs.append(_sample(tracks, np.clip(times, 0, (n_frames - 1) / fps), rate).ravel())
         durs.append(max(dur, 1e-6))
     if len(segs) < 2:
         return np.zeros((len(segs), len(segs))), np.zeros((len(segs), len(segs)))

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 from typing import Mapping
 
 import numpy as np
-from scipy.ndimage import gaussian_filter1d
+from scipy.ndimage import gaussian_filter1d, uniform_filter1d
 from scipy.signal import find_peaks
 from scipy.spatial.distance import cdist
 
@@ -139,8 +139,17 @@ def _sample(track: np.ndarray, times_s: np.ndarray, rate_hz: float) -> np.ndarra
     return out.reshape(np.shape(times_s) + track.shape[1:])
 
 
-def pose_tracks(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float) -> np.ndarray:
+#: Rate (Hz) the pose tracks are analysed at (at most): the features are taken at beats, and the
+#: smoothing (``sigma_s`` ~0.1 s) leaves nothing above a few hertz.
+TRACK_RATE_HZ = 30.0
+
+
+def pose_tracks(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float) -> tuple[np.ndarray, float]:
     """Smoothed body-local positions of every role but the waist, and the waist's local velocity.
+
+    The frames are box-averaged (odd width, centred) and decimated to at most
+    :data:`TRACK_RATE_HZ` (every ``k``-th frame, so sample ``i`` is frame ``i * k``), then
+    Gaussian-smoothed (``sigma_s``) there.
 
     Parameters
     ----------
@@ -150,22 +159,30 @@ def pose_tracks(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float)
 
     Returns
     -------
-    np.ndarray [shape=(n_frames, 3 * n_roles)]: local positions (m) of the roles present except
-    the waist (in :data:`.body.ALL_ROLES` order), then the waist's velocity (m/s) in the body frame
+    tracks : np.ndarray [shape=(n_samples, 3 * n_roles)]: local positions (m) of the roles present
+        except the waist (in :data:`.body.ALL_ROLES` order), then the waist's velocity (m/s) in the
+        body frame
+    rate_hz : float, samples per second of ``tracks`` (sample ``i`` at ``i / rate_hz`` s)
     """
     roles = [r for r in body.ALL_ROLES if r in arrays]
-    stack = np.stack([arrays[r] for r in roles], axis=1)  # (T, R, 3)
+    rows = np.concatenate([arrays[r].T for r in roles], axis=0)  # (3R, T), time contiguous
+    step = max(1, int(fps // TRACK_RATE_HZ))
+    if step > 1:
+        rows = uniform_filter1d(rows, size=2 * (step // 2) + 1, axis=1, mode="nearest")[:, ::step]
+    rate = fps / step
     if sigma_s > 0:
-        stack = gaussian_filter1d(stack, sigma_s * fps, axis=0, mode="nearest")
-    sm = {r: stack[:, i] for i, r in enumerate(roles)}
-    rot = body.body_frame(sm["waist"], sm["hip_l"], sm["hip_r"])
-    cols = [body.to_local(sm[r], sm["waist"], rot) for r in roles if r != "waist"]
-    vel = body.velocity(sm["waist"], fps=fps)
-    cols.append(np.einsum("tji,tj->ti", rot, vel))  # world velocity expressed in the body frame
-    return np.concatenate(cols, axis=1)
+        rows = gaussian_filter1d(rows, sigma_s * rate, axis=1, mode="nearest")
+    sm = rows.reshape(len(roles), 3, -1)  # (R, 3, n)
+    iw = roles.index("waist")
+    waist = sm[iw].T
+    rot = body.body_frame(waist, sm[roles.index("hip_l")].T, sm[roles.index("hip_r")].T)  # (n, 3, 3)
+    others = [i for i in range(len(roles)) if i != iw]
+    local = np.einsum("tji,rjt->tri", rot, sm[others] - sm[iw][None])  # (n, R-1, 3)
+    vel = np.einsum("tji,tj->ti", rot, body.velocity(waist, fps=rate))  # world velocity in the body frame
+    return np.concatenate([local.reshape(local.shape[0], -1), vel], axis=1), rate
 
 
-def beat_features(tracks: np.ndarray, speeds: Mapping[str, np.ndarray], *, fps: float, grid_rate_hz: float,
+def beat_features(tracks: np.ndarray, speeds: Mapping[str, np.ndarray], *, track_rate_hz: float, grid_rate_hz: float,
                   beats: np.ndarray, params: MoveParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Standardised beat-synchronous features, and the whole-body speed at each beat.
 
@@ -177,7 +194,7 @@ def beat_features(tracks: np.ndarray, speeds: Mapping[str, np.ndarray], *, fps: 
         averaged over the quarter beat around each beat
     """
     times = _phase_times(beats, params.samples_per_beat)
-    pose = _sample(tracks, times, fps).reshape(beats.size, -1)
+    pose = _sample(tracks, times, track_rate_hz).reshape(beats.size, -1)
     sp = np.stack([speeds[p] / max(float(np.median(speeds[p])), 1e-6) for p in PARTS], axis=1)
     spd = _sample(sp, times, grid_rate_hz).reshape(beats.size, -1)
     iv = np.diff(beats)
@@ -254,8 +271,8 @@ def analyse_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times
         z = np.zeros(beats.size)
         return MoveAnalysis(inside, beats, np.zeros((beats.size, 0)), np.ones((beats.size, beats.size)),
                             z, z, z, bar, z, np.zeros(0, dtype=int))
-    tracks = pose_tracks(arrays, fps=fps, sigma_s=params.sigma_s)
-    feats, _pose_dims, body_speed = beat_features(tracks, speeds, fps=fps, grid_rate_hz=1.0 / (grid_s[1] - grid_s[0]),
+    tracks, track_rate = pose_tracks(arrays, fps=fps, sigma_s=params.sigma_s)
+    feats, _pose_dims, body_speed = beat_features(tracks, speeds, track_rate_hz=track_rate, grid_rate_hz=1.0 / (grid_s[1] - grid_s[0]),
                                                   beats=beats, params=params)
     d = cdist(feats, feats)
     scale = float(np.median(d[np.triu_indices(beats.size, 1)]))

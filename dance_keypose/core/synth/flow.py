@@ -126,6 +126,19 @@ def _move_order(rng: np.random.Generator, n_moves: int, n_instances: int) -> tup
         order = list(rng.permutation(pool))
         if all(a != b for a, b in zip(order[:-1], order[1:])):
             return tuple(int(m) for m in order)
+    # long takes: draw move by move, never the previous one, the moves still owed first when needed
+    for _ in range(1000):
+        owed = {m: 2 for m in range(n_moves)}
+        order = []
+        for i in range(n_instances):
+            must = sum(owed.values()) >= n_instances - i
+            choices = [m for m in range(n_moves) if (owed[m] or not must) and (not order or m != order[-1])]
+            if not choices:
+                break
+            order.append(int(rng.choice(choices)))
+            owed[order[-1]] = max(0, owed[order[-1]] - 1)
+        if len(order) == n_instances and not any(owed.values()):
+            return tuple(order)
     raise RuntimeError("could not order the moves without an immediate repeat")  # pragma: no cover
 
 
