@@ -22,7 +22,10 @@ class MoveParams:
     speed_weight: float = 0.5
     #: Beats on either side whose speeds make the reference of a beat's speed dip.
     dip_context_beats: int = 2
-    #: Weight of the speed dip (0..1) added to the normalised novelty (median 0, MAD 1 units / 4).
+    #: Weight of the speed dip (robust z-units) in the score. Off by default: on the flowing synthetic
+    #: dances 0.5 lowered the boundary F at 1/4 beat (meter known, seeds 0-2: flow 1.00 -> 0.90,
+    #: flow_mixed 0.99 -> 0.69) and on the salsa take 0.25 lowered F at +-1 beat (0.83 -> 0.78);
+    #: the dip is still reported at every beat.
     dip_weight: float = 0.0
     #: Score added at a downbeat when ``beat_in_bar`` is given.
     bar_weight: float = 1.25
