@@ -15,7 +15,7 @@ import traceback
 import bpy
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
 
-from .blender import timing
+from .blender import read, timing
 from .core.errors import DanceKeyposeError
 from .properties import TEMPO_ITEMS
 
@@ -37,22 +37,11 @@ def _options(context):
 
 
 def _armature_poll_message(context) -> str | None:
-    """Why no armature would be found (the same choice as ``read.get_armature``), or None."""
-    s, scene = _settings(context), context.scene
-    if s is not None and s.armature:
-        obj = scene.objects.get(s.armature)
-        if obj is None:
-            return f"The Dance panel names {s.armature!r}, which is not in this scene"
-        return None if obj.type == "ARMATURE" else f"The Dance panel names {s.armature!r}, which is not an armature"
-    obj = getattr(context, "active_object", None)
-    if obj is not None and obj.type == "ARMATURE":
-        return None
-    armatures = [o for o in scene.objects if o.type == "ARMATURE"]
-    if len(armatures) == 1:
-        return None
-    if not armatures:
-        return "No armature in this scene: import or add the dancer's rig"
-    return "Several armatures: select the dancer's (or name it in the Dance panel)"
+    """Why no armature would be found (the run's own choice, ``read.find_armature``), or None."""
+    s = _settings(context)
+    _, why = read.find_armature(context.scene, (s.armature if s is not None else "") or None,
+                                active=getattr(context, "active_object", None))
+    return None if why is None else why[:1].upper() + why[1:]
 
 
 def _beats_poll_message(context) -> str | None:

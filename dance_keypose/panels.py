@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import bpy
 
-from .blender import timing
+from .blender import read, timing
 from .core.body import ALL_ROLES, REQUIRED_ROLES
 
 #: Editors whose sidebar (region ``UI``) gets the "Dance" tab -> the panels' id infix.
@@ -41,8 +41,8 @@ def _strips_owner(scene):
 
 
 def _armature(context, s):
-    obj = context.scene.objects.get(s.armature) if s.armature else getattr(context, "active_object", None)
-    return obj if obj is not None and obj.type == "ARMATURE" else None
+    """The armature a run would read (``read.find_armature``), or None."""
+    return read.find_armature(context.scene, s.armature or None, active=getattr(context, "active_object", None))[0]
 
 
 class _Base:

@@ -16,6 +16,7 @@ from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProp
                        PointerProperty, StringProperty)
 from bpy.types import PropertyGroup
 
+from .core import bands as core_bands
 from .core.beats import METHODS as BEAT_METHODS
 from .core.body import ALL_ROLES, REQUIRED_ROLES
 from .core.errors import InvalidInputError
@@ -55,20 +56,11 @@ def _items(names, text):
     return [(n, *text.get(n, (n, n))) for n in names]
 
 
-def bands_text(bands_hz) -> str:
-    """``((0, 200), (200, 400))`` -> ``"0-200,200-400"`` (Hz)."""
-    return ",".join(f"{lo:g}-{hi:g}" for lo, hi in bands_hz)
-
-
 def parse_bands(text: str) -> tuple[tuple[float, float], ...]:
-    """``"0-200,200-400"`` -> bands in Hz; raises :class:`InvalidInputError` naming a bad band."""
-    import argparse
-
-    from .cli.options import parse_bands as parse
-
+    """The Bands field -> bands in Hz (:func:`dance_keypose.core.bands.parse_bands`)."""
     try:
-        return parse(text)
-    except argparse.ArgumentTypeError as err:
+        return core_bands.parse_bands(text)
+    except InvalidInputError as err:
         raise InvalidInputError(f"frequency bands: {err}") from None
 
 
@@ -136,7 +128,7 @@ class DanceKeyposeSettings(PropertyGroup):
                             description="Gaussian STFT window (seconds)")
     hop_s: FloatProperty(name="Hop (s)", default=_BEAT.hop_s, min=0.0005, soft_max=0.05, precision=4,
                          description="STFT hop (seconds)")
-    bands: StringProperty(name="Bands (Hz)", default=bands_text(_BEAT.bands_hz),
+    bands: StringProperty(name="Bands (Hz)", default=core_bands.bands_text(_BEAT.bands_hz),
                           description="Frequency bands LO-HI in Hz, comma separated (e.g. 0-200,200-400); "
                                       "empty = one band over the whole spectrum (eq. 3)")
     tempo_min_bpm: FloatProperty(name="Tempo min (BPM)", default=_BEAT.tempo_min_bpm, min=1.0, max=1000.0)

@@ -25,7 +25,7 @@ SCHEMA = 1
 #: A true and a detected key pose match within this fraction of the median beat interval
 #: (a quarter beat, as in the evaluation of issue 3): the ``--truth`` score and the figure.
 MATCH_TOLERANCE_BEATS = 0.25
-#: The beat interval assumed for the match window when the run has fewer than two beats (s).
+#: The beat interval assumed for the match tolerance when the run has fewer than two beats (s).
 FALLBACK_INTERVAL_S = 0.4
 
 
@@ -124,7 +124,7 @@ def accuracy(result: RunResult, true_s, *, tolerance_s: float | None = None) -> 
     result : RunResult
     true_s : array-like [shape=(k,)], seconds on the take clock
     tolerance_s : float > 0, optional
-        Match window; default :func:`match_tolerance_s`.
+        Match tolerance; default :func:`match_tolerance_s`.
 
     Returns
     -------

@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 
 from dance_keypose import figures
+from dance_keypose import report
 from dance_keypose.figures import audio as figure_audio
+from dance_keypose.figures.truth import MATCH_FALLBACK_S, match_truth
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.run_options import RunOptions
 from dance_keypose.run_result import Beats, RunResult, TakeClock
@@ -61,12 +63,13 @@ def _fake_core(*, with_beats=True):
     return _result(keyposes, beats if with_beats else None), samples.astype(np.float32), key
 
 
-def _result(keyposes, beat_result, *, audio=None, audio_t0_s=None, fps=FPS) -> RunResult:
+def _result(keyposes, beat_result, *, audio=None, audio_t0_s=None, fps=FPS, n_frames=int(TAKE_S * FPS)) -> RunResult:
     """A RunResult around core-shaped results (the figure reads the clock, beats and key poses)."""
     beats = None if beat_result is None else Beats(
         frames=1.0 + (np.asarray(beat_result.beat_times_s) - AUDIO_T0_S) * fps, audio_s=None, strength=None,
         tempo_bpm=beat_result.tempo_bpm, source="audio", key="", result=beat_result, audio=audio)
-    return RunResult(scene="fake", options=RunOptions(), clock=TakeClock(fps=fps, frame0=1), beats=beats,
+    return RunResult(scene="fake", options=RunOptions(), clock=TakeClock(fps=fps, frame0=1, n_frames=n_frames),
+                     beats=beats,
                      keyposes=keyposes, audio_t0_s=audio_t0_s)
 
 
@@ -88,12 +91,30 @@ def test_write_figure_from_the_core_results(tmp_path):
     s = make_scenario("fast", fps=60.0, sr=16000, n_beats=16)
     beats = track_beats(s.samples, sr=s.sr)
     keyposes = detect_key_poses(s.take.positions(), fps=s.take.fps, beat_times_s=beats.beat_times_s)
-    result = _result(keyposes, beats, fps=s.take.fps)
+    result = _result(keyposes, beats, fps=s.take.fps, n_frames=s.take.n_frames)
     out = figures.write_figure(result, tmp_path / "fast.png", audio=(s.samples, s.sr),
                               truth_key_pose_times_s=s.key_pose_times_s)
     assert _png_size(out)[0] == int(figures.FIGURE_WIDTH_IN * figures.FIGURE_DPI)
     # the music starts with the take here, so the two beat clocks agree
     assert figure_audio.audio_t0_s(None, beats, keyposes) == pytest.approx(0.0, abs=1e-9)
+    # the figure's truth row counts what --truth reports (same key pose frames, tolerance and matching)
+    drawn = match_truth(s.key_pose_times_s, result.key_pose_times_s(), [b.time_s for b in keyposes.beats])
+    acc = report.accuracy(result, s.key_pose_times_s)
+    assert drawn.counts == (acc["correct"], acc["undetected"], acc["mis_detected"])
+    assert drawn.tolerance_s == pytest.approx(acc["tolerance_s"])
+
+
+def test_the_truth_row_matches_within_a_quarter_beat():
+    """Known answer: every true pose 10 ms after a detected one but the last detected has no truth."""
+    result, _, key = _fake_core()
+    beat_s = [b.time_s for b in result.keyposes.beats]
+    match = match_truth(key[:-1] + 0.01, result.key_pose_times_s(), beat_s)
+    assert match.tolerance_s == pytest.approx(0.25 * BEAT_S)
+    assert match.counts == (key.size - 1, 0, 1)
+    assert match.true_found.all() and match.detected_true.tolist() == [True] * (key.size - 1) + [False]
+    far = match_truth(key + 0.2, result.key_pose_times_s(), beat_s)  # 0.2 s > a quarter beat (0.125 s)
+    assert far.counts == (0, key.size, key.size)
+    assert match_truth(key, key, []).tolerance_s == MATCH_FALLBACK_S  # no beats: the fixed tolerance
 
 
 def test_audio_offset_is_found_from_the_beats():

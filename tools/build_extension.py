@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import hashlib
 import importlib.util
 import json
 import os
@@ -33,8 +32,11 @@ import subprocess
 import sys
 import tomllib
 import zipfile
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the sibling tool modules, also when loaded by path
+from wheel_licences import dist_name, write_licences  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MANIFEST = ROOT / "blender_manifest.toml"
@@ -88,8 +90,6 @@ STAGE_EXCLUDE = ("__pycache__", "*.pyc", "*.pyo", "tests", "test_*.py", "*.blend
 #: Timestamp of every zip entry (zip times start in 1980), so the same sources and wheels give
 #: the same bytes; ``SOURCE_DATE_EPOCH`` (seconds since 1970, UTC) overrides it.
 DEFAULT_EPOCH = 1767225600  # 2026-01-01T00:00:00Z
-
-_LICENCE_NAME = re.compile(r"^(licen[cs]e|copying|notice|authors)([._-].*)?$", re.IGNORECASE)
 
 
 class BuildError(Exception):
@@ -224,8 +224,8 @@ def download_wheels(
     if proc.returncode != 0:
         last = (proc.stderr.strip().splitlines() or ["(no output)"])[-1]
         raise BuildError(f"pip download failed for {platform.name} / Python {python}: {last}")
-    names = {_dist_name(f.name) for f in files}
-    wanted = {_dist_name(pin.split("==")[0]) for pin in BUNDLED}
+    names = {dist_name(f.name) for f in files}
+    wanted = {dist_name(pin.split("==")[0]) for pin in BUNDLED}
     if names != wanted:
         raise BuildError(f"pip download for {platform.name} / Python {python} got {sorted(names)}, "
                          f"expected {sorted(wanted)}")
@@ -233,67 +233,6 @@ def download_wheels(
         raise BuildError("numpy must never be bundled (Blender ships it)")
     record.write_text(json.dumps({"pins": list(BUNDLED), "wheels": [f.name for f in files]}, indent=1))
     return files
-
-
-def _dist_name(filename: str) -> str:
-    """Normalised distribution name of a wheel file name or a requirement name."""
-    return re.sub(r"[-_.]+", "_", filename.split("-")[0]).lower()
-
-
-def write_licences(wheels: Iterable[Path], dest: Path) -> list[Path]:
-    """Extract every bundled library's licence texts into ``dest`` (one folder per library).
-
-    Takes the ``*.dist-info`` licence files and any LICENSE/COPYING file inside the wheel (e.g.
-    libsndfile's COPYING in soundfile's wheels). Files that differ between platforms (scipy's list
-    of bundled BLAS/compiler runtimes) are kept per platform tag.
-    """
-    dest.mkdir(parents=True, exist_ok=True)
-    written: dict[Path, str] = {}
-    index: dict[str, dict] = {}
-    for wheel in sorted(set(wheels), key=lambda p: p.name):
-        dist = _dist_name(wheel.name)
-        version = wheel.name.split("-")[1]
-        tag = wheel.stem.split("-")[-1]
-        with zipfile.ZipFile(wheel) as zf:
-            meta = next((n for n in zf.namelist() if n.endswith(".dist-info/METADATA")), None)
-            licence = _licence_from_metadata(zf.read(meta).decode("utf-8", "replace")) if meta else "unknown"
-            entry = index.setdefault(dist, {"version": version, "licence": licence, "wheels": []})
-            entry["wheels"].append(wheel.name)
-            for name in zf.namelist():
-                parts = name.split("/")
-                in_licence_dir = any(p.lower() in ("licenses", "licences", "licensing") for p in parts[:-1])
-                if name.endswith("/") or not (_LICENCE_NAME.match(parts[-1]) or in_licence_dir):
-                    continue
-                data = zf.read(name)
-                rel = "/".join(p for p in parts if not p.endswith(".dist-info")) or parts[-1]
-                digest = hashlib.sha256(data).hexdigest()
-                target = dest / dist / rel
-                if target in written and written[target] != digest:
-                    target = dest / dist / tag / rel
-                if target in written:
-                    continue
-                target.parent.mkdir(parents=True, exist_ok=True)
-                target.write_bytes(data)
-                written[target] = digest
-    lines = ["Libraries bundled in this extension as wheels, with their licences.",
-             "Their licence texts are in the folders beside this file.", ""]
-    for dist, entry in sorted(index.items()):
-        lines.append(f"{dist} {entry['version']}: {entry['licence']}")
-        lines += [f"    {w}" for w in sorted(entry["wheels"])]
-    (dest / "README.txt").write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return sorted(written)
-
-
-def _licence_from_metadata(metadata: str) -> str:
-    """The licence named in a wheel's METADATA: the SPDX expression, a short License field, or a classifier."""
-    expression = re.search(r"(?m)^License-Expression: (.+)$", metadata)
-    if expression:
-        return expression.group(1).strip()
-    field = re.search(r"(?m)^License: (.+)$", metadata)
-    if field and len(field.group(1)) < 60 and not field.group(1).lower().startswith("copyright"):
-        return field.group(1).strip()
-    classifiers = re.findall(r"(?m)^Classifier: License :: (.+)$", metadata)
-    return classifiers[0].strip() if classifiers else "see the licence files"
 
 
 # --------------------------------------------------------------------------------------------

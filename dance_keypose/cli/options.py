@@ -13,35 +13,20 @@ import argparse
 import dataclasses
 import math
 
+from ..core.bands import describe_bands
+from ..core.bands import parse_bands as _parse_bands
+from ..core.errors import InvalidInputError
 from ..core.params import BeatParams
 
 _BEAT = BeatParams()
 
 
 def parse_bands(text: str) -> tuple[tuple[float, float], ...]:
-    """``"0-200,200-400"`` -> ``((0.0, 200.0), (200.0, 400.0))`` (Hz); ``""`` -> ``()``.
-
-    Raises
-    ------
-    argparse.ArgumentTypeError
-        Naming the malformed band.
-    """
-    bands = []
-    for part in filter(None, (p.strip() for p in text.split(","))):
-        lo, sep, hi = part.partition("-")
-        try:
-            band = (float(lo), float(hi))
-        except ValueError:
-            band = None
-        if not sep or band is None or not (0 <= band[0] < band[1] and math.isfinite(band[1])):
-            raise argparse.ArgumentTypeError(f"bad band {part!r}: want LO-HI in Hz with 0 <= LO < HI, e.g. 0-200")
-        bands.append(band)
-    return tuple(bands)
-
-
-def bands_text(bands: tuple[tuple[float, float], ...]) -> str:
-    """``((0, 200), (200, 400))`` -> ``"0-200,200-400"``; ``()`` -> the default's description."""
-    return ",".join(f"{lo:g}-{hi:g}" for lo, hi in bands) or "one band over the whole spectrum"
+    """:func:`dance_keypose.core.bands.parse_bands` as an argparse ``type=`` (ArgumentTypeError)."""
+    try:
+        return _parse_bands(text)
+    except InvalidInputError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def tempo_bpm(text: str) -> float:
@@ -72,7 +57,7 @@ def add_beat_options(parser_or_group, *, method_flag: str = "--method") -> None:
 
     g = parser_or_group
     g.add_argument("--bands", type=parse_bands, default=_BEAT.bands_hz, metavar="LO-HI,...",
-                   help=f"frequency bands in Hz summed into D(t), eq. (3) (default: {bands_text(_BEAT.bands_hz)})")
+                   help=f"frequency bands in Hz summed into D(t), eq. (3) (default: {describe_bands(_BEAT.bands_hz)})")
     g.add_argument("--tempo-min", type=tempo_bpm, default=_BEAT.tempo_min_bpm, metavar="BPM",
                    help="slowest tempo considered, BPM (default: %(default)s)")
     g.add_argument("--tempo-max", type=tempo_bpm, default=_BEAT.tempo_max_bpm, metavar="BPM",

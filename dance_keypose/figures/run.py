@@ -13,15 +13,12 @@ from types import SimpleNamespace
 import numpy as np
 
 from ..core.errors import InvalidInputError
-from ..core.evaluate import match_times
-from ..report import MATCH_TOLERANCE_BEATS
 from ..run_result import RunResult
 from .audio import audio_t0_s, mono_samples, spectrogram
 from .style import (BEAT_COLOR, FALSE_COLOR, FIGURE_WIDTH_IN, KEY_COLOR, MISS_COLOR, PANEL_PARTS, PART_STYLE,
                     TRUE_COLOR, WAVEFORM_COLUMNS, canvas, key_spans, save, vlines)
+from .truth import match_truth
 
-#: The match window without beats (s); with beats it is ``MATCH_TOLERANCE_BEATS`` of the interval.
-MATCH_FALLBACK_S = 0.15
 
 
 def write_figure(result: RunResult, path, *, truth_key_pose_times_s=None, title: str | None = None,
@@ -73,7 +70,8 @@ def write_figure(result: RunResult, path, *, truth_key_pose_times_s=None, title:
     if beats is not None and beat_take_s.size == 0:
         beat_take_s = np.asarray(beats.beat_times_s, dtype=float) - t0
     beat_is_key = np.asarray([bool(b.key_pose) for b in keyposes.beats], dtype=bool)
-    key_s = np.asarray(keyposes.key_pose_times_s, dtype=float)
+    # where the markers are (the clock's frames), as the --truth accuracy scores them
+    key_s = result.key_pose_times_s() if result.keyposes is not None else np.zeros(0)
     truth = None if truth_key_pose_times_s is None else np.asarray(truth_key_pose_times_s, dtype=float)
 
     audio_rows = []
@@ -179,8 +177,6 @@ def write_figure(result: RunResult, path, *, truth_key_pose_times_s=None, title:
 
     # -- key poses: detected vs true (Fig. 10 middle and bottom)
     ax = axes["keys"]
-    interval = float(np.median(np.diff(beat_take_s))) if beat_take_s.size > 1 else None
-    window = MATCH_TOLERANCE_BEATS * interval if interval else MATCH_FALLBACK_S
     rows_shown = (["true"] if truth is not None else []) + ["detected", "beats"]
     ax.set_ylim(2.6 - 1.0 * len(rows_shown) - 0.2, 2.6)
     ax.set_yticks([0, 1, 2][3 - len(rows_shown):])
@@ -190,17 +186,15 @@ def write_figure(result: RunResult, path, *, truth_key_pose_times_s=None, title:
                   (beat_is_key if beat_is_key.size == beat_take_s.size else np.zeros(beat_take_s.size, bool))]
         ax.scatter(beat_take_s, np.full(beat_take_s.size, 2.0), s=14, c=colors, marker="|", linewidths=1.5)
     if truth is not None:
-        hit_t = np.zeros(truth.size, bool)
-        hit_f = np.zeros(key_s.size, bool)
-        for i, j in match_times(truth, key_s, tolerance_s=window):  # the scoring's own matching
-            hit_t[i] = hit_f[j] = True
+        match = match_truth(truth, key_s, beat_take_s)  # the scoring's own matching
+        hit_t, hit_f, tolerance_s = match.true_found, match.detected_true, match.tolerance_s
         ax.scatter(truth[hit_t], np.zeros(int(hit_t.sum())), marker="D", s=30, c=TRUE_COLOR, zorder=3)
         ax.scatter(truth[~hit_t], np.zeros(int((~hit_t).sum())), marker="D", s=36, facecolors="white",
                    edgecolors=MISS_COLOR, linewidths=1.5, zorder=3)
         ax.scatter(key_s[hit_f], np.ones(int(hit_f.sum())), marker="D", s=30, c=KEY_COLOR, zorder=3)
         ax.scatter(key_s[~hit_f], np.ones(int((~hit_f).sum())), marker="X", s=50, c=FALSE_COLOR, zorder=3)
         summary = (f"correct {int(hit_f.sum())}   undetected {int((~hit_t).sum())}   "
-                   f"mis-detected {int((~hit_f).sum())}   (of {truth.size} true, ±{window:.2f} s)")
+                   f"mis-detected {int((~hit_f).sum())}   (of {truth.size} true, ±{tolerance_s:.2f} s)")
         ax.set_title(summary, loc="right", fontsize=9, pad=3)
     else:
         ax.scatter(key_s, np.ones(key_s.size), marker="D", s=30, c=KEY_COLOR, zorder=3)

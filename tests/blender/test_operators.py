@@ -96,22 +96,38 @@ def test_register_and_unregister_twice_leaves_nothing():
     for _ in range(2):
         dance_keypose.register()
         assert hasattr(bpy.types.Scene, "dance_keypose")
-        assert hasattr(bpy.ops.dance, "detect_key_poses") and bpy.ops.dance.detect_key_poses.poll() in (True, False)
+        assert hasattr(bpy.ops.dance, "detect_key_poses")
+        with ui_context():
+            assert not bpy.ops.dance.clear_results.poll()  # registered, and nothing to clear yet
         assert "DANCE_PT_VIEW3D_main" in dir(bpy.types) and "DANCE_PT_DS_main" in dir(bpy.types)
         dance_keypose.unregister()
         assert not hasattr(bpy.types.Scene, "dance_keypose")
         assert "DANCE_PT_VIEW3D_main" not in dir(bpy.types)
 
 
+POLL_MESSAGES = {
+    "detect_key_poses": "Scene 'Scene' has no armature: import the dancer's take (File > Import > Motion Capture "
+                        "(.bvh)) or add its rig",
+    "detect_beats": "No sound strip: add the music in the Video Sequencer (Add > Sound), or take the beats from "
+                    "markers or a file",
+    "clear_results": "Nothing to clear: no results of Dance Key Poses in this scene",
+    "adjust_beats": "No beats to adjust: run Detect Beats or Detect Key Poses first",
+    "jump_to_key_pose": "No key poses yet: run Detect Key Poses first",
+}
+
+
 def test_poll_explains_why_disabled(registered, fresh_blend):
+    """A greyed-out button says why (``poll_message_set``: bpy.ops puts it in the poll error)."""
+    import re
+
     for obj in list(bpy.data.objects):
         bpy.data.objects.remove(obj)
     with ui_context():
-        assert not bpy.ops.dance.detect_key_poses.poll()  # no armature
-        assert not bpy.ops.dance.detect_beats.poll()  # no sound strip
-        assert not bpy.ops.dance.clear_results.poll()
-        assert not bpy.ops.dance.adjust_beats.poll()
-        assert not bpy.ops.dance.jump_to_key_pose.poll()
+        for name, message in POLL_MESSAGES.items():
+            op = getattr(bpy.ops.dance, name)
+            assert not op.poll()
+            with pytest.raises(RuntimeError, match=rf"^Operator bpy\.ops\.dance\.{name}\.poll\(\) {re.escape(message)}$"):
+                op()
         fresh_blend.dance_keypose.mode = "no_music"
         fresh_blend.dance_keypose.beat_source = "markers"
         fresh_blend.timeline_markers.new("beat", frame=3)
@@ -142,7 +158,7 @@ def test_jump_to_key_pose_and_list_click(registered, synth_dancer_scene):
     ss = synth_dancer_scene
     run_op(bpy.ops.dance.detect_key_poses, ss.armature)
     s = ss.scene.dance_keypose
-    assert len(s.key_poses) >= 2
+    assert len(s.key_poses) == ss.scenario.key_pose_times_s.size  # every true key pose (the operator test above)
     with ui_context(ss.armature):
         assert bpy.ops.dance.jump_to_key_pose(index=1) == {"FINISHED"}
     assert ss.scene.frame_current == s.key_poses[1].frame
@@ -373,7 +389,7 @@ def test_panels_draw_every_setting_and_the_key_pose_list(registered, synth_dance
     assert ("label", f"f{item.frame}") in row_calls
 
 
-@pytest.mark.parametrize("failing, nth", [("write_analysis_curves", 1), ("stick_figure_rgba", 2),
+@pytest.mark.parametrize("failing, nth", [("write_analysis_curves", 1), ("pose_assets.stick_figure_rgba", 2),
                                           ("write_markers", 2)])
 def test_a_failure_while_writing_leaves_nothing_unlisted(failing, nth, registered, synth_dancer_scene, monkeypatch):
     """A bug half-way through writing: what was written is removed again, the operator cancels, and
@@ -385,7 +401,9 @@ def test_a_failure_while_writing_leaves_nothing_unlisted(failing, nth, registere
     user.select = True
     from dance_keypose.blender import write
 
-    real, calls = getattr(write, failing), []
+    *inner, failing = failing.split(".")  # the module that calls it (the package for the run's own calls)
+    owner = getattr(write, inner[0]) if inner else write
+    real, calls = getattr(owner, failing), []
 
     def fail_late(*args, **kwargs):  # the nth call fails (the curves, the 2nd preview, the key markers)
         calls.append(1)
@@ -393,7 +411,7 @@ def test_a_failure_while_writing_leaves_nothing_unlisted(failing, nth, registere
             raise MemoryError("out of memory")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(write, failing, fail_late)
+    monkeypatch.setattr(owner, failing, fail_late)
     with pytest.raises(RuntimeError, match="Unexpected error .MemoryError"):
         run_op(bpy.ops.dance.detect_key_poses, ss.armature)
     s = scene.dance_keypose

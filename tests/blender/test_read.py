@@ -11,6 +11,8 @@ import soundfile as sf
 from bpy_extras import anim_utils
 
 from dance_keypose.blender import bones, build, read, timing
+from dance_keypose.blender.read import fcurves
+from dance_keypose.core import rotations
 from dance_keypose.core.errors import AudioError, InvalidInputError, SceneError
 from tests.conftest import shared_data
 
@@ -125,7 +127,7 @@ def test_linear_keys_off_integer_frames_and_linear_extrapolation(fresh_blend):
 @pytest.mark.parametrize("numpy_min", [0, 10**9], ids=["numpy", "evaluate"])
 @pytest.mark.parametrize("handles", ["AUTO_CLAMPED", "AUTO", "VECTOR", "FREE", "MIXED"])
 def test_bezier_curves_match_blenders_evaluation(fresh_blend, handles, numpy_min, monkeypatch):
-    monkeypatch.setattr(read, "NUMPY_BEZIER_MIN_FRAMES", numpy_min)
+    monkeypatch.setattr(fcurves, "NUMPY_BEZIER_MIN_FRAMES", numpy_min)
     rng = np.random.default_rng(len(handles))
     obj = bpy.data.objects.new("Probe", None)
     fresh_blend.collection.objects.link(obj)
@@ -312,7 +314,7 @@ def test_zero_quaternion_is_a_half_turn_as_in_blender(make_rig):
     exact = read.read_take(scene, rig, mapping, frame_range=(1, 20), method="exact")
     assert fast.method == "fast"
     assert _max_diff(fast, exact) < AGREE_M
-    np.testing.assert_allclose(read.quaternion_to_matrix(np.zeros((1, 4)))[0], np.diag([1.0, -1.0, -1.0]))
+    np.testing.assert_allclose(rotations.quaternion_to_matrix(np.zeros((1, 4)))[0], np.diag([1.0, -1.0, -1.0]))
 
 
 def test_hidden_armature_is_read_and_stays_hidden(make_rig):
@@ -548,6 +550,32 @@ def test_get_armature(make_rig):
         read.get_armature(scene, active=cube)
 
 
+def test_a_scene_without_armature_says_so(fresh_blend):
+    """Not "no active object": there is nothing to select (issue 13, item 12)."""
+    bpy.context.view_layer.objects.active = None
+    with pytest.raises(SceneError, match=r"^scene 'Scene' has no armature: import the dancer's take"):
+        read.get_armature(fresh_blend)
+    cube = fresh_blend.objects["Cube"]
+    assert read.find_armature(fresh_blend, active=cube) == (None, read.find_armature(fresh_blend)[1])
+
+
+def test_a_nan_key_names_the_scene_frame_and_the_f_curve(make_rig):
+    """Issue 13, item 9: the error names the scene frame (not a 0-based sample index) and the F-curve."""
+    rig = make_rig(n_keys=4)
+    scene = bpy.context.scene
+    fc = anim_utils.action_get_channelbag_for_slot(rig.animation_data.action, rig.animation_data.action_slot
+                                                   ).fcurves.find('pose.bones["LeftHand"].location', index=1)
+    for kp in fc.keyframe_points:  # (Bezier handles next to a NaN key would be NaN too)
+        kp.interpolation = "CONSTANT"
+    fc.keyframe_points[2].co[1] = float("nan")  # the key at frame 1 + 2 * 8 = 17
+    fc.update()
+    mapping = {"waist": "Hips", "hand_l": "LeftHand"}
+    for method in ("fast", "exact"):
+        with pytest.raises(SceneError, match=r"bone 'LeftHand' has no finite position at scene frame 17: "
+                                             r"F-curve pose\.bones\[\"LeftHand\"\]\.location\[1\] is not finite"):
+            read.read_take(scene, rig, mapping, frame_range=(5, 30), method=method)
+
+
 # ----------------------------------------------------------------------------- sound
 
 
@@ -654,7 +682,7 @@ def test_euler_orders_match_mathutils():
     rng = np.random.default_rng(3)
     angles = rng.uniform(-math.pi, math.pi, (5, 3))
     for order in ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"):
-        got = read.euler_to_matrix(angles, order)
+        got = rotations.euler_to_matrix(angles, order)
         for a, m in zip(angles, got):
             want = np.array(Euler(a, order).to_matrix())
             np.testing.assert_allclose(m, want, atol=1e-6)

@@ -114,7 +114,7 @@ def test_catalogs_are_written_beside_the_saved_file_only(registered, synth_dance
     bpy.ops.wm.save_as_mainfile(filepath=str(source / "take.blend"))  # an unsaved run, saved later
     ours = [a for a in bpy.data.actions if a.get("dance_keypose_owned") and a.asset_data]
     ids = {a.asset_data.catalog_id for a in ours}
-    assert len(ours) >= 1 and len(ids) == 1
+    assert len(ours) == ss.scenario.key_pose_times_s.size and len(ids) == 1  # one asset per true key pose
     take_id = ids.pop()
     cats = (source / "blender_assets.cats.txt").read_text()
     assert f"{take_id}:Dance Key Poses/{ours[0]['dance_keypose_take']}:" in cats

@@ -1,0 +1,35 @@
+"""Write a run's results into the scene: markers, pose assets, analysis curves; clear them again.
+
+Everything written here is marked as ours and nothing else is ever touched:
+
+- timeline markers named ``dkp_beat_###`` / ``dkp_key_###`` (the caller keeps their names on
+  ``Scene.dance_keypose`` and only markers with our prefix *and* a listed name are removed);
+- pose-asset Actions and the analysis object/Action carry the ID property
+  ``dance_keypose_owned = True`` and the scene's name in ``dance_keypose_scene``; they are removed
+  only when their name is also listed by the caller.
+
+The take's Action, its keys and bones, the user's markers and the user's own assets are read-only.
+Frames here are scene frames; the conversion from seconds happens in the run's ``TakeClock``.
+
+One module per job: :mod:`.owned` (our mark), :mod:`.markers`, :mod:`.pose_assets` (with
+:mod:`.poses` sampling, :mod:`.preview` drawing, :mod:`.catalogs`), :mod:`.curves` (F-curves
+in bulk and the analysis curves).
+"""
+
+from ..pose_state import keep_pose
+from .catalogs import (CATALOG_FILE, CATALOG_ROOT, NO_CATALOG, catalog_for, ensure_catalog, ensure_save_handler,
+                       remove_save_handler, write_catalogs)
+from .curves import ANALYSIS_NAME, analysis_curve_at, write_analysis_curves
+from .markers import BEAT_PREFIX, KEY_PREFIX, marker_names, remove_markers, write_markers
+from .owned import OWNED_KEY, SCENE_KEY, is_owned, remove_owned
+from .pose_assets import (FRAME_KEY, MAX_NAME_LEN, SEGMENT_KEY, TAG, TAKE_KEY, KeyPoseSpec, pose_asset_name,
+                          write_pose_assets)
+from .poses import sample_poses
+from .preview import PREVIEW_SIZE_PX, stick_figure_rgba
+
+__all__ = ["ANALYSIS_NAME", "BEAT_PREFIX", "CATALOG_FILE", "CATALOG_ROOT", "FRAME_KEY", "KEY_PREFIX", "MAX_NAME_LEN",
+           "NO_CATALOG", "OWNED_KEY", "PREVIEW_SIZE_PX", "SCENE_KEY", "SEGMENT_KEY", "TAG", "TAKE_KEY",
+           "KeyPoseSpec", "analysis_curve_at", "catalog_for", "ensure_catalog", "ensure_save_handler", "is_owned",
+           "keep_pose", "marker_names", "pose_asset_name", "remove_markers", "remove_owned", "remove_save_handler",
+           "sample_poses", "stick_figure_rgba", "write_analysis_curves", "write_catalogs", "write_markers",
+           "write_pose_assets"]

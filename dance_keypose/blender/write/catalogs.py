@@ -1,0 +1,130 @@
+"""Asset catalogs per take (``Dance Key Poses/<take>``), defined beside the .blend when it is saved."""
+
+from __future__ import annotations
+
+import re
+import uuid
+from pathlib import Path
+
+import bpy
+
+from .owned import OWNED_KEY
+
+NO_CATALOG = "00000000-0000-0000-0000-000000000000"
+CATALOG_FILE = "blender_assets.cats.txt"
+CATALOG_ROOT = "Dance Key Poses"
+#: ID property of a pose asset: the take whose catalog it belongs in.
+TAKE_KEY = "dance_keypose_take"
+_CATALOG_NAMESPACE = uuid.UUID("6d1b7f5e-2b0a-4c57-9a4e-0d4e1b3c9a11")
+_CATALOG_HEADER = (
+    "# This is an Asset Catalog Definition file for Blender.\n"
+    "#\n"
+    "# Empty lines and lines starting with `#` will be ignored.\n"
+    "# The first non-ignored line should be the version indicator.\n"
+    '# Other lines are of the format "UUID:catalog/path/for/assets:simple catalog name"\n'
+    "\n"
+    "VERSION 1\n"
+    "\n"
+)
+
+
+def _clean(text: str) -> str:
+    return re.sub(r"[:/\\\n\r]+", "-", text).strip() or "take"
+
+
+def _catalog_path(take_name: str) -> str:
+    return f"{CATALOG_ROOT}/{_clean(take_name)}"
+
+
+def _read_catalogs(cats: Path) -> tuple[str, dict[str, str]]:
+    """(text, catalog path -> UUID) of a catalog definition file (the header when it is absent)."""
+    text = cats.read_text(encoding="utf-8") if cats.exists() else _CATALOG_HEADER
+    by_path = {}
+    for line in text.splitlines():
+        line = line.strip()
+        if not line or line.startswith("#") or line.startswith("VERSION"):
+            continue
+        parts = line.split(":", 2)
+        if len(parts) >= 2:
+            by_path[parts[1]] = parts[0]
+    return text, by_path
+
+
+def catalog_for(take_name: str, *, blend_path: str = "") -> str:
+    """The catalog UUID of a take, without writing anything.
+
+    The UUID an existing ``blender_assets.cats.txt`` beside ``blend_path`` gives the take's catalog
+    path, else one derived from the path (so every run and every file agree).
+    """
+    path = _catalog_path(take_name)
+    if blend_path:
+        _, by_path = _read_catalogs(Path(blend_path).resolve().parent / CATALOG_FILE)
+        if path in by_path:
+            return by_path[path]
+    return str(uuid.uuid5(_CATALOG_NAMESPACE, path))
+
+
+def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
+    """Define the take's catalog in ``blender_assets.cats.txt`` beside ``blend_path``; return its UUID.
+
+    Returns None without a path. The file's existing bytes (the user's catalogs, their line
+    endings) are kept as they are: missing lines are appended; a catalog already defined for the
+    take's path is reused.
+    """
+    if not blend_path:
+        return None
+    cats = Path(blend_path).resolve().parent / CATALOG_FILE
+    _, by_path = _read_catalogs(cats)
+    wanted = [CATALOG_ROOT, _catalog_path(take_name)]
+    additions = []
+    for path in wanted:
+        if path not in by_path:
+            by_path[path] = str(uuid.uuid5(_CATALOG_NAMESPACE, path))
+            additions.append(f"{by_path[path]}:{path}:{path.replace('/', '-')}")
+    if additions:
+        raw = cats.read_bytes() if cats.exists() else b""
+        newline = b"\r\n" if b"\r\n" in raw else b"\n"
+        head = _CATALOG_HEADER.encode("utf-8") if not raw else (b"" if raw.endswith(b"\n") else newline)
+        with open(cats, "ab") as fh:
+            fh.write(head + b"".join(line.encode("utf-8") + newline for line in additions))
+    return by_path[wanted[-1]]
+
+
+def write_catalogs(blend_path: str) -> int:
+    """Define the catalog of every take our pose assets belong to beside ``blend_path``.
+
+    Called when the file is saved (``save_pre``, with the path being written), so the catalog
+    file lands beside the saved .blend and never beside a file that is only read. Assets follow
+    the UUID that file defines. Returns how many assets were checked; nothing is written when the
+    file holds none of ours.
+    """
+    if not blend_path:
+        return 0
+    n = 0
+    for action in bpy.data.actions:
+        data = action.asset_data
+        take = action.get(TAKE_KEY)
+        if data is None or not action.get(OWNED_KEY) or not take:
+            continue
+        catalog_id = ensure_catalog(str(take), blend_path=blend_path)
+        if data.catalog_id != catalog_id:
+            data.catalog_id = catalog_id
+        n += 1
+    return n
+
+
+@bpy.app.handlers.persistent
+def _write_catalogs_on_save(*args) -> None:
+    path = args[0] if args and isinstance(args[0], str) else bpy.data.filepath
+    write_catalogs(path)
+
+
+def ensure_save_handler() -> None:
+    """Write our catalogs whenever a file is saved (idempotent)."""
+    if _write_catalogs_on_save not in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.append(_write_catalogs_on_save)
+
+
+def remove_save_handler() -> None:
+    while _write_catalogs_on_save in bpy.app.handlers.save_pre:
+        bpy.app.handlers.save_pre.remove(_write_catalogs_on_save)

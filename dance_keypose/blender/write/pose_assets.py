@@ -1,0 +1,146 @@
+"""One pose asset per key pose: an Action with the pose at its frame, metadata, catalog and preview."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import bpy
+import numpy as np
+
+from .catalogs import TAKE_KEY, catalog_for
+from .curves import new_channelbag, new_fcurve, set_keys
+from .owned import OWNED_KEY, mark_owned
+from .poses import PoseSample, sample_poses
+from .preview import PREVIEW_SIZE_PX, set_preview, stick_figure_rgba
+
+SEGMENT_KEY = "dance_keypose_segment"
+FRAME_KEY = "dance_keypose_frame"
+TAG = "dance_keypose"
+#: Blender's ID name limit (bytes, without the 2-letter type code) in 4.5.
+MAX_NAME_LEN = 63
+
+
+@dataclass(frozen=True)
+class KeyPoseSpec:
+    """One key pose to write.
+
+    Attributes
+    ----------
+    number : int >= 1
+        Its rank in the take (1 = first key pose).
+    frame : int
+        Scene frame of the key pose.
+    segment : (int, int)
+        Inclusive scene-frame range of the primitive motion that ends in this key pose.
+    """
+
+    number: int
+    frame: int
+    segment: tuple[int, int]
+
+
+
+def fit_bytes(text: str, max_bytes: int) -> str:
+    """``text`` cut to at most ``max_bytes`` of UTF-8 (Blender's limits count bytes), whole characters."""
+    return text.encode("utf-8")[:max(0, max_bytes)].decode("utf-8", errors="ignore")
+
+
+def pose_asset_name(take_name: str, number: int, frame: int) -> str:
+    """Readable asset name, ``"<take> key 03 @ f120"``, within Blender's name limit (bytes)."""
+    tail = f" key {number:02d} @ f{frame}"
+    return fit_bytes(take_name, MAX_NAME_LEN - len(tail)) + tail
+
+
+def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_name: str, mode: str,
+                      lateral_bones: tuple[str, str] | None = None) -> list[str]:
+    """One pose asset (an Action marked as an asset) per key pose; return their names.
+
+    Each Action has one slot for ``armature``, one layer and strip, and one constant key per bone
+    channel (location, rotation per the bone's rotation mode, scale) at the key pose's frame
+    holding the pose Blender shows there, so ``pose.apply_pose_from_action`` at any evaluation
+    time reproduces it. Metadata: description (take, frame, segment), tags (``dance_keypose``,
+    mode, take), a catalog per take (defined beside the .blend when it is saved, see
+    :func:`write_catalogs`), ``dance_keypose_segment`` (inclusive
+    [start, end] frames) and ``dance_keypose_frame`` on the Action and its asset data, the manual
+    frame range set to the segment, and a stick-figure preview.
+
+    Parameters
+    ----------
+    lateral_bones : (left_bone, right_bone) or None
+        Bones whose heads give the dancer's left direction for the preview (the hips).
+    """
+    if not specs:
+        return []
+    samples = sample_poses(scene, armature, [s.frame for s in specs])
+    bones = list(armature.pose.bones)
+    index = {pb.name: i for i, pb in enumerate(bones)}
+    parents = [index[pb.parent.name] if pb.parent is not None else -1 for pb in bones]
+    catalog_id = catalog_for(take_name, blend_path=bpy.data.filepath)
+    # One template with every channel; each asset is a copy (made in C) whose keys are then set.
+    template = _pose_template(scene, armature, samples[0])
+    names, made = [], []
+    try:
+        for spec, sample in zip(specs, samples):
+            action = template.copy()
+            made.append(action)
+            action.name = pose_asset_name(take_name, spec.number, spec.frame)
+            channelbag = action.layers[0].strips[0].channelbag(action.slots[0])
+            values = [v for _, channels in sample.channels.items() for _, vals in channels for v in vals]
+            frame = float(spec.frame)
+            for fcurve, value in zip(channelbag.fcurves, values):
+                fcurve.keyframe_points[0].co = (frame, value)
+            _describe_asset(action, spec, take_name=take_name, mode=mode, catalog_id=catalog_id)
+            lateral = None
+            if lateral_bones and all(b in index for b in lateral_bones):
+                lateral = sample.heads_w[index[lateral_bones[0]]] - sample.heads_w[index[lateral_bones[1]]]
+            set_preview(action, stick_figure_rgba(sample.heads_w, sample.tails_w, parents, lateral=lateral),
+                         PREVIEW_SIZE_PX)
+            names.append(action.name)
+    except BaseException:  # nothing half-written stays behind
+        for action in made:
+            bpy.data.actions.remove(action)
+        raise
+    finally:
+        bpy.data.actions.remove(template)
+    return names
+
+
+def _pose_template(scene, armature, sample: PoseSample):
+    """An Action with one slot for ``armature`` and one CONSTANT key per bone channel (sample order)."""
+    action = bpy.data.actions.new("dkp_pose_template")
+    mark_owned(action, scene)
+    _, channelbag = new_channelbag(action, armature.name)
+    one = np.zeros(1)
+    for bone_name, channels in sample.channels.items():
+        group = channelbag.groups.new(bone_name)
+        for prop, values in channels:
+            path = f'pose.bones["{bpy.utils.escape_identifier(bone_name)}"].{prop}'
+            for i in range(len(values)):
+                set_keys(new_fcurve(channelbag, path, i, group), one, one, interpolation="CONSTANT")
+    return action
+
+
+def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, catalog_id: str) -> None:
+    """Frame range, ID properties and asset metadata of one pose asset."""
+    start, end = int(spec.segment[0]), int(spec.segment[1])
+    action.use_frame_range = True
+    action.frame_start = start
+    action.frame_end = end
+    action[SEGMENT_KEY] = [start, end]
+    action[FRAME_KEY] = int(spec.frame)
+    action[TAKE_KEY] = take_name
+    action.asset_mark()
+    data = action.asset_data
+    data.description = (
+        f"Key pose {spec.number} of take '{take_name}' at frame {spec.frame}; "
+        f"segment {start}-{end} (the primitive motion ending in this pose). "
+        f"Detected by dance_keypose, mode '{mode}'."
+    )
+    data.author = "dance_keypose"
+    for tag in (TAG, mode, take_name):
+        data.tags.new(fit_bytes(tag, MAX_NAME_LEN), skip_if_exists=True)
+    data[SEGMENT_KEY] = [start, end]
+    data[FRAME_KEY] = int(spec.frame)
+    data[OWNED_KEY] = True
+    data.catalog_id = catalog_id
