@@ -1,10 +1,11 @@
 """Operators: thin wrappers over :mod:`dance_keypose.blender.run` (the function scripts and the CLI call).
 
 Each one: ``poll`` explains why it is disabled, gathers :class:`RunOptions` from
-``Scene.dance_keypose``, calls the run with the window manager's progress, and reports. A
-:class:`DanceKeyposeError` becomes an ERROR report and CANCELLED; an unexpected exception prints
-its traceback and also cancels; a run that wrote nothing (e.g. silent music) reports its warnings
-and cancels; warnings of a run that wrote something are reported and it finishes (one undo step).
+``Scene.dance_keypose``, calls the run with the window manager's progress, and tells the user
+(``Operator.report``). A :class:`DanceKeyposeError` becomes an ERROR message and CANCELLED; an
+unexpected exception prints its traceback and also cancels; a run that wrote nothing (e.g. silent
+music) shows its warnings and cancels; warnings of a run that wrote something are shown and it
+finishes (one undo step).
 """
 
 from __future__ import annotations

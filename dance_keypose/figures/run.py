@@ -81,7 +81,8 @@ def write_figure(result: RunResult, path, *, truth_key_pose_times_s=None, title:
         audio_rows.append("onset")
     rows = audio_rows + [name for name, _ in PANEL_PARTS] + ["keys"]
     n_bands = np.atleast_2d(np.asarray(beats.band_onsets)).shape[0] if "onset" in audio_rows else 0
-    heights = {"wave": 0.9, "spec": 1.9, "onset": 0.7 + 0.4 * n_bands, "hands": 1.5, "feet": 1.5, "CM": 1.3, "keys": 0.9}
+    heights = {"wave": 0.9, "spec": 1.9, "onset": 0.7 + 0.4 * n_bands, "hands": 1.5, "feet": 1.5, "CM": 1.3,
+               "keys": 0.9}
     ratios = [heights[r] for r in rows]
     fig = canvas(FIGURE_WIDTH_IN, 1.35 * sum(ratios) + 1.2)
     gs = fig.add_gridspec(len(rows), 1, height_ratios=ratios, hspace=0.12,

@@ -126,7 +126,8 @@ def test_poll_explains_why_disabled(registered, fresh_blend):
         for name, message in POLL_MESSAGES.items():
             op = getattr(bpy.ops.dance, name)
             assert not op.poll()
-            with pytest.raises(RuntimeError, match=rf"^Operator bpy\.ops\.dance\.{name}\.poll\(\) {re.escape(message)}$"):
+            pattern = rf"^Operator bpy\.ops\.dance\.{name}\.poll\(\) {re.escape(message)}$"
+            with pytest.raises(RuntimeError, match=pattern):
                 op()
         fresh_blend.dance_keypose.mode = "no_music"
         fresh_blend.dance_keypose.beat_source = "markers"

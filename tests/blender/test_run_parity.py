@@ -158,7 +158,8 @@ def test_frame_range_limits_the_take(registered, synth_dancer_scene):
     ss = synth_dancer_scene
     from dance_keypose.blender import run
 
-    report = report_dict(run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name, frame_range=(100, 300))))
+    report = report_dict(run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name,
+                                                                            frame_range=(100, 300))))
     assert report["segments"][0][0] == 100 and report["segments"][-1][1] == 300
     assert all(100 <= k["frame"] <= 300 for k in report["key_poses"])
 

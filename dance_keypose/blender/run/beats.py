@@ -17,7 +17,7 @@ import numpy as np
 
 from ...core.errors import InvalidInputError, SceneError
 from ...run_options import BEAT_SOURCES, RunOptions
-from ...run_result import Beats
+from ...run_result import Beats, TakeClock
 from .. import read, timing
 from .beat_file import parse_beat_file
 from .state import settings
@@ -140,7 +140,8 @@ def _beats_from_file(scene, options: RunOptions) -> Beats:
         keep, warnings = _audible(scene, strip, frames)
         frames, audio_s, name = frames[keep], times[keep], strip.name
     else:  # seconds from the scene's first frame
-        frames, audio_s, name, warnings = scene.frame_start + times * fps, None, None, []
+        clock = TakeClock(fps=fps, frame0=int(scene.frame_start))
+        frames, audio_s, name, warnings = clock.frames(times), None, None, []
     return Beats(frames=frames, audio_s=audio_s, strength=None, tempo_bpm=_tempo_from_frames(frames, fps),
                  source="file", key=beat_key(options, scene, strip, state=_source_state(scene, options)),
                  strip=name, warnings=tuple(warnings))
