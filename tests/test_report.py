@@ -1,0 +1,81 @@
+"""The JSON report of a RunResult, the TakeClock's one rounding rule, and --truth scoring (no Blender)."""
+
+from __future__ import annotations
+
+import json
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from dance_keypose.report import MATCH_TOLERANCE_BEATS, SCHEMA, accuracy, report_dict
+from dance_keypose.run_options import RunOptions
+from dance_keypose.run_result import Beats, RunResult, TakeClock, Written
+
+FPS = 60.0
+
+
+def test_clock_rounds_halves_up_and_converts_both_ways():
+    clock = TakeClock(fps=FPS, frame0=11, n_frames=100)
+    assert TakeClock.nearest([12.5, 12.49, -0.5, 3.0]).tolist() == [13, 12, 0, 3]
+    assert clock.seconds([11, 71]).tolist() == [0.0, 1.0]
+    assert clock.frames([0.0, 0.5]).tolist() == [11.0, 41.0]
+    assert clock.frame_of([0, 99]).tolist() == [11, 110] and clock.last_frame == 110
+    # a half frame taken to seconds and back (fps 59.999988, as a BVH import sets) still rounds up
+    odd = TakeClock(fps=59.999988, frame0=2, n_frames=500)
+    half = 2 + np.arange(100) + 0.5
+    assert TakeClock.nearest(odd.frames(odd.seconds(half))).tolist() == TakeClock.nearest(half).tolist()
+
+
+def _keyposes(times_s, n_frames):
+    """A KeyPoseResult-shaped stand-in (report_dict reads only these attributes)."""
+    return SimpleNamespace(key_pose_times_s=np.asarray(times_s, float), thresholds={"min_speed_mps": 0.25},
+                           cm_method="de Leva", beats=(), segments=None, n_frames=n_frames)
+
+
+def _result(*, key_s=(), beat_frames=(), n_frames=120, written=True) -> RunResult:
+    clock = TakeClock(fps=FPS, frame0=1, n_frames=n_frames)
+    beats = Beats(frames=np.asarray(beat_frames, float), audio_s=None, strength=None, tempo_bpm=120.0,
+                  source="markers", key="k")
+    take = SimpleNamespace(method="fast", reason="plain rig")
+    k = len(key_s)
+    out = Written(beat_markers=tuple((f"dkp_beat_{i + 1:03d}", int(np.floor(f + 0.5)))
+                                     for i, f in enumerate(beat_frames)),
+                  key_markers=tuple((f"dkp_key_{i + 1:03d}", 0) for i in range(k)),
+                  assets=tuple(f"take key {i + 1:02d}" for i in range(k))) if written else None
+    return RunResult(scene="S", options=RunOptions(armature="Dancer"), clock=clock, beats=beats, armature="Dancer",
+                     bones={"waist": "Hips"}, take=take, keyposes=_keyposes(key_s, n_frames), written=out,
+                     warnings=("w",))
+
+
+def test_report_of_a_run_is_the_documented_json():
+    # key poses at 0.5 s and 1.0083 s (frame 61.5 -> 62, halves up as the markers)
+    r = report_dict(_result(key_s=[0.5, 60.5 / FPS], beat_frames=[31.0, 61.5, 91.0]))
+    assert list(r) == ["schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
+                       "key_poses", "segments", "warnings"]
+    assert (r["schema"], r["scene"], r["armature"], r["fps"], r["tempo_bpm"]) == (SCHEMA, "S", "Dancer", FPS, 120.0)
+    assert r["key_poses"] == [{"frame": 31, "segment": [1, 31], "asset": "take key 01"},
+                              {"frame": 62, "segment": [32, 62], "asset": "take key 02"}]
+    assert r["segments"] == [[1, 31], [32, 62], [63, 120]]
+    assert [b["frame"] for b in r["beats"]] == [31.0, 61.5, 91.0]
+    assert [b["marker"] for b in r["beats"]] == ["dkp_beat_001", "dkp_beat_002", "dkp_beat_003"]
+    assert r["params"]["take_frames"] == [1, 120] and r["params"]["read_method"] == "fast"
+    assert r["params"]["thresholds"] == {"min_speed_mps": 0.25} and r["params"]["cm_method"] == "de Leva"
+    assert r["warnings"] == ["w"]
+    json.dumps(r, allow_nan=False)
+
+
+def test_a_run_that_wrote_nothing_reports_the_whole_take_as_one_segment():
+    r = report_dict(_result(key_s=[], beat_frames=[], written=False))
+    assert r["key_poses"] == [] and r["beats"] == [] and r["segments"] == [[1, 120]]
+
+
+def test_accuracy_scores_the_markers_frames_with_a_quarter_beat():
+    result = _result(key_s=[0.5, 60.5 / FPS], beat_frames=[31.0, 61.0, 91.0])
+    # truth on the key poses' frames (31 and 62): half a frame from the core's 1.0083 s, 0 from the frames
+    true_s = result.clock.seconds([31, 62])
+    acc = accuracy(result, true_s, tolerance_s=1e-9)
+    assert (acc["correct"], acc["undetected"], acc["mis_detected"]) == (2, 0, 0)
+    acc = accuracy(result, [0.5 + 0.2])  # 0.2 s late, beyond a quarter of the 0.5 s beat
+    assert acc["tolerance_s"] == pytest.approx(MATCH_TOLERANCE_BEATS * 30 / FPS)
+    assert (acc["correct"], acc["undetected"], acc["mis_detected"], acc["n_true"]) == (0, 1, 2, 1)
