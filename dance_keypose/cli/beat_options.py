@@ -6,7 +6,7 @@ tracker method, with their defaults read from
 (a tempo must lie inside :data:`dance_keypose.core.beats.TEMPO_LIMITS_BPM`). The core's
 analysis modules are imported only when a value is checked, so building a parser (and
 ``--help``) imports neither numpy nor scipy. ``--bands`` text is parsed by
-:func:`dance_keypose.cli.options.parse_bands`.
+:func:`dance_keypose.core.bands.parse_bands`.
 """
 
 from __future__ import annotations
@@ -15,6 +15,9 @@ import argparse
 import dataclasses
 import math
 
+from ..core.bands import describe_bands
+from ..core.bands import parse_bands as _parse_bands
+from ..core.errors import InvalidInputError
 from ..core.params import BeatParams
 
 _BEAT = BeatParams()
@@ -22,6 +25,14 @@ _BEAT = BeatParams()
 #: parser need not import the tracker (scipy.signal); a test checks they agree with the core.
 TEMPO_LIMITS_BPM = (20.0, 400.0)
 METHODS = ("paper", "robust")
+
+
+def parse_bands(text: str) -> tuple[tuple[float, float], ...]:
+    """:func:`dance_keypose.core.bands.parse_bands` as an argparse ``type=`` (ArgumentTypeError)."""
+    try:
+        return _parse_bands(text)
+    except InvalidInputError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def tempo_bpm(text: str) -> float:
@@ -48,14 +59,12 @@ def add_beat_options(parser_or_group, *, method_flag: str = "--method") -> None:
     """
     import sys
 
-    from .options import bands_text, parse_bands
-
     core = sys.modules.get("dance_keypose.core.beats")  # the core's own tuple once it is loaded
     methods = core.METHODS if core is not None else METHODS
     g = parser_or_group
     lo, hi = TEMPO_LIMITS_BPM
     g.add_argument("--bands", type=parse_bands, default=_BEAT.bands_hz, metavar="LO-HI,...",
-                   help=f"frequency bands in Hz summed into D(t), eq. (3) (default: {bands_text(_BEAT.bands_hz)})")
+                   help=f"frequency bands in Hz summed into D(t), eq. (3) (default: {describe_bands(_BEAT.bands_hz)})")
     g.add_argument("--tempo-min", type=tempo_bpm, default=_BEAT.tempo_min_bpm, metavar="BPM",
                    help=f"slowest tempo considered, BPM, {lo:g}-{hi:g} (default: %(default)s)")
     g.add_argument("--tempo-max", type=tempo_bpm, default=_BEAT.tempo_max_bpm, metavar="BPM",

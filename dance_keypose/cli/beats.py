@@ -11,7 +11,7 @@ Reads WAV, FLAC, OGG and MP3 through soundfile and runs
 (seconds of the audio file; nulls and empty lists with a warning when no beat is
 found, exit 0). A missing or unreadable file exits 1 with a one-line error; bad
 options exit 2. Every default comes from :class:`~dance_keypose.core.params.BeatParams`;
-the beat options are defined once, in :mod:`dance_keypose.cli.options`.
+the beat options are defined once, in :mod:`dance_keypose.cli.beat_options`.
 """
 
 from __future__ import annotations
@@ -23,14 +23,14 @@ import warnings
 
 from ..core.errors import AudioError, InvalidInputError
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
-from .options import add_beat_options, beat_params_from_args
+from .beat_options import add_beat_options, beat_params_from_args
 
 #: Digits kept for times and strengths in the output.
 DIGITS = 6
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Add the ``beats`` sub-command; defaults are read from BeatParams (cli/options.py)."""
+    """Add the ``beats`` sub-command; defaults are read from BeatParams (cli/beat_options.py)."""
     p = subparsers.add_parser(
         "beats", help="beats of an audio file (no Blender needed)",
         description="Beat tracking of an audio file (Shiratori et al. 2004, §2): onset components, "

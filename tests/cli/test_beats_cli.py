@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 import soundfile
 
-from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, beats as beats_cli, options
+from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, beats as beats_cli
+from dance_keypose.cli import beat_options as options
 from dance_keypose.core import beats as beats_core
 from dance_keypose.core.params import BeatParams
 from dance_keypose.core.synth.grid import beat_grid
