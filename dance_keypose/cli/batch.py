@@ -47,8 +47,6 @@ def _worker(run_one: Callable, job, conn, python_path: Sequence[str]) -> None:
             os.dup2(devnull, 1)  # Blender's "Read blend:" chatter would garble the progress lines
             try:
                 row = run_one(job)
-            except interrupts.Interrupted:
-                row = outcome(input=job.source, start=None, status="interrupted")
             except BaseException as exc:  # noqa: BLE001 - every failure is this take's, reported to the parent
                 row = outcome(input=job.source, start=start, error=exc)
                 if job.debug:

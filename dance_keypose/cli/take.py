@@ -165,9 +165,7 @@ def _finish(job, report: dict, core: Mapping, truth, start: float) -> dict:
                 raise SceneError(f"cannot save {saved}: {_blender_error(exc)}") from None
         if job.report:
             write_json(report, job.report)
-    row = row_from_report(job, report, start=start, status=status)
-    row["output"] = saved
-    return row
+    return row_from_report(job, report, start=start, status=status)
 
 
 def _check_used_files(job) -> None:

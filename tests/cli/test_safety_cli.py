@@ -312,7 +312,15 @@ def test_a_single_take_stopped_writes_nothing_or_everything(takes, tmp_path, how
     proc = subprocess.Popen([sys.executable, "-m", "dance_keypose", "detect", str(takes["take"]), "--output",
                              str(out), "--report", str(report)], cwd=ROOT, env=_env(), text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    time.sleep(2.0)
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:  # the take has begun once bpy is loaded
+        try:
+            if "/bpy/" in Path(f"/proc/{proc.pid}/maps").read_text():
+                break
+        except OSError:
+            break
+        time.sleep(0.05)
+    time.sleep(0.3)
     proc.send_signal(how)
     stdout, stderr = proc.communicate(timeout=300)
     if proc.returncode == 0:  # it had finished (a slow machine's start-up is not the point here)
