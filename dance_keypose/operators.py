@@ -134,12 +134,12 @@ class DANCE_OT_detect_key_poses(_RunMixin, bpy.types.Operator):
 
     @classmethod
     def why_disabled(cls, context):
-        from .core.keyposes import MUSIC_MODES
+        from .core.detect import BEAT_MODES
 
         message = _armature_poll_message(context)
         if message:
             return message
-        if context.scene.dance_keypose.mode in MUSIC_MODES:
+        if context.scene.dance_keypose.mode in BEAT_MODES:
             message = _beats_poll_message(context)
             if message:
                 return message + "; or use a mode without music"

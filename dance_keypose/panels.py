@@ -4,7 +4,8 @@ menu offers none, so a sidebar panel alone would never be seen there).
 
 Main panel: armature, sound strip, beat source, mode and the three buttons; sub-panels (closed
 by default): bone mapping, beat tracking (bands, tempo range), thresholds with their units,
-correcting the beat grid, and the results with a list of key poses (click one to jump to it).
+correcting the beat grid, and the results with a list of key poses with their move labels
+(click one to jump to it) and how many times each label occurs.
 """
 
 from __future__ import annotations
@@ -22,15 +23,24 @@ TIMELINE_POPOVER = "DANCE_PT_DS_main"
 
 
 class DANCE_UL_key_poses(bpy.types.UIList):
-    """Detected key poses: frame, segment and pose asset."""
+    """Detected key poses: frame, move label, segment and pose asset."""
 
     bl_idname = "DANCE_UL_key_poses"
 
     def draw_item(self, context, layout, data, item, icon, active_data, active_propname, index=0):
         row = layout.row(align=True)
         row.label(text=f"f{item.frame}", icon="POSE_HLT")
+        row.label(text=item.label or "-")
         row.label(text=f"{item.segment_start}-{item.segment_end}")
         row.label(text=item.asset or item.marker)
+
+
+def label_counts_text(s) -> str:
+    """``"A x3, B x2, C x1"``: how many segments carry each label (the last run's), or ``""``."""
+    import json
+
+    counts = json.loads(s.label_counts) if s.label_counts else {}
+    return ", ".join(f"{label} x{n}" for label, n in sorted(counts.items(), key=lambda kv: (len(kv[0]), kv[0])))
 
 
 def _strips_owner(scene):
@@ -72,6 +82,7 @@ def _draw_main(self, context):
     else:
         layout.prop(s, "beat_file")
     layout.prop(s, "mode")
+    layout.prop(s, "write_clips")
     row = layout.row(align=True)
     row.prop(s, "use_frame_range")
     sub = row.row(align=True)
@@ -161,6 +172,11 @@ def _draw_results(self, context):
     col.label(text=f"Tempo: {s.tempo_bpm:.1f} BPM" if s.tempo_bpm else "Tempo: -")
     col.label(text=f"Beats: {s.n_beats}")
     col.label(text=f"Key poses: {len(s.key_poses)}")
+    counts = label_counts_text(s)
+    if counts:
+        col.label(text=f"Moves: {counts}", icon="SEQUENCE")
+    if s.clips_track:
+        col.label(text=f"Clips: NLA track {s.clips_track} of {s.clips_object} (muted)", icon="NLA")
     if s.analysis_object:
         col.label(text=f"Curves: {s.analysis_object} (Graph Editor)", icon="GRAPH")
     layout.template_list("DANCE_UL_key_poses", "", s, "key_poses", s, "key_pose_index", rows=5)

@@ -42,6 +42,8 @@ _MODE_TEXT = {
     "speed_only": ("Speed only", "Hands and feet only: no music, no centre of mass (§4.2.1)"),
     "no_cm": ("No CM", "Hands, feet and the music, without the centre of mass (§4.2.2)"),
     "no_music": ("No music", "Hands, feet and centre of mass, without the music (§4.2.3)"),
+    "moves": ("Moves", "Dances that never stop: cut into moves at beats where the movement changes "
+                       "(self-similarity novelty of the beats, bar lines when the meter is known)"),
 }
 #: The beat-grid corrections (``run.TEMPO_ADJUSTMENTS``), for the panel and the operator.
 TEMPO_ITEMS = [("keep", "Keep", "Keep the tempo"), ("halve", "Halve", "Keep every other beat"),
@@ -85,6 +87,8 @@ class DanceKeyposeKeyPose(PropertyGroup):
     segment_end: IntProperty(name="Segment end", description="Last frame (inclusive) of the motion ending here")
     marker: StringProperty(name="Marker")
     asset: StringProperty(name="Pose asset")
+    label: StringProperty(name="Label", description="The move's label: the segment this key pose ends "
+                                                    "(mode Moves: the move it starts); alike segments share it")
 
 
 def _role_annotations() -> dict:
@@ -166,6 +170,11 @@ class DanceKeyposeSettings(PropertyGroup):
                            description="Moving components (left hand, right hand, feet) that must stop "
                                        "with the centre of mass (§3.2.3)")
 
+    # --- output (RunOptions)
+    write_clips: BoolProperty(name="Segments as clips", default=_RUN.write_clips,
+                              description="Also add one NLA strip per segment, named with its label, on a new "
+                                          "muted NLA track of the armature (the take's Action, no keys copied)")
+
     # --- correcting the beat grid by hand
     adjust_tempo: EnumProperty(name="Tempo", default="keep", items=TEMPO_ITEMS)
     adjust_keep_odd: BoolProperty(name="Odd beats", default=False,
@@ -189,6 +198,9 @@ class DanceKeyposeSettings(PropertyGroup):
     owned_assets: CollectionProperty(type=DanceKeyposeName)
     analysis_object: StringProperty(name="Analysis object")
     analysis_action: StringProperty(name="Analysis action")
+    clips_object: StringProperty(name="Clips object", description="Armature holding our clips' NLA track")
+    clips_track: StringProperty(name="Clips track", description="Our muted NLA track of the segments as clips")
+    label_counts: StringProperty(name="Label counts", description="How many segments carry each label (JSON)")
 
 
 def _f(value: float) -> float:
@@ -213,7 +225,7 @@ def to_run_options(s) -> RunOptions:
         armature=s.armature or None, sound_strip=s.sound_strip or None, beat_source=s.beat_source,
         beat_file=s.beat_file or None, beat_marker_glob=s.beat_marker_glob, bones=bones,
         frame_range=(int(s.frame_range_start), int(s.frame_range_end)) if s.use_frame_range else None,
-        beat=beat, keypose=keypose)
+        beat=beat, keypose=keypose, write_clips=bool(s.write_clips))
 
 
 CLASSES = (DanceKeyposeName, DanceKeyposeKeyPose, DanceKeyposeBones, DanceKeyposeSettings)

@@ -1,10 +1,20 @@
 """The run's JSON report: ONE function turns a :class:`~dance_keypose.run_result.RunResult` into it.
 
-The document (schema 1, issue 5)::
+The document (schema 2, issue 10; schema 1 was issue 5's)::
 
-    {"schema": 1, "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm",
-     "beats": [{"frame", "audio_s", "strength", "marker", "key_pose", "stopped"}],
-     "key_poses": [{"frame", "segment", "asset"}], "segments", "warnings"}
+    {"schema": 2, "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm",
+     "beats": [{"frame", "audio_s", "strength", "marker", "key_pose", "stopped"[, "reason"]}],
+     "key_poses": [{"frame", "segment", "asset", "label"}],
+     "segments": [{"frames", "label", "similar_to", "distance"}], "label_counts", "warnings"}
+
+``segments[i].frames`` is the inclusive scene-frame range (schema 1's ``[start, end]`` pair),
+``label`` the primitive motion it is (``"A"``, ``"B"``, ...: segments alike share one; None when
+the run has no labels), ``similar_to`` the index of the nearest other segment and ``distance``
+how far it is (``core.labels``). ``label_counts``: label -> how many segments carry it. A key
+pose's ``label`` is the segment it ends in the stop modes (its ``segment``), the move it starts
+in mode ``moves`` (the next segment). ``beats[i].reason`` (mode ``moves`` only) is the core's
+reason: novelty, dip depth, bar position and score. Schema-1 readers:
+``core.labels.schema2_segments`` turns either layout's ``segments`` into schema-2 objects.
 
 plus ``"accuracy"`` (:func:`accuracy`) when the command line is given the true key poses.
 The same document is kept on ``Scene.dance_keypose.report_json`` and written by ``--report``.
@@ -20,8 +30,8 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from .run_result import RunResult
 
-#: Version of the report's layout.
-SCHEMA = 1
+#: Version of the report's layout (2: labelled segments, issue 10).
+SCHEMA = 2
 #: A true and a detected key pose match within this fraction of the median beat interval
 #: (a quarter beat, as in the evaluation of issue 3): the ``--truth`` score and the figure.
 MATCH_TOLERANCE_BEATS = 0.25
@@ -46,6 +56,7 @@ def report_dict(result: RunResult) -> dict:
     written = result.written
     key_frames = result.key_pose_frames()
     key_segments = result.key_pose_segments()
+    key_labels = result.key_pose_labels()
     assets = written.assets if written is not None else ()
     beat_markers = written.beat_markers if written is not None else ()
     return {
@@ -53,11 +64,26 @@ def report_dict(result: RunResult) -> dict:
         "mode": result.mode, "params": _params(result), "bones": dict(result.bones),
         "tempo_bpm": None if beats is None else finite_or_none(beats.tempo_bpm),
         "beats": _beat_rows(result, beat_markers),
-        "key_poses": [{"frame": int(f), "segment": [int(seg[0]), int(seg[1])], "asset": a}
-                      for f, seg, a in zip(key_frames, key_segments, assets)],
-        "segments": [[a, b] for a, b in result.segment_frames()],
+        "key_poses": [{"frame": int(f), "segment": [int(seg[0]), int(seg[1])], "asset": a, "label": lab}
+                      for f, seg, a, lab in zip(key_frames, key_segments, assets, key_labels)],
+        "segments": _segment_rows(result),
+        "label_counts": {} if result.labels is None else {k: int(v) for k, v in result.labels.counts.items()},
         "warnings": list(result.warnings),
     }
+
+
+def _segment_rows(result: RunResult) -> list[dict]:
+    """``{frames, label, similar_to, distance}`` per segment, on scene frames."""
+    from .run_result import finite_or_none
+
+    frames = result.segment_frames()
+    labelled = result.labels.segments if result.labels is not None else ()
+    if len(labelled) != len(frames):
+        labelled = [None] * len(frames)
+    return [{"frames": [a, b], "label": None if s is None else s.label,
+             "similar_to": None if s is None or s.similar_to is None else int(s.similar_to),
+             "distance": None if s is None else finite_or_none(s.distance)}
+            for (a, b), s in zip(frames, labelled)]
 
 
 def _params(result: RunResult) -> dict:
@@ -101,6 +127,8 @@ def _beat_rows(result: RunResult, markers) -> list[dict]:
             "key_pose": bool(d.key_pose) if d is not None else False,
             "stopped": list(d.stopped) if d is not None else [],
         })
+        if result.mode == "moves" and d is not None:
+            rows[-1]["reason"] = d.reason
     return rows
 
 

@@ -28,3 +28,6 @@ class RunOptions:
     frame_range: tuple[int, int] | None = None  # inclusive scene frames; None = the whole take
     beat: BeatParams = field(default_factory=BeatParams)
     keypose: KeyPoseParams = field(default_factory=KeyPoseParams)
+    #: Also add the segments as clips: one NLA strip each (the take's Action over the segment's
+    #: frames, named with its label) on a new muted NLA track of the armature.
+    write_clips: bool = False

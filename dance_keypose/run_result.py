@@ -15,10 +15,14 @@ import json
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .run_options import RunOptions
+
+if TYPE_CHECKING:
+    from .core.labels import SegmentLabels
 
 
 def finite_or_none(value) -> float | None:
@@ -151,12 +155,15 @@ class Written:
         The pose asset (Action name) of each key pose, None where none could be made.
     analysis : (object name, action name)
         The analysis curves' carrier, ``("", "")`` when none was written.
+    clips : (object name, NLA track name)
+        The muted NLA track of the segments as clips (``write_clips``), ``("", "")`` when none.
     """
 
     beat_markers: tuple = ()
     key_markers: tuple = ()
     assets: tuple = ()
     analysis: tuple = ("", "")
+    clips: tuple = ("", "")
 
 
 @dataclass(frozen=True)
@@ -184,6 +191,9 @@ class RunResult:
     audio_t0_s : float or None
         The audio time that plays at the take's first frame (``clock.frame0``), when known.
     warnings : tuple of str
+    labels : SegmentLabels or None
+        ``core.labels.label_segments`` of :meth:`segment_indices` (the written segments, in
+        order): repeated primitive motions share a label. None without a take or key poses.
     """
 
     scene: str
@@ -197,6 +207,7 @@ class RunResult:
     written: Written | None = None
     audio_t0_s: float | None = None
     warnings: tuple[str, ...] = ()
+    labels: SegmentLabels | None = None
 
     @property
     def beat_result(self):
@@ -228,18 +239,48 @@ class RunResult:
         """Seconds on the take clock of the key poses' frames (what the markers show). [shape=(k,)]"""
         return self.clock.seconds(self.key_pose_frames())
 
-    def segment_frames(self) -> list[tuple[int, int]]:
-        """Inclusive scene-frame ranges of the primitive motions, each ending at a key pose but the
-        last (the core's ``segments_from_keys``); the whole take without key poses; empty without
-        a take."""
+    def segment_indices(self) -> list[tuple[int, int]]:
+        """Inclusive take sample-index ranges of the primitive motions (the core's
+        ``segments_from_keys`` of :meth:`key_pose_indices`): segment ``i`` ends at key pose ``i``,
+        the last at the take's end; the whole take without key poses; empty without a take."""
         if not self.clock.n_frames:
             return []
         from .core.keyposes import segments_from_keys
 
-        segments = segments_from_keys(self.key_pose_indices(), self.clock.n_frames)
-        return [(int(self.clock.frame0 + a), int(self.clock.frame0 + b)) for a, b in segments]
+        return [(int(a), int(b)) for a, b in segments_from_keys(self.key_pose_indices(), self.clock.n_frames)]
+
+    def segment_frames(self) -> list[tuple[int, int]]:
+        """:meth:`segment_indices` as inclusive scene-frame ranges."""
+        f0 = self.clock.frame0
+        return [(int(f0 + a), int(f0 + b)) for a, b in self.segment_indices()]
 
     def key_pose_segments(self) -> list[tuple[int, int]]:
         """The segment ending at each key pose (from the take's start when none ends there)."""
         by_end = {b: (a, b) for a, b in self.segment_frames()}
         return [by_end.get(int(f), (self.clock.frame0, int(f))) for f in self.key_pose_frames()]
+
+    def key_pose_label_segments(self) -> list[int | None]:
+        """Index into :meth:`segment_frames` of the segment whose label each key pose carries.
+
+        In the stop modes a key pose ends its primitive motion (segment ``i`` ends at key pose
+        ``i``); in ``moves`` a key pose is a move boundary and carries the move it *starts*
+        (segment ``i + 1``). None where there is no such segment.
+        """
+        segments = self.segment_frames()
+        if self.mode == "moves":
+            where = {a: i for i, (a, _) in enumerate(segments)}
+            return [where.get(int(f) + 1) for f in self.key_pose_frames()]
+        where = {b: i for i, (_, b) in enumerate(segments)}
+        return [where.get(int(f)) for f in self.key_pose_frames()]
+
+    def segment_labels(self) -> list[str | None]:
+        """The label of each segment of :meth:`segment_frames` (None without labels)."""
+        n = len(self.segment_indices())
+        if self.labels is None or len(self.labels.segments) != n:
+            return [None] * n
+        return [s.label for s in self.labels.segments]
+
+    def key_pose_labels(self) -> list[str | None]:
+        """The label of each key pose (:meth:`key_pose_label_segments`), None where unknown."""
+        labels = self.segment_labels()
+        return [None if i is None else labels[i] for i in self.key_pose_label_segments()]

@@ -8,6 +8,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from dance_keypose.core.labels import LabelledSegment, SegmentLabels, schema2_segments
+from dance_keypose.core.params import KeyPoseParams
 from dance_keypose.report import MATCH_TOLERANCE_BEATS, SCHEMA, accuracy, report_dict
 from dance_keypose.run_options import RunOptions
 from dance_keypose.run_result import Beats, RunResult, TakeClock, Written
@@ -33,7 +35,7 @@ def _keyposes(times_s, n_frames):
                            cm_method="de Leva", beats=(), segments=None, n_frames=n_frames)
 
 
-def _result(*, key_s=(), beat_frames=(), n_frames=120, written=True) -> RunResult:
+def _result(*, key_s=(), beat_frames=(), n_frames=120, written=True, mode="paper", labels=None) -> RunResult:
     clock = TakeClock(fps=FPS, frame0=1, n_frames=n_frames)
     beats = Beats(frames=np.asarray(beat_frames, float), audio_s=None, strength=None, tempo_bpm=120.0,
                   source="markers", key="k")
@@ -43,20 +45,22 @@ def _result(*, key_s=(), beat_frames=(), n_frames=120, written=True) -> RunResul
                                      for i, f in enumerate(beat_frames)),
                   key_markers=tuple((f"dkp_key_{i + 1:03d}", 0) for i in range(k)),
                   assets=tuple(f"take key {i + 1:02d}" for i in range(k))) if written else None
-    return RunResult(scene="S", options=RunOptions(armature="Dancer"), clock=clock, beats=beats, armature="Dancer",
-                     bones={"waist": "Hips"}, take=take, keyposes=_keyposes(key_s, n_frames), written=out,
-                     warnings=("w",))
+    return RunResult(scene="S", options=RunOptions(armature="Dancer", keypose=KeyPoseParams(mode=mode)), clock=clock,
+                     beats=beats, armature="Dancer", bones={"waist": "Hips"}, take=take,
+                     keyposes=_keyposes(key_s, n_frames), written=out, warnings=("w",), labels=labels)
 
 
 def test_report_of_a_run_is_the_documented_json():
     # key poses at 0.5 s and 1.0083 s (frame 61.5 -> 62, halves up as the markers)
     r = report_dict(_result(key_s=[0.5, 60.5 / FPS], beat_frames=[31.0, 61.5, 91.0]))
     assert list(r) == ["schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
-                       "key_poses", "segments", "warnings"]
-    assert (r["schema"], r["scene"], r["armature"], r["fps"], r["tempo_bpm"]) == (SCHEMA, "S", "Dancer", FPS, 120.0)
-    assert r["key_poses"] == [{"frame": 31, "segment": [1, 31], "asset": "take key 01"},
-                              {"frame": 62, "segment": [32, 62], "asset": "take key 02"}]
-    assert r["segments"] == [[1, 31], [32, 62], [63, 120]]
+                       "key_poses", "segments", "label_counts", "warnings"]
+    assert (r["schema"], r["scene"], r["armature"], r["fps"], r["tempo_bpm"]) == (2, "S", "Dancer", FPS, 120.0)
+    assert SCHEMA == 2
+    assert r["key_poses"] == [{"frame": 31, "segment": [1, 31], "asset": "take key 01", "label": None},
+                              {"frame": 62, "segment": [32, 62], "asset": "take key 02", "label": None}]
+    assert [s["frames"] for s in r["segments"]] == [[1, 31], [32, 62], [63, 120]]
+    assert all(s["label"] is None and s["similar_to"] is None for s in r["segments"]) and r["label_counts"] == {}
     assert [b["frame"] for b in r["beats"]] == [31.0, 61.5, 91.0]
     assert [b["marker"] for b in r["beats"]] == ["dkp_beat_001", "dkp_beat_002", "dkp_beat_003"]
     assert r["params"]["take_frames"] == [1, 120] and r["params"]["read_method"] == "fast"
@@ -67,7 +71,7 @@ def test_report_of_a_run_is_the_documented_json():
 
 def test_a_run_that_wrote_nothing_reports_the_whole_take_as_one_segment():
     r = report_dict(_result(key_s=[], beat_frames=[], written=False))
-    assert r["key_poses"] == [] and r["beats"] == [] and r["segments"] == [[1, 120]]
+    assert r["key_poses"] == [] and r["beats"] == [] and [s["frames"] for s in r["segments"]] == [[1, 120]]
 
 
 def test_accuracy_scores_the_markers_frames_with_a_quarter_beat():
@@ -79,3 +83,37 @@ def test_accuracy_scores_the_markers_frames_with_a_quarter_beat():
     acc = accuracy(result, [0.5 + 0.2])  # 0.2 s late, beyond a quarter of the 0.5 s beat
     assert acc["tolerance_s"] == pytest.approx(MATCH_TOLERANCE_BEATS * 30 / FPS)
     assert (acc["correct"], acc["undetected"], acc["mis_detected"], acc["n_true"]) == (0, 1, 2, 1)
+
+
+def _labels(names, frames):
+    """SegmentLabels over sample-index ranges ``frames`` labelled ``names`` (nearest: the next one)."""
+    segs = tuple(LabelledSegment(tuple(f), n, (i + 1) % len(names), 0.5 + i) for i, (n, f) in enumerate(zip(names, frames)))
+    counts = {n: names.count(n) for n in dict.fromkeys(names)}
+    return SegmentLabels(segs, counts, 1.0, np.zeros((len(names), len(names))))
+
+
+@pytest.mark.parametrize("mode, key_labels", [("paper", ["A", "B"]), ("moves", ["B", "A"])])
+def test_schema2_labels_segments_and_key_poses(mode, key_labels):
+    """Segments carry their labels on scene frames; a key pose carries the segment it ends (stop modes)
+    or the move it starts (moves); the counts; the moves' reason per beat."""
+    labels = _labels(["A", "B", "A"], [(0, 30), (31, 61), (62, 119)])
+    result = _result(key_s=[0.5, 60.5 / FPS], beat_frames=[31.0, 61.5, 91.0], mode=mode, labels=labels)
+    result = RunResult(**{**result.__dict__, "keyposes": SimpleNamespace(
+        **{**result.keyposes.__dict__, "beats": tuple(SimpleNamespace(key_pose=i < 2, stopped=(), reason=f"novelty {i}")
+                                                     for i in range(3))})})
+    r = report_dict(result)
+    assert r["segments"] == [{"frames": [1, 31], "label": "A", "similar_to": 1, "distance": 0.5},
+                             {"frames": [32, 62], "label": "B", "similar_to": 2, "distance": 1.5},
+                             {"frames": [63, 120], "label": "A", "similar_to": 0, "distance": 2.5}]
+    assert r["label_counts"] == {"A": 2, "B": 1}
+    assert [k["label"] for k in r["key_poses"]] == key_labels
+    assert [b.get("reason") for b in r["beats"]] == (["novelty 0", "novelty 1", "novelty 2"] if mode == "moves"
+                                                     else [None] * 3)
+    assert schema2_segments(r["segments"]) == r["segments"]  # a schema-2 reader reads it back
+    json.dumps(r, allow_nan=False)
+
+
+def test_labels_of_other_segments_are_not_reported_as_these():
+    """Labels made for other segments (a stale result) are not attached to these."""
+    r = report_dict(_result(key_s=[0.5], beat_frames=[31.0], labels=_labels(["A", "B", "A"], [(0, 9), (10, 19), (20, 119)])))
+    assert [s["label"] for s in r["segments"]] == [None, None]

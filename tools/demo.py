@@ -5,14 +5,15 @@ arguments) on ``sample_scenes/aizu_clean.blend`` and writes, in ``out/demo/``:
 
 - ``aizu_clean_keyposes.blend`` the scene with beat markers, key-pose markers and pose assets,
 - ``aizu_clean_report.json``    the JSON report,
-- ``aizu_clean.png``            the figure (waveform, spectrogram, D(t), speeds, key poses,
-  with the stored true key poses), also copied to ``docs/figure_aizu_clean.png`` for the README.
+- ``aizu_clean.png``            the figure (waveform, spectrogram, D(t), speeds, the segments' label
+  ribbon, key poses with the stored true key poses, and the beats' self-similarity matrix with the
+  key poses and labels), also copied to ``docs/figure_aizu_clean.png`` for the README.
 
 The truth is handed to the run with ``detect --truth sample_scenes/<name>.truth.json``
 (matched within :data:`MATCH_FRACTION` of the true beat interval, ``--truth-tolerance``),
 so the report's ``accuracy`` block and the figure's true key poses come from the CLI
-itself. Then prints a summary: tempo, beats, key poses, and that accuracy (correct /
-undetected / mis-detected, as in the paper's §4.2).
+itself. Then prints a summary: tempo, beats, key poses, the segments' labels and how often each
+occurs, and that accuracy (correct / undetected / mis-detected, as in the paper's §4.2).
 
 ``load_truth``, ``score`` and ``match_window_s`` are also used by
 ``tools/compare_modes.py``.
@@ -118,6 +119,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"beats        {len(report['beats'])} tracked (true {len(truth['beats']['audio_s'])})")
     print(f"key poses    {len(found)} detected (true {acc['n_true']}) at frames "
           + ", ".join(str(f) for f in found))
+    labels = "".join(seg["label"] or "?" for seg in report["segments"])
+    counts = ", ".join(f"{k} x{n}" for k, n in report.get("label_counts", {}).items())
+    print(f"segments     {len(report['segments'])} labelled {labels} ({counts})")
     rate = f"  -> {100 * acc['correct'] / acc['n_true']:.0f}%" if acc["n_true"] else ""
     print(f"accuracy     {acc['correct']} correct, {acc['undetected']} undetected, {acc['mis_detected']} "
           f"mis-detected{rate} (match within ±{acc['tolerance_s']:.2f} s, paper §4.2)")

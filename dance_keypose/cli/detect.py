@@ -169,6 +169,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     out.add_argument("--report", metavar="REPORT.json",
                      help="write the JSON report (never over an input, the result, or a file we did not write)")
     out.add_argument("--figure", metavar="PNG", help="draw the run (needs matplotlib)")
+    out.add_argument("--write-clips", action=argparse.BooleanOptionalAction, default=_RUN.write_clips,
+                     help="also add the segments as clips: one NLA strip per segment, named with its label, "
+                          "on a new muted NLA track of the armature (default: %(default)s)")
     out.add_argument("--truth", metavar="TRUTH.json",
                      help="true key poses to score against: a JSON with key_poses.frames (scene frames) or "
                           "key_poses.take_s (s from take_frames[0], else from the first analysed frame), as "

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 #: Modes of the paper's comparisons (§4.2). ``paper`` is the full method.
-MODES = ("paper", "speed_only", "no_cm", "no_music")
+MODES = ("paper", "speed_only", "no_cm", "no_music", "moves")
 
 #: Body parts tested at every beat (§3.1).
 PARTS = ("hand_l", "hand_r", "foot_l", "foot_r", "cm")

@@ -1,8 +1,10 @@
 """The figure of one run, like the paper's Figs 8 and 10, on one time axis.
 
 The waveform, the spectrogram with the tracked beats, D(t) per band (eq. 3), the smoothed
-speeds of the hands, feet and centre of mass with their candidates (§3.2.2), the beats, the
-detected key poses (§3.2.3) and, when known, the true ones, matched as the scoring matches them.
+speeds of the hands, feet and centre of mass with their candidates (§3.2.2), the segments'
+label ribbon, the beats, the detected key poses (§3.2.3) and, when known, the true ones, matched
+as the scoring matches them; below, the beats' self-similarity matrix with the key poses and the
+labels (:mod:`.segments`) when the run has a take and at least four beats in it.
 """
 
 from __future__ import annotations
@@ -17,7 +19,11 @@ from ..run_result import RunResult
 from .audio import audio_t0_s, mono_samples, spectrogram
 from .style import (BEAT_COLOR, FALSE_COLOR, FIGURE_WIDTH_IN, KEY_COLOR, MISS_COLOR, PANEL_PARTS, PART_STYLE,
                     TRUE_COLOR, WAVEFORM_COLUMNS, canvas, key_spans, save, vlines)
+from .segments import draw_ribbon, draw_self_similarity, move_analysis
 from .truth import match_truth
+
+#: Height (inches) of the self-similarity panel under the time axis.
+SSM_HEIGHT_IN = 6.0
 
 
 
@@ -45,6 +51,12 @@ def write_figure(result: RunResult, path, *, truth_key_pose_times_s=None, title:
     -------
     Path of the PNG.
     """
+    return save(figure_of(result, truth_key_pose_times_s=truth_key_pose_times_s, title=title, audio=audio), path)
+
+
+def figure_of(result: RunResult, *, truth_key_pose_times_s=None, title: str | None = None, audio=None):
+    """The ``matplotlib.figure.Figure`` :func:`write_figure` saves (same parameters but the path);
+    its axes carry the labels ``keys``, ``moves`` (the label ribbon) and ``ssm`` (Axes.get_label)."""
     keyposes = result.keyposes
     beats = result.beat_result
     audio = result.audio if audio is None else audio
@@ -79,18 +91,28 @@ def write_figure(result: RunResult, path, *, truth_key_pose_times_s=None, title:
         audio_rows += ["wave", "spec"]
     if beats is not None and np.asarray(beats.band_onsets).size:
         audio_rows.append("onset")
-    rows = audio_rows + [name for name, _ in PANEL_PARTS] + ["keys"]
+    motion_rows = ["moves"] if result.keyposes is not None else []
+    rows = audio_rows + [name for name, _ in PANEL_PARTS] + motion_rows + ["keys"]
     n_bands = np.atleast_2d(np.asarray(beats.band_onsets)).shape[0] if "onset" in audio_rows else 0
     heights = {"wave": 0.9, "spec": 1.9, "onset": 0.7 + 0.4 * n_bands, "hands": 1.5, "feet": 1.5, "CM": 1.3,
-               "keys": 0.9}
+               "moves": 0.4, "keys": 0.9}
     ratios = [heights[r] for r in rows]
-    fig = canvas(FIGURE_WIDTH_IN, 1.35 * sum(ratios) + 1.2)
+    analysis = move_analysis(result) if result.keyposes is not None else None
+    ssm_in = SSM_HEIGHT_IN if analysis is not None else 0.0
+    fig = canvas(FIGURE_WIDTH_IN, 1.35 * sum(ratios) + 1.2 + ssm_in)
     gs = fig.add_gridspec(len(rows), 1, height_ratios=ratios, hspace=0.12,
                           left=0.075, right=0.985, top=1 - 1.15 / fig.get_figheight(),
-                          bottom=0.5 / fig.get_figheight())
+                          bottom=(0.5 + ssm_in) / fig.get_figheight())
     axes = {}
     for i, row in enumerate(rows):
-        axes[row] = fig.add_subplot(gs[i, 0], sharex=axes[rows[0]] if i else None)
+        axes[row] = fig.add_subplot(gs[i, 0], sharex=axes[rows[0]] if i else None, label=row)
+    if analysis is not None:
+        height = fig.get_figheight()
+        axes["ssm"] = fig.add_axes((0.075, 0.45 / height, 0.4, (ssm_in - 1.2) / height), label="ssm")
+        draw_self_similarity(axes["ssm"], result, analysis)
+    if "moves" in axes:
+        draw_ribbon(axes["moves"], result)
+        vlines(axes["moves"], key_s, color=KEY_COLOR, linewidth=1.2)
 
     audio_beats_take = None if beats is None else np.asarray(beats.beat_times_s, dtype=float) - t0
     beat_style = dict(color=BEAT_COLOR, linewidth=0.7, alpha=0.55)
@@ -209,6 +231,8 @@ def write_figure(result: RunResult, path, *, truth_key_pose_times_s=None, title:
                                                          and audio_beats_take.size else 1.0))
     for row in rows[:-1]:
         axes[row].tick_params(labelbottom=False)
+    if "moves" in axes:
+        axes["moves"].set_xlabel("")
     # scene frames along the top, for finding a moment in Blender's timeline
     top_ax = axes[rows[0]]
     sec = top_ax.secondary_xaxis("top", functions=(lambda s: s * fps + frame0, lambda f: (f - frame0) / fps))
@@ -240,5 +264,5 @@ def write_figure(result: RunResult, path, *, truth_key_pose_times_s=None, title:
                     Line2D([], [], color=FALSE_COLOR, marker="X", linestyle="none", label="mis-detected")]
     fig.legend(handles=handles, loc="upper left", ncol=len(handles), fontsize=9, frameon=False,
                bbox_to_anchor=(0.07, 1 - 0.38 / fig.get_figheight()))
-    return save(fig, path)
+    return fig
 

@@ -23,6 +23,7 @@ RUN_FIELDS = {
     "bones": (None, None),  # one property per role, checked below
     "beat": (None, None),  # BeatParams, below
     "keypose": (None, None),  # KeyPoseParams, below
+    "write_clips": ("write_clips", lambda v: v),
 }
 BEAT_FIELDS = {
     "window_s": ("window_s", lambda v: v),

@@ -15,7 +15,7 @@ from dance_keypose.run_options import RunOptions
 from .test_operators import registered, ui_context  # noqa: F401  (fixture)
 
 REPORT_KEYS = {"schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
-               "key_poses", "segments", "warnings"}
+               "key_poses", "segments", "label_counts", "warnings"}
 BEAT_KEYS = {"frame", "audio_s", "strength", "marker", "key_pose", "stopped"}
 
 
@@ -67,7 +67,7 @@ def test_report_follows_the_schema(registered, synth_dancer_scene):
 
     result = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name))
     report = report_dict(result)
-    assert set(report) == REPORT_KEYS and report["schema"] == 1
+    assert set(report) == REPORT_KEYS and report["schema"] == 2
     json.dumps(report, allow_nan=False)  # plain JSON
     assert report["armature"] == ss.armature.name and report["mode"] == "paper"
     assert set(report["bones"]) >= {"waist", "hip_l", "hip_r", "hand_l", "hand_r", "foot_l", "foot_r"}
@@ -78,7 +78,9 @@ def test_report_follows_the_schema(registered, synth_dancer_scene):
         assert isinstance(beat["audio_s"], float) and 0 <= beat["strength"] <= 1
     key_beats = [b for b in report["beats"] if b["key_pose"]]
     assert [k["frame"] for k in report["key_poses"]] == [int(np.floor(b["frame"] + 0.5)) for b in key_beats]
-    segs = report["segments"]
+    segs = [s["frames"] for s in report["segments"]]
+    assert all(s["label"] for s in report["segments"])  # every segment labelled
+    assert sum(report["label_counts"].values()) == len(segs)
     take_first, take_last = report["params"]["take_frames"]
     assert segs[0][0] == take_first and segs[-1][1] == take_last
     assert all(b[0] == a[1] + 1 for a, b in zip(segs, segs[1:]))  # contiguous, inclusive
@@ -160,7 +162,7 @@ def test_frame_range_limits_the_take(registered, synth_dancer_scene):
 
     report = report_dict(run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name,
                                                                             frame_range=(100, 300))))
-    assert report["segments"][0][0] == 100 and report["segments"][-1][1] == 300
+    assert report["segments"][0]["frames"][0] == 100 and report["segments"][-1]["frames"][1] == 300
     assert all(100 <= k["frame"] <= 300 for k in report["key_poses"])
 
 
@@ -197,7 +199,7 @@ def test_real_bvh_end_to_end_with_a_beat_file(registered, fresh_blend, tmp_path)
         armature=arm.name, beat_source="file", beat_file=str(beats), frame_range=(first, last))))
     assert report["bones"]["hand_l"] == "Hand_L" and report["params"]["read_method"] == "fast"
     assert len(report["beats"]) == grid.size
-    assert report["segments"][0][0] == first and report["segments"][-1][1] == last
+    assert report["segments"][0]["frames"][0] == first and report["segments"][-1]["frames"][1] == last
     assert len(report["key_poses"]) >= 1
     for k in report["key_poses"]:  # every pose asset reproduces the take's pose at its frame
         action = bpy.data.actions[k["asset"]]
@@ -302,7 +304,7 @@ def test_key_poses_on_half_frame_beats_sit_on_their_beat_markers(registered, syn
     markers = {m.name: m.frame for m in scene.timeline_markers}
     assert [k["frame"] for k in report["key_poses"]] == [markers[b["marker"]] for b in key_beats]
     assert [k["frame"] for k in report["key_poses"]] == [int(np.floor(b["frame"] + 0.5)) for b in key_beats]
-    segs = report["segments"]
+    segs = [s["frames"] for s in report["segments"]]
     assert all(b[0] == a[1] + 1 for a, b in zip(segs, segs[1:]))
     assert [k["segment"][1] for k in report["key_poses"]] == [k["frame"] for k in report["key_poses"]]
 
@@ -320,4 +322,6 @@ def test_a_run_without_beats_reports_the_whole_take_as_one_segment(registered, s
     assert result.written is None and result.keyposes is None
     report = report_dict(result)
     assert set(report) == REPORT_KEYS and report["key_poses"] == [] and report["beats"] == []
-    assert report["segments"] == [report["params"]["take_frames"]] == [[ss.scene.frame_start, ss.scene.frame_end]]
+    assert [s["frames"] for s in report["segments"]] == [report["params"]["take_frames"]] \
+        == [[ss.scene.frame_start, ss.scene.frame_end]]
+    assert report["segments"][0]["label"] is None and report["label_counts"] == {}  # no key poses, no labels

@@ -27,7 +27,7 @@ from dance_keypose.run_options import RunOptions  # noqa: E402
 from tests.cli.takes import SCENARIO, TEMPO_TOL, _cli, _sha, build_takes  # noqa: E402
 
 REPORT_KEYS = {"schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
-               "key_poses", "segments", "warnings"}
+               "key_poses", "segments", "label_counts", "warnings"}
 
 
 @pytest.fixture(scope="module")
@@ -58,7 +58,7 @@ def check_report(report: dict, *, fps: float) -> None:
     """The issue-5 report schema, and what its fields must agree on."""
     assert REPORT_KEYS <= set(report), REPORT_KEYS - set(report)
     assert "_core" not in report
-    assert report["schema"] == 1
+    assert report["schema"] == 2
     assert isinstance(report["scene"], str) and isinstance(report["armature"], str)
     assert report["fps"] == pytest.approx(fps)
     assert report["mode"] == "paper"
@@ -76,9 +76,9 @@ def check_report(report: dict, *, fps: float) -> None:
     for key in report["key_poses"]:
         assert isinstance(key["frame"], int) and key["segment"][1] == key["frame"]
         assert isinstance(key["asset"], str)
-        assert key["segment"] in report["segments"]
+        assert key["segment"] in [s["frames"] for s in report["segments"]]
     # segments: contiguous, inclusive, one more than the key poses (the motion after the last)
-    segs = report["segments"]
+    segs = [s["frames"] for s in report["segments"]]
     assert len(segs) == len(report["key_poses"]) + 1
     assert all(a <= b for a, b in segs)
     assert all(nxt[0] == prev[1] + 1 for prev, nxt in zip(segs, segs[1:]))

@@ -167,7 +167,7 @@ def test_frame_range_outside_the_take_is_refused_and_a_partial_one_clipped(takes
                  "--frame-range", str(first + 30), str(last + 5000)]) == EXIT_OK
     rep = json.loads(report.read_text())
     assert rep["params"]["take_frames"] == [first + 30, last]
-    assert rep["segments"][-1][1] == last  # the last segment ends with the take, not at the range's end
+    assert rep["segments"][-1]["frames"][1] == last  # the last segment ends with the take, not at the range's end
     assert any(f"analysed frames {first + 30}-{last}" in w for w in rep["warnings"])
     assert f"analysed frames {first + 30}-{last}" in capsys.readouterr().err
     _inputs_unchanged(takes)

@@ -152,9 +152,9 @@ def _run_key_poses(scene, options: RunOptions, *, beats: Beats | None, fetch_bea
 def _fetch_beats(scene, options: RunOptions, warnings: list[str], progress) -> Beats | None:
     """The beats of ``options``; for a mode that does not use the music, None (and a warning)
     when its source fails."""
-    from ...core.keyposes import MUSIC_MODES
+    from ...core.detect import BEAT_MODES
 
-    if options.keypose.mode in MUSIC_MODES:
+    if options.keypose.mode in BEAT_MODES:
         return get_beats(scene, options, progress)
     try:
         return get_beats(scene, options, progress)
@@ -178,7 +178,8 @@ def _sorted_unique(beats: Beats) -> Beats:
 
 def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beats | None, fetch_beats: bool,
                   progress: Progress | None) -> RunResult:
-    from ...core.keyposes import MUSIC_MODES, detect_key_poses
+    from ...core.detect import BEAT_MODES, detect
+    from ...core.labels import label_segments
 
     warnings: list[str] = []
     take = read.read_take(scene, armature, bone_map, frame_range=options.frame_range,
@@ -191,18 +192,19 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
         beats = _sorted_unique(beats)
     result = RunResult(scene=scene.name, options=options, clock=clock, beats=beats, armature=armature.name,
                        bones=dict(bone_map), take=take, audio_t0_s=audio_t0_s(scene, beats, clock.frame0))
-    if options.keypose.mode in MUSIC_MODES and (beats is None or beats.frames.size == 0):
+    if options.keypose.mode in BEAT_MODES and (beats is None or beats.frames.size == 0):
         warnings.append("no beats found: no key poses can be placed on the music, nothing was written")
         if progress:
             progress(1.0)
         return dataclasses.replace(result, warnings=tuple(warnings))
 
-    kp = detect_key_poses(take.positions, fps=clock.fps,
-                          beat_times_s=None if beats is None else clock.seconds(beats.frames),
-                          params=options.keypose,
-                          progress=scaled_progress(progress, _STAGES["beats"], _STAGES["keyposes"]))
+    beat_s = None if beats is None else clock.seconds(beats.frames)
+    kp = detect(take.positions, fps=clock.fps, beat_times_s=beat_s, beat_in_bar=_beat_in_bar(beats),
+                params=options.keypose, progress=scaled_progress(progress, _STAGES["beats"], _STAGES["keyposes"]))
     warnings.extend(kp.warnings)
     result = dataclasses.replace(result, keyposes=kp, warnings=tuple(warnings))
+    result = dataclasses.replace(result, labels=label_segments(take.positions, fps=clock.fps,
+                                                               segments=result.segment_indices(), beat_times_s=beat_s))
 
     # ---- everything is known: write (only now)
     curves = speed_curves(kp.speeds, take.frames.size)
@@ -210,28 +212,53 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
     if onset is not None:
         curves["onset_D"] = onset
     hips = (bone_map["hip_l"], bone_map["hip_r"]) if "hip_l" in bone_map and "hip_r" in bone_map else None
-    specs = [write.KeyPoseSpec(number=n + 1, frame=int(frame), segment=segment)
-             for n, (frame, segment) in enumerate(zip(result.key_pose_frames(), result.key_pose_segments()))]
+    specs = key_pose_specs(result)
     clear_results(scene)
     with Rollback(scene) as out:
         if beats is not None:
             out.markers += write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
         beat_markers = list(out.markers)
-        key_markers = write.write_markers(scene, [s.frame for s in specs], prefix=write.KEY_PREFIX)
+        key_markers = write.write_markers(scene, [s.frame for s in specs], prefix=write.KEY_PREFIX,
+                                          labels=[s.label for s in specs])
         out.markers += key_markers
         out.assets = write.write_pose_assets(scene, armature, specs, take_name=_take_name(armature),
                                              mode=options.keypose.mode, lateral_bones=hips)
         out.analysis = write.write_analysis_curves(scene, frames=take.frames, curves=curves,
                                                    descriptions=CURVE_HELP)
+        if options.write_clips:
+            out.clips = write.write_clips(scene, armature, result.segment_frames(), result.segment_labels())
         if progress:
             progress(0.95)
         result = dataclasses.replace(result, written=Written(
             beat_markers=tuple(beat_markers), key_markers=tuple(key_markers), assets=tuple(out.assets),
-            analysis=tuple(out.analysis)))
+            analysis=tuple(out.analysis), clips=tuple(out.clips)))
         store(scene, result)
     if progress:
         progress(1.0)
     return result
+
+
+def _beat_in_bar(beats: Beats | None):
+    """The meter's position in the bar of each beat (1 = downbeat) when the tracker gave one for
+    exactly these beats (``BeatResult.beat_in_bar``), else None (the beats alone)."""
+    bib = getattr(getattr(beats, "result", None), "beat_in_bar", None)
+    if bib is None or np.size(bib) != beats.frames.size:
+        return None
+    return np.asarray(bib, dtype=int)
+
+
+def key_pose_specs(result: RunResult) -> list:
+    """What to write per key pose: number, frame, segment (the one it ends), label and its count.
+
+    The label is the segment the key pose ends in the stop modes and the move it starts in
+    ``moves`` (:meth:`RunResult.key_pose_labels`).
+    """
+    counts = dict(result.labels.counts) if result.labels is not None else {}
+    labels = result.key_pose_labels()
+    return [write.KeyPoseSpec(number=n + 1, frame=int(frame), segment=segment, label=label,
+                              label_count=int(counts.get(label, 0)) if label else 0)
+            for n, (frame, segment, label) in enumerate(zip(result.key_pose_frames(), result.key_pose_segments(),
+                                                            labels))]
 
 
 def _take_name(armature) -> str:

@@ -1,6 +1,7 @@
 """What a run keeps on ``Scene.dance_keypose``: storing a result, rolling back, clearing ours.
 
-Everything written is listed here (markers, pose assets, the analysis object and action), so
+Everything written is listed here (markers, pose assets, the analysis object and action, the
+clips' NLA track), so
 Clear Results and re-runs remove exactly what we wrote and nothing of the user's.
 """
 
@@ -36,7 +37,7 @@ class Rollback:
     ever left unlisted (Clear Results and re-runs find only what ``Scene.dance_keypose`` lists)."""
 
     def __init__(self, scene):
-        self.scene, self.markers, self.assets, self.analysis = scene, [], [], ("", "")
+        self.scene, self.markers, self.assets, self.analysis, self.clips = scene, [], [], ("", ""), ("", "")
 
     def __enter__(self) -> "Rollback":
         return self
@@ -44,6 +45,7 @@ class Rollback:
     def __exit__(self, exc_type, exc, tb) -> bool:
         if exc_type is not None:
             obj, action = self.analysis
+            write.remove_clips(self.clips)
             write.remove_markers(self.scene, self.markers)
             write.remove_owned(self.scene, action_names=[*self.assets, action] if action else self.assets,
                                object_names=[obj] if obj else [])
@@ -53,7 +55,8 @@ class Rollback:
 def clear_results(scene) -> int:
     """Remove everything our runs wrote into ``scene`` (only that); return how many items."""
     s = settings(scene)
-    n = write.remove_markers(scene, [(i.name, i.frame) for i in s.owned_markers])
+    n = write.remove_clips((s.clips_object, s.clips_track))
+    n += write.remove_markers(scene, [(i.name, i.frame) for i in s.owned_markers])
     n += write.remove_owned(scene, action_names=[i.name for i in s.owned_assets] + [s.analysis_action],
                             object_names=[s.analysis_object] if s.analysis_object else [])
     s.owned_markers.clear()
@@ -61,6 +64,8 @@ def clear_results(scene) -> int:
     s.key_poses.clear()
     s.analysis_object = ""
     s.analysis_action = ""
+    s.clips_object = s.clips_track = ""
+    s.label_counts = ""
     s.beats_json = ""
     s.report_json = ""
     s.tempo_bpm = 0.0
@@ -77,12 +82,15 @@ def store(scene, result: RunResult) -> None:
     for name in written.assets:
         s.owned_assets.add().name = name
     s.analysis_object, s.analysis_action = written.analysis
-    rows = zip(result.key_pose_frames(), result.key_pose_segments(), written.assets, written.key_markers)
-    for frame, segment, asset, marker in rows:
+    s.clips_object, s.clips_track = written.clips
+    rows = zip(result.key_pose_frames(), result.key_pose_segments(), written.assets, written.key_markers,
+               result.key_pose_labels())
+    for frame, segment, asset, marker, label in rows:
         item = s.key_poses.add()
         item.name = asset or f"f{int(frame)}"
-        item.frame, item.marker, item.asset = int(frame), marker[0], asset or ""
+        item.frame, item.marker, item.asset, item.label = int(frame), marker[0], asset or "", label or ""
         item.segment_start, item.segment_end = segment
+    s.label_counts = json.dumps(dict(result.labels.counts)) if result.labels is not None else ""
     s.beats_json = beats.to_json() if beats is not None else ""
     s.tempo_bpm = float(beats.tempo_bpm) if beats is not None and beats.tempo_bpm else 0.0
     s.n_beats = int(beats.frames.size) if beats is not None else 0

@@ -1,4 +1,5 @@
-"""Our timeline markers: ``dkp_beat_###`` / ``dkp_key_###``, at the clock's nearest frame."""
+"""Our timeline markers: ``dkp_beat_###`` / ``dkp_key_###`` (a key pose's with its segment label,
+``dkp_key_004 B``), at the clock's nearest frame."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ def marker_names(prefix: str, n: int) -> list[str]:
 # --------------------------------------------------------------------------- markers
 
 
-def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
+def write_markers(scene, frames, *, prefix: str, labels=None) -> list[tuple[str, int]]:
     """Add one unselected timeline marker per frame, at the nearest whole frame.
 
     A name already used by a marker (a user's marker named like ours) gets a suffix, so ours
@@ -30,6 +31,8 @@ def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
     frames : array-like [shape=(n,)] float scene frames
     prefix : str
         ``BEAT_PREFIX`` or ``KEY_PREFIX``.
+    labels : sequence of (str or None), optional
+        One per frame: written after the number (``dkp_key_004 B``); None or empty: none.
 
     Returns
     -------
@@ -38,8 +41,11 @@ def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
     frames = TakeClock.nearest(frames)  # the one rounding rule (halves up)
     taken = {m.name for m in scene.timeline_markers}
     out = []
+    names = marker_names(prefix, frames.size)
+    if labels is not None:
+        names = [f"{name} {label}" if label else name for name, label in zip(names, labels)]
     try:
-        for name, frame in zip(marker_names(prefix, frames.size), frames):
+        for name, frame in zip(names, frames):
             unique, n = name, 1
             while unique in taken:
                 unique, n = f"{name}.{n}", n + 1

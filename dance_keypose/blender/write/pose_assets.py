@@ -16,6 +16,7 @@ from .preview import PREVIEW_SIZE_PX, set_preview, stick_figure_rgba
 
 SEGMENT_KEY = "dance_keypose_segment"
 FRAME_KEY = "dance_keypose_frame"
+LABEL_KEY = "dance_keypose_label"
 TAG = "dance_keypose"
 #: Blender's ID name limit (bytes, without the 2-letter type code) in 4.5.
 MAX_NAME_LEN = 63
@@ -33,13 +34,18 @@ class KeyPoseSpec:
         Scene frame of the key pose.
     segment : (int, int)
         Inclusive scene-frame range of the primitive motion that ends in this key pose.
+    label : str or None
+        The label of its segment (``core.labels``): the one it ends, in mode ``moves`` the move
+        it starts; None when unknown.
+    label_count : int
+        How many segments of the take carry ``label``.
     """
 
     number: int
     frame: int
     segment: tuple[int, int]
-
-
+    label: str | None = None
+    label_count: int = 0
 
 def fit_bytes(text: str, max_bytes: int) -> str:
     """``text`` cut to at most ``max_bytes`` of UTF-8 (Blender's limits count bytes), whole characters."""
@@ -121,6 +127,17 @@ def _pose_template(scene, armature, sample: PoseSample):
     return action
 
 
+def label_tag(label: str) -> str:
+    """The asset tag of a segment label: ``"move B"``."""
+    return f"move {label}"
+
+
+def _label_text(spec: KeyPoseSpec, mode: str) -> str:
+    which = "the move this pose starts" if mode == "moves" else "the primitive motion ending here"
+    times = "once in the take" if spec.label_count <= 1 else f"{spec.label_count} times in the take"
+    return f"Move {spec.label} ({which}; {times}). "
+
+
 def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, catalog_id: str) -> None:
     """Frame range, ID properties and asset metadata of one pose asset."""
     start, end = int(spec.segment[0]), int(spec.segment[1])
@@ -135,12 +152,15 @@ def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, cat
     data.description = (
         f"Key pose {spec.number} of take '{take_name}' at frame {spec.frame}; "
         f"segment {start}-{end} (the primitive motion ending in this pose). "
-        f"Detected by dance_keypose, mode '{mode}'."
+        + (_label_text(spec, mode) if spec.label else "")
+        + f"Detected by dance_keypose, mode '{mode}'."
     )
     data.author = "dance_keypose"
-    for tag in (TAG, mode, take_name):
+    for tag in (TAG, mode, take_name, *((label_tag(spec.label),) if spec.label else ())):
         data.tags.new(fit_bytes(tag, MAX_NAME_LEN), skip_if_exists=True)
     data[SEGMENT_KEY] = [start, end]
     data[FRAME_KEY] = int(spec.frame)
+    if spec.label:
+        action[LABEL_KEY] = data[LABEL_KEY] = spec.label
     data[OWNED_KEY] = True
     data.catalog_id = catalog_id
