@@ -57,7 +57,9 @@ def _check_round(out: Path, code: int, stderr: str, names: list[str], before: di
     """What must hold after every round, stopped or not; returns the summary (None: none was written)."""
     assert "Traceback" not in stderr, stderr[-3000:]
     if before is not None and _state(out) == before:  # stopped while Python was starting: nothing done
-        assert code in (128 + signal.SIGINT, -signal.SIGTERM), (code, stderr)
+        # before our handlers are installed the interpreter may die of the signal itself (a shell
+        # reports that as 128 + signal too)
+        assert code in (128 + signal.SIGINT, -signal.SIGINT, -signal.SIGTERM), (code, stderr)
         return None
     assert code in (0, 128 + signal.SIGINT, 128 + signal.SIGTERM), (code, stderr)
     summary = json.loads((out / SUMMARY_NAME).read_text())
