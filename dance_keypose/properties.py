@@ -150,6 +150,8 @@ class DanceKeyposeSettings(PropertyGroup):
                                                "(fraction of the beat interval)")
     beat_method: EnumProperty(name="Tracker", items=_items(BEAT_METHODS, _BEAT_METHOD_TEXT),
                               default=_BEAT.method)
+    meter: IntProperty(name="Beats per bar", default=_BEAT.meter or 0, min=0, max=12,
+                       description="Beats per bar, 2-12; 0 = from the music")
 
     # --- key poses (KeyPoseParams)
     mode: EnumProperty(name="Mode", items=_items(MODES, _MODE_TEXT), default=_KEY.mode)
@@ -210,7 +212,8 @@ def to_run_options(s) -> RunOptions:
         window_s=_f(s.window_s), hop_s=_f(s.hop_s), bands_hz=parse_bands(s.bands),
         tempo_min_bpm=_f(s.tempo_min_bpm), tempo_max_bpm=_f(s.tempo_max_bpm),
         tempo_hint_bpm=_f(s.tempo_hint_bpm) if s.use_tempo_hint else None,
-        search_fraction=_f(s.search_fraction), method=s.beat_method)
+        search_fraction=_f(s.search_fraction), method=s.beat_method,
+        meter=s.meter or None)
     keypose = KeyPoseParams(
         mode=s.mode, sigma_s=_f(s.sigma_s), min_speed_mps=_f(s.min_speed_mps), max_speed_mps=_f(s.max_speed_mps),
         foot_length_m=_f(s.foot_length_m), window_fraction=_f(s.window_fraction),

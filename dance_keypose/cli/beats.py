@@ -3,13 +3,14 @@
 ::
 
     python -m dance_keypose beats AUDIO [--json] [--bands LO-HI,...] [--tempo-min BPM] [--tempo-max BPM]
-                                        [--tempo-hint BPM] [--method robust|paper]
+                                        [--tempo-hint BPM] [--method robust|paper] [--meter N]
 
 Reads WAV, FLAC, OGG and MP3 through soundfile and runs
 :func:`dance_keypose.core.beats.track_beats`. With ``--json`` prints one object
-``{"tempo_bpm", "interval_s", "start_s", "beats_s", "strength", "warnings"}``
-(seconds of the audio file; nulls and empty lists with a warning when no beat is
-found, exit 0). A missing or unreadable file exits 1 with a one-line error; bad
+``{"tempo_bpm", "interval_s", "start_s", "beats_s", "strength", "meter", "beat_in_bar", "warnings"}``
+(seconds of the audio file; ``meter`` beats per bar or null when unsure, ``beat_in_bar``
+1 on a downbeat .. meter, 0 when the meter is unknown; nulls and empty lists with a
+warning when no beat is found, exit 0). A missing or unreadable file exits 1 with a one-line error; bad
 options exit 2. Every default comes from :class:`~dance_keypose.core.params.BeatParams`;
 the beat options are defined once, in :mod:`dance_keypose.cli.options`.
 """
@@ -19,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import warnings
 
 from ..core.errors import AudioError, InvalidInputError
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
@@ -53,6 +53,8 @@ def result_dict(result) -> dict:
         "start_s": num(result.start_s),
         "beats_s": [round(float(t), DIGITS) for t in result.beat_times_s],
         "strength": [round(float(s), DIGITS) for s in result.strength],
+        "meter": None if result.meter is None else int(result.meter),
+        "beat_in_bar": [int(c) for c in result.beat_in_bar],
         "warnings": [str(w) for w in result.warnings],
     }
 
@@ -72,9 +74,7 @@ def run(args) -> int:
     except AudioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_FAILED
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # they are in result.warnings
-        result = track_beats(samples, sr=sr, params=params)
+    result = track_beats(samples, sr=sr, params=params)  # warnings come in result.warnings only
     if args.json:
         print(json.dumps(result_dict(result)))
         return EXIT_OK
@@ -84,8 +84,9 @@ def run(args) -> int:
         print("no beat found")
         return EXIT_OK
     print(f"tempo {result.tempo_bpm:.2f} BPM (interval {result.interval_s:.4f} s), start {result.start_s:.3f} s, "
-          f"{result.n_beats} beats ({params.method})")
-    print("time_s\tstrength")
-    for t, s in zip(result.beat_times_s, result.strength):
-        print(f"{t:.4f}\t{s:.3f}")
+          f"{result.n_beats} beats ({params.method}), "
+          + (f"{result.meter} beats per bar" if result.meter else "meter unclear"))
+    print("time_s\tstrength\tbeat_in_bar")
+    for t, s, c in zip(result.beat_times_s, result.strength, result.beat_in_bar):
+        print(f"{t:.4f}\t{s:.3f}\t{c}")
     return EXIT_OK

@@ -81,6 +81,8 @@ def add_beat_options(parser_or_group, *, method_flag: str = "--method") -> None:
                    help="prefer tempi near this one, BPM (default: none)")
     g.add_argument(method_flag, dest="method", choices=METHODS, default=_BEAT.method,
                    help="'paper' as printed, 'robust' with the measured improvements (default: %(default)s)")
+    g.add_argument("--meter", type=int, choices=range(2, 13), default=_BEAT.meter, metavar="N",
+                   help="beats per bar, 2-12 (default: from the music)")
 
 
 def beat_params_from_args(args: argparse.Namespace) -> BeatParams:
@@ -91,4 +93,4 @@ def beat_params_from_args(args: argparse.Namespace) -> BeatParams:
     """
     return dataclasses.replace(_BEAT, bands_hz=tuple(args.bands), tempo_min_bpm=args.tempo_min,
                                tempo_max_bpm=args.tempo_max, tempo_hint_bpm=args.tempo_hint,
-                               method=args.method)
+                               method=args.method, meter=args.meter)

@@ -36,6 +36,8 @@ class BeatParams:
     search_fraction: float = 0.15
     #: ``"robust"`` (default: compressed power, tempo prior, path choice) or ``"paper"`` (as printed).
     method: str = "robust"
+    #: Beats per bar (2 .. 12) forced by the user; None = from the music (:mod:`dance_keypose.core.meter`).
+    meter: int | None = None
 
 
 @dataclass(frozen=True)

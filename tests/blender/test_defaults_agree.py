@@ -33,6 +33,7 @@ BEAT_FIELDS = {
     "tempo_hint_bpm": ("use_tempo_hint", lambda v: v is not None),
     "search_fraction": ("search_fraction", lambda v: v),
     "method": ("beat_method", lambda v: v),
+    "meter": ("meter", lambda v: v or 0),
 }
 KEY_FIELDS = {f.name: (f.name, lambda v: v) for f in dataclasses.fields(KeyPoseParams)}
 

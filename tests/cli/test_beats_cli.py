@@ -21,7 +21,7 @@ from tests.conftest import ROOT
 
 SR = 32000
 TRUTH = beat_grid(tempo_bpm=100, n_beats=24)
-KEYS = ["tempo_bpm", "interval_s", "start_s", "beats_s", "strength", "warnings"]
+KEYS = ["tempo_bpm", "interval_s", "start_s", "beats_s", "strength", "meter", "beat_in_bar", "warnings"]
 
 
 def parser() -> argparse.ArgumentParser:

@@ -577,7 +577,7 @@ def test_bvh_scale_is_honoured(takes, tmp_path):
 OPTION_UNITS = {"--audio-offset": "(s)", "--bvh-scale": "metres", "--frame-range": "frames", "--bands": "Hz",
                 "--tempo-min": "BPM", "--tempo-max": "BPM", "--tempo-hint": "BPM", "--min-speed": "m/s",
                 "--max-speed": "m/s", "--foot-length": ", m ", "--sigma": ", s ", "--window": "beat interval",
-                "--coincidence-window": ", s ", "--truth-tolerance": ", s "}
+                "--coincidence-window": ", s ", "--truth-tolerance": ", s ", "--meter": "beats per bar"}
 
 
 def test_help_names_every_numeric_options_unit():

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+
 import dataclasses
+import warnings
 
 import mir_eval
 import numpy as np
@@ -265,7 +267,8 @@ def _single_hit():
 ])
 @pytest.mark.parametrize("method", ["robust", "paper"])
 def test_degenerate_input_gives_an_empty_result_with_a_warning(name, samples, match, method):
-    with pytest.warns(RuntimeWarning, match=match):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # one channel: the result's warnings, no Python warning on top
         res = track_beats(samples, sr=32000, params=BeatParams(method=method))
     assert res.n_beats == 0 and res.tempo_bpm is None and res.interval_s is None and res.start_s is None
     assert res.strength.size == 0

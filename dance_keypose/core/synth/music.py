@@ -12,6 +12,15 @@ Styles
     follows the loudest onsets locks to the off-beat.
 ``"click"``
     Short clicks on the beats.
+``"waltz"``
+    3/4 "oom-pah-pah": a bass note with a soft kick on beat 1 of each bar, a higher, quieter
+    chord on beats 2 and 3 (the downbeat is in the low band).
+``"double_time"``
+    The strongest pulse at twice the beat: loud hi-hat clicks on every beat and every off-beat,
+    a quiet kick on the beats only (the dance is at the kick's tempo).
+``"offbeat"``
+    A misleading track: loud chord stabs on the off-beats, quiet ticks on the beats (a tracker of
+    the loudest onsets lands half a beat off).
 
 The same arguments and seed give the same samples, bit for bit.
 """
@@ -22,11 +31,13 @@ import numpy as np
 
 from ..errors import InvalidInputError
 
-STYLES = ("folk", "kick_hat", "click")
+STYLES = ("folk", "kick_hat", "click", "waltz", "double_time", "offbeat")
 #: Peak amplitude of every rendering.
 PEAK = 0.5
 #: Beats per bar for the downbeat accent.
 BEATS_PER_BAR = 4
+#: Beats per bar of the ``"waltz"`` style.
+WALTZ_BEATS_PER_BAR = 3
 #: Miyako-bushi pentatonic scale (semitones above E3) for the shamisen-like notes.
 _MIYAKO = np.array([0, 1, 5, 7, 8, 12, 13, 17, 19])
 _E3_HZ = 164.81
@@ -110,7 +121,7 @@ def render_music(beat_times_s, *, sr, duration_s, style: str = "folk", seed: int
         Sample rate (Hz).
     duration_s : float > 0
         Length of the rendering (s); events past it are cut.
-    style : {"folk", "kick_hat", "click"}
+    style : {"folk", "kick_hat", "click", "waltz", "double_time", "offbeat"}
     seed : int
         Seed of every random choice (notes, noise).
 
@@ -141,6 +152,8 @@ def render_music(beat_times_s, *, sr, duration_s, style: str = "folk", seed: int
             _add(y, kick, b, sr, 0.5)
         for k, o in enumerate(_offbeats(beats)):
             _add(y, hats[k % 4], o, sr, 1.0)  # louder than the kick
+    elif style in ("waltz", "double_time", "offbeat"):
+        _render_more(y, beats, sr, style, rng)
     else:
         drums = [_taiko(sr, rng) for _ in range(3)]
         notes = {int(s): _pluck(sr, _E3_HZ * 2 ** (s / 12.0), rng) for s in _MIYAKO}
@@ -158,6 +171,46 @@ def render_music(beat_times_s, *, sr, duration_s, style: str = "folk", seed: int
     if peak > 0:
         y *= PEAK / peak
     return y.astype(np.float32)
+
+
+def _chord(sr: float, root_hz: float, rng: np.random.Generator, tau_s: float = 0.15) -> np.ndarray:
+    """A short major triad of plucks on ``root_hz`` (mid band)."""
+    return sum(_pluck(sr, root_hz * r, rng)[:int(0.3 * sr)] * _decay(int(0.3 * sr), sr, tau_s)
+               for r in (1.0, 1.26, 1.5))
+
+
+def _bass(sr: float, freq_hz: float) -> np.ndarray:
+    n = int(0.35 * sr)
+    t = np.arange(n) / sr
+    return (np.sin(2 * np.pi * freq_hz * t) + 0.3 * np.sin(4 * np.pi * freq_hz * t)) * _decay(n, sr, 0.12)
+
+
+def _render_more(y: np.ndarray, beats: np.ndarray, sr: float, style: str, rng: np.random.Generator) -> None:
+    """The styles added with issue 11 (their own random stream: the older styles are unchanged)."""
+    if style == "waltz":
+        kick, bass = _kick(sr), [_bass(sr, f) for f in (55.0, 61.7, 73.4)]
+        chords = [_chord(sr, f, rng) for f in (220.0, 246.9, 293.7)]
+        for k, b in enumerate(beats):
+            bar = k // WALTZ_BEATS_PER_BAR
+            if k % WALTZ_BEATS_PER_BAR == 0:
+                _add(y, bass[bar % 3], b, sr, 1.0)
+                _add(y, kick, b, sr, 0.4)
+            else:
+                _add(y, chords[bar % 3], b, sr, 0.35)
+    elif style == "double_time":
+        kick, hats = _kick(sr), [_hat(sr, rng) for _ in range(4)]
+        for k, b in enumerate(beats):
+            _add(y, kick, b, sr, 0.15)
+            _add(y, hats[k % 4], b, sr, 1.0)
+        for k, o in enumerate(_offbeats(beats)):
+            _add(y, hats[(k + 2) % 4], o, sr, 1.0)
+    else:  # offbeat
+        chords = [_chord(sr, f, rng, tau_s=0.08) for f in (196.0, 220.0)]
+        tick = _click(sr)
+        for k, b in enumerate(beats):
+            _add(y, tick, b, sr, 0.15)
+        for k, o in enumerate(_offbeats(beats)):
+            _add(y, chords[k % 2], o, sr, 1.0)
 
 
 #: Named beat-tracking test tracks (issue 2): keyword arguments of :func:`render_track`.

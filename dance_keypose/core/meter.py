@@ -1,0 +1,205 @@
+"""Meter and downbeats from the music: beats per bar (2, 3 or 4; 6/8 is felt in 2) and which
+beat opens each bar, with a confidence; and the counts renumbered from a chosen downbeat.
+
+Method (measured on the annotated waltz and the synthetic tracks, see ``tools/eval_beats.py``):
+at every tracked beat, the accent of the beat is read from the onset components, the whole
+spectrum's D(t) and the low band's (drums, bass), each as its sum over a few frames around
+the beat and divided by the median over the beats. A bar of ``m`` beats whose first beat is
+at phase ``p`` predicts that the beats ``p, p + m, p + 2m, ...`` are accented: its score is a
+Welch t statistic of the accents on those beats against the accents on the other beats, summed
+over the two features. The best meter and phase win; 4 is told from 2 by the beat 3 of a
+4-bar being weaker than its beat 1 (otherwise the bar is of 2). The confidence grows with
+the winner's statistic and its margin over the best meter of the other family (3 against 2/4);
+below :data:`MIN_CONFIDENCE` the meter is reported as unknown (``None``).
+
+Counts: ``beat_in_bar`` is 1 on a downbeat, 2 .. meter after it, and 0 when the meter is unknown.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.stats
+
+from .errors import InvalidInputError
+
+#: Meters considered (beats per bar).
+METERS = (2, 3, 4)
+#: Half-width (onset frames) of the window around each beat in which its accent is read.
+ACCENT_HALF_FRAMES = 3
+#: Fewest full bars for a meter decision (fewer: unknown).
+MIN_BARS = 3
+#: Confidence below which the meter is reported as unknown.
+MIN_CONFIDENCE = 0.5
+#: Statistic (Welch t, or -log10 p) that maps to a confidence of 1 - 1/e (scale of the confidence).
+T_SCALE = 2.0
+#: Accents that differ by less than this fraction of their median make no pattern (equal clicks).
+MIN_CONTRAST = 0.25
+#: Welch t of beat 1 over beat 3 below which a duple pattern is a bar of 2, not 4.
+MIN_T_BAR_OF_4 = 2.0
+
+
+@dataclass(frozen=True)
+class MeterResult:
+    """Meter of one piece.
+
+    Attributes
+    ----------
+    meter : int or None
+        Beats per bar, None when unsure (confidence below :data:`MIN_CONFIDENCE` or too few bars).
+    beat_in_bar : np.ndarray [shape=(n_beats,), dtype=int]
+        1 on a downbeat, 2 .. meter after it; 0 for every beat when ``meter`` is None.
+    confidence : float
+        0..1.
+    scores : dict of int -> float
+        Best statistic of each meter considered (for figures and tests).
+    """
+
+    meter: int | None
+    beat_in_bar: np.ndarray
+    confidence: float
+    scores: dict
+
+
+def _accents(beat_frames: np.ndarray, features: list[np.ndarray]) -> np.ndarray:
+    """(n_features, n_beats): each feature's sum within +-ACCENT_HALF_FRAMES of each beat, / its median
+    (a sum, not a maximum: an onset split over two frames counts the same wherever it falls in them)."""
+    out = []
+    for f in features:
+        n = f.size
+        lo = np.clip(beat_frames - ACCENT_HALF_FRAMES, 0, n)
+        hi = np.clip(beat_frames + ACCENT_HALF_FRAMES + 1, 0, n)
+        csum = np.concatenate([[0.0], np.cumsum(f)])
+        acc = csum[hi] - csum[lo]
+        med = np.median(acc)
+        out.append(acc / med if med > 0 else acc)
+    return np.array(out)
+
+
+def _welch(a: np.ndarray, b: np.ndarray) -> float:
+    """Welch t statistic of mean(a) - mean(b) (0 when either has fewer than 2 values)."""
+    if a.size < 2 or b.size < 2:
+        return 0.0
+    se = np.sqrt(a.var(ddof=1) / a.size + b.var(ddof=1) / b.size)
+    return float((a.mean() - b.mean()) / max(se, 1e-9))
+
+
+def _periodicity(acc: np.ndarray, m: int) -> float:
+    """Evidence (-log10 p of a one-way ANOVA, beats grouped by ``k % m``) that the accents repeat every
+    ``m`` beats; 0 when the group means differ by less than :data:`MIN_CONTRAST` of the median."""
+    k = np.arange(acc.size)
+    groups = [acc[k % m == p] for p in range(m)]
+    means = np.array([g.mean() for g in groups])
+    if means.max() - means.min() < MIN_CONTRAST or min(g.size for g in groups) < 2:
+        return 0.0
+    p = scipy.stats.f_oneway(*groups).pvalue
+    return float(-np.log10(max(p, 1e-300))) if np.isfinite(p) else 0.0
+
+
+def _phase(acc: np.ndarray, m: int) -> tuple[int, float]:
+    """The phase 0..m-1 whose beats are the most accented against the others, and its Welch t."""
+    k = np.arange(acc.size)
+    t = [_welch(acc[k % m == p], acc[k % m != p]) for p in range(m)]
+    return int(np.argmax(t)), float(max(t))
+
+
+def counts_from_downbeat(n_beats: int, meter: int, downbeat_index: int) -> np.ndarray:
+    """``beat_in_bar`` of ``n_beats`` beats with beat ``downbeat_index`` a downbeat: 1 .. meter, repeating
+    (beats before it count back: ..., meter - 1, meter, 1 at ``downbeat_index``)."""
+    return (np.arange(n_beats) - int(downbeat_index)) % int(meter) + 1
+
+
+def estimate_meter(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | None = None,
+                   meter: int | None = None) -> MeterResult:
+    """Beats per bar and the downbeats of a tracked beat sequence.
+
+    Parameters
+    ----------
+    beat_frames : array_like of int [shape=(n_beats,)]
+        Onset frames of the beats, increasing.
+    onset : np.ndarray [shape=(n_frames,)]
+        D(t) of the whole spectrum (eq. 3).
+    low_onset : np.ndarray [shape=(n_frames,)], optional
+        D(t) of the low band (drums, bass); adds a second accent feature.
+    meter : int, optional
+        Force the beats per bar (2 .. 12); only the downbeat phase is estimated then.
+
+    Returns
+    -------
+    MeterResult
+    """
+    frames = np.asarray(beat_frames, dtype=int).ravel()
+    n = frames.size
+    if meter is not None:
+        meter = check_meter(meter)
+    features = [np.asarray(onset, dtype=float)]
+    if low_onset is not None and np.any(low_onset):
+        features.append(np.asarray(low_onset, dtype=float))
+    candidates = (meter,) if meter is not None else METERS
+    if n < MIN_BARS * max(candidates):
+        if meter is None:
+            return MeterResult(None, np.zeros(n, dtype=int), 0.0, {})
+        return MeterResult(meter, counts_from_downbeat(n, meter, 0), 0.0, {})
+    acc = _accents(frames, features)
+    down = acc[-1]  # the downbeat is read from the low band (kick, bass on the one) when there is one
+    if meter is not None:
+        phase, t = _phase(down, meter)
+        return MeterResult(meter, counts_from_downbeat(n, meter, phase), _conf(t), {})
+    scores = {m: float(sum(_periodicity(a, m) for a in acc)) for m in METERS}
+    duple = max(scores[2], scores[4])
+    if scores[3] > duple:
+        m, margin = 3, scores[3] - duple
+    else:
+        m, margin = 4, duple - scores[3]
+        p, _ = _phase(down, 4)
+        k = np.arange(n)
+        if _welch(down[k % 4 == p], down[k % 4 == (p + 2) % 4]) < MIN_T_BAR_OF_4:
+            m = 2  # beat 3 as strong as beat 1: the bar is of 2
+    phase, t = _phase(down, m)
+    conf = _conf(margin) * _conf(t)
+    if conf < MIN_CONFIDENCE:
+        return MeterResult(None, np.zeros(n, dtype=int), conf, scores)
+    return MeterResult(m, counts_from_downbeat(n, m, phase), conf, scores)
+
+
+def _conf(stat: float) -> float:
+    return float(1.0 - np.exp(-max(stat, 0.0) / T_SCALE))
+
+
+def check_meter(meter) -> int:
+    """``meter`` as an int in 2..12, or :class:`InvalidInputError` naming it."""
+    if isinstance(meter, (bool, np.bool_)) or not isinstance(meter, (int, np.integer)) or not 2 <= meter <= 12:
+        raise InvalidInputError(f"meter={meter!r} must be a whole number of beats per bar, 2 to 12")
+    return int(meter)
+
+
+def renumber_from_downbeat(beat_times_s, *, meter: int, downbeat_s: float) -> np.ndarray:
+    """``beat_in_bar`` with the beat nearest ``downbeat_s`` a downbeat (Adjust Beats: the user marks one).
+
+    Parameters
+    ----------
+    beat_times_s : array_like [shape=(n_beats,)], seconds, increasing
+    meter : int, beats per bar (2 .. 12)
+    downbeat_s : float, seconds: a time on (or near) the beat the user heard as "one"
+
+    Returns
+    -------
+    np.ndarray [shape=(n_beats,), dtype=int], 1 .. meter
+    """
+    meter = check_meter(meter)
+    beats = np.asarray(beat_times_s, dtype=float).ravel()
+    if not np.isfinite(downbeat_s):
+        raise InvalidInputError(f"downbeat_s={downbeat_s!r} must be a finite time in seconds")
+    if beats.size == 0:
+        return np.zeros(0, dtype=int)
+    return counts_from_downbeat(beats.size, meter, int(np.argmin(np.abs(beats - float(downbeat_s)))))
+
+
+def bar_numbers(beat_in_bar) -> np.ndarray:
+    """Bar of each beat, 1 for the bar of the first downbeat; beats before it (a pick-up) are in bar 0.
+    All 0 when the counts are unknown (``beat_in_bar`` all 0)."""
+    c = np.asarray(beat_in_bar, dtype=int).ravel()
+    if c.size == 0 or not np.any(c == 1):
+        return np.zeros(c.size, dtype=int)
+    return np.cumsum(c == 1).astype(int)
