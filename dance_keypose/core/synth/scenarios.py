@@ -7,6 +7,10 @@
   body and the CM stop; on some non-key beats the arms stop while the body travels on (the CM moves).
 - ``fast`` (Jongara-bushi): ~108 BPM, short stops, limbs not stopping in perfect unison.
 - ``drift``: like ``clean`` with the tempo swinging by 3 %.
+- ``double_time``, ``click_180``, ``offbeat`` (issue 11, the dancer checks the beat grid): a dancer
+  stopping on every beat, to music whose strongest pulse is at twice the dance's 66 BPM
+  (``double_time``), to a 180 BPM click track danced at 180 (``click_180``), and to a track whose loud
+  stabs fall half a beat off the dancer's 100 BPM beats (``offbeat``).
 
 Each scenario's own tempo drift is :data:`DEFAULT_DRIFT` (only ``drift`` drifts, so the other
 three keep the exact grid the tests were pinned on); any scenario takes another drift through
@@ -24,9 +28,16 @@ from .dancer import DancePlan, SynthTake, dance
 from .grid import beat_grid
 
 SCENARIOS = ("clean", "misstep", "fast", "drift")
+#: Scenarios of the beat-grid check (issue 11), also built by :func:`make_scenario`.
+BEAT_CHECK_SCENARIOS = ("double_time", "click_180", "offbeat")
+#: Music style of each scenario (:func:`~.music.render_music`); "folk" when not listed.
+MUSIC_STYLE = {"double_time": "double_time", "click_180": "click", "offbeat": "offbeat"}
+#: Every-beat dancers (issue 11): scenario -> (tempo BPM, beats, hold s).
+EVERY_BEAT = {"double_time": (66.0, 40, 0.3), "click_180": (180.0, 96, 0.1), "offbeat": (100.0, 60, 0.18)}
 #: Peak relative tempo change of each scenario's music (``beat_grid(drift=...)``): the tempo rises
 #: by this fraction towards mid-piece and comes back, as live folk music drifts.
-DEFAULT_DRIFT = {"clean": 0.0, "misstep": 0.0, "fast": 0.0, "drift": 0.03}
+DEFAULT_DRIFT = {"clean": 0.0, "misstep": 0.0, "fast": 0.0, "drift": 0.03, "double_time": 0.0, "click_180": 0.0,
+                 "offbeat": 0.0}
 #: Largest ``|drift|`` accepted (the tempo factor ``1 + drift * sin(...)`` stays well above 0).
 MAX_DRIFT = 0.5
 
@@ -101,6 +112,13 @@ def _plan(name: str, seed: int, n_beats: int | None, drift: float | None = None)
         plan = DancePlan(beat_times_s=beats, key_beats=keys, hold_s=0.16,
                          duration_s=float(beats[-1] + 0.6), stagger_s=0.09)
         return plan, tempo
+    if name in EVERY_BEAT:
+        tempo, n_default, hold = EVERY_BEAT[name]
+        n = n_beats or n_default
+        beats = beat_grid(tempo_bpm=tempo, n_beats=n, drift=drift, start_s=0.6, seed=seed)
+        plan = DancePlan(beat_times_s=beats, key_beats=np.arange(n), hold_s=hold,
+                         duration_s=float(beats[-1] + 0.6))
+        return plan, tempo
     raise ValueError(f"unknown scenario {name!r}; choose one of {SCENARIOS}")
 
 
@@ -111,7 +129,7 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
 
     Parameters
     ----------
-    name : str
+    name : str, one of :data:`SCENARIOS` or :data:`BEAT_CHECK_SCENARIOS`
     seed : int
         The same seed gives the same motion (at any ``fps``) and the same music.
     fps : float > 0, motion frame rate
@@ -128,8 +146,8 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
     """
     from ..errors import InvalidInputError
 
-    if name not in SCENARIOS:
-        raise InvalidInputError(f"unknown scenario {name!r}; choose one of {SCENARIOS}")
+    if name not in SCENARIOS + BEAT_CHECK_SCENARIOS:
+        raise InvalidInputError(f"unknown scenario {name!r}; choose one of {SCENARIOS + BEAT_CHECK_SCENARIOS}")
     if not (np.isfinite(fps) and fps > 0):
         raise InvalidInputError(f"fps must be > 0, got {fps!r}")
     drift = DEFAULT_DRIFT[name] if drift is None else drift
@@ -141,7 +159,7 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
         from .music import render_music  # lazy: written by the audio side
 
         samples = np.asarray(render_music(plan.beat_times_s, sr=sr, duration_s=plan.duration_s,
-                                          style="folk", seed=seed))
+                                          style=MUSIC_STYLE.get(name, "folk"), seed=seed))
     else:
         samples = np.zeros(0, dtype=np.float32)
     return Scenario(name=name, take=take, samples=samples, sr=int(sr), beat_times_s=plan.beat_times_s,
