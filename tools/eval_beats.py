@@ -1,18 +1,22 @@
-"""Beat tracking on real music with human annotations, next to librosa, in one run.
+"""Beat tracking, meter and the dancer's check on synthetic and real music, next to librosa, in one run.
 
 Usage::
 
-    .venv/bin/python tools/eval_beats.py [--data DIR] [--json OUT] [--no-synthetic]
+    .venv/bin/python tools/eval_beats.py [--data DIR] [--json OUT] [--no-synthetic] [--no-dance]
 
-For every folder of ``../shared/data/music`` holding one audio file and one
-``*.beats`` annotation (``time_s position`` per line), runs our tracker with
-``method="robust"`` and ``method="paper"`` and ``librosa.beat.beat_track`` on the
-same decoded samples, and scores each with mir_eval (F-measure at ±70 ms,
-CMLt, AMLt; the first 5 s trimmed as mir_eval's evaluator does). Prints a
-markdown table; exits 0 with a note when the data folder is absent. First, the
-same scores of "robust" against "paper" on the seeded synthetic tracks of the
-tests (``dance_keypose.core.synth.music.TRACKS``; no trimming there: the
-answers are exact from the first beat).
+1. Synthetic (seeded, ``dance_keypose.core.synth.music.TRACKS``): F / CMLt / AMLt of ``robust`` and
+   ``paper``, and the meter found.
+2. Real annotated music (every folder of ``../shared/data/music`` with one audio file and one
+   ``*.beats`` file, ``time_s position_in_bar``): our ``robust`` and ``paper`` and
+   ``librosa.beat.beat_track`` on the same decoded samples, scored with mir_eval over the whole
+   recording (no trimming of the first seconds): F at +-70 ms, CMLt, AMLt; for ours also the meter and the
+   downbeat F (+-70 ms, our downbeats against the annotated position 1).
+3. The Dance-with-Melody takes (``../shared/data/dance/DANCE_*``, their motion segment from
+   ``config.json``): tempo of ours and librosa's against the style's range (waltz 84-90, cha-cha
+   120-128, rumba 96-108 BPM), then the dancer's check (``core.beat_check.check_beats``) on our
+   beats and the tempo after its correction.
+
+Prints markdown tables; parts whose data is absent are skipped with a note (exit 0).
 librosa and mir_eval are dev-only dependencies.
 """
 
@@ -28,13 +32,17 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
 
 from dance_keypose.core.audio import load_audio, to_mono  # noqa: E402
 from dance_keypose.core.beats import track_beats  # noqa: E402
 from dance_keypose.core.params import BeatParams  # noqa: E402
 
 DEFAULT_DATA = ROOT.parent / "shared" / "data" / "music"
+DANCE_DATA = ROOT.parent / "shared" / "data" / "dance"
 AUDIO_EXT = (".wav", ".flac", ".ogg", ".mp3")
+#: Tempo range (BPM) of each Dance-with-Melody style (the folder's letter).
+STYLE_RANGE_BPM = {"W": ("waltz", 84.0, 90.0), "C": ("cha-cha", 120.0, 128.0), "R": ("rumba", 96.0, 108.0)}
 
 
 def find_items(data: Path) -> list[tuple[str, Path, Path]]:
@@ -47,14 +55,24 @@ def find_items(data: Path) -> list[tuple[str, Path, Path]]:
     return items
 
 
-def score(reference: np.ndarray, estimated: np.ndarray, *, trim: bool = True) -> dict[str, float]:
+def score(reference: np.ndarray, estimated: np.ndarray) -> dict[str, float]:
+    """mir_eval F (+-70 ms), CMLt, AMLt over the whole recording (no trimming)."""
     import mir_eval
 
     ref, est = np.asarray(reference, dtype=float), np.asarray(estimated, dtype=float)
-    if trim:
-        ref, est = mir_eval.beat.trim_beats(ref), mir_eval.beat.trim_beats(est)
-    _, cmlt, _, amlt = mir_eval.beat.continuity(ref, est)
-    return {"F": float(mir_eval.beat.f_measure(ref, est)), "CMLt": float(cmlt), "AMLt": float(amlt)}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # empty estimates
+        _, cmlt, _, amlt = mir_eval.beat.continuity(ref, est)
+        f = mir_eval.beat.f_measure(ref, est)
+    return {"F": float(f), "CMLt": float(cmlt), "AMLt": float(amlt)}
+
+
+def downbeat_f(reference: np.ndarray, estimated: np.ndarray) -> float:
+    import mir_eval
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return float(mir_eval.beat.f_measure(np.asarray(reference, float), np.asarray(estimated, float)))
 
 
 def run_librosa(mono: np.ndarray, sr: int) -> tuple[np.ndarray, float]:
@@ -74,13 +92,67 @@ def synthetic_table() -> tuple[list[str], dict]:
         out[name] = {}
         cells = []
         for method in ("robust", "paper"):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                res = track_beats(y, sr=sr, params=BeatParams(method=method))
-            s = score(truth, res.beat_times_s, trim=False)
-            out[name][method] = dict(s, tempo_bpm=res.tempo_bpm)
+            res = track_beats(y, sr=sr, params=BeatParams(method=method))
+            s = score(truth, res.beat_times_s)
+            out[name][method] = dict(s, tempo_bpm=res.tempo_bpm, meter=res.meter)
             cells.append(f"{s['F']:.3f} / {s['CMLt']:.3f} / {s['AMLt']:.3f} ({res.tempo_bpm or float('nan'):.1f})")
-        rows.append(f"| {name} | {60.0 / np.mean(np.diff(truth)):.1f} | {cells[0]} | {cells[1]} |")
+        rows.append(f"| {name} | {60.0 / np.mean(np.diff(truth)):.1f} | {cells[0]} | {cells[1]} | "
+                    f"{out[name]['robust']['meter']} |")
+    return rows, out
+
+
+def real_table(items) -> tuple[list[str], dict]:
+    rows, real = [], {}
+    for name, audio, ann in items:
+        ref = np.loadtxt(ann, ndmin=2)
+        reference, ref_down = ref[:, 0], (ref[ref[:, 1] == 1, 0] if ref.shape[1] > 1 else None)
+        samples, sr = load_audio(audio)
+        results = {}
+        for method in ("robust", "paper"):
+            res = track_beats(samples, sr=sr, params=BeatParams(method=method))
+            results[f"ours {method}"] = (res.beat_times_s, res.tempo_bpm or float("nan"), res)
+        beats, tempo = run_librosa(to_mono(samples), sr)
+        results["librosa"] = (beats, tempo, None)
+        real[name] = {}
+        ref_tempo = 60.0 / float(np.median(np.diff(reference)))
+        ref_meter = int(ref[:, 1].max()) if ref.shape[1] > 1 else None
+        for label, (beats, tempo, res) in results.items():
+            s = score(reference, beats)
+            meter, dbf = "", ""
+            if res is not None:
+                meter = f"{res.meter} ({ref_meter})"
+                if ref_down is not None and res.meter:
+                    s["downbeat_F"] = downbeat_f(ref_down, res.beat_times_s[res.beat_in_bar == 1])
+                    dbf = f"{s['downbeat_F']:.3f}"
+                s["meter"] = res.meter
+            real[name][label] = dict(s, tempo_bpm=tempo, n_beats=int(len(beats)))
+            rows.append(f"| {name} | {ref_tempo:.1f} | {label} | {tempo:.1f} | {s['F']:.3f} | "
+                        f"{s['CMLt']:.3f} | {s['AMLt']:.3f} | {meter} | {dbf} |")
+    return rows, real
+
+
+def dance_table(folders) -> tuple[list[str], dict]:
+    from dance_keypose.core.beat_check import check_beats
+    from eval_dance import MOTION_FPS, load_take
+
+    rows, out = [], {}
+    for folder in folders:
+        style, lo, hi = STYLE_RANGE_BPM[folder.name.split("_")[1]]
+        positions, offset_s, n = load_take(folder)
+        samples, sr = load_audio(folder / "audio.mp3")
+        seg = samples[int(round(offset_s * sr)):int(round((offset_s + n / MOTION_FPS) * sr))]
+        res = track_beats(seg, sr=sr)
+        lib_beats, lib_tempo = run_librosa(to_mono(seg), sr)
+        check = check_beats(res.beat_times_s, positions, fps=MOTION_FPS, corrected=True)
+        fixed = check.corrected_beats_s if check.corrects else res.beat_times_s
+        after = 60.0 / float(np.median(np.diff(fixed)))
+        inside = lambda bpm: "yes" if lo <= bpm <= hi else "**no**"  # noqa: E731
+        out[folder.name] = {"style": style, "range_bpm": [lo, hi], "ours_bpm": res.tempo_bpm,
+                            "librosa_bpm": lib_tempo, "meter": res.meter, "check": check.verdict,
+                            "check_confidence": check.confidence, "after_check_bpm": after}
+        rows.append(f"| {folder.name} | {style} {lo:g}-{hi:g} | {res.tempo_bpm:.1f} ({inside(res.tempo_bpm)}) | "
+                    f"{lib_tempo:.1f} ({inside(lib_tempo)}) | {res.meter} | {check.verdict} "
+                    f"({check.confidence:.2f}) | {after:.1f} ({inside(after)}) |")
     return rows, out
 
 
@@ -89,55 +161,37 @@ def main(argv=None) -> int:
     ap.add_argument("--data", type=Path, default=DEFAULT_DATA)
     ap.add_argument("--json", type=Path, default=None, help="also write the scores here")
     ap.add_argument("--no-synthetic", action="store_true", help="skip the synthetic tracks")
+    ap.add_argument("--no-dance", action="store_true", help="skip the Dance-with-Melody takes")
     args = ap.parse_args(argv)
     out = {}
     if not args.no_synthetic:
         rows, out["synthetic"] = synthetic_table()
         print("Synthetic tracks (seeded): F / CMLt / AMLt (BPM)\n")
-        print("| track | true BPM | ours robust | ours paper |")
-        print("| --- | --- | --- | --- |")
+        print("| track | true BPM | ours robust | ours paper | meter |")
+        print("| --- | --- | --- | --- | --- |")
         print("\n".join(rows) + "\n")
-        if args.json:
-            _write(args.json, out)
-    if not args.data.is_dir():
-        print(f"skipped: real music not available ({args.data} is absent)")
-        return 0
-    items = find_items(args.data)
-    if not items:
-        print(f"skipped: no audio + .beats pairs in {args.data}")
-        return 0
-    rows = []
-    out["real"] = real = {}
-    for name, audio, ann in items:
-        reference = np.loadtxt(ann, usecols=0, ndmin=1)
-        samples, sr = load_audio(audio)
-        mono = to_mono(samples)
-        results = {}
-        for method in ("robust", "paper"):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                res = track_beats(samples, sr=sr, params=BeatParams(method=method))
-            results[f"ours {method}"] = (res.beat_times_s, res.tempo_bpm or float("nan"))
-        results["librosa"] = run_librosa(mono, sr)
-        real[name] = {}
-        ref_tempo = 60.0 / float(np.median(np.diff(reference)))
-        for label, (beats, tempo) in results.items():
-            s = score(reference, beats)
-            real[name][label] = dict(s, tempo_bpm=tempo, n_beats=int(len(beats)))
-            rows.append(f"| {name} | {ref_tempo:.1f} | {label} | {tempo:.1f} | {s['F']:.3f} | "
-                        f"{s['CMLt']:.3f} | {s['AMLt']:.3f} |")
-    print("Real music (first 5 s trimmed, mir_eval defaults)\n")
-    print("| file | annotated BPM | method | BPM | F (±70 ms) | CMLt | AMLt |")
-    print("| --- | --- | --- | --- | --- | --- | --- |")
-    print("\n".join(rows))
+    items = find_items(args.data) if args.data.is_dir() else []
+    if items:
+        rows, out["real"] = real_table(items)
+        print("Real music (whole recordings, no trimming; mir_eval ±70 ms)\n")
+        print("| file | annotated BPM | method | BPM | F | CMLt | AMLt | meter (annotated) | downbeat F |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+        print("\n".join(rows) + "\n")
+    else:
+        print(f"skipped: no audio + .beats pairs in {args.data}\n")
+    folders = sorted(p for p in DANCE_DATA.glob("DANCE_*") if (p / "audio.mp3").is_file()) if DANCE_DATA.is_dir() else []
+    if folders and not args.no_dance:
+        rows, out["dance"] = dance_table(folders)
+        print("Dance-with-Melody music over the motion segment: tempo (in the style's range?)\n")
+        print("| take | style (BPM) | ours | librosa | meter | dancer's check | after the check |")
+        print("| --- | --- | --- | --- | --- | --- | --- |")
+        print("\n".join(rows))
+    elif not args.no_dance:
+        print(f"skipped: no Dance-with-Melody takes in {DANCE_DATA}")
     if args.json:
-        _write(args.json, out)
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(out, indent=2, default=float) + "\n")
     return 0
-
-
-def _write(path: Path, data: dict) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(data, indent=2) + "\n")
 
 
 if __name__ == "__main__":

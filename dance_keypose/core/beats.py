@@ -16,16 +16,21 @@ Two methods share that structure (``BeatParams.method``):
     octave; a hint re-centres and narrows it), which makes the octave choice,
     and a sub-frame interval; with the default band, a low band (20-250 Hz,
     drums and bass) added with equal weight for the phase and the tracking (a
-    louder off-beat hi-hat does not win); phase candidates from R_DP over a
-    few bars at the start, middle and end (a later one carried back to the
-    music's start along its beats), each beat start tracked forward to the
-    end and the best-scoring path kept; a mild preference for the predicted
-    time inside the window, coasting over pauses on the predicted grid, a
-    slowly adapting interval; tracking backwards from the beat start for beats
-    it missed, and stopping where the music stops.
+    louder off-beat hi-hat does not win). The start and the tracking are one
+    global choice instead of eq. (5) then §2.4 (measured: the walk kept a wrong
+    phase through the first bars of the annotated waltz, F 0.84 against 0.96):
+    the best-scoring beat sequence by dynamic programming over the whole piece
+    (:mod:`.beat_dp`, Ellis 2007), extended before its first and after its last
+    beat by the §2.4 walk (a mild preference for the predicted time, coasting
+    over pauses on the predicted grid, a slowly adapting interval, stopping
+    where the music stops), then weak leading and trailing beats dropped (an
+    intro without a pulse). When the programme finds nothing, the previous
+    phase search (:func:`.beat_steps._robust_phase`) is used.
 
-``start_s`` is always the beat the forward tracking started from (eq. 5's
-t_st); ``n_before_start`` beats were added before it by backward tracking.
+Then the meter and the count of each beat (:mod:`.meter`).
+
+``start_s`` is the first beat of the global sequence (``"paper"``: eq. 5's t_st);
+``n_before_start`` beats were added before it by backward tracking.
 
 All times are seconds from the first sample.
 """
@@ -33,6 +38,7 @@ All times are seconds from the first sample.
 from __future__ import annotations
 
 import numpy as np
+import scipy.ndimage
 import scipy.signal
 
 from .audio import to_mono
@@ -40,6 +46,8 @@ from .beat_result import BeatResult
 from .beat_steps import (ONSET_FLOOR_FRACTION, TEMPO_SMOOTH_FRAMES, _active_range, _interval_paper,  # noqa: F401
                          _interval_robust, _robust_phase, _smooth, _track_paper, _track_robust, autocorrelation,
                          pulse_correlation)
+from .beat_dp import TRIM_FRACTION, dp_beats, local_score
+from .beat_steps import _walk
 from .errors import InvalidInputError
 from .meter import check_meter, estimate_meter, renumber_from_downbeat
 from .onsets import (INTERNAL_SR, band_bins, bin_frequencies, internal_rate, is_real, onset_bands, stft_sizes,
@@ -238,6 +246,27 @@ def track_beats_from_onsets(onset, *, onset_fps: float, params: BeatParams = Bea
     return _track(bands, fps, params, [], low_onset=low, bands_hz=(), first_downbeat_s=first_downbeat_s)
 
 
+def _dp_path(dt: np.ndarray, interval: float, half: int, floor: float, first: int, last: int):
+    """Beats of the dynamic programme (:mod:`.beat_dp`), extended by the §2.4 walk before its first and
+    after its last beat, then weak leading/trailing beats trimmed. Returns ``(start, frames, n_back, coasted)``."""
+    core = dp_beats(dt, interval)
+    if core.size == 0:
+        return _robust_phase(dt, interval, half, floor, first, last)
+    bwd, c_bwd = _walk(dt, int(core[0]), -1, interval, half, floor, first, last)
+    fwd, c_fwd = _walk(dt, int(core[-1]), +1, interval, half, floor, first, last)
+    frames = np.array(bwd[::-1] + core.tolist() + fwd, dtype=int)
+    frames = frames[(frames >= 0) & (frames < dt.size)]
+    score = local_score(dt, interval)
+    thresh = TRIM_FRACTION * np.sqrt(np.mean(score[frames] ** 2))
+    strong = np.flatnonzero(score[frames] > thresh)
+    lo, hi = (int(strong[0]), int(strong[-1]) + 1) if strong.size else (0, frames.size)
+    n_back = max(len([f for f in bwd if 0 <= f < dt.size]) - lo, 0)
+    kept = frames[lo:hi]
+    peak = scipy.ndimage.maximum_filter1d(dt, 2 * half + 1, mode="constant")
+    bridged = int(np.count_nonzero(peak[core] < floor))  # programme beats with no onset near them (a pause)
+    return int(kept[min(n_back, kept.size - 1)]), kept.tolist(), n_back, c_bwd + c_fwd + bridged
+
+
 def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[str], *, low_onset, bands_hz,
            first_downbeat_s) -> BeatResult:
     """Eqs. (4), (5), §2.4 and the meter on per-band onsets ``(n_bands, n_frames)`` at ``fps``."""
@@ -275,8 +304,7 @@ def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[
     if robust:
         dlevel = float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
         first, last = _active_range(dt, dlevel)
-        start, frames, n_back, coasted = _robust_phase(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel,
-                                                       first, last)
+        start, frames, n_back, coasted = _dp_path(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel, first, last)
         if coasted:
             warns.append(f"{coasted} beat(s) fell where the music has no onset (a pause?): "
                          "kept on the predicted grid")

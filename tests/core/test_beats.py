@@ -43,14 +43,17 @@ def test_robust_tracks_synthetic_music(name):
     assert f_measure(truth, res) >= F_MIN, (name, res.tempo_bpm, res.beat_times_s[:6], truth[:6])
     mean_bpm = 60.0 / np.mean(np.diff(truth))
     assert res.tempo_bpm == pytest.approx(mean_bpm, rel=TEMPO_TOL)
-    # eq. (5): the start is the beat the forward tracking began from, before any backward additions
+    # the start is the first beat of the global sequence, before any backward additions
     assert res.start_s == res.beat_times_s[res.n_before_start]
     assert res.beat_times_s[0] == pytest.approx(truth[0], abs=0.07)  # the first beat is found
     assert res.n_before_start <= 1  # the start lies in the first interval of the music or the next
 
 
-# which tracks start on their first beat and which had one beat added by backward tracking
-START_CASES = [("click 128 BPM 22.05 kHz", 0), ("folk-like 85 BPM rubato", 0), ("drift -3 %", 1)]
+# which tracks start on their first beat and which had one beat added by backward tracking (the dynamic
+# programme's trimming drops a first beat whose onset is weaker -- the first click rises from silence,
+# the first folk note has no note before it -- and the walk back from its first beat finds it again)
+START_CASES = [("click 128 BPM 22.05 kHz", 0), ("folk-like 85 BPM rubato", 1), ("click 72 BPM 32 kHz", 1),
+               ("drift -3 %", 0)]
 
 
 @pytest.mark.parametrize("name, n_before", START_CASES)
@@ -284,9 +287,9 @@ def test_empty_result_constructor():
 
 
 #: librosa.beat.beat_track's F-measure on the real files, used when librosa is not importable.
-#: Source: tools/eval_beats.py run 2026-12-14, librosa 1.0.1 (.venv), mir_eval defaults (first 5 s
-#: trimmed); ours (robust) scored 0.985507 and 1.0 in that run.
-LIBROSA_F = {"ballroom_Waltz_Media-105901": 0.955224, "hainsworth_001": 0.994152}
+#: Source: tools/eval_beats.py run 2026-12-16, librosa 1.0.1 (.venv), mir_eval F at ±70 ms over the
+#: whole recordings (issue 11: no trimming of the first seconds).
+LIBROSA_F = {"ballroom_Waltz_Media-105901": 0.961039, "hainsworth_001": 0.994652}
 
 
 def _librosa_f(samples, sr, truth, folder) -> float:
@@ -298,7 +301,7 @@ def _librosa_f(samples, sr, truth, folder) -> float:
     from dance_keypose.core.audio import to_mono
 
     _, est = librosa.beat.beat_track(y=to_mono(samples), sr=sr, units="time")
-    return float(mir_eval.beat.f_measure(mir_eval.beat.trim_beats(truth), mir_eval.beat.trim_beats(est)))
+    return float(mir_eval.beat.f_measure(truth, est))
 
 
 @pytest.mark.parametrize("folder, audio, annotation", [
@@ -314,8 +317,7 @@ def test_real_music_with_human_annotations(folder, audio, annotation):
     samples, sr = load_audio(path / audio)
     truth = np.loadtxt(path / annotation, usecols=0, ndmin=1)
     res = track_beats(samples, sr=sr)
-    est = mir_eval.beat.trim_beats(res.beat_times_s)
-    ours = mir_eval.beat.f_measure(mir_eval.beat.trim_beats(truth), est)
-    # issue 2's target: at least librosa's F-measure on every file
+    ours = mir_eval.beat.f_measure(truth, res.beat_times_s)  # the whole recording, no trimming
+    # issues 2 and 11: at least librosa's F-measure on every file
     assert ours >= _librosa_f(samples, sr, truth, folder)
     assert res.tempo_bpm == pytest.approx(60.0 / np.median(np.diff(truth)), rel=TEMPO_TOL)

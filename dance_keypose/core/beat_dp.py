@@ -1,0 +1,94 @@
+"""Globally optimal beat placement by dynamic programming (Ellis 2007, "Beat tracking by dynamic
+programming", J. New Music Research 36(1)), on our own onset component D(t).
+
+Given the interval P from eq. (4), the best beat sequence maximises
+
+    C = sum_i L(b_i) - tightness * sum_i log(Δ_i / P)^2,      Δ_i = b_i - b_{i-1}
+
+over all sequences, with ``L`` the D(t) normalised by its standard deviation and lightly smoothed
+(Gaussian, sigma P / 32 frames). The recursion ``C*(t) = L(t) + max_Δ [C*(t - Δ) - tightness
+log(Δ / P)^2]`` for ``P / 2 <= Δ <= 2 P`` is evaluated in blocks of ``P / 2`` frames at once (every
+predecessor of a block lies before it), so it costs a few numpy operations per half interval. The
+last beat is the last local maximum of C* above half the median of its local maxima; leading and
+trailing beats whose L is at most half the RMS of L on the beats are dropped (silence, an intro
+without a pulse), and a beat moves one frame later where the raw D is higher there. Unlike the §2.4 walk, no early decision is ever kept: a wrong phase in the
+first bars is repaired by the evidence of the whole piece.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.ndimage
+import scipy.signal
+
+#: Weight of the interval-deviation penalty (librosa's default ``tightness``).
+TIGHTNESS = 100.0
+#: Gaussian smoothing of D as a fraction of the interval (sigma = P / 32).
+SMOOTH_FRACTION = 1.0 / 32.0
+#: Leading and trailing beats with L at most this fraction of the beats' RMS of L are dropped.
+TRIM_FRACTION = 0.5
+
+
+def local_score(d: np.ndarray, interval: float) -> np.ndarray:
+    """L(t): D normalised by its standard deviation, Gaussian-smoothed with sigma ``interval / 32`` frames."""
+    sd = float(np.std(d))
+    x = d / sd if sd > 0 else np.asarray(d, dtype=float)
+    return scipy.ndimage.gaussian_filter1d(x.astype(np.float64), max(interval * SMOOTH_FRACTION, 0.5),
+                                           mode="constant")
+
+
+def dp_beats(d: np.ndarray, interval: float, *, tightness: float = TIGHTNESS, trim: bool = True) -> np.ndarray:
+    """Beat frames (increasing ints) of the best-scoring sequence (see the module docstring).
+
+    Parameters
+    ----------
+    d : np.ndarray [shape=(n_frames,)], onset component (>= 0)
+    interval : float, beat interval (frames), > 1
+    tightness : float, weight of the interval-deviation penalty
+    trim : bool, drop weak leading and trailing beats
+
+    Returns
+    -------
+    np.ndarray [shape=(n_beats,), dtype=int]
+    """
+    score = local_score(d, interval)
+    n = score.size
+    lo, hi = max(int(round(interval / 2)), 1), max(int(round(2 * interval)), 2)
+    taus = np.arange(lo, hi + 1)
+    txwt = -tightness * np.log(taus / interval) ** 2
+    cum = np.empty(n)
+    back = np.full(n, -1, dtype=np.int64)
+    cum[:lo] = score[:lo]
+    for t0 in range(lo, n, lo):
+        t = np.arange(t0, min(t0 + lo, n))
+        idx = t[:, None] - taus[None, :]
+        cand = np.where(idx >= 0, cum[np.maximum(idx, 0)] + txwt[None, :], -np.inf)
+        j = np.argmax(cand, axis=1)
+        best = cand[np.arange(t.size), j]
+        ok = np.isfinite(best)
+        cum[t] = score[t] + np.where(ok, best, 0.0)
+        back[t] = np.where(ok, idx[np.arange(t.size), j], -1)
+    peaks, _ = scipy.signal.find_peaks(cum)
+    if peaks.size == 0:
+        return np.zeros(0, dtype=int)
+    good = peaks[cum[peaks] >= 0.5 * np.median(cum[peaks])]
+    beats = [int(good[-1])]
+    while back[beats[-1]] >= 0:
+        beats.append(int(back[beats[-1]]))
+    frames = np.array(beats[::-1], dtype=int)
+    frames = _snap(np.asarray(d, dtype=float), frames)
+    if trim and frames.size:
+        thresh = TRIM_FRACTION * np.sqrt(np.mean(score[frames] ** 2))
+        strong = np.flatnonzero(score[frames] > thresh)
+        frames = frames[strong[0]:strong[-1] + 1] if strong.size else frames[:0]
+    return frames
+
+
+def _snap(d: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """Each beat moved one frame later when the raw ``d`` is higher there: the smoothing of L puts a
+    sharp onset's peak a frame early (measured: -8 ms on clicks). A wider snap to raw maxima costs
+    F on soft onsets (annotated waltz: 0.961 -> 0.935, ±1 frame), so it is one frame, forward only."""
+    if frames.size == 0:
+        return frames
+    nxt = np.minimum(frames + 1, d.size - 1)
+    return np.where(d[nxt] > d[frames], nxt, frames)
