@@ -167,6 +167,15 @@ def _conf(stat: float) -> float:
     return float(1.0 - np.exp(-max(stat, 0.0) / T_SCALE))
 
 
+def duple_evidence(beat_frames, *, onset: np.ndarray) -> float:
+    """Evidence (-log10 p) that the beats alternate strong-weak (their accents in ``onset`` repeat every 2
+    beats): 0 for equal beats. A grid at twice the music's beat shows it (each beat, then its "and")."""
+    frames = np.asarray(beat_frames, dtype=int).ravel()
+    if frames.size < 2 * MIN_BARS:
+        return 0.0
+    return _periodicity(_accents(frames, [np.asarray(onset, dtype=float)])[0], 2)
+
+
 def check_meter(meter) -> int:
     """``meter`` as an int in 2..12, or :class:`InvalidInputError` naming it."""
     if isinstance(meter, (bool, np.bool_)) or not isinstance(meter, (int, np.integer)) or not 2 <= meter <= 12:

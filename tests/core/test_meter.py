@@ -101,3 +101,18 @@ def test_the_annotated_waltz_and_hainsworth_bars():
         assert res.meter == meter, folder
         down_f = mir_eval.beat.f_measure(ref[ref[:, 1] == 1, 0], res.beat_times_s[res.beat_in_bar == 1])
         assert down_f >= 0.8, (folder, down_f)
+
+
+def test_a_waltz_tracked_at_twice_its_tempo_is_halved_by_its_meter():
+    """Dance-with-Melody DANCE_W_14: the music alone tracks at 174 BPM (strong-weak pairs, no bar);
+    at 88 BPM its beats form bars of 3, inside the waltz's 84-90 BPM."""
+    from dance_keypose.core.audio import load_audio
+
+    folder = shared_data("dance", "DANCE_W_14")
+    y, sr = load_audio(folder / "audio.mp3")
+    seg = y[:int(1225 / 25 * sr)]  # the motion segment (config.json: start 0)
+    res = track_beats(seg, sr=sr)
+    assert 84.0 <= res.tempo_bpm <= 90.0 and res.meter == 3
+    assert any("bars of 3" in w for w in res.warnings)
+    fast = track_beats(seg, sr=sr, params=BeatParams(tempo_hint_bpm=174.0))
+    assert fast.tempo_bpm == pytest.approx(174.3, abs=1.0) and fast.meter is None
