@@ -144,8 +144,8 @@ def dance_table(folders) -> tuple[list[str], dict]:
         res = track_beats(seg, sr=sr)
         lib_beats, lib_tempo = run_librosa(to_mono(seg), sr)
         check = check_beats(res.beat_times_s, positions, fps=MOTION_FPS, corrected=True)
-        fixed = check.corrected_beats_s if check.corrects else res.beat_times_s
-        after = 60.0 / float(np.median(np.diff(fixed)))
+        after = (60.0 / float(np.median(np.diff(check.corrected_beats_s))) if check.corrects
+                 else res.tempo_bpm)
         inside = lambda bpm: "yes" if lo <= bpm <= hi else "**no**"  # noqa: E731
         out[folder.name] = {"style": style, "range_bpm": [lo, hi], "ours_bpm": res.tempo_bpm,
                             "librosa_bpm": lib_tempo, "meter": res.meter, "check": check.verdict,

@@ -176,3 +176,28 @@ def test_tempo_validator_uses_the_core_limits(text, ok):
     else:
         with pytest.raises(argparse.ArgumentTypeError, match=repr(text)):
             options.tempo_bpm(text)
+
+
+def test_json_meter_and_counts_and_a_forced_meter(tmp_path, capsys, music):
+    """Issue 11: ``meter`` and ``beat_in_bar`` in the JSON; ``--meter 3`` forces bars of 3; the JSON reads
+    back through the beats-file reader with its counts."""
+    from dance_keypose.core.beat_file import read_beat_file
+
+    path = tmp_path / "m.wav"
+    soundfile.write(path, music, SR)
+    code, out, _ = run(["beats", "--json", str(path)], capsys)
+    data = json.loads(out)
+    # the folk style accents beat 1 of 4; over 6 bars its beat 3 is not told from beat 1: bars of 2 or 4
+    assert code == EXIT_OK and data["meter"] in (2, 4)
+    assert len(data["beat_in_bar"]) == len(data["beats_s"])
+    assert set(data["beat_in_bar"]) == set(range(1, data["meter"] + 1)) and data["beat_in_bar"][0] == 1
+    code, out, _ = run(["beats", "--json", "--meter", "3", str(path)], capsys)
+    forced = json.loads(out)
+    assert forced["meter"] == 3 and set(forced["beat_in_bar"]) == {1, 2, 3}
+    saved = tmp_path / "beats.json"
+    saved.write_text(out)
+    back = read_beat_file(saved)
+    np.testing.assert_allclose(back.times_s, forced["beats_s"])
+    assert back.meter == 3 and back.positions.tolist() == forced["beat_in_bar"]
+    code, _, err = run(["beats", "--meter", "1", str(path)], capsys)
+    assert code == EXIT_USAGE and "--meter" in err
