@@ -81,3 +81,29 @@ def test_grid_drift_goes_out_and_back(drift):
     peak = tempo[np.argmax(np.abs(tempo - 100.0))]
     assert peak == pytest.approx(100.0 * (1 + drift), rel=1e-3)
     assert np.argmax(np.abs(tempo - 100.0)) in (19, 20)  # the middle of the 40 intervals
+
+
+def test_waltz_bass_on_one_chords_on_two_and_three():
+    y = render_music(BEATS, sr=SR, duration_s=DUR_S, style="waltz", seed=3)
+    low = _band_peak(y, 40, 90, BEATS[:-1], width_s=0.05)
+    mid = _band_peak(y, 400, 2000, BEATS[:-1] - 0.005, width_s=0.03)
+    one = np.arange(BEATS.size - 1) % 3 == 0
+    assert low[one].min() > 2 * low[~one].max()  # the bass marks beat 1 of 3
+    assert mid[~one].min() > 2 * mid[one].max()  # the chords are on 2 and 3
+
+
+def test_double_time_hats_on_beats_and_off_beats_kick_on_the_beats():
+    y = render_music(BEATS, sr=SR, duration_s=DUR_S, style="double_time", seed=3)
+    off = 0.5 * (BEATS[1:] + BEATS[:-1])
+    high_on, high_off = _band_peak(y, 5000, 15000, BEATS[:-1]), _band_peak(y, 5000, 15000, off)
+    assert high_off.min() > 0.5 * high_on.max()  # the strongest pulse is at twice the beat
+    low_on, low_off = _band_peak(y, 30, 200, BEATS[1:-1]), _band_peak(y, 30, 200, off[1:] - 0.02)
+    assert np.all(low_on > 3 * low_off)  # the kick marks the beat
+
+
+def test_offbeat_stabs_louder_than_the_ticks_on_the_beats():
+    y = render_music(BEATS, sr=SR, duration_s=DUR_S, style="offbeat", seed=3)
+    off = 0.5 * (BEATS[1:] + BEATS[:-1])
+    on_peak = np.abs(y[(BEATS[1:-1] * SR).astype(int)[:, None] + np.arange(200)]).max(axis=1)
+    off_peak = np.abs(y[(off[1:] * SR).astype(int)[:, None] + np.arange(600)]).max(axis=1)
+    assert np.all(off_peak > 3 * on_peak)
