@@ -288,8 +288,8 @@ def test_empty_result_constructor():
 
 #: librosa.beat.beat_track's F-measure on the real files, used when librosa is not importable.
 #: Source: tools/eval_beats.py run 2026-12-16, librosa 1.0.1 (.venv), mir_eval F at ±70 ms over the
-#: whole recordings (issue 11: no trimming of the first seconds).
-LIBROSA_F = {"ballroom_Waltz_Media-105901": 0.961039, "hainsworth_001": 0.994652}
+#: whole recordings (issue 11: no trimming of the first seconds), full precision (ours equals it on both).
+LIBROSA_F = {"ballroom_Waltz_Media-105901": 0.961038961038961, "hainsworth_001": 0.9946524064171123}
 
 
 def _librosa_f(samples, sr, truth, folder) -> float:
