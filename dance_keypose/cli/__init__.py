@@ -24,14 +24,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser(prog: str = "python -m dance_keypose") -> argparse.ArgumentParser:
-    from . import beats, detect
+    from . import beats, detect, merge
 
     parser = _Parser(
         prog=prog,
         description="Beats from the music and key poses from the motion (Shiratori et al., VSMM 2004).",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (beats, detect):
+    for module in (beats, detect, merge):  # merge: ``summary merge``
         module.add_parser(sub)
     return parser
 
