@@ -6,6 +6,9 @@
 #   make bench-lts  the whole Blender run on Blender 4.5 LTS
 #   make scenes     regenerate sample_scenes/ (with Blender 4.5 so every version opens them)
 #   make extension  build installable extension zips into dist/
+# Each environment gets the pinned requirements, then this project installed editable (pip install -e .,
+# no deps: the pins already hold them), so `.venv/bin/dance-keypose detect ...` runs from any folder and
+# always runs this checkout's code: no re-install after an edit, one copy for the tests and the command.
 
 VENV      := .venv
 VENV_LTS  := .venv-lts
@@ -16,14 +19,16 @@ export PIP_DISABLE_PIP_VERSION_CHECK := 1
 
 .PHONY: demo test test-lts bench bench-lts scenes extension clean
 
-$(VENV)/.stamp: requirements.txt
+$(VENV)/.stamp: requirements.txt pyproject.toml blender_manifest.toml
 	@test -x $(PY) || "$$(tools/find_python.sh 3.13)" -m venv $(VENV)
 	$(PY) -m pip install -q -r requirements.txt
+	$(PY) -m pip install -q --no-deps -e .
 	@touch $@
 
-$(VENV_LTS)/.stamp: requirements-lts.txt
+$(VENV_LTS)/.stamp: requirements-lts.txt pyproject.toml blender_manifest.toml
 	@test -x $(PY_LTS) || "$$(tools/find_python.sh 3.11)" -m venv $(VENV_LTS)
 	$(PY_LTS) -m pip install -q -r requirements-lts.txt
+	$(PY_LTS) -m pip install -q --no-deps -e .
 	@touch $@
 
 test: $(VENV)/.stamp
