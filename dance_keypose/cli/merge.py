@@ -8,7 +8,8 @@ Each shard of a manifest run (``detect --manifest M --shard K/N --out-dir OUT``)
 it), with the totals and the slowest takes. A take listed by several summaries (a shard run
 twice into another chunk size) keeps the row of the most recently written summary, so shards
 may run in any order, and again, and merge to the same result as one unsharded run.
-Exit status: 0 when every take is ok or empty, 1 otherwise (the farm job then shows failed).
+Exit status: 0 when every take is ok or empty, 1 otherwise (the farm job then shows failed);
+with ``--allow-failed``, failed takes (listed in the summary) do not make it 1, missing ones do.
 """
 
 from __future__ import annotations
@@ -197,11 +198,13 @@ def add_parser(subparsers):
         "merge", help="merge OUT_DIR's shard summaries into one",
         description=f"Merge OUT_DIR/{SHARD_SUMMARY_PATTERN} into "
                     f"OUT_DIR/{SUMMARY_NAME}: every take of the manifest as ok / empty / failed / missing, the "
-                    "totals and the slowest takes. Exit status 0 when every take is ok or empty, else 1.")
+                    "totals and the slowest takes. Exit status 0 when every take is ok or empty, else 1 (see --allow-failed).")
     m.add_argument("out_dir", metavar="OUT_DIR", help="the --out-dir of the detect --manifest --shard runs")
     m.add_argument("--manifest", metavar="FILE", help="the manifest (default: the one the summaries name)")
     m.add_argument("--output", metavar="FILE", help=f"merged summary (default: OUT_DIR/{SUMMARY_NAME})")
     m.add_argument("--slowest", type=int, default=10, metavar="N", help="list the N slowest takes (default: 10)")
+    m.add_argument("--allow-failed", action="store_true",
+                   help="exit 0 even when takes failed (they are listed); missing takes still exit 1")
     m.set_defaults(run=run)
     return p
 
@@ -218,4 +221,5 @@ def run(args) -> int:
     print(f"{merged['n_takes']} takes: {totals}; summary: {path}")
     for row in merged["slowest"][:3]:
         print(f"  slow: {row['key']} {row['seconds']:.1f} s ({row['status']})")
-    return EXIT_OK if merged["n_ok"] + merged["n_empty"] == merged["n_takes"] else EXIT_FAILED
+    bad = merged["n_missing"] + (0 if args.allow_failed else merged["n_failed"])
+    return EXIT_FAILED if bad else EXIT_OK

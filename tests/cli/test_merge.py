@@ -98,6 +98,7 @@ def test_a_shard_that_did_not_run_leaves_its_takes_missing(tmp_path):
     assert missing == {t.key for t in mf.shard_takes(m.takes, 3, 4)}
     assert got["n_missing"] == len(missing) == 5 and got["shards_absent"] == ["3/4"]
     assert main(["summary", "merge", str(out)]) == EXIT_FAILED
+    assert main(["summary", "merge", "--allow-failed", str(out)]) == EXIT_FAILED  # missing still fails
 
 
 def test_takes_a_shard_never_started_are_missing(tmp_path):
@@ -165,6 +166,11 @@ def test_merge_command_writes_the_summary_and_exits_by_status(tmp_path, capsys):
     written = json.loads((out / mf.SUMMARY_NAME).read_text())
     assert written["kind"] == "merged" and written["n_ok"] == N_TAKES
     assert f"{N_TAKES} takes: {N_TAKES} ok, 0 empty, 0 failed, 0 missing" in capsys.readouterr().out
+    rows[0].update(status="failed", ok=False, error="SceneError: no armature")
+    _run_shard(m, out, 1, 1, written_at="2026-12-16T12:00:00+00:00", rows=rows)
+    assert main(["summary", "merge", str(out)]) == EXIT_FAILED
+    assert main(["summary", "merge", str(out), "--allow-failed"]) == EXIT_OK
+    assert json.loads((out / mf.SUMMARY_NAME).read_text())["n_failed"] == 1
     assert main(["summary", "merge", str(tmp_path / "nowhere")]) == EXIT_FAILED
     assert "is not a folder" in capsys.readouterr().err
     empty = tmp_path / "empty"
