@@ -5,10 +5,12 @@
 // Install: copy this file into the `scripts/` folder next to the flamenco-manager executable and
 // restart the Manager (farm/README.md). One task per chunk of takes runs
 //   {blender} -b --factory-startup --addons <module> --command dance_keypose detect
-//       --manifest M --shard K/N --out-dir OUT --jobs J [--skip-existing] [--allow-failed-takes]
+//       --manifest M --shard K/N --out-dir OUT [--skip-existing] [--allow-failed-takes]
 //       [detect options]
 // (shard K of N = ceil(takes / chunk size); every take is in exactly one shard, see
-// dance_keypose/cli/manifest.py), and a last task, depending on all of them, runs
+// dance_keypose/cli/manifest.py; inside Blender the takes of a task run one after another, so a
+// machine with several cores runs several Flamenco workers), and a last task, depending on all
+// of them, runs
 //   {blender} -b --factory-startup --addons <module> --command dance_keypose summary merge OUT --manifest M
 //       [--allow-failed]
 // A take that fails is listed in the summaries and does not fail its task (a failed task would be
@@ -35,9 +37,7 @@ const JOB_TYPE = {
           evalInfo: { showLinkButton: true, description: "Count the manifest's takes" },
           description: "Takes in the manifest (sets the number of chunks; every take runs whatever this is)" },
         { key: "chunk_size", type: "int32", default: 20, required: true, visible: "submission",
-          propargs: { min: 1 }, description: "Takes per task (about 1-2 s each on one core for a 3 min take)" },
-        { key: "jobs", type: "int32", default: 1, visible: "submission", propargs: { min: 1, max: 64 },
-          description: "Worker processes per task (detect --jobs): up to the cores of a worker machine" },
+          propargs: { min: 1 }, description: "Takes per task (one Blender start per task; BENCHMARKS.md has the per-take cost)" },
         { key: "skip_existing", type: "bool", default: true, visible: "submission",
           description: "Skip takes whose results are up to date (a re-run redoes only what failed or changed)" },
         { key: "failed_takes_fail_job", type: "bool", default: false, visible: "submission",
@@ -56,7 +56,6 @@ function compileJob(job) {
     const settings = job.settings;
     const nTakes = positiveInt(settings.n_takes, "n_takes (number of takes)");
     const chunkSize = positiveInt(settings.chunk_size, "chunk_size");
-    const jobs = positiveInt(settings.jobs === undefined ? 1 : settings.jobs, "jobs");
     for (const key of ["manifest", "out_dir", "blender", "addon_module"]) {
         if (!settings[key]) throw `dance_keypose: the setting ${key} is empty`;
     }
@@ -67,7 +66,7 @@ function compileJob(job) {
     const detectTasks = [];
     for (let k = 1; k <= nShards; k++) {
         const args = ["detect", "--manifest", settings.manifest, "--shard", `${k}/${nShards}`,
-                      "--out-dir", settings.out_dir, "--jobs", String(jobs)];
+                      "--out-dir", settings.out_dir];
         if (settings.skip_existing) args.push("--skip-existing");
         if (!settings.failed_takes_fail_job) args.push("--allow-failed-takes");
         const task = author.Task(`detect-${k}-of-${nShards}`, "blender");

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import os
 import random
 from collections import Counter
 from pathlib import Path
@@ -159,3 +161,42 @@ def test_outputs_mirror_the_inputs_and_never_collide(tmp_path):
 
 def test_result_suffix_is_the_one_detect_writes():
     assert getattr(detect, "RESULT_SUFFIX", mf.RESULT_SUFFIX) == mf.RESULT_SUFFIX
+
+
+def _made(tmp_path, take, out, *, expected, when=None):
+    paths = mf.outputs_for(take, out)
+    Path(paths["output"]).parent.mkdir(parents=True, exist_ok=True)
+    Path(paths["output"]).write_bytes(b"BLENDER")
+    Path(paths["report"]).write_text(json.dumps({"key_poses": [], mf.PROVENANCE_KEY: expected}))
+    if when is not None:
+        for p in (paths["output"], paths["report"]):
+            os.utime(p, (when, when))
+    return paths
+
+
+def test_up_to_date_needs_results_newer_than_inputs_and_the_same_version_and_options(tmp_path):
+    (tmp_path / "a").mkdir()
+    (tmp_path / "a" / "t.bvh").write_text("HIERARCHY")
+    (tmp_path / "a" / "m.flac").write_bytes(b"fLaC")
+    os.utime(tmp_path / "a" / "t.bvh", (1_000_000, 1_000_000))
+    os.utime(tmp_path / "a" / "m.flac", (1_000_000, 1_000_000))
+    manifest = _write(tmp_path, ['{"input": "a/t.bvh", "audio": "a/m.flac"}'])
+    (take,) = mf.read_manifest(manifest).takes
+    out = tmp_path / "out"
+    run = mf.provenance(version="0.1.0", options={"mode": "full", "sigma_s": 0.05})
+    assert mf.up_to_date(take, out, expected=run) == (False, "no result yet")
+    _made(tmp_path, take, out, expected=run, when=2_000_000)
+    assert mf.up_to_date(take, out, expected=run) == (True, "up to date")
+    # the same options in another order are the same options; other values are not
+    assert mf.provenance(version="0.1.0", options={"sigma_s": 0.05, "mode": "full"}) == run
+    other = mf.provenance(version="0.1.0", options={"mode": "no_music", "sigma_s": 0.05})
+    assert mf.up_to_date(take, out, expected=other) == (False, "made with other options")
+    newer = mf.provenance(version="0.2.0", options={"mode": "full", "sigma_s": 0.05})
+    assert mf.up_to_date(take, out, expected=newer) == (False, "made with other version")
+    os.utime(tmp_path / "a" / "m.flac", (3_000_000, 3_000_000))  # the music was replaced
+    assert mf.up_to_date(take, out, expected=run) == (False, "m.flac changed since the result was made")
+    os.utime(tmp_path / "a" / "m.flac", (1_000_000, 1_000_000))
+    _made(tmp_path, take, out, expected=None, when=2_000_000)
+    assert mf.up_to_date(take, out, expected=run) == (False, "the report records no version and options")
+    Path(mf.outputs_for(take, out)["output"]).unlink()
+    assert mf.up_to_date(take, out, expected=run) == (False, "no result yet")

@@ -80,7 +80,7 @@ def test_the_command_lines_with_paths_with_spaces():
     assert _argv(tasks[1]) == [
         "{blender}", *BLENDER_PREFIX, "--command", "dance_keypose", "detect",
         "--manifest", "/srv/mocap library/spring takes.txt", "--shard", "2/4",
-        "--out-dir", "/srv/results/spring run", "--jobs", "1", "--skip-existing", "--allow-failed-takes",
+        "--out-dir", "/srv/results/spring run", "--skip-existing", "--allow-failed-takes",
         "--mode", "full", "--truth-tolerance", "0.1", "--scene", "Take 1"]
     assert _argv(tasks[-1]) == [
         "{blender}", *BLENDER_PREFIX, "--command", "dance_keypose", "summary", "merge",
@@ -89,13 +89,13 @@ def test_the_command_lines_with_paths_with_spaces():
 
 def test_settings_change_the_command():
     settings = _settings(blender="C:\\Program Files\\Blender Foundation\\Blender 4.5\\blender.exe",
-                         addon_module="bl_ext.studio_repo.dance_keypose", jobs=4, skip_existing=False,
+                         addon_module="bl_ext.studio_repo.dance_keypose", skip_existing=False,
                          failed_takes_fail_job=True, detect_args="--figures  --beats 'C:\\beat files\\b.txt'")
     tasks = compile_job(settings)["tasks"]
     argv = _argv(tasks[0])
     assert argv[0] == settings["blender"]  # one argument, backslashes and spaces kept
     assert argv[1:5] == ["-b", "--factory-startup", "--addons", "bl_ext.studio_repo.dance_keypose"]
-    assert argv[argv.index("--jobs") + 1] == "4"
+    assert "--jobs" not in argv  # inside Blender the takes of a task run one after another
     assert "--skip-existing" not in argv and "--allow-failed-takes" not in argv
     assert argv[-3:] == ["--figures", "--beats", "C:\\beat files\\b.txt"]
     assert "--allow-failed" not in _argv(tasks[-1])
