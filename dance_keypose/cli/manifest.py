@@ -288,14 +288,31 @@ def outputs_for(take: Take, out_dir: str | os.PathLike) -> dict[str, str]:
 # --skip-existing
 
 
-def provenance(*, version: str, options: Mapping) -> dict:
+def package_version() -> str:
+    """The version in ``blender_manifest.toml`` (the one source of truth), wherever the package is.
+
+    The manifest sits beside the package's ``__init__.py`` in the extension zip and in the wheel
+    (``pyproject.toml`` force-includes it), and one folder up in a checkout.
+    """
+    import tomllib
+
+    package = Path(__file__).resolve().parents[1]
+    for path in (package / "blender_manifest.toml", package.parent / "blender_manifest.toml"):
+        if path.is_file():
+            return str(tomllib.loads(path.read_text(encoding="utf-8"))["version"])
+    raise ManifestError(f"no blender_manifest.toml beside or above {package}: the package is incomplete")
+
+
+def provenance(*, options: Mapping, version: str | None = None) -> dict:
     """The block a report records under :data:`PROVENANCE_KEY` for :func:`up_to_date`.
 
     ``options`` are the run's settings (e.g. ``dataclasses.asdict(RunOptions)``) with the take's
     own options; their SHA-256 is over canonical JSON (sorted keys), so equal settings match.
+    ``version`` defaults to :func:`package_version`.
     """
     text = json.dumps(options, sort_keys=True, separators=(",", ":"), default=str)
-    return {"version": str(version), "options_sha256": hashlib.sha256(text.encode("utf-8")).hexdigest()}
+    return {"version": str(version or package_version()),
+            "options_sha256": hashlib.sha256(text.encode("utf-8")).hexdigest()}
 
 
 def up_to_date(take: Take, out_dir: str | os.PathLike, *, expected: Mapping) -> tuple[bool, str]:

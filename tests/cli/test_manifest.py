@@ -200,3 +200,13 @@ def test_up_to_date_needs_results_newer_than_inputs_and_the_same_version_and_opt
     assert mf.up_to_date(take, out, expected=run) == (False, "the report records no version and options")
     Path(mf.outputs_for(take, out)["output"]).unlink()
     assert mf.up_to_date(take, out, expected=run) == (False, "no result yet")
+
+
+def test_package_version_is_the_extension_manifests():
+    import tomllib
+
+    from tests.conftest import ROOT
+
+    manifest = tomllib.loads((ROOT / "blender_manifest.toml").read_text(encoding="utf-8"))
+    assert mf.package_version() == manifest["version"]
+    assert mf.provenance(options={"a": 1})["version"] == manifest["version"]

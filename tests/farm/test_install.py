@@ -72,9 +72,11 @@ def test_the_installed_command_runs_from_any_folder(wheel, tmp_path):
     elsewhere = tmp_path / "takes folder"
     elsewhere.mkdir()
 
-    where = subprocess.run([str(python), "-c", "import dance_keypose; print(dance_keypose.__file__)"],
+    where = subprocess.run([str(python), "-c", "import dance_keypose; from dance_keypose.cli import manifest; "
+                            "print(dance_keypose.__file__); print(manifest.package_version())"],
                            cwd=elsewhere, env=env, capture_output=True, text=True, check=True)
-    assert Path(where.stdout.strip()).is_relative_to(venv)
+    location, version = where.stdout.split()
+    assert Path(location).is_relative_to(venv) and version == MANIFEST["version"]
     command = bindir / "dance-keypose"
     usage = subprocess.run([str(command), "--help"], cwd=elsewhere, env=env, capture_output=True, text=True)
     assert usage.returncode == 0 and all(c in usage.stdout for c in ("beats", "detect", "summary"))
