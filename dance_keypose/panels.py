@@ -133,9 +133,13 @@ def _draw_thresholds(self, context):
     s = context.scene.dance_keypose
     layout = self.layout
     layout.use_property_split = True
-    _column(layout, s, "min_speed_mps", "max_speed_mps", "foot_length_m")
-    layout.prop(s, "auto_thresholds")
-    _column(layout, s, "sigma_s", "window_fraction", "coincidence_window_s", "min_parts")
+    layout.prop(s, "thresholds")
+    col = layout.column(align=True)
+    col.active = s.thresholds == "absolute"  # take thresholds: the report lists those used per part
+    for name in ("min_speed_mps", "max_speed_mps", "foot_length_m"):
+        col.prop(s, name)
+    layout.prop(s, "cm_frame")
+    _column(layout, s, "sigma_s", "window_fraction", "coincidence_window_s", "min_components")
 
 
 def _draw_adjust(self, context):

@@ -164,13 +164,18 @@ class DanceKeyposeSettings(PropertyGroup):
     window_fraction: FloatProperty(name="Beat window", default=_KEY.window_fraction, min=0.01, max=0.5,
                                    description="Half-width of the window around each beat (fraction of the "
                                                "beat interval, §3.2.3)")
-    auto_thresholds: BoolProperty(name="Auto thresholds", default=_KEY.auto_thresholds,
-                                  description="Scale the speed thresholds from the take's own speeds")
+    thresholds: EnumProperty(name="Thresholds", default=_KEY.thresholds, items=(
+        ("take", "From the take", "Each part's stop thresholds from its own speed peaks in this take"),
+        ("absolute", "Absolute", "The min/max speed and foot travel below, in m/s and m (the paper's)")))
+    cm_frame: EnumProperty(name="Centre of mass", default=_KEY.cm_frame, items=(
+        ("path", "Along the path", "Relative to the dancer's slow drift across the floor: a travelling "
+                                   "dancer's hold is a stop"),
+        ("world", "World", "In world space, as the paper (§3.2.1)")))
     coincidence_window_s: FloatProperty(name="Coincidence (s)", default=_KEY.coincidence_window_s, min=0.001,
                                         soft_max=1.0, precision=3,
                                         description="Without music: stops of the parts must coincide "
                                                     "within this (seconds)")
-    min_parts: IntProperty(name="Min components", default=_KEY.min_parts, min=1, max=len(COMPONENTS),
+    min_components: IntProperty(name="Min components", default=_KEY.min_components, min=1, max=len(COMPONENTS),
                            description="Moving components (left hand, right hand, feet) that must stop "
                                        "with the centre of mass (§3.2.3)")
 
@@ -214,8 +219,8 @@ def to_run_options(s) -> RunOptions:
     keypose = KeyPoseParams(
         mode=s.mode, sigma_s=_f(s.sigma_s), min_speed_mps=_f(s.min_speed_mps), max_speed_mps=_f(s.max_speed_mps),
         foot_length_m=_f(s.foot_length_m), window_fraction=_f(s.window_fraction),
-        auto_thresholds=bool(s.auto_thresholds), coincidence_window_s=_f(s.coincidence_window_s),
-        min_parts=int(s.min_parts))
+        thresholds=s.thresholds, cm_frame=s.cm_frame, coincidence_window_s=_f(s.coincidence_window_s),
+        min_components=int(s.min_components))
     bones = tuple((role, getattr(s.bones, role).strip()) for role in ALL_ROLES if getattr(s.bones, role).strip())
     return RunOptions(
         armature=s.armature or None, sound_strip=s.sound_strip or None, beat_source=s.beat_source,

@@ -6,8 +6,10 @@ Usage::
 
 The take is the synthetic dancer (``clean`` scenario lengthened to ``--seconds``), its 25 joints
 computed by FK once before timing; the 18 joints that carry a body role go to
-``detect_key_poses`` (mode ``paper``, true beats). Reports the median wall time over ``--runs``
-runs (>= 5) for every mode, prints a markdown table and writes ``out/bench/keyposes.json``.
+``detect_key_poses`` (true beats). Reports the median wall time over ``--runs`` runs (>= 5) for
+every mode with the defaults, and for ``paper*`` (``paper`` with the paper's settings: world-space
+CM, absolute thresholds; the baseline of the same run), prints a markdown table and writes
+``out/bench/keyposes.json``.
 """
 
 from __future__ import annotations
@@ -51,8 +53,9 @@ def main(argv: list[str] | None = None) -> int:
     n_frames, n_joints = joints.shape[:2]
 
     rows = []
-    for mode in MODES:
-        params = KeyPoseParams(mode=mode)
+    runs_of = {mode: KeyPoseParams(mode=mode) for mode in MODES}
+    runs_of["paper*"] = KeyPoseParams(cm_frame="world", thresholds="absolute")  # the paper's settings, baseline
+    for mode, params in runs_of.items():
         detect_key_poses(positions, fps=take.fps, beat_times_s=beats, params=params)  # warm-up
         times = []
         for _ in range(runs):

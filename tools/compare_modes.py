@@ -8,7 +8,7 @@ stored truth (correct / undetected / mis-detected). Writes
 ``docs/modes.png`` (:func:`dance_keypose.report.write_modes_figure`).
 
 The table also has one supplementary row per scene, ``no_cm (all 3)``: ``no_cm`` asking all three
-moving components (both hands and the feet) to stop (``min_parts=3``, ``detect --min-parts 3``).
+moving components (both hands and the feet) to stop (``min_components=3``, ``detect --min-components 3``).
 With the paper's rule (CM AND at least two components), dropping the CM can only ADD key poses, so
 our ``no_cm`` fails on the misstep scene by mis-detecting; the paper's §4.2.2 baseline instead
 MISSED key poses (3 correct, 8 undetected), which is what a baseline that, lacking the CM, needs
@@ -45,7 +45,7 @@ MODE_NOTES = {
 
 
 #: Supplementary rows of the table: label -> (mode, other ``KeyPoseParams`` fields).
-VARIANTS = {"no_cm (all 3)": ("no_cm", {"min_parts": 3})}
+VARIANTS = {"no_cm (all 3)": ("no_cm", {"min_components": 3})}
 
 
 def run_modes(scene_name: str, modes, variants=None) -> list[dict]:

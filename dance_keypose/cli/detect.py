@@ -187,22 +187,28 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     keys = p.add_argument_group("key poses (paper §3)")
     keys.add_argument("--mode", choices=MODES, default=_KEY.mode,
                       help="full method or one of the §4.2 comparisons (default: %(default)s)")
-    keys.add_argument("--min-speed", type=_positive, default=_KEY.min_speed_mps, metavar="M_PER_S",
-                      help="a stop's speed minimum must be below this, m/s (default: %(default)s)")
-    keys.add_argument("--max-speed", type=_positive, default=_KEY.max_speed_mps, metavar="M_PER_S",
-                      help="speed maximum required between two stops, m/s (default: %(default)s)")
-    keys.add_argument("--foot-length", type=_non_negative, default=_KEY.foot_length_m, metavar="M",
-                      help="distance a foot must travel between two stops, m (default: %(default)s)")
+    keys.add_argument("--thresholds", choices=("take", "absolute"), default=None,
+                      help="stop thresholds from each part's own speed peaks in the take, or the absolute "
+                           f"m/s below (default: {_KEY.thresholds}; absolute when any of them is given)")
+    keys.add_argument("--cm-frame", choices=("path", "world"), default=_KEY.cm_frame,
+                      help="centre of mass relative to the dancer's path, or in world space as the paper "
+                           "(default: %(default)s)")
+    keys.add_argument("--min-speed", type=_positive, default=None, metavar="M_PER_S",
+                      help="absolute: a stop's speed minimum must be below this, m/s "
+                           f"(default: {_KEY.min_speed_mps})")
+    keys.add_argument("--max-speed", type=_positive, default=None, metavar="M_PER_S",
+                      help=f"absolute: speed maximum required between two stops, m/s (default: {_KEY.max_speed_mps})")
+    keys.add_argument("--foot-length", type=_non_negative, default=None, metavar="M",
+                      help=f"absolute: distance a foot must travel between two stops, m (default: {_KEY.foot_length_m})")
     keys.add_argument("--sigma", type=_positive, default=_KEY.sigma_s, metavar="S",
                       help="Gaussian smoothing of positions and speeds, s (default: %(default)s)")
     keys.add_argument("--window", type=_positive, default=_KEY.window_fraction, metavar="BEAT_FRACTION",
                       help="half-width of the window around each beat, fraction of the beat interval "
                            "(default: %(default)s)")
-    keys.add_argument("--auto-thresholds", action=argparse.BooleanOptionalAction, default=_KEY.auto_thresholds,
-                      help="scale the speed thresholds from the take's own speeds (default: %(default)s)")
     keys.add_argument("--coincidence-window", type=_positive, default=_KEY.coincidence_window_s, metavar="S",
                       help="no_music/speed_only: candidates must coincide within this, s (default: %(default)s)")
-    keys.add_argument("--min-parts", type=int, choices=range(1, len(COMPONENTS) + 1), default=_KEY.min_parts,
+    keys.add_argument("--min-components", type=int, choices=range(1, len(COMPONENTS) + 1),
+                      default=_KEY.min_components,
                       metavar="N", help="moving components (left hand, right hand, feet) that must stop with "
                                         "the CM, 1-3 (default: %(default)s)")
 
@@ -258,8 +264,15 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         raise UsageError(f"--frame-range: START {args.frame_range[0]} is after END {args.frame_range[1]}")
     if args.tempo_min >= args.tempo_max:
         raise UsageError(f"--tempo-min {args.tempo_min:g} must be below --tempo-max {args.tempo_max:g}")
-    if args.min_speed >= args.max_speed:
-        raise UsageError(f"--min-speed {args.min_speed:g} m/s must be below --max-speed {args.max_speed:g} m/s")
+    given = {k: v for k, v in (("min_speed_mps", args.min_speed), ("max_speed_mps", args.max_speed),
+                               ("foot_length_m", args.foot_length)) if v is not None}
+    if given and args.thresholds == "take":
+        raise UsageError("--min-speed/--max-speed/--foot-length are absolute thresholds: drop them or "
+                         "use --thresholds absolute")
+    speeds = dataclasses.replace(_KEY, **given)
+    if speeds.min_speed_mps >= speeds.max_speed_mps:
+        raise UsageError(f"--min-speed {speeds.min_speed_mps:g} m/s must be below --max-speed "
+                         f"{speeds.max_speed_mps:g} m/s")
 
     if args.beats in ("audio", "markers"):
         source, beat_file = args.beats, None
@@ -269,9 +282,9 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         source, beat_file = "file", os.path.abspath(args.beats)
     beat = beat_params_from_args(args)
     keypose = dataclasses.replace(
-        _KEY, mode=args.mode, sigma_s=args.sigma, min_speed_mps=args.min_speed, max_speed_mps=args.max_speed,
-        foot_length_m=args.foot_length, window_fraction=args.window, auto_thresholds=args.auto_thresholds,
-        coincidence_window_s=args.coincidence_window, min_parts=args.min_parts,
+        speeds, mode=args.mode, sigma_s=args.sigma, window_fraction=args.window,
+        thresholds=args.thresholds or ("absolute" if given else _KEY.thresholds), cm_frame=args.cm_frame,
+        coincidence_window_s=args.coincidence_window, min_components=args.min_components,
     )
     return dataclasses.replace(
         _RUN, armature=args.armature, sound_strip=args.sound_strip, beat_source=source, beat_file=beat_file,

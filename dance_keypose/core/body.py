@@ -72,7 +72,7 @@ def validate_positions(positions: Mapping[str, np.ndarray], *, fps: float) -> tu
     Parameters
     ----------
     positions : mapping role -> np.ndarray [shape=(n_frames, 3)]
-        World positions in metres, z up. Unknown roles are ignored.
+        World positions in metres, z up, NaN where untracked. Unknown roles are ignored.
     fps : float > 0
         Frames per second.
 
@@ -84,8 +84,9 @@ def validate_positions(positions: Mapping[str, np.ndarray], *, fps: float) -> tu
     Raises
     ------
     InvalidInputError
-        Missing required role, wrong shape, differing lengths, fewer than two frames, NaN/inf,
-        or ``fps`` not a finite number >= :data:`MIN_FPS`.
+        Missing required role, wrong shape, differing lengths, fewer than two frames, inf,
+        or ``fps`` not a finite number >= :data:`MIN_FPS`. NaN (or an exact ``(0, 0, 0)``) marks an
+        untracked frame, a gap (:mod:`.cleaning`), and is accepted here.
     """
     try:
         fps_f = float(fps)
@@ -112,9 +113,10 @@ def validate_positions(positions: Mapping[str, np.ndarray], *, fps: float) -> tu
             n_frames = arr.shape[0]
         elif arr.shape[0] != n_frames:
             raise InvalidInputError(f"positions[{role!r}] has {arr.shape[0]} frames, other roles have {n_frames}")
-        if not np.all(np.isfinite(arr)):
-            bad = int(np.argmax(~np.all(np.isfinite(arr), axis=1)))
-            raise InvalidInputError(f"positions[{role!r}] contains NaN or inf (first at frame {bad})")
+        if np.any(np.isinf(arr)):
+            bad = int(np.argmax(np.any(np.isinf(arr), axis=1)))
+            raise InvalidInputError(f"positions[{role!r}] contains inf (first at frame {bad}); "
+                                    "mark untracked frames with NaN or zeros instead")
         arrays[role] = arr
     if n_frames is None or n_frames < 2:
         raise InvalidInputError(f"need at least two frames, got {n_frames}")
@@ -248,22 +250,27 @@ def analysis_grid(n_frames: int, *, fps: float, rate_hz: float = ANALYSIS_RATE_H
     return np.arange(n_grid) / rate_hz
 
 
-def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float,
-                rate_hz: float = ANALYSIS_RATE_HZ) -> tuple[dict, np.ndarray, str]:
+def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
+                rate_hz: float = ANALYSIS_RATE_HZ, path_s: float | None = None
+                ) -> tuple[dict, np.ndarray, str]:
     """Smoothed speeds of the parts of :data:`dance_keypose.core.params.PARTS` (§3.2.1).
 
-    The positions (and the centre of mass) are interpolated onto the fixed grid of
-    :func:`analysis_grid` (cubic spline through the frames; a take whose frames are the grid is
-    used as it is), Gaussian-smoothed there (sigma ``sigma_s`` seconds) and differentiated
-    (central differences). Hands are measured in the body-local frame, feet and CM in world space.
-    Every step after the interpolation is the same at any frame rate.
+    The positions are interpolated onto the fixed grid of :func:`analysis_grid` (cubic spline
+    through the frames; a take whose frames are the grid is used as it is), Gaussian-smoothed there
+    (sigma ``sigma_s`` seconds, per role when a mapping) and differentiated (central differences).
+    The centre of mass is taken from the smoothed roles (it is linear in them). Hands are measured
+    in the body-local frame, feet and the CM in world space; with ``path_s``, the speed of the CM
+    is the lower of its world speed and its speed relative to the dancer's path (the velocity
+    minus :func:`path_drift` over ``path_s`` seconds), so a dancer travelling across the floor who
+    holds a pose stops there. Every step after the interpolation is the same at any frame rate.
 
     Parameters
     ----------
-    arrays : mapping role -> np.ndarray [shape=(n_frames, 3)], metres
+    arrays : mapping role -> np.ndarray [shape=(n_frames, 3)], metres, finite
     fps : float >= :data:`MIN_FPS`
-    sigma_s : float >= 0, seconds
+    sigma_s : float >= 0 or mapping role -> float, seconds
     rate_hz : float > 0, rate of the analysis grid
+    path_s : float > 0, optional, seconds; None measures the CM in world space only (the paper)
 
     Returns
     -------
@@ -272,9 +279,8 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float,
         is the rate actually used
     cm_method : str
     """
-    cm, method = centre_of_mass(arrays)  # linear in the positions: interpolation and smoothing commute with it
-    roles = REQUIRED_ROLES
-    rows = np.concatenate([arrays[r].T for r in roles] + [cm.T], axis=0)  # (K, T)
+    roles = tuple(r for r in ALL_ROLES if r in arrays)
+    rows = np.concatenate([arrays[r].T for r in roles], axis=0)  # (3 * n_roles, T)
     n_frames = rows.shape[1]
     grid_s = analysis_grid(n_frames, fps=fps, rate_hz=rate_hz)
     step = fps / rate_hz  # frames per grid sample
@@ -285,20 +291,57 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float,
     else:
         rows = CubicSpline(np.arange(n_frames) / fps, rows, axis=1)(grid_s)
     rate = 1.0 / (grid_s[1] - grid_s[0])  # samples per second of the grid
-    sigma_samples = sigma_s * rate  # s * samples/s = samples
-    if sigma_samples > 0:
-        rows = gaussian_filter1d(rows, sigma_samples, axis=-1, mode="nearest")
-    rows = np.ascontiguousarray(rows)
-    sm = {r: rows[3 * i:3 * i + 3].T for i, r in enumerate(roles)}
-    cm = rows[-3:].T
+    sm = {}
+    for i, r in enumerate(roles):
+        sigma_samples = (sigma_s[r] if isinstance(sigma_s, Mapping) else sigma_s) * rate  # s * samples/s
+        track = rows[3 * i:3 * i + 3]
+        if sigma_samples > 0:
+            track = gaussian_filter1d(track, sigma_samples, axis=-1, mode="nearest")
+        sm[r] = np.ascontiguousarray(track.T)
+    cm, method = centre_of_mass(sm)
+    if path_s is not None:
+        method += f"; also relative to the dancer's path (drift over {path_s:.2f} s)"
     rot = body_frame(sm["waist"], sm["hip_l"], sm["hip_r"])
     tracks = {
         "hand_l": to_local(sm["hand_l"], sm["waist"], rot),
         "hand_r": to_local(sm["hand_r"], sm["waist"], rot),
         "foot_l": sm["foot_l"], "foot_r": sm["foot_r"], "cm": cm,
     }
-    speeds = {p: np.linalg.norm(velocity(tracks[p], fps=rate), axis=1) for p in PARTS}
+    vel = {p: velocity(tracks[p], fps=rate) for p in PARTS}
+    speeds = {p: np.linalg.norm(v, axis=1) for p, v in vel.items()}
+    if path_s is not None:  # still in the world, or still relative to the path while travelling
+        hands = [speeds[p] for p in ("hand_l", "hand_r")]
+        still = (hands[0] < np.percentile(hands[0], 25)) & (hands[1] < np.percentile(hands[1], 25))
+        drift = path_drift(vel["cm"], still, rate_hz=rate, window_s=path_s)
+        speeds["cm"] = np.minimum(speeds["cm"], np.linalg.norm(vel["cm"] - drift, axis=1))
     return speeds, grid_s, method
+
+
+def path_drift(cm_velocity_mps: np.ndarray, still: np.ndarray, *, rate_hz: float,
+               window_s: float) -> np.ndarray:
+    """The dancer's slow drift across the floor, ``(n, 3)`` m/s.
+
+    The running median, over ``window_s``, of the CM velocity at the samples where the dancer's
+    shape is still (``still``: both hands still in the body frame) -- in a hold the CM moves only
+    with the travel -- and of every sample where the window holds no still sample. Computed at
+    about 10 Hz, Gaussian-smoothed over an eighth of the window and interpolated back.
+
+    Parameters
+    ----------
+    cm_velocity_mps : np.ndarray [shape=(n, 3)], m/s on a grid of ``rate_hz``
+    still : np.ndarray [shape=(n,), bool]
+    """
+    step = max(1, int(round(rate_hz / 10.0)))
+    coarse, quiet = cm_velocity_mps[::step], still[::step]
+    half = max(1, int(round(window_s * rate_hz / step / 2)))
+    med = np.empty_like(coarse)
+    for i in range(coarse.shape[0]):
+        lo, hi = max(0, i - half), i + half + 1
+        pick = quiet[lo:hi]
+        med[i] = np.median(coarse[lo:hi][pick] if pick.any() else coarse[lo:hi], axis=0)
+    med = gaussian_filter1d(med, half / 4.0, axis=0, mode="nearest")
+    t = np.arange(cm_velocity_mps.shape[0])
+    return np.stack([np.interp(t, t[::step], med[:, k]) for k in range(3)], axis=1)
 
 
 def at_frames(values: np.ndarray, grid_s: np.ndarray, *, n_frames: int, fps: float) -> np.ndarray:

@@ -43,15 +43,19 @@ class KeyPoseParams:
     """Parameters of the key-pose detector (paper §3)."""
 
     mode: str = "paper"
-    sigma_s: float = 0.05  # Gaussian smoothing of positions/speeds (§3.2.1)
-    min_speed_mps: float = 0.25  # a stop candidate's speed minimum must be below this (§3.2.2, 1)
-    max_speed_mps: float = 0.6  # speed maximum required between two candidates (§3.2.2, 2)
-    foot_length_m: float = 0.08  # distance a foot must move between rise and decay (§3.2.2)
+    #: Where the stop thresholds come from: ``"take"`` (each part's own speed peaks in this take,
+    #: :mod:`dance_keypose.core.thresholds`) or ``"absolute"`` (the m/s below, as the paper).
+    thresholds: str = "take"
+    #: Frame of the centre of mass: ``"path"`` (relative to the dancer's slow drift across the
+    #: floor, so a travelling dancer's hold is a stop) or ``"world"`` (the paper's, §3.2.1).
+    cm_frame: str = "path"
+    sigma_s: float = 0.05  # least Gaussian smoothing of positions/speeds (§3.2.1); raised on noisy roles
+    min_speed_mps: float = 0.25  # absolute: a stop candidate's speed minimum must be below this (§3.2.2, 1)
+    max_speed_mps: float = 0.6  # absolute: speed maximum required between two candidates (§3.2.2, 2)
+    foot_length_m: float = 0.08  # absolute: distance a foot must move between rise and decay (§3.2.2)
     #: Half-width of the window around each beat, as a fraction of the beat interval (§3.2.3).
     window_fraction: float = 0.25
-    #: Scale the speed thresholds from the take's own speed distribution.
-    auto_thresholds: bool = False
     #: ``no_music`` / ``speed_only``: candidates of the required parts must coincide within this.
     coincidence_window_s: float = 0.15
     #: Moving components (left hand, right hand, feet) that must stop with the CM (§3.2.3), 1..3.
-    min_parts: int = 2
+    min_components: int = 2

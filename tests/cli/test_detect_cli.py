@@ -128,7 +128,7 @@ def test_options_reach_run_options():
     parser = detect.add_parser(__import__("argparse").ArgumentParser().add_subparsers())
     args = parser.parse_args(
         ["t.blend", "--mode", "no_cm", "--bone", "hand_l=Wrist.L", "--bone", "toe_r=Toe.R", "--min-speed", "0.2",
-         "--max-speed", "0.9", "--foot-length", "0.1", "--sigma", "0.03", "--window", "0.2", "--auto-thresholds",
+         "--max-speed", "0.9", "--foot-length", "0.1", "--sigma", "0.03", "--window", "0.2", "--cm-frame", "world",
          "--bands", "0-200,200-4000", "--tempo-min", "60", "--tempo-max", "180", "--frame-range", "5", "90",
          "--beats", "markers", "--beat-markers", "beat*", "--armature", "Dancer", "--sound-strip", "Music"])
     opts = detect.options_from_args(args)
@@ -139,7 +139,7 @@ def test_options_reach_run_options():
     assert (opts.beat.tempo_min_bpm, opts.beat.tempo_max_bpm) == (60.0, 180.0)
     k = opts.keypose
     assert (k.mode, k.min_speed_mps, k.max_speed_mps, k.foot_length_m, k.sigma_s, k.window_fraction,
-            k.auto_thresholds) == ("no_cm", 0.2, 0.9, 0.1, 0.03, 0.2, True)
+            k.thresholds, k.cm_frame) == ("no_cm", 0.2, 0.9, 0.1, 0.03, 0.2, "absolute", "world")
     args = parser.parse_args(["t.blend", "--beats", "beats.txt"])
     opts = detect.options_from_args(args)
     assert opts.beat_source == "file" and opts.beat_file == os.path.abspath("beats.txt")
@@ -586,5 +586,5 @@ def test_help_names_every_numeric_options_unit():
     for flag, unit in OPTION_UNITS.items():
         assert unit in helps[flag] + " ", (flag, helps[flag])
     numeric = {a.option_strings[0] for a in parser._actions
-               if a.option_strings and a.type not in (None, str) and a.dest not in ("jobs", "min_parts")}
+               if a.option_strings and a.type not in (None, str) and a.dest not in ("jobs", "min_components")}
     assert numeric <= set(OPTION_UNITS), numeric - set(OPTION_UNITS)

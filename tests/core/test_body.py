@@ -46,13 +46,13 @@ def _set(role, value):
     return f
 
 
-def _nan(p):
-    p["hand_r"][3, 1] = np.nan
+def _inf(p):
+    p["hand_r"][3, 1] = np.inf
 
 
 @pytest.mark.parametrize("mutate, fps, match", [
     (_drop("hand_l"), FPS, r"lack the required role\(s\) \['hand_l'\]"),
-    (_nan, FPS, r"positions\['hand_r'\] contains NaN or inf \(first at frame 3\)"),
+    (_inf, FPS, r"positions\['hand_r'\] contains inf \(first at frame 3\)"),
     (_set("foot_l", np.zeros((10, 2))), FPS, r"positions\['foot_l'\] must have shape \(n_frames, 3\), got \(10, 2\)"),
     (_set("head", np.zeros((9, 3))), FPS, r"positions\['head'\] has 9 frames, other roles have 10"),
     (None, 0.0, r"fps must be a finite number > 0, got 0.0"),

@@ -101,7 +101,8 @@ def test_paper_finds_the_true_key_poses(scenarios, name):
     np.testing.assert_array_equal(res.key_pose_indices, np.rint(res.key_pose_times_s * sc.take.fps))
     assert len(res.beats) == sc.beat_times_s.size and all(isinstance(b, BeatDecision) for b in res.beats)
     assert res.cm_method.startswith("de Leva 1996") and "stand-ins" not in res.cm_method
-    assert res.thresholds["min_speed_mps"] == KeyPoseParams().min_speed_mps
+    assert res.thresholds["min_speed_mps/cm"] < res.thresholds["max_speed_mps/cm"]
+    assert res.thresholds["gap_frames"] == 0 and res.cleaning.gaps == ()
     assert res.warnings == ()
 
 
@@ -152,22 +153,23 @@ def test_left_right_swap_gives_the_same_key_poses(scenarios):
     np.testing.assert_array_equal(a.key_pose_times_s, b.key_pose_times_s)
 
 
-def test_auto_thresholds_follow_the_scale_of_the_take(scenarios):
+def test_take_thresholds_follow_the_scale_of_the_take(scenarios):
+    """A dancer twice as large moves twice as fast: take thresholds double, the key poses stay."""
     sc = scenarios("clean")
     pos = sc.take.positions()
-    big = {k: 2.0 * v for k, v in pos.items()}  # a dancer twice as large: every speed doubles
-    fixed = detect_key_poses(pos, fps=sc.take.fps, beat_times_s=sc.beat_times_s)
-    auto = detect_key_poses(pos, fps=sc.take.fps, beat_times_s=sc.beat_times_s,
-                            params=KeyPoseParams(auto_thresholds=True))
-    auto_big = detect_key_poses(big, fps=sc.take.fps, beat_times_s=sc.beat_times_s,
-                                params=KeyPoseParams(auto_thresholds=True))
-    assert auto_big.thresholds["scale"] == pytest.approx(2 * auto.thresholds["scale"], rel=1e-9)
-    assert auto_big.thresholds["foot_length_m"] == pytest.approx(2 * auto.thresholds["foot_length_m"])
-    np.testing.assert_array_equal(auto_big.key_pose_times_s, auto.key_pose_times_s)
-    score = score_key_poses(sc.key_pose_times_s, auto.key_pose_times_s, tolerance_s=_tolerance(sc))
-    assert score.f_measure >= 0.9 and 0.8 < auto.thresholds["scale"] < 1.25
-    assert fixed.thresholds["scale"] == 1.0
-    assert fixed.thresholds["min_speed_mps/cm"] == KeyPoseParams().min_speed_mps
+    big = {k: 2.0 * v for k, v in pos.items()}  # every speed doubles
+    take = detect_key_poses(pos, fps=sc.take.fps, beat_times_s=sc.beat_times_s)
+    take_big = detect_key_poses(big, fps=sc.take.fps, beat_times_s=sc.beat_times_s)
+    for key in ("min_speed_mps/hand_l", "max_speed_mps/cm", "peak_mps/foot_r", "foot_length_m"):
+        assert take_big.thresholds[key] == pytest.approx(2 * take.thresholds[key], rel=1e-6), key
+    np.testing.assert_array_equal(take_big.key_pose_times_s, take.key_pose_times_s)
+    absolute = detect_key_poses(big, fps=sc.take.fps, beat_times_s=sc.beat_times_s,
+                                params=KeyPoseParams(thresholds="absolute"))
+    assert absolute.thresholds["min_speed_mps/cm"] == KeyPoseParams().min_speed_mps
+    assert absolute.thresholds["foot_length_m"] == KeyPoseParams().foot_length_m
+    assert "peak_mps/cm" not in absolute.thresholds
+    # the paper's thresholds on our dancer's median peaks (1.1-1.3 m/s): the take's are close to them
+    assert 0.45 < take.thresholds["max_speed_mps"] < 0.75 and 0.18 < take.thresholds["min_speed_mps"] < 0.32
 
 
 def test_tracked_beats_drive_the_full_method():
@@ -220,9 +222,11 @@ def test_never_moving_take_gives_an_empty_result_with_a_warning():
     (dict(params=KeyPoseParams(min_speed_mps=0.7, max_speed_mps=0.6)), r"max_speed_mps \(0.6\) must exceed min_speed_mps \(0.7\)"),
     (dict(params=KeyPoseParams(min_speed_mps=-1.0)), r"min_speed_mps is out of range: -1.0"),
     (dict(params=KeyPoseParams(window_fraction=0.0)), r"window_fraction is out of range: 0.0"),
-    (dict(params=KeyPoseParams(min_parts=4)), r"min_parts is out of range: 4 \(moving components: hand_l, hand_r, feet\)"),
-    (dict(params=KeyPoseParams(min_parts=0)), r"min_parts is out of range: 0"),
-    (dict(params=KeyPoseParams(min_parts=2.5)), r"min_parts must be a whole number .*got 2.5"),
+    (dict(params=KeyPoseParams(min_components=4)), r"min_components is out of range: 4 \(moving components: hand_l, hand_r, feet\)"),
+    (dict(params=KeyPoseParams(min_components=0)), r"min_components is out of range: 0"),
+    (dict(params=KeyPoseParams(min_components=2.5)), r"min_components must be a whole number .*got 2.5"),
+    (dict(params=KeyPoseParams(thresholds="auto")), r"thresholds must be one of \('take', 'absolute'\), got 'auto'"),
+    (dict(params=KeyPoseParams(cm_frame="pelvis")), r"cm_frame must be one of \('path', 'world'\), got 'pelvis'"),
     (dict(params=KeyPoseParams(sigma_s="a")), r"KeyPoseParams.sigma_s must be a number, got 'a'"),
     (dict(params=KeyPoseParams(max_speed_mps=None)), r"KeyPoseParams.max_speed_mps must be a number, got None"),
     (dict(beat_times_s=np.ones((3, 2))), r"beat_times_s must be 1-D \(n_beats,\), got shape \(3, 2\)"),
@@ -240,14 +244,22 @@ def test_invalid_input_raises_naming_the_problem(kwargs, match):
         detect_key_poses(_still_pose(), **args)
 
 
-def test_missing_role_and_nan_positions_raise():
+def test_missing_role_untracked_and_inf_positions_raise():
     pos = _still_pose()
     del pos["foot_r"]
     with pytest.raises(InvalidInputError, match=r"required role\(s\) \['foot_r'\]"):
         detect_key_poses(pos, fps=50.0, beat_times_s=[0.5, 1.0])
     pos = _still_pose()
-    pos["waist"][10] = np.nan
-    with pytest.raises(InvalidInputError, match=r"positions\['waist'\] contains NaN"):
+    pos["waist"][10] = np.inf
+    with pytest.raises(InvalidInputError, match=r"positions\['waist'\] contains inf \(first at frame 10\)"):
+        detect_key_poses(pos, fps=50.0, beat_times_s=[0.5, 1.0])
+    pos = _still_pose()
+    pos["waist"][1:] = np.nan  # one tracked frame: nothing to analyse
+    with pytest.raises(InvalidInputError, match=r"the body is tracked in 1 of \d+ frames"):
+        detect_key_poses(pos, fps=50.0, beat_times_s=[0.5, 1.0])
+    pos = _still_pose()
+    pos["foot_l"][:] = 0.0  # never tracked (a tracker's zeros)
+    with pytest.raises(InvalidInputError, match=r"the body is tracked in 0 of"):
         detect_key_poses(pos, fps=50.0, beat_times_s=[0.5, 1.0])
 
 
@@ -291,7 +303,7 @@ def test_real_takes_are_stiller_at_key_poses_than_at_random_times(take):
 
     folder = shared_data("dance", take)
     pytest.importorskip("dance_keypose.core.beats", reason="beat tracker not written yet")
-    spec = importlib.util.spec_from_file_location("eval_dance", ROOT / "tools" / "eval_dance.py")
+    spec = importlib.util.spec_from_file_location("eval_real", ROOT / "tools" / "eval_real.py")
     tool = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tool)
     pos, offset_s, n = tool.load_take(folder)
@@ -361,7 +373,8 @@ def test_beat_on_a_merged_dip_is_not_a_key_pose():
     for k in out:
         extra = np.array([0.0, 0.0, 1.0]) if k.startswith("hand") else np.zeros(3)  # hands move in the body frame too
         out[k][creep] = pos[k][i5] + prof * (np.array([1.0, 0.0, 0.0]) + extra)
-    res = detect_key_poses(out, fps=fps, beat_times_s=beats)
+    res = detect_key_poses(out, fps=fps, beat_times_s=beats,
+                           params=KeyPoseParams(thresholds="absolute", cm_frame="world"))
     i6 = int(round(b6 * fps))
     assert all(res.speeds[p][i6] < 0.25 for p in ("hand_l", "hand_r", "cm"))  # a dip rule would stop them
     peak = {p: res.speeds[p][i5 + 5:i6].max() for p in ("hand_l", "hand_r", "cm")}
@@ -388,15 +401,15 @@ def test_only_feet_and_cm_stopping_is_not_a_key_pose():
 
 def test_speed_only_finds_a_stop_of_both_feet_with_one_hand():
     """Without music a stop of both feet can start a cluster: feet + one hand make two components."""
-    from dance_keypose.core.keyposes import _coincidences
+    from dance_keypose.core.candidates import coincidences
 
     grid_s = np.arange(0, 4, 1 / 120.0)
     planted = {p: (grid_s > 1.9) & (grid_s < 2.6) for p in ("foot_l", "foot_r")}
     cands = {"hand_l": np.array([2.05]), "hand_r": np.zeros(0), "cm": np.zeros(0),
              "foot_l": np.array([1.9, 2.6]), "foot_r": np.array([1.95, 2.6])}
-    keys = _coincidences(cands, planted, grid_s, "speed_only", 2, 0.15)
+    keys = coincidences(cands, planted, grid_s, "speed_only", 2, 0.15)
     assert keys.size == 1 and abs(keys[0] - 1.95) < 0.1
-    assert _coincidences(cands, planted, grid_s, "speed_only", 3, 0.15).size == 0
+    assert coincidences(cands, planted, grid_s, "speed_only", 3, 0.15).size == 0
 
 
 @pytest.mark.parametrize("n", [2, 3, 5])

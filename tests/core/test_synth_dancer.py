@@ -14,6 +14,7 @@ from dance_keypose.core.params import KeyPoseParams
 from dance_keypose.core.synth import DEFAULT_DRIFT, SCENARIOS, Scenario, SynthTake, beat_grid, make_scenario
 from dance_keypose.core.synth.bvh import Z_UP_TO_Y_UP, matrix_to_euler_zxy, to_bvh
 from dance_keypose.core.synth.dancer import SKELETON, euler_zxy_to_matrix, forward_kinematics
+from dance_keypose.core.synth.scenarios import STANDING_S
 
 SMALL = dict(with_music=False, n_beats=16)
 POS_TOL_M = 1e-4  # BVH text keeps 5-6 decimals
@@ -206,8 +207,9 @@ def test_drift_keyword_sets_the_music_tempo_drift(name):
     for drift in (0.0, 0.03, -0.02):
         sc = make_scenario(name, seed=1, drift=drift, **SMALL)
         tempo = 108.0 if name == "fast" else 85.0
+        start_s = 0.6 + STANDING_S.get(name, 0.0)
         np.testing.assert_allclose(sc.beat_times_s, beat_grid(tempo_bpm=tempo, n_beats=n, drift=drift,
-                                                              start_s=0.6, seed=1), rtol=0, atol=1e-12)
+                                                              start_s=start_s, seed=1), rtol=0, atol=1e-12)
         assert sc.drift == drift and np.all(np.isin(sc.key_pose_times_s, sc.beat_times_s))
     # the same key beats whatever the drift: only their times move
     steady = make_scenario(name, seed=1, drift=0.0, **SMALL)

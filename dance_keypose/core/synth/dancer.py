@@ -228,6 +228,12 @@ class DancePlan:
     #: speed of a drifting group (deg/s in its degrees of freedom)
     drift_speed: dict = field(default_factory=lambda: {"arm_l": 90.0, "arm_r": 90.0, "leg_l": 60.0,
                                                        "leg_r": 60.0})
+    #: overall speed level between holds: scales every group's speed, the hands' least speed and the root's
+    speed_scale: float = 1.0
+    #: typical root speed over the floor while passing a pose (m/s, before ``speed_scale``)
+    root_speed_mps: float = ROOT_SPEED_MPS
+    #: the dancer stands still from 0 to ``standing_s`` (before the music starts)
+    standing_s: float = 0.0
 
 
 def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, speed: float,
@@ -244,6 +250,8 @@ def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, sp
     lower_body = group in ("leg_l", "leg_r", "root_r", "root_t")  # feet still in the world
     # (time, kind, hold id): the two knots of one hold share an id
     specs: list[tuple[float, str, int]] = [(0.0, "via", -1)]
+    if plan.standing_s > 0:  # standing still before the music
+        specs = [(0.0, "stop", -2), (plan.standing_s, "stop", -2)]
     for b, t_b in enumerate(beats):
         if b in key_set:
             k = key_set[b]
@@ -289,8 +297,9 @@ def _group_knots(plan: DancePlan, group: str, lo: np.ndarray, hi: np.ndarray, sp
             if group in ("arm_l", "arm_r") and i > 0:
                 y_at = y[i - 1] + 0.5 * (v[i - 1] + v[i]) * (t[i] - t[i - 1])
                 hand_mps = np.linalg.norm(_hand_jacobian(group, y_at) @ v[i])
-                if hand_mps < HAND_VIA_MIN_MPS:  # at most 2.5x: no flailing when the arm is near a singular pose
-                    v[i] *= min(HAND_VIA_MIN_MPS / max(hand_mps, 1e-6), 2.5)
+                hand_min_mps = HAND_VIA_MIN_MPS * plan.speed_scale
+                if hand_mps < hand_min_mps:  # at most 2.5x: no flailing when the arm is near a singular pose
+                    v[i] *= min(hand_min_mps / max(hand_mps, 1e-6), 2.5)
         elif kind == "drift":
             v[i] = v[i - 1] if i > 0 and kept[i - 1][1] == "drift" else direction * plan.drift_speed[group]
         if i > 0:
@@ -351,7 +360,7 @@ def dance(plan: DancePlan, *, fps: float, seed: int = 0) -> SynthTake:
         lo = np.array([d[2] for d in dofs], dtype=float)
         hi = np.array([d[3] for d in dofs], dtype=float)
         offsets_k = rng.uniform(-plan.stagger_s, plan.stagger_s, n_key) if plan.stagger_s > 0 else np.zeros(n_key)
-        t, y, v = _group_knots(plan, group, lo, hi, GROUP_SPEED_DPS[group], rng, offsets_k)
+        t, y, v = _group_knots(plan, group, lo, hi, GROUP_SPEED_DPS[group] * plan.speed_scale, rng, offsets_k)
         values = CubicHermiteSpline(t, y, v, axis=0)(times)
         values += _smooth_noise(rng, times, plan.duration_s, len(dofs), plan.noise_deg)
         for i, (joint, axis, _lo, _hi) in enumerate(dofs):
@@ -360,8 +369,9 @@ def dance(plan: DancePlan, *, fps: float, seed: int = 0) -> SynthTake:
     # root translation: travels over the floor within ~1.2 m of the centre, bobs by a few centimetres
     root = np.zeros((n_frames, 3))
     for lo, hi, speed, pull, cols in (
-            (np.array([-1.2, -1.2]), np.array([1.2, 1.2]), ROOT_SPEED_MPS, 0.6, [0, 1]),
-            (np.array([HIPS_HEIGHT_M - 0.05]), np.array([HIPS_HEIGHT_M]), ROOT_BOB_MPS, 4.0, [2])):
+            (np.array([-1.2, -1.2]), np.array([1.2, 1.2]), plan.root_speed_mps * plan.speed_scale, 0.6, [0, 1]),
+            (np.array([HIPS_HEIGHT_M - 0.05]), np.array([HIPS_HEIGHT_M]), ROOT_BOB_MPS * plan.speed_scale, 4.0,
+             [2])):
         offsets_k = rng.uniform(-plan.stagger_s, plan.stagger_s, n_key) if plan.stagger_s > 0 else np.zeros(n_key)
         t, y, v = _group_knots(plan, "root_t", lo, hi, speed, rng, offsets_k, pull=pull)
         root[:, cols] = CubicHermiteSpline(t, y, v, axis=0)(times)

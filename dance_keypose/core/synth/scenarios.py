@@ -8,6 +8,21 @@
 - ``fast`` (Jongara-bushi): ~108 BPM, short stops, limbs not stopping in perfect unison.
 - ``drift``: like ``clean`` with the tempo swinging by 3 %.
 
+Scenarios modelled on takes from elsewhere (issue 9), with known answers:
+
+- ``travel``: ``clean`` drifting at 0.4 m/s across the floor (:func:`~.variants.travel`): every
+  hold is a hold relative to the dancer's path, never still in the world.
+- ``gentle``: gentler movement between holds (root 0.3 m/s, arms slower): the centre of mass
+  peaks below 0.6 m/s between holds.
+- ``standing``: ``clean`` after a 6 s standing start before the music.
+- ``kinect``: ``misstep``-like, after a 4 s standing start, captured like the Kinect salsa take
+  (:func:`~.variants.kinect_capture`: 13-30 mm jitter, jumps of up to 0.5 m, untracked frames);
+  use :meth:`Scenario.positions`.
+- ``other``: a deliberately different dancer: other proportions, Mixamo joint names, longer and
+  shorter holds, a different movement style between holds, more tremor; it also travels.
+
+Any scenario takes an overall speed level (``make_scenario(..., speed=0.5..2.0)``, default 1).
+
 Each scenario's own tempo drift is :data:`DEFAULT_DRIFT` (only ``drift`` drifts, so the other
 three keep the exact grid the tests were pinned on); any scenario takes another drift through
 ``make_scenario(..., drift=...)``. The sample scenes, like the paper's live music, ask for a
@@ -16,17 +31,26 @@ slight drift on every take (``sample_scenes/make_scenes.py``).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 
+from . import variants
 from .dancer import DancePlan, SynthTake, dance
 from .grid import beat_grid
 
-SCENARIOS = ("clean", "misstep", "fast", "drift")
+SCENARIOS = ("clean", "misstep", "fast", "drift", "travel", "gentle", "standing", "kinect", "other")
+#: Scenarios built on the ``clean`` / ``misstep`` plans, with their changes (see the module docstring).
+_LIKE = {"travel": "clean", "gentle": "clean", "standing": "clean", "kinect": "misstep", "other": "misstep"}
+#: Standing start (s) before the music, per scenario.
+STANDING_S = {"standing": 6.0, "kinect": 4.0}
+#: Range of overall speed levels accepted by ``make_scenario(speed=...)``.
+SPEED_RANGE = (0.25, 4.0)
 #: Peak relative tempo change of each scenario's music (``beat_grid(drift=...)``): the tempo rises
 #: by this fraction towards mid-piece and comes back, as live folk music drifts.
-DEFAULT_DRIFT = {"clean": 0.0, "misstep": 0.0, "fast": 0.0, "drift": 0.03}
+DEFAULT_DRIFT = {"clean": 0.0, "misstep": 0.0, "fast": 0.0, "drift": 0.03, "travel": 0.0, "gentle": 0.0,
+                 "standing": 0.0, "kinect": 0.0, "other": 0.0}
 #: Largest ``|drift|`` accepted (the tempo factor ``1 + drift * sin(...)`` stays well above 0).
 MAX_DRIFT = 0.5
 
@@ -45,6 +69,7 @@ class Scenario:
     key_pose_times_s : np.ndarray, the true key poses (s), a subset of the beats
     tempo_bpm : float, the starting tempo
     drift : float, peak relative tempo change of the music (``beat_grid(drift=...)``)
+    capture_seed : int or None, seed of the Kinect-like capture of :meth:`positions` (``kinect``)
     """
 
     name: str
@@ -55,6 +80,15 @@ class Scenario:
     key_pose_times_s: np.ndarray
     tempo_bpm: float
     drift: float = 0.0
+    capture_seed: int | None = None
+
+    def positions(self) -> dict:
+        """Positions per role as captured (``role -> (T, 3)`` m, NaN where untracked)."""
+        pos = self.take.positions()
+        if self.capture_seed is None:
+            return pos
+        return variants.kinect_capture(pos, fps=self.take.fps, seed=self.capture_seed,
+                                       gaps_s=((0.0, STANDING_S["kinect"] - 0.5),))
 
 
 def _key_beats(rng: np.random.Generator, n_beats: int, gaps: tuple, first: int = 2) -> np.ndarray:
@@ -66,13 +100,14 @@ def _key_beats(rng: np.random.Generator, n_beats: int, gaps: tuple, first: int =
     return np.array(keys, dtype=int)
 
 
-def _plan(name: str, seed: int, n_beats: int | None, drift: float | None = None) -> tuple[DancePlan, float]:
+def _plan(name: str, seed: int, n_beats: int | None, drift: float | None = None,
+          start_s: float = 0.6) -> tuple[DancePlan, float]:
     drift = DEFAULT_DRIFT.get(name, 0.0) if drift is None else drift
     rng = np.random.default_rng([seed, 7919])
     if name in ("clean", "drift", "misstep"):
         tempo = 85.0
         n = n_beats or 40
-        beats = beat_grid(tempo_bpm=tempo, n_beats=n, drift=drift, start_s=0.6, seed=seed)
+        beats = beat_grid(tempo_bpm=tempo, n_beats=n, drift=drift, start_s=start_s, seed=seed)
         keys = _key_beats(rng, n, (2, 3, 3, 4))
         dips = []
         false_stops = {}
@@ -106,7 +141,7 @@ def _plan(name: str, seed: int, n_beats: int | None, drift: float | None = None)
 
 def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 32000,
                   with_music: bool = True, n_beats: int | None = None,
-                  drift: float | None = None) -> Scenario:
+                  drift: float | None = None, speed: float = 1.0) -> Scenario:
     """Build the scenario ``name`` (one of :data:`SCENARIOS`).
 
     Parameters
@@ -125,6 +160,8 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
         Peak relative tempo change of the music, ``-MAX_DRIFT < drift < MAX_DRIFT`` (0.03: up to
         3 % faster mid-piece; see :func:`~.grid.beat_grid`). ``None`` takes the scenario's own
         (:data:`DEFAULT_DRIFT`). The dancer follows the drifting beats.
+    speed : float in :data:`SPEED_RANGE`
+        Overall speed level of the movement between holds (``DancePlan.speed_scale``; 1 = ours).
     """
     from ..errors import InvalidInputError
 
@@ -135,8 +172,16 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
     drift = DEFAULT_DRIFT[name] if drift is None else drift
     if not (np.isfinite(drift) and abs(drift) < MAX_DRIFT):
         raise InvalidInputError(f"drift must be a finite fraction with |drift| < {MAX_DRIFT}, got {drift!r}")
-    plan, tempo = _plan(name, seed, n_beats, float(drift))
+    if not (np.isfinite(speed) and SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]):
+        raise InvalidInputError(f"speed must be an overall speed level in {SPEED_RANGE}, got {speed!r}")
+    standing_s = STANDING_S.get(name, 0.0)
+    plan, tempo = _plan(_LIKE.get(name, name), seed, n_beats, float(drift), start_s=0.6 + standing_s)
+    plan = _restyle(name, plan, seed, standing_s, float(speed))
     take = dance(plan, fps=fps, seed=seed)
+    if name in ("travel", "other"):
+        take = variants.travel(take, speed_mps=(0.4 if name == "travel" else 0.25) * speed, seed=seed)
+    if name == "other":
+        take = variants.mixamo_names(variants.reproportion(take, arms=1.12, legs=0.9, trunk=1.08))
     if with_music:
         from .music import render_music  # lazy: written by the audio side
 
@@ -146,4 +191,18 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
         samples = np.zeros(0, dtype=np.float32)
     return Scenario(name=name, take=take, samples=samples, sr=int(sr), beat_times_s=plan.beat_times_s,
                     key_pose_times_s=plan.beat_times_s[plan.key_beats], tempo_bpm=tempo,
-                    drift=float(drift))
+                    drift=float(drift), capture_seed=seed if name == "kinect" else None)
+
+
+def _restyle(name: str, plan: DancePlan, seed: int, standing_s: float, speed: float) -> DancePlan:
+    """The plan of ``name`` from its base plan (:data:`_LIKE`): style, standing start, speed level."""
+    changes: dict = {"standing_s": standing_s}
+    if speed != 1.0:
+        changes["speed_scale"] = speed
+    if name == "gentle":
+        changes.update(root_speed_mps=0.3, speed_scale=0.75 * speed)
+    if name == "other":  # another dancer: longer holds, slower floor travel, more tremor
+        changes.update(hold_s=0.55, root_speed_mps=0.6, noise_deg=0.25, noise_m=0.002,
+                       speed_scale=0.85 * speed, stagger_s=0.04)
+    return dataclasses.replace(plan, **changes) if any(
+        getattr(plan, k) != v for k, v in changes.items()) else plan

@@ -1,0 +1,182 @@
+"""Stop candidates per part and whether a part is stopped at a time (paper §3.2.2-§3.2.3).
+
+Candidates of hands and CM (§3.2.2, Fig. 5): criterion 1, local speed minima below
+``min_speed_mps``; criterion 2, successive candidates must have a speed maximum above
+``max_speed_mps`` between them -- minima without such a maximum between them belong to one stop and
+are merged into one candidate. Placement rule: a stop's candidate is the middle of the run of
+samples below ``min_speed_mps`` that holds the stop's deepest minimum (in a held pose, noise makes
+many minima; the run below the threshold is the hold, and its middle is the hold's centre).
+A hand or the CM is stopped at a beat when one of its candidates lies within the beat's window
+(``|candidate - beat| <= half-window``, §3.2.3); a dip below ``min_speed_mps`` that criterion 2
+merged into an earlier stop is NOT a stop.
+
+Candidates of a foot (§3.2.2, Fig. 6): the rise and decay points of its speed (crossing
+``min_speed_mps`` up and down) whose area between them -- the distance moved -- exceeds
+``foot_length_m``. A foot is stopped at a beat when it is planted at the beat (after a decay and
+before the next rise, including a foot planted for the whole take) or has a rise or decay point
+within the beat's window.
+
+Without music (``no_music``, ``speed_only``) the candidates of every part the mode uses are
+clustered (:func:`coincidences`): a cluster starts at the earliest unused candidate and takes
+every candidate up to ``coincidence_window_s`` later; its time is the median of its candidates.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from .params import PARTS
+
+#: Moving body components of the §3.2.3 rule; ``feet`` stands for both feet together.
+COMPONENTS = ("hand_l", "hand_r", "feet")
+FEET = ("foot_l", "foot_r")
+
+
+def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end (inclusive) indices of the runs of True in ``mask``."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    starts = np.flatnonzero(edges == 1)
+    ends = np.flatnonzero(edges == -1) - 1
+    return starts, ends
+
+
+def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mps: float) -> np.ndarray:
+    """Candidate stops of a hand or the CM (§3.2.2, criteria 1 and 2), as sample indices.
+
+    Criterion 1: local minima of the speed (``scipy.signal.find_peaks`` on ``-speed``; an end of
+    the take counts when the speed rises or falls away from it) below ``min_speed_mps``.
+    Criterion 2: successive minima without a maximum above ``max_speed_mps`` between them are one
+    stop. Placement: a stop's candidate is the middle of the run of samples below
+    ``min_speed_mps`` that holds its deepest minimum (in a held pose noise makes many minima; the
+    run is the hold).
+
+    Parameters
+    ----------
+    speed_mps : np.ndarray [shape=(n,)], m/s on a uniform time grid
+    min_speed_mps, max_speed_mps : float, m/s
+
+    Returns
+    -------
+    np.ndarray [shape=(n_candidates,), int], increasing
+    """
+    speed_mps = np.asarray(speed_mps, dtype=np.float64)
+    minima, _ = find_peaks(-speed_mps, height=-min_speed_mps)  # criterion 1
+    ends_of_take = [i for i in (0, speed_mps.size - 1) if speed_mps.size and speed_mps[i] < min_speed_mps]
+    minima = np.union1d(minima, ends_of_take).astype(int)
+    if minima.size == 0:
+        return np.zeros(0, dtype=int)
+    # criterion 2: the maximum between successive minima
+    between = np.maximum.reduceat(speed_mps, minima)[:-1] if minima.size > 1 else np.zeros(0)
+    group_id = np.concatenate([[0], np.cumsum(between > max_speed_mps)])
+    order = np.lexsort((speed_mps[minima], group_id))
+    first = np.concatenate([[True], np.diff(group_id[order]) != 0])
+    deepest = minima[order[first]]
+    # the run below min_speed around each deepest minimum
+    starts, ends = _runs(speed_mps < min_speed_mps)
+    run = np.searchsorted(starts, deepest, side="right") - 1
+    return np.sort((starts[run] + ends[run]) // 2).astype(int)
+
+
+def foot_events(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,
+                foot_length_m: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rise and decay points of a foot and its planted samples (§3.2.2, Fig. 6).
+
+    A step runs from a rise (speed crosses ``min_speed_mps`` upwards) to the next decay; it counts
+    when the distance moved, the area under the speed curve between them, exceeds
+    ``foot_length_m``. Everything outside the counted steps is planted.
+
+    Parameters
+    ----------
+    speed_mps : np.ndarray [shape=(n,)], m/s
+    fps : float > 0, samples per second of ``speed_mps``
+    min_speed_mps : float, m/s
+    foot_length_m : float, m
+
+    Returns
+    -------
+    rises, decays : np.ndarray [int], sample indices of the counted steps
+    planted : np.ndarray [shape=(n,), bool]
+    """
+    starts, ends = _runs(speed_mps >= min_speed_mps)
+    planted = np.ones(speed_mps.size, dtype=bool)
+    if starts.size == 0:
+        return starts, ends, planted
+    cum = np.concatenate([[0.0], np.cumsum(speed_mps)]) / fps  # m/s * s = m
+    area_m = cum[ends + 1] - cum[starts]
+    keep = area_m > foot_length_m
+    starts, ends = starts[keep], ends[keep]
+    marks = np.zeros(speed_mps.size + 1, dtype=np.int64)
+    np.add.at(marks, starts, 1)
+    np.add.at(marks, ends + 1, -1)
+    planted = np.cumsum(marks[:-1]) == 0
+    return starts, ends, planted
+
+
+def _nearest_distance(points_s: np.ndarray, times_s: np.ndarray) -> np.ndarray:
+    """For each time, the distance (s) to the nearest of the sorted ``points_s`` (inf if none)."""
+    near = np.full(times_s.size, np.inf)
+    if points_s.size == 0 or times_s.size == 0:
+        return near
+    j = np.searchsorted(points_s, times_s)
+    for k in (j - 1, j):
+        ok = (k >= 0) & (k < points_s.size)
+        near[ok] = np.minimum(near[ok], np.abs(points_s[k[ok]] - times_s[ok]))
+    return near
+
+
+def _planted_at(planted: np.ndarray, grid_s: np.ndarray, times_s: np.ndarray) -> np.ndarray:
+    """Whether the foot is planted at the grid sample nearest to each time (False outside the take)."""
+    rate = 1.0 / (grid_s[1] - grid_s[0])
+    idx = np.rint(np.asarray(times_s) * rate).astype(np.int64)
+    inside = (idx >= 0) & (idx < planted.size)
+    out = np.zeros(idx.size, dtype=bool)
+    out[inside] = planted[idx[inside]]
+    return out
+
+
+def stopped_at(times_s, half_s, candidates, planted, grid_s) -> dict:
+    """Per part, whether it is stopped at each time (§3.2.3), ``part -> (n,) bool``.
+
+    Hands and CM: a candidate within ``half_s``. Feet: planted at the time, or a rise/decay point
+    within ``half_s``.
+    """
+    times_s = np.asarray(times_s, dtype=float)
+    out = {p: _nearest_distance(candidates[p], times_s) <= half_s for p in PARTS}
+    for p in FEET:
+        out[p] |= _planted_at(planted[p], grid_s, times_s)
+    return out
+
+
+def stopped_components(stopped: dict) -> dict:
+    """Moving components stopped (:data:`COMPONENTS`): each hand, and the feet when both are."""
+    return {"hand_l": stopped["hand_l"], "hand_r": stopped["hand_r"],
+            "feet": stopped["foot_l"] & stopped["foot_r"]}
+
+
+def coincidences(candidates, planted, grid_s, mode, min_components, window_s):
+    """Without music: key poses where candidates coincide within ``window_s``, at their median.
+
+    Clusters start at the earliest unused candidate of any part the mode uses (hands, the feet's
+    rise/decay points, and the CM in ``no_music``) and take every such candidate up to
+    ``window_s`` later. Hands and CM count when one of their candidates is in the cluster; the
+    feet when both are stopped at the cluster's median time (planted there, or a rise/decay point
+    within ``window_s``).
+    """
+    parts = ("hand_l", "hand_r") + FEET + (("cm",) if mode == "no_music" else ())
+    times = np.concatenate([candidates[p] for p in parts])
+    labels = np.concatenate([np.full(candidates[p].size, i) for i, p in enumerate(parts)])
+    order = np.argsort(times, kind="stable")
+    times, labels = times[order], labels[order]
+    medians, members = [], []
+    i = 0
+    while i < times.size:
+        j = int(np.searchsorted(times, times[i] + window_s + 1e-9, side="right"))
+        members.append(set(parts[k] for k in labels[i:j]))
+        medians.append(float(np.median(times[i:j])))
+        i = j
+    medians = np.asarray(medians, dtype=float)
+    feet = stopped_components(stopped_at(medians, window_s, candidates, planted, grid_s))["feet"]
+    keep = [("hand_l" in m) + ("hand_r" in m) + bool(f) >= min_components and (mode != "no_music" or "cm" in m)
+            for m, f in zip(members, feet)]
+    return medians[np.asarray(keep, dtype=bool)] if medians.size else medians
