@@ -9,7 +9,7 @@ Takes (``/work/shared/data/README.md``; the data are read in place, never copied
 - ``salsa_3dlife_bertrand_c3_t1``: Kinect salsa, ``skdata`` (877, 3, 15) in mm, camera space with y
   up, :data:`SALSA_FPS` samples per second (measured, not stored); samples 0-87 and 876 untracked
   (all zeros: gaps); no audio: the 83 human beats of ``*feetcam-beats.txt`` moved into the Kinect
-  clock by :data:`SALSA_BEAT_OFFSET_S`; the 12 human move starts of the ``.svl`` file are the
+  clock by :data:`SALSA_BEAT_OFFSET_S` (those within the take); the 12 human move starts of the ``.svl`` file are the
   boundaries.
 - Dance-with-Melody folders (``skeletons.json``, ``config.json``, ``audio.mp3``): positions in cm,
   y up, 25 fps; beats from :func:`dance_keypose.core.beats.track_beats` on the music segment that
@@ -44,7 +44,10 @@ DATA = ROOT.parent / "shared" / "data" / "dance"
 MOTION_FPS = 25.0  # Dance-with-Melody frame rate (its README)
 SALSA = "salsa_3dlife_bertrand_c3_t1"
 SALSA_FPS = 24.0  # measured from the data (README: ~23.9-23.95 samples/s)
-SALSA_BEAT_OFFSET_S = 13.85  # Kinect time = human beat time - offset (README: our fit)
+#: Kinect time = human beat time + offset. The README states the fit as "Kinect time = beat time -
+#: 13.85 s", which puts every beat before the annotated moves (rms 10 s to the nearest move start);
+#: adding it puts them on the moves (rms 95 ms), so the sign there is read as the clock difference.
+SALSA_BEAT_OFFSET_S = 13.85
 #: Kinect joint index per role (README: 0 head, 1 neck, 2-4 left shoulder/elbow/hand, 5-7 right,
 #: 8 torso, 9-11 left hip/knee/foot, 12-14 right hip/knee/foot); pairs are midpoints.
 SALSA_JOINTS = {"head": 0, "neck": 1, "shoulder_l": 2, "elbow_l": 3, "hand_l": 4, "shoulder_r": 5,
@@ -102,7 +105,7 @@ def load_salsa(folder: Path) -> tuple[dict, np.ndarray, np.ndarray, int]:
     joints = np.transpose(sk, (0, 2, 1)) / 1000.0  # (T, J, 3) m, y up
     zup = np.stack([joints[..., 0], -joints[..., 2], joints[..., 1]], axis=-1)  # untracked zeros stay zeros
     beats = np.array([float(line.split()[0]) for line in (next(folder.glob("*beats.txt"))).read_text().split("\n")
-                      if line.strip()]) - SALSA_BEAT_OFFSET_S
+                      if line.strip()]) + SALSA_BEAT_OFFSET_S
     n = zup.shape[0]
     beats = beats[(beats >= 0) & (beats <= (n - 1) / SALSA_FPS)]
     svl = next(folder.glob("*.svl")).read_text()

@@ -11,7 +11,8 @@ from typing import Mapping
 
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.ndimage import gaussian_filter1d
+from numpy.lib.stride_tricks import sliding_window_view
+from scipy.ndimage import gaussian_filter1d, median_filter
 
 from .errors import InvalidInputError
 from .params import PARTS
@@ -255,10 +256,10 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
                 ) -> tuple[dict, np.ndarray, str]:
     """Smoothed speeds of the parts of :data:`dance_keypose.core.params.PARTS` (§3.2.1).
 
-    The positions are interpolated onto the fixed grid of :func:`analysis_grid` (cubic spline
-    through the frames; a take whose frames are the grid is used as it is), Gaussian-smoothed there
-    (sigma ``sigma_s`` seconds, per role when a mapping) and differentiated (central differences).
-    The centre of mass is taken from the smoothed roles (it is linear in them). Hands are measured
+    The positions (and the centre of mass) are interpolated onto the fixed grid of
+    :func:`analysis_grid` (cubic spline through the frames; a take whose frames are the grid is
+    used as it is), Gaussian-smoothed there (sigma ``sigma_s`` seconds, per role when a mapping;
+    the CM with the largest sigma of the roles) and differentiated (central differences). Hands are measured
     in the body-local frame, feet and the CM in world space; with ``path_s``, the speed of the CM
     is the lower of its world speed and its speed relative to the dancer's path (the velocity
     minus :func:`path_drift` over ``path_s`` seconds), so a dancer travelling across the floor who
@@ -279,8 +280,9 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
         is the rate actually used
     cm_method : str
     """
-    roles = tuple(r for r in ALL_ROLES if r in arrays)
-    rows = np.concatenate([arrays[r].T for r in roles], axis=0)  # (3 * n_roles, T)
+    cm, method = centre_of_mass(arrays)  # linear in the positions: interpolation and smoothing commute with it
+    roles = REQUIRED_ROLES
+    rows = np.concatenate([arrays[r].T for r in roles] + [cm.T], axis=0)  # (K, T)
     n_frames = rows.shape[1]
     grid_s = analysis_grid(n_frames, fps=fps, rate_hz=rate_hz)
     step = fps / rate_hz  # frames per grid sample
@@ -291,14 +293,15 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
     else:
         rows = CubicSpline(np.arange(n_frames) / fps, rows, axis=1)(grid_s)
     rate = 1.0 / (grid_s[1] - grid_s[0])  # samples per second of the grid
-    sm = {}
-    for i, r in enumerate(roles):
-        sigma_samples = (sigma_s[r] if isinstance(sigma_s, Mapping) else sigma_s) * rate  # s * samples/s
-        track = rows[3 * i:3 * i + 3]
-        if sigma_samples > 0:
-            track = gaussian_filter1d(track, sigma_samples, axis=-1, mode="nearest")
-        sm[r] = np.ascontiguousarray(track.T)
-    cm, method = centre_of_mass(sm)
+    per_role = dict(sigma_s) if isinstance(sigma_s, Mapping) else {r: sigma_s for r in arrays}
+    sigmas = [per_role[r] for r in roles] + [max(per_role.values())]  # the CM: the largest of its roles'
+    for sigma in sorted(set(sigmas)):
+        pick = np.repeat([s == sigma for s in sigmas], 3)
+        if sigma * rate > 0:  # s * samples/s = samples
+            rows[pick] = gaussian_filter1d(rows[pick], sigma * rate, axis=-1, mode="nearest")
+    rows = np.ascontiguousarray(rows)
+    sm = {r: rows[3 * i:3 * i + 3].T for i, r in enumerate(roles)}
+    cm = rows[-3:].T
     if path_s is not None:
         method += f"; also relative to the dancer's path (drift over {path_s:.2f} s)"
     rot = body_frame(sm["waist"], sm["hip_l"], sm["hip_r"])
@@ -334,11 +337,19 @@ def path_drift(cm_velocity_mps: np.ndarray, still: np.ndarray, *, rate_hz: float
     step = max(1, int(round(rate_hz / 10.0)))
     coarse, quiet = cm_velocity_mps[::step], still[::step]
     half = max(1, int(round(window_s * rate_hz / step / 2)))
-    med = np.empty_like(coarse)
-    for i in range(coarse.shape[0]):
-        lo, hi = max(0, i - half), i + half + 1
-        pick = quiet[lo:hi]
-        med[i] = np.median(coarse[lo:hi][pick] if pick.any() else coarse[lo:hi], axis=0)
+    size = 2 * half + 1
+    pad = np.full((half, 3), np.nan)
+    masked = np.concatenate([pad, np.where(quiet[:, None], coarse, np.nan), pad])
+    windows = sliding_window_view(masked, size, axis=0)  # (n, 3, size)
+    has_still = np.any(np.isfinite(windows[:, 0, :]), axis=1)
+    med = (median_filter(coarse, size=(size, 1), mode="nearest") if not has_still.all()
+           else np.empty_like(coarse))  # the plain median where a window holds no still sample
+    if has_still.any():  # median of the finite samples of each window (NaN sorts last)
+        ordered = np.sort(windows[has_still], axis=-1)
+        k = np.isfinite(ordered[:, :1, :]).sum(axis=-1, keepdims=True)  # (m, 1, 1), same on every axis
+        lo = np.take_along_axis(ordered, np.broadcast_to((k - 1) // 2, ordered.shape[:2] + (1,)), axis=-1)
+        hi = np.take_along_axis(ordered, np.broadcast_to(k // 2, ordered.shape[:2] + (1,)), axis=-1)
+        med[has_still] = 0.5 * (lo + hi)[..., 0]
     med = gaussian_filter1d(med, half / 4.0, axis=0, mode="nearest")
     t = np.arange(cm_velocity_mps.shape[0])
     return np.stack([np.interp(t, t[::step], med[:, k]) for k in range(3)], axis=1)

@@ -53,8 +53,9 @@ class Cleaning:
     filled : int, untracked frames in shorter runs, filled by interpolation and analysed
     untracked : mapping role -> number of untracked frames of that role
     outliers : mapping role -> number of samples replaced by the Hampel filter
-    noise_m : mapping role -> measured jitter per axis (m)
-    sigma_s : mapping role -> Gaussian smoothing sigma used (s)
+    noise_m : mapping required role -> measured jitter per axis (m)
+    sigma_s : mapping role -> Gaussian smoothing sigma used (s); optional roles (which only enter
+        the centre of mass, smoothed with the largest sigma) keep the base sigma
     """
 
     gap_frames: np.ndarray
@@ -104,6 +105,10 @@ def hampel(arr: np.ndarray, *, fps: float) -> tuple[np.ndarray, int]:
     """Replace outlier samples of ``arr`` ``(n, 3)`` (m) by the running median; return it and their count."""
     size = max(5, int(round(HAMPEL_WINDOW_S * fps)) | 1)
     if arr.shape[0] < size:
+        return arr, 0
+    # a sample OUTLIER_MIN_M away from the running median steps at least half that from a neighbour
+    step = np.diff(arr, axis=0)
+    if not np.any(np.einsum("ij,ij->i", step, step) > (OUTLIER_MIN_M / 2) ** 2):
         return arr, 0
     med = median_filter(arr, size=(size, 1), mode="nearest")
     dist = np.linalg.norm(arr - med, axis=1)
@@ -159,7 +164,10 @@ def clean(arrays: Mapping[str, np.ndarray], *, fps: float, required: tuple, base
     n_frames = next(iter(arrays.values())).shape[0]
     gap = np.zeros(n_frames, dtype=bool)
     cleaned, untracked, outliers, noise, sigma = {}, {}, {}, {}, {}
-    masks = {role: untracked_mask(arr) for role, arr in arrays.items()}
+    if all(np.isfinite(arr.sum()) and arr.any(axis=1).all() for arr in arrays.values()):
+        masks = {role: np.zeros(n_frames, dtype=bool) for role in arrays}  # the usual, fully tracked take
+    else:
+        masks = {role: untracked_mask(arr) for role, arr in arrays.items()}
     for role in required:
         gap |= masks[role]
     lost = gap.copy()
@@ -173,9 +181,12 @@ def clean(arrays: Mapping[str, np.ndarray], *, fps: float, required: tuple, base
             continue
         filled = fill_gaps(arr, missing)
         filled, outliers[role] = hampel(filled, fps=fps)
-        noise[role] = jitter_m(filled[~missing]) if (~missing).sum() >= 3 else 0.0
-        sigma[role] = sigma_for_noise(noise[role], fps=fps, base_sigma_s=base_sigma_s)
+        if role in required:  # optional roles only enter the CM, smoothed like the noisiest required role
+            noise[role] = jitter_m(filled[~missing]) if (~missing).sum() >= 3 else 0.0
+            sigma[role] = sigma_for_noise(noise[role], fps=fps, base_sigma_s=base_sigma_s)
         cleaned[role] = filled
+    for role in cleaned:
+        sigma.setdefault(role, base_sigma_s)
     return cleaned, Cleaning(gap_frames=gap, gaps=tuple(_runs(gap)), filled=int((lost & ~gap).sum()),
                              untracked=untracked,
                              outliers=outliers, noise_m=noise, sigma_s=sigma)

@@ -283,6 +283,9 @@ def _cleaning_warnings(cleaned_by: Cleaning) -> list[str]:
         more = "" if len(cleaned_by.gaps) <= 6 else f" and {len(cleaned_by.gaps) - 6} more"
         notes.append(f"{int(cleaned_by.gap_frames.sum())} untracked frame(s) (frames {spans}{more}) are gaps: "
                      "not analysed, never a stop")
+    if cleaned_by.filled:
+        notes.append(f"{cleaned_by.filled} dropped frame(s) (untracked up to {cleaning.SHORT_GAP_S:g} s) "
+                     "filled by interpolation")
     n_out = sum(cleaned_by.outliers.values())
     if n_out:
         notes.append(f"{n_out} outlier sample(s) (jumps away from the running median) replaced")

@@ -1,6 +1,8 @@
 """Issue 9: takes unlike our own -- travel, gentle movement, a standing start, Kinect-like capture,
 other speed levels, another dancer -- and the cleaning of noisy, gappy capture.
 
+Run with ``-s`` to see the F per seed (``| scenario | speed | fps | F seeds 0/1/2 | mean |``).
+
 Targets (defaults): key-pose F >= 0.95 on clean/misstep-like dances and >= 0.9 on fast ones, at
 every speed level 0.5x-2x (F averaged over the seeds, and no seed below 0.85). ``other`` (a
 deliberately different dancer, misstep-like, travelling) is measured, not a target: see
@@ -41,6 +43,8 @@ def _f(sc, **params):
 def test_takes_from_elsewhere_meet_the_targets(name, speed):
     fps, target = TARGETS[name]
     scores = [_f(make_scenario(name, seed=s, fps=fps, with_music=False, speed=speed))[0] for s in SEEDS]
+    print(f"\n| {name} | {speed:g}x | {fps:g} fps | " + " / ".join(f"{f:.2f}" for f in scores)
+          + f" | {np.mean(scores):.3f} |")
     assert np.mean(scores) >= target and min(scores) >= WORST_SEED_F_MIN, scores
 
 
