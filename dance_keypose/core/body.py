@@ -295,10 +295,14 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
     rate = 1.0 / (grid_s[1] - grid_s[0])  # samples per second of the grid
     per_role = dict(sigma_s) if isinstance(sigma_s, Mapping) else {r: sigma_s for r in arrays}
     sigmas = [per_role[r] for r in roles] + [max(per_role.values())]  # the CM: the largest of its roles'
-    for sigma in sorted(set(sigmas)):
-        pick = np.repeat([s == sigma for s in sigmas], 3)
-        if sigma * rate > 0:  # s * samples/s = samples
-            rows[pick] = gaussian_filter1d(rows[pick], sigma * rate, axis=-1, mode="nearest")
+    if len(set(sigmas)) == 1:  # the usual clean take: one filter over every row
+        if sigmas[0] * rate > 0:  # s * samples/s = samples
+            rows = gaussian_filter1d(rows, sigmas[0] * rate, axis=-1, mode="nearest")
+    else:
+        for sigma in sorted(set(sigmas)):
+            pick = np.repeat([s == sigma for s in sigmas], 3)
+            if sigma * rate > 0:
+                rows[pick] = gaussian_filter1d(rows[pick], sigma * rate, axis=-1, mode="nearest")
     rows = np.ascontiguousarray(rows)
     sm = {r: rows[3 * i:3 * i + 3].T for i, r in enumerate(roles)}
     cm = rows[-3:].T
