@@ -79,8 +79,8 @@ NON_NEGATIVE_METRES = Number(lo=0, unit="m")
 BEAT_FRACTION = Number(lo=0, hi=0.5, lo_open=True)
 #: ``--jobs``: worker processes.
 JOBS = Number(lo=1, hi=256, integer=True)
-#: ``--min-parts``: moving components (left hand, right hand, feet: ``core.keyposes.COMPONENTS``).
-MIN_PARTS = Number(lo=1, hi=3, integer=True)
+#: ``--min-components``: moving components (left hand, right hand, feet: ``core.keyposes.COMPONENTS``).
+MIN_COMPONENTS = Number(lo=1, hi=3, integer=True)
 #: ``--frame-range``: Blender's own frame limits.
 FRAME = Number(lo=-1048574, hi=1048574, integer=True)
 

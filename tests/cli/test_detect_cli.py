@@ -98,7 +98,7 @@ def test_options_reach_run_options():
     parser = detect.add_parser(__import__("argparse").ArgumentParser().add_subparsers())
     args = parser.parse_args(
         ["t.blend", "--mode", "no_cm", "--bone", "hand_l=Wrist.L", "--bone", "toe_r=Toe.R", "--min-speed", "0.2",
-         "--max-speed", "0.9", "--foot-length", "0.1", "--sigma", "0.03", "--window", "0.2", "--auto-thresholds",
+         "--max-speed", "0.9", "--foot-length", "0.1", "--sigma", "0.03", "--window", "0.2", "--cm-frame", "world",
          "--bands", "0-200,200-4000", "--tempo-min", "60", "--tempo-max", "180", "--frame-range", "5", "90",
          "--beats", "markers", "--beat-markers", "beat*", "--armature", "Dancer", "--sound-strip", "Music"])
     opts = jobs_module.options_from_args(args)
@@ -109,7 +109,7 @@ def test_options_reach_run_options():
     assert (opts.beat.tempo_min_bpm, opts.beat.tempo_max_bpm) == (60.0, 180.0)
     k = opts.keypose
     assert (k.mode, k.min_speed_mps, k.max_speed_mps, k.foot_length_m, k.sigma_s, k.window_fraction,
-            k.auto_thresholds) == ("no_cm", 0.2, 0.9, 0.1, 0.03, 0.2, True)
+            k.thresholds, k.cm_frame) == ("no_cm", 0.2, 0.9, 0.1, 0.03, 0.2, "absolute", "world")
     args = parser.parse_args(["t.blend", "--beats", "beats.txt"])
     opts = jobs_module.options_from_args(args)
     assert opts.beat_source == "file" and opts.beat_file == os.path.abspath("beats.txt")
@@ -138,7 +138,7 @@ def test_help_lists_every_role(capsys):
         (["detect", "a.blend", "--jobs", "0"], "'0' is out of range: must be 1-256"),
         (["detect", "a.blend", "--window", "0.6"], "'0.6' is out of range: must be > 0 and <= 0.5"),
         (["detect", "a.blend", "--window", "nan"], "out of range"),
-        (["detect", "a.blend", "--min-parts", "4"], "'4' is out of range: must be 1-3"),
+        (["detect", "a.blend", "--min-components", "4"], "'4' is out of range: must be 1-3"),
         (["detect", "a.blend", "--sigma", "-0.1"], "must be >= 0 s"),
         (["detect", "a.blend", "--foot-length", "x"], "not a number: 'x'"),
         (["detect", "a.blend", "--frame-range", "1", "2.5"], "not an integer: '2.5'"),
@@ -579,5 +579,5 @@ def test_help_names_every_numeric_options_unit():
     for flag, unit in OPTION_UNITS.items():
         assert unit in helps[flag] + " ", (flag, helps[flag])
     numeric = {a.option_strings[0] for a in parser._actions
-               if a.option_strings and a.type not in (None, str) and a.dest not in ("jobs", "min_parts")}
+               if a.option_strings and a.type not in (None, str) and a.dest not in ("jobs", "min_components")}
     assert numeric <= set(OPTION_UNITS), numeric - set(OPTION_UNITS)

@@ -190,7 +190,7 @@ def test_the_clis_copies_of_core_constants_agree_with_the_core():
     from dance_keypose.cli import validators
 
     assert (TEMPO_LIMITS_BPM, METHODS) == (beats.TEMPO_LIMITS_BPM, beats.METHODS)
-    assert (validators.MIN_PARTS.lo, validators.MIN_PARTS.hi) == (1, len(keyposes.COMPONENTS))
+    assert (validators.MIN_COMPONENTS.lo, validators.MIN_COMPONENTS.hi) == (1, len(keyposes.COMPONENTS))
 
 
 # ---------------------------------------------------------------- 10, 11: one line per error
