@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 
 from ..core.errors import DanceKeyposeError
-from ..core.params import MODES, KeyPoseParams
+from ..core.params import CM_FRAMES, MODES, THRESHOLDS, KeyPoseParams
 from ..run_options import RunOptions
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE, interrupts
 from . import validators as v
@@ -140,27 +140,33 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     keys = p.add_argument_group("key poses (paper §3)")
     keys.add_argument("--mode", choices=MODES, default=_KEY.mode,
                       help="full method or one of the §4.2 comparisons (default: %(default)s)")
-    keys.add_argument("--min-speed", type=v.POSITIVE_SPEED, default=_KEY.min_speed_mps, metavar="M_PER_S",
-                      help=v.ranged_help("a stop's speed minimum must be below this, m/s, below --max-speed",
-                                         v.POSITIVE_SPEED))
-    keys.add_argument("--max-speed", type=v.POSITIVE_SPEED, default=_KEY.max_speed_mps, metavar="M_PER_S",
-                      help=v.ranged_help("speed maximum required between two stops, m/s", v.POSITIVE_SPEED))
-    keys.add_argument("--foot-length", type=v.NON_NEGATIVE_METRES, default=_KEY.foot_length_m, metavar="M",
-                      help=v.ranged_help("distance a foot must travel between two stops, m", v.NON_NEGATIVE_METRES))
+    keys.add_argument("--thresholds", choices=THRESHOLDS, default=None,
+                      help="stop thresholds from each part's own speed peaks in the take, or the absolute "
+                           f"m/s below (default: {_KEY.thresholds}; absolute when any of them is given)")
+    keys.add_argument("--cm-frame", choices=CM_FRAMES, default=_KEY.cm_frame,
+                      help="centre of mass relative to the dancer's path, or in world space as the paper "
+                           "(default: %(default)s)")
+    keys.add_argument("--min-speed", type=v.POSITIVE_SPEED, default=None, metavar="M_PER_S",
+                      help=v.ranged_help(f"absolute: a stop's speed minimum must be below this, m/s, below "
+                                         f"--max-speed (default: {_KEY.min_speed_mps})", v.POSITIVE_SPEED))
+    keys.add_argument("--max-speed", type=v.POSITIVE_SPEED, default=None, metavar="M_PER_S",
+                      help=v.ranged_help(f"absolute: speed maximum required between two stops, m/s "
+                                         f"(default: {_KEY.max_speed_mps})", v.POSITIVE_SPEED))
+    keys.add_argument("--foot-length", type=v.NON_NEGATIVE_METRES, default=None, metavar="M",
+                      help=v.ranged_help(f"absolute: distance a foot must travel between two stops, m "
+                                         f"(default: {_KEY.foot_length_m})", v.NON_NEGATIVE_METRES))
     keys.add_argument("--sigma", type=v.NON_NEGATIVE_SECONDS, default=_KEY.sigma_s, metavar="S",
-                      help=v.ranged_help("Gaussian smoothing of positions and speeds, s (0 = none)",
-                                         v.NON_NEGATIVE_SECONDS))
+                      help=v.ranged_help("Gaussian smoothing of positions and speeds, s (0 = none; raised "
+                                         "for noisy capture)", v.NON_NEGATIVE_SECONDS))
     keys.add_argument("--window", type=v.BEAT_FRACTION, default=_KEY.window_fraction, metavar="BEAT_FRACTION",
                       help=v.ranged_help("half-width of the window around each beat, fraction of the beat "
                                          "interval", v.BEAT_FRACTION))
-    keys.add_argument("--auto-thresholds", action=argparse.BooleanOptionalAction, default=_KEY.auto_thresholds,
-                      help="scale the speed thresholds from the take's own speeds (default: %(default)s)")
     keys.add_argument("--coincidence-window", type=v.POSITIVE_SECONDS, default=_KEY.coincidence_window_s,
                       metavar="S", help=v.ranged_help("no_music/speed_only: candidates must coincide within "
                                                       "this, s", v.POSITIVE_SECONDS))
-    keys.add_argument("--min-parts", type=v.MIN_PARTS, default=_KEY.min_parts, metavar="N",
+    keys.add_argument("--min-components", type=v.MIN_COMPONENTS, default=_KEY.min_components, metavar="N",
                       help=v.ranged_help("moving components (left hand, right hand, feet) that must stop "
-                                         "with the CM", v.MIN_PARTS))
+                                         "with the CM", v.MIN_COMPONENTS))
 
     out = p.add_argument_group("output")
     out.add_argument("--output", metavar="OUT.blend",

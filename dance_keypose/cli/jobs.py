@@ -95,8 +95,15 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
     if args.tempo_hint is not None and not args.tempo_min <= args.tempo_hint <= args.tempo_max:
         raise UsageError(f"--tempo-hint {args.tempo_hint:g} must lie in --tempo-min..--tempo-max "
                          f"({args.tempo_min:g}-{args.tempo_max:g} BPM)")
-    if args.min_speed >= args.max_speed:
-        raise UsageError(f"--min-speed {args.min_speed:g} m/s must be below --max-speed {args.max_speed:g} m/s")
+    given = {k: v for k, v in (("min_speed_mps", args.min_speed), ("max_speed_mps", args.max_speed),
+                               ("foot_length_m", args.foot_length)) if v is not None}
+    if given and args.thresholds == "take":
+        raise UsageError("--min-speed/--max-speed/--foot-length are absolute thresholds: drop them or "
+                         "use --thresholds absolute")
+    speeds = dataclasses.replace(_KEY, **given)
+    if speeds.min_speed_mps >= speeds.max_speed_mps:
+        raise UsageError(f"--min-speed {speeds.min_speed_mps:g} m/s must be below --max-speed "
+                         f"{speeds.max_speed_mps:g} m/s")
 
     if args.beats in ("audio", "markers"):
         source, beat_file = args.beats, None
@@ -106,9 +113,9 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         source, beat_file = "file", os.path.abspath(args.beats)
     beat = beat_params_from_args(args)
     keypose = dataclasses.replace(
-        _KEY, mode=args.mode, sigma_s=args.sigma, min_speed_mps=args.min_speed, max_speed_mps=args.max_speed,
-        foot_length_m=args.foot_length, window_fraction=args.window, auto_thresholds=args.auto_thresholds,
-        coincidence_window_s=args.coincidence_window, min_parts=args.min_parts,
+        speeds, mode=args.mode, sigma_s=args.sigma, window_fraction=args.window,
+        thresholds=args.thresholds or ("absolute" if given else _KEY.thresholds), cm_frame=args.cm_frame,
+        coincidence_window_s=args.coincidence_window, min_components=args.min_components,
     )
     return dataclasses.replace(
         _RUN, armature=args.armature, sound_strip=args.sound_strip, beat_source=source, beat_file=beat_file,

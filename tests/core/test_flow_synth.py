@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from dance_keypose.core.params import KeyPoseParams
+
 from dance_keypose.core import body
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.keyposes import detect_key_poses
@@ -37,10 +39,12 @@ def test_truth_is_a_vocabulary_in_a_known_order(name):
 
 @pytest.mark.parametrize("name", FLOW_SCENARIOS)
 def test_the_dancer_never_stops_as_a_whole(name):
-    """The paper's rule finds almost no key poses, and the parts are never all still together."""
+    """The paper's rule with its absolute thresholds finds almost no key poses, and the parts are never all
+    still together (thresholds from the take find the dance's slowest beats instead: a relative notion)."""
     sc = make_scenario(name, seed=0, with_music=False)
     pos = sc.take.positions()
-    res = detect_key_poses(pos, fps=sc.take.fps, beat_times_s=sc.beat_times_s)
+    paper = KeyPoseParams(thresholds="absolute", cm_frame="world")
+    res = detect_key_poses(pos, fps=sc.take.fps, beat_times_s=sc.beat_times_s, params=paper)
     assert len(res.key_pose_times_s) <= 0.05 * len(sc.beat_times_s)
     arrays, _ = body.validate_positions(pos, fps=sc.take.fps)
     speeds, _grid, _ = body.part_speeds(arrays, fps=sc.take.fps, sigma_s=0.05)
