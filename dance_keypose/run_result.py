@@ -115,6 +115,9 @@ class Beats:
     audio : object or None
         ``blender.read.StripAudio`` when tracked from the audio in this run.
     warnings : tuple of str
+    beat_in_bar : np.ndarray [shape=(n,), int] or None
+        Position of each beat in its bar (1 = downbeat) when the meter is known (the tracker's
+        ``BeatResult.beat_in_bar``); None otherwise, and after halving or doubling the tempo.
     """
 
     frames: np.ndarray
@@ -128,19 +131,22 @@ class Beats:
     result: object = None
     audio: object = None
     warnings: tuple = ()
+    beat_in_bar: np.ndarray | None = None
 
     def to_json(self) -> str:
         return json.dumps({"frames": [float(f) for f in self.frames], "audio_s": _array_json(self.audio_s),
                            "strength": _array_json(self.strength), "tempo_bpm": finite_or_none(self.tempo_bpm),
                            "source": self.source, "key": self.key, "strip": self.strip,
-                           "adjusted": self.adjusted})
+                           "adjusted": self.adjusted,
+                           "beat_in_bar": None if self.beat_in_bar is None else [int(b) for b in self.beat_in_bar]})
 
     @classmethod
     def from_json(cls, text: str) -> "Beats":
         d = json.loads(text)
         return cls(frames=np.asarray(d["frames"], dtype=float), audio_s=_array_from_json(d.get("audio_s")),
                    strength=_array_from_json(d.get("strength")), tempo_bpm=d.get("tempo_bpm"), source=d["source"],
-                   key=d.get("key", ""), strip=d.get("strip"), adjusted=d.get("adjusted", ""))
+                   key=d.get("key", ""), strip=d.get("strip"), adjusted=d.get("adjusted", ""),
+                   beat_in_bar=None if d.get("beat_in_bar") is None else np.asarray(d["beat_in_bar"], dtype=int))
 
 
 @dataclass(frozen=True)
@@ -218,6 +224,14 @@ class RunResult:
     def audio(self):
         """The audio the beats were tracked from in this run (``.samples``, ``.sr``), or None."""
         return None if self.beats is None else self.beats.audio
+
+    def beat_in_bar(self) -> np.ndarray | None:
+        """Position in the bar of each of the run's beats (1 = downbeat), ``Beats.beat_in_bar``, when
+        the meter is known for exactly these beats; else None (the beats alone)."""
+        bib = None if self.beats is None else self.beats.beat_in_bar
+        if bib is None or np.size(bib) != self.beats.frames.size or np.size(bib) == 0 or np.any(np.asarray(bib) < 1):
+            return None
+        return np.asarray(bib, dtype=int)
 
     @property
     def mode(self) -> str:

@@ -117,3 +117,16 @@ def test_labels_of_other_segments_are_not_reported_as_these():
     """Labels made for other segments (a stale result) are not attached to these."""
     r = report_dict(_result(key_s=[0.5], beat_frames=[31.0], labels=_labels(["A", "B", "A"], [(0, 9), (10, 19), (20, 119)])))
     assert [s["label"] for s in r["segments"]] == [None, None]
+
+
+def test_the_meter_is_used_only_when_known_for_these_beats():
+    result = _result(beat_frames=[31.0, 61.0, 91.0])
+    assert result.beat_in_bar() is None
+    with_meter = RunResult(**{**result.__dict__, "beats": Beats(**{**result.beats.__dict__,
+                                                                     "beat_in_bar": np.array([1, 2, 3])})})
+    assert with_meter.beat_in_bar().tolist() == [1, 2, 3]
+    assert Beats.from_json(with_meter.beats.to_json()).beat_in_bar.tolist() == [1, 2, 3]
+    unknown = RunResult(**{**result.__dict__, "beats": Beats(**{**result.beats.__dict__,
+                                                                  "beat_in_bar": np.array([0, 0, 0])})})
+    other = RunResult(**{**result.__dict__, "beats": Beats(**{**result.beats.__dict__, "beat_in_bar": np.array([1, 2])})})
+    assert unknown.beat_in_bar() is None and other.beat_in_bar() is None  # meter unknown / other beats

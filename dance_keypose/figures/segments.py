@@ -38,9 +38,8 @@ def move_analysis(result: RunResult):
     inside = (beat_s >= 0) & (beat_s <= (result.clock.n_frames - 1) / result.clock.fps)
     if int(inside.sum()) < MIN_SSM_BEATS:
         return None
-    bib = getattr(result.beat_result, "beat_in_bar", None)
-    bib = None if bib is None or np.size(bib) != beat_s.size else np.asarray(bib, dtype=int)
-    return analyse_moves(positions, fps=float(result.clock.fps), beat_times_s=beat_s, beat_in_bar=bib)
+    return analyse_moves(positions, fps=float(result.clock.fps), beat_times_s=beat_s,
+                         beat_in_bar=result.beat_in_bar())
 
 
 def draw_ribbon(ax, result: RunResult) -> list:

@@ -119,3 +119,17 @@ def test_the_beat_grid_corrections_are_the_runs():
         dance_keypose.unregister()
         if had_properties:
             properties.register()
+
+
+def test_the_command_line_reaches_mode_moves_and_the_clips():
+    """``--mode moves`` (choices from MODES, as the panel's enum) and ``--write-clips`` reach RunOptions;
+    without them the CLI's default is the dataclass's (and so the panel's, checked above)."""
+    import argparse
+
+    from dance_keypose.cli import detect, jobs
+
+    parser = detect.add_parser(argparse.ArgumentParser().add_subparsers())
+    options = jobs.options_from_args(parser.parse_args(["t.blend", "--mode", "moves", "--write-clips"]))
+    assert options.keypose.mode == "moves" and options.write_clips is True
+    default = jobs.options_from_args(parser.parse_args(["t.blend"])).write_clips
+    assert default is RunOptions().write_clips is False and "moves" in MODES

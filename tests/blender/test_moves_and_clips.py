@@ -16,6 +16,13 @@ from dance_keypose.run_options import RunOptions
 from .test_operators import registered, snapshot, ui_context  # noqa: F401  (fixture)
 from .test_write import _take_keys
 
+@pytest.fixture(autouse=True)
+def _fresh_file_after():
+    """Leave a factory-fresh file behind: later modules use the current scene as they find it."""
+    yield
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+
+
 FLOW = {"name": "flow_salsa", "seed": 0, "fps": 60.0, "sr": 16000, "n_beats": None}
 MOVES = KeyPoseParams(mode="moves")
 
@@ -154,3 +161,30 @@ def test_clips_are_undone_with_the_run(registered, synth_dancer_scene):
         scene = bpy.context.scene
         assert snapshot(scene) == before
         assert len(bpy.data.objects[name].animation_data.nla_tracks) == 0
+
+
+@pytest.mark.parametrize("synth_dancer_scene", [FLOW], indirect=True)
+def test_moves_prefer_bar_lines_when_the_beats_know_the_meter(registered, synth_dancer_scene):
+    """Beats with ``beat_in_bar`` (kept on Scene.dance_keypose, as tracked beats with a meter are)
+    reach detect_moves: every beat's reason names its bar position; halving the tempo drops it."""
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+    from dance_keypose.run_result import Beats
+
+    scene, plan = ss.scene, ss.scenario.plan
+    options = RunOptions(armature=ss.armature.name, keypose=MOVES)
+    run.detect_key_poses_in_scene(scene, options)
+    fps = ss.scenario.take.fps
+    frames = scene.frame_start + plan.beat_times_s * fps
+    scene.dance_keypose.beats_json = Beats(frames=frames, audio_s=plan.beat_times_s, strength=None,
+                                           tempo_bpm=ss.scenario.tempo_bpm, source="file", key="true",
+                                           beat_in_bar=plan.beat_in_bar).to_json()
+    result = run.adjust_beats_in_scene(scene, options, tempo="keep")
+    np.testing.assert_array_equal(result.beat_in_bar(), plan.beat_in_bar)
+    reasons = [b["reason"] for b in report_dict(result)["beats"]]
+    downbeats = [r for r, bar in zip(reasons, plan.beat_in_bar) if bar == 1]
+    assert downbeats and all("bar position 1 (downbeat)" in r for r in downbeats)
+    assert all("meter unknown" not in r for r in reasons)
+    halved = run.adjust_beats_in_scene(scene, options, tempo="halve")
+    assert halved.beat_in_bar() is None
+    assert all("meter unknown" in b["reason"] for b in report_dict(halved)["beats"])

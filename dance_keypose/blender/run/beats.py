@@ -112,9 +112,13 @@ def _beats_from_audio(scene, options: RunOptions, progress) -> Beats:
     times = np.asarray(result.beat_times_s, dtype=float)
     frames = np.asarray(timing.audio_time_to_frame(scene, strip, times), dtype=float).reshape(-1)
     keep, warnings = _audible(scene, strip, frames)
+    bib = getattr(result, "beat_in_bar", None)  # the meter, when the tracker found one (1 = downbeat)
+    known = bib is not None and getattr(result, "meter", 1) is not None and np.size(bib) == times.size \
+        and times.size and np.all(np.asarray(bib) >= 1)
     return Beats(frames=frames[keep], audio_s=times[keep], strength=np.asarray(result.strength, float)[keep],
                  tempo_bpm=result.tempo_bpm, source="audio", key=beat_key(options, scene, strip), strip=strip.name,
-                 result=result, audio=audio, warnings=tuple(result.warnings) + tuple(warnings))
+                 result=result, audio=audio, warnings=tuple(result.warnings) + tuple(warnings),
+                 beat_in_bar=np.asarray(bib, dtype=int)[keep] if known else None)
 
 
 def _beats_from_markers(scene, options: RunOptions) -> Beats:
@@ -210,5 +214,5 @@ def adjusted_beats(beats: Beats, *, tempo: str = "keep", keep_odd: bool = False,
         notes.append(f"shifted {shift_ms:+g} ms")
     return dataclasses.replace(beats, frames=cols["frames"], audio_s=cols["audio_s"], strength=cols["strength"],
                                tempo_bpm=tempo_bpm, adjusted=", ".join(notes), result=None, audio=None,
-                               warnings=())
+                               warnings=(), beat_in_bar=beats.beat_in_bar if tempo == "keep" else None)
 

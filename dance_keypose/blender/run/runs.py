@@ -173,7 +173,8 @@ def _sorted_unique(beats: Beats) -> Beats:
         return beats
     return dataclasses.replace(beats, frames=beats.frames[order],
                                audio_s=None if beats.audio_s is None else beats.audio_s[order],
-                               strength=None if beats.strength is None else beats.strength[order])
+                               strength=None if beats.strength is None else beats.strength[order],
+                               beat_in_bar=None if beats.beat_in_bar is None else beats.beat_in_bar[order])
 
 
 def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beats | None, fetch_beats: bool,
@@ -199,7 +200,7 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
         return dataclasses.replace(result, warnings=tuple(warnings))
 
     beat_s = None if beats is None else clock.seconds(beats.frames)
-    kp = detect(take.positions, fps=clock.fps, beat_times_s=beat_s, beat_in_bar=_beat_in_bar(beats),
+    kp = detect(take.positions, fps=clock.fps, beat_times_s=beat_s, beat_in_bar=result.beat_in_bar(),
                 params=options.keypose, progress=scaled_progress(progress, _STAGES["beats"], _STAGES["keyposes"]))
     warnings.extend(kp.warnings)
     result = dataclasses.replace(result, keyposes=kp, warnings=tuple(warnings))
@@ -236,15 +237,6 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
     if progress:
         progress(1.0)
     return result
-
-
-def _beat_in_bar(beats: Beats | None):
-    """The meter's position in the bar of each beat (1 = downbeat) when the tracker gave one for
-    exactly these beats (``BeatResult.beat_in_bar``), else None (the beats alone)."""
-    bib = getattr(getattr(beats, "result", None), "beat_in_bar", None)
-    if bib is None or np.size(bib) != beats.frames.size:
-        return None
-    return np.asarray(bib, dtype=int)
 
 
 def key_pose_specs(result: RunResult) -> list:
