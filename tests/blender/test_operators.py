@@ -377,17 +377,18 @@ def test_panels_draw_every_setting_and_the_key_pose_list(registered, synth_dance
 
     settings = {"armature", "sound_strip", "beat_source", "mode", "bands", "tempo_min_bpm", "tempo_max_bpm",
                 "min_speed_mps", "max_speed_mps", "foot_length_m", "sigma_s", "window_fraction",
-                "adjust_tempo", "adjust_shift_ms", "hand_l", "waist"}
+                "adjust_tempo", "adjust_shift_ms", "hand_l", "waist", "write_clips"}
     assert settings <= drawn and settings - {"hand_l", "waist"} <= set(DanceKeyposeSettings.bl_rna.properties.keys())
     assert {name for kind, name in calls if kind == "operator"} == {
         "dance.detect_beats", "dance.detect_key_poses", "dance.clear_results", "dance.adjust_beats",
         "dance.jump_to_key_pose"}
     assert ("list", "key_poses") in calls and any("BPM" in name for kind, name in calls if kind == "label")
+    assert any(name.startswith("Moves: A x") for kind, name in calls if kind == "label")  # label counts
     row_calls = []
     item = ss.scene.dance_keypose.key_poses[0]
     panels.DANCE_UL_key_poses.draw_item(None, context, RecordingLayout(row_calls), ss.scene.dance_keypose, item,
                                         0, None, "key_pose_index")
-    assert ("label", f"f{item.frame}") in row_calls
+    assert ("label", f"f{item.frame}") in row_calls and item.label and ("label", item.label) in row_calls
 
 
 @pytest.mark.parametrize("failing, nth", [("write_analysis_curves", 1), ("pose_assets.stick_figure_rgba", 2),
