@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 import time
 from pathlib import Path
@@ -33,7 +34,7 @@ from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE, interrupts
 from . import validators as v
 from .beat_options import add_beat_options
 from .jobs import RESULT_SUFFIX, jobs_from_args, options_from_args
-from .summary import SUMMARY_NAME, check_summary_path, describe, outcome, summary_path, write_summary
+from .summary import SUMMARY_NAME, check_summary_path, counts, describe, outcome, summary_path, write_summary
 from .truth import TRUTH_TOLERANCE_BEATS
 from .validators import UsageError
 
@@ -56,7 +57,9 @@ def _roles_epilog() -> str:
         "batch: give several .blend files and/or folders; each take writes <name>_keyposes.blend and",
         "<name>_keyposes.json (into --out-dir, else beside the input) and the batch writes",
         f"{SUMMARY_NAME} (into --out-dir, else into the inputs' folder when they share one). Run the",
-        "same command again to finish an interrupted batch: up-to-date takes are kept.",
+        "same command again to finish an interrupted batch: up-to-date takes are kept (--no-skip-existing",
+        "redoes them). Many takes, many machines: --manifest FILE --shard K/N, then `summary merge OUT`",
+        "(Flamenco: farm/README.md).",
         "inputs (scene, BVH, music, beats and truth files) are never written; outputs are checked first.",
         "exit status: 0 success, 1 a take or a file failed, 2 bad usage, 130/143 stopped by SIGINT/SIGTERM.",
     ]
@@ -184,18 +187,59 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     out.add_argument("--jobs", type=v.JOBS, default=1, metavar="N",
                      help=v.ranged_help("batch: worker processes", v.JOBS))
     out.add_argument("--debug", action="store_true", help="print the traceback of unexpected errors")
+    _add_batch_options(p)
     p.set_defaults(run=run)
     return p
 
 
+def _add_batch_options(p: argparse.ArgumentParser) -> None:
+    """Manifests, shards, re-runs (``farm/README.md`` runs them on Flamenco)."""
+    farm = p.add_argument_group("manifests, shards and re-runs")
+    farm.add_argument("--manifest", metavar="FILE",
+                      help="the takes to run, one a line: a path (relative to the manifest's folder) or a JSON "
+                           'object with per-take options, e.g. {"input": "d1/t.bvh", "audio": "d1/m.flac", '
+                           '"audio_offset": 0.5, "bvh_scale": 0.01, "armature": "A", "scene": "S", '
+                           '"sound_strip": "M", "truth": "d1/t.truth.json"}; no SCENE.blend inputs with it. '
+                           "Results mirror the inputs' relative paths under --out-dir (default: the manifest's "
+                           f"folder): d1/t.bvh -> OUT/d1/t{RESULT_SUFFIX}.{{blend,json}}")
+    farm.add_argument("--shard", metavar="K/N",
+                      help="with --manifest: run shard K of N (1 <= K <= N; every take in exactly one shard, "
+                           "by a hash of its path) and write OUT/dance_keypose_summary.shard-K-of-N.json; "
+                           "`summary merge OUT` merges the shards (default: 1/1, which also writes the merged "
+                           f"{SUMMARY_NAME})")
+    farm.add_argument("--skip-existing", action=argparse.BooleanOptionalAction, default=None,
+                      help="keep a take whose result and report are complete and up to date (the report's "
+                           "'run' block: the same program version, the same options, its input files of the "
+                           "same size and time) instead of running it again; --no-skip-existing redoes every "
+                           "take (default: on for a batch and a manifest, so the same command finishes a "
+                           "stopped run; off for one take, where it needs --report)")
+    farm.add_argument("--allow-failed-takes", action="store_true",
+                      help="batch/manifest: exit 0 when some takes failed (they are listed in the summary), "
+                           "so that a farm does not retry the task")
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``detect`` sub-command. Returns the exit status (0, 1, 2, or 128 + the signal)."""
+    manifest = None
     try:
         options = options_from_args(args)
-        jobs, batch = jobs_from_args(args, options)
-        summary = summary_path(args.out_dir, [j.blend for j in jobs]) if batch else None
-        if summary:
-            check_summary_path(summary, jobs)
+        if args.manifest:
+            from .jobs import manifest_jobs
+
+            manifest = manifest_jobs(args, options)
+            jobs, batch, summary = manifest[2], True, None
+            for path in _manifest_summaries(args, manifest):
+                check_summary_path(path, jobs)
+        else:
+            if args.shard:
+                raise UsageError("--shard K/N goes with --manifest FILE")
+            jobs, batch = jobs_from_args(args, options)
+            summary = summary_path(args.out_dir, [j.blend for j in jobs]) if batch else None
+            if summary:
+                check_summary_path(summary, jobs)
+            if not batch and args.skip_existing and not jobs[0].report:
+                raise UsageError("--skip-existing for one take needs --report REPORT.json (it records what made "
+                                 "the result)")
     except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -208,12 +252,19 @@ def run(args: argparse.Namespace) -> int:
             print(f"error: {exc}", file=sys.stderr)
             return EXIT_FAILED
     if batch:
-        return _run_batch(args, jobs, summary, options)
-    return _run_single(jobs[0], take)
+        return _run_batch(args, jobs, summary, options, manifest)
+    return _run_single(jobs[0], take, skip=bool(args.skip_existing))
 
 
-def _run_single(job, take) -> int:
+def _run_single(job, take, *, skip: bool) -> int:
     start = time.perf_counter()
+    if skip:
+        from .resume import reused_row
+
+        kept = reused_row(job)
+        if kept is not None:
+            print(f"{job.label}: {describe(kept)}", flush=True)
+            return EXIT_OK
     try:  # a signal ends the run at once (128 + signal) unless the files are being written
         with interrupts.catch(exit_now=True, say=f"error: {job.label}: stopped before writing anything"):
             row = take.run_job(job)
@@ -236,20 +287,46 @@ def _run_single(job, take) -> int:
     return EXIT_OK
 
 
-def _run_batch(args: argparse.Namespace, jobs, summary: str, options: RunOptions) -> int:
+def _manifest_summaries(args: argparse.Namespace, manifest) -> list[str]:
+    """The shard's summary, and with no ``--shard`` also the merged one."""
+    from .manifest import shard_summary_name
+
+    _, shard, _, out_dir = manifest
+    own = [os.path.join(out_dir, shard_summary_name(*shard))]
+    return own if args.shard else [*own, os.path.join(out_dir, SUMMARY_NAME)]
+
+
+def _run_batch(args: argparse.Namespace, jobs, summary: str | None, options: RunOptions, manifest) -> int:
+    """Run the takes; write the batch's summary (or the shard's, and without --shard the merged one)."""
     from .batch import run_batch
     from .resume import reused_row
     from .take import check_files, run_job
 
-    rows, signum = run_batch(jobs, n_jobs=args.jobs, run_one=run_job, check=check_files, reuse=reused_row)
+    reuse = None if args.skip_existing is False else reused_row
+    rows, signum = run_batch(jobs, n_jobs=args.jobs, run_one=run_job, check=check_files, reuse=reuse)
+    for job, row in zip(jobs, rows):
+        row["key"] = job.key
     name = interrupts.signal_name(signum) if signum else None
-    path = write_summary(rows, summary, options=dataclasses.asdict(options), interrupted_by=name)
-    n = {s: sum(1 for r in rows if r["status"] == s) for s in ("ok", "empty", "failed", "interrupted", "not_started")}
-    line = f"{n['ok']} of {len(jobs)} takes done, {n['empty']} without beats, {n['failed']} failed"
+    settings = dataclasses.asdict(options)
+    if manifest is None:
+        paths = [write_summary(rows, summary, options=settings, interrupted_by=name)]
+    else:
+        from .merge import write_merged, write_shard_summary
+
+        m, shard, _, out_dir = manifest
+        paths = [write_shard_summary(rows, out_dir, manifest=m, shard=shard, options=settings, interrupted_by=name)]
+        if not args.shard:
+            paths.append(write_merged(out_dir, manifest=m.path)[0])
+    n = counts(rows)
+    line = f"{n['n_ok']} of {len(jobs)} takes done, {n['n_empty']} without beats, {n['n_failed']} failed"
+    if manifest is not None and args.shard:
+        line = f"shard {manifest[1][0]}/{manifest[1][1]}: {line}"
+    if n["n_reused"]:
+        line += f" ({n['n_reused']} up to date, kept)"
     if signum:
-        line += f"; stopped by {name}: {n['interrupted']} interrupted, {n['not_started']} not started " \
+        line += f"; stopped by {name}: {n['n_interrupted']} interrupted, {n['n_not_started']} not started " \
                 "(run the same command again to finish)"
-    print(f"{line}; summary: {path}", flush=True)
+    print(f"{line}; summary: {', '.join(map(str, paths))}", flush=True)
     if signum:
         return interrupts.exit_status(signum)
-    return EXIT_FAILED if n["failed"] else EXIT_OK
+    return EXIT_FAILED if n["n_failed"] and not args.allow_failed_takes else EXIT_OK

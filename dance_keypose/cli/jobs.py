@@ -2,8 +2,8 @@
 
 :func:`options_from_args` turns the parsed options into :class:`RunOptions`;
 :func:`jobs_from_args` into one :class:`Job` per take (a single take, ``--bvh``, the file
-open in Blender, or a batch of ``.blend`` files and folders), every path absolute and
-normalised, each take's outputs checked against every input and each other
+open in Blender, a batch of ``.blend`` files and folders, or the takes of one shard of a
+``--manifest``, :func:`manifest_jobs`), every path absolute and normalised, each take's outputs checked against every input and each other
 (:func:`dance_keypose.cli.outputs.check_outputs`) before anything runs.
 """
 
@@ -19,11 +19,10 @@ from pathlib import Path
 from ..core.params import KeyPoseParams
 from ..run_options import RunOptions
 from .beat_options import beat_params_from_args
+from .manifest import RESULT_SUFFIX  # noqa: F401 - suffix of the result file and report of each input
 from .outputs import check_outputs, same_file_key
 from .validators import UsageError
 
-#: Suffix of the result file and report written beside (or for) each input.
-RESULT_SUFFIX = "_keyposes"
 _KEY = KeyPoseParams()
 _RUN = RunOptions()
 
@@ -50,6 +49,7 @@ class Job:
     truth: str | None = None  # JSON of the true key poses to score against (and draw)
     truth_tolerance_s: float | None = None  # None = TRUTH_TOLERANCE_BEATS of the beat interval
     debug: bool = False
+    key: str | None = None  # a manifest take's key (:mod:`.manifest`); None outside a manifest
 
     @property
     def source(self) -> str | None:
@@ -247,3 +247,54 @@ def _no_batch_options(args: argparse.Namespace) -> None:
 
 def _abs(path: str | None) -> str | None:
     return os.path.abspath(path) if path else None
+
+
+def manifest_jobs(args: argparse.Namespace, options: RunOptions):
+    """The takes of ``--manifest`` FILE's shard ``--shard K/N``, one :class:`Job` each, outputs checked.
+
+    Each take's own options (``.blend``, or ``.bvh`` with ``audio``, ``audio_offset``, ``bvh_scale``;
+    ``armature``, ``scene``, ``sound_strip``, ``truth``) replace the command line's; results go to
+    :func:`~.manifest.outputs_for` under ``--out-dir`` (default: the manifest's folder).
+
+    Returns
+    -------
+    (manifest, (K, N), jobs, out_dir) : (Manifest, tuple, list of Job, str)
+
+    Raises
+    ------
+    UsageError
+        For options that name one take's files, a bad ``--shard``, or outputs that collide.
+    ManifestError
+        For an unreadable or invalid manifest.
+    """
+    from . import manifest as mf
+
+    given = [flag for flag, value in (("SCENE.blend inputs", args.inputs), ("--bvh", args.bvh),
+                                      ("--audio", args.audio), ("--bvh-scale", args.bvh_scale),
+                                      ("--audio-offset", args.audio_offset_s), ("--output", args.output),
+                                      ("--report", args.report), ("--figure", args.figure),
+                                      ("--truth", args.truth)) if value]
+    if given:
+        raise UsageError(f"--manifest lists the takes and their files: {', '.join(given)} cannot go with it "
+                         "(per-take options go on the manifest's JSON lines)")
+    try:
+        shard = mf.parse_shard(args.shard or "1/1")
+    except mf.ManifestError as exc:
+        raise UsageError(str(exc)) from None
+    manifest = mf.read_manifest(args.manifest)
+    out_dir = os.path.abspath(args.out_dir) if args.out_dir else str(manifest.folder)
+    jobs = []
+    for take in mf.shard_takes(manifest.takes, *shard):
+        paths = mf.outputs_for(take, out_dir)
+        own = {name: getattr(take, name) for name in ("armature", "sound_strip") if getattr(take, name)}
+        bvh = take.is_bvh
+        jobs.append(Job(
+            label=take.key, key=take.key, options=dataclasses.replace(options, **own) if own else options,
+            blend=None if bvh else take.input, bvh=take.input if bvh else None, audio=take.audio,
+            audio_offset_s=take.audio_offset_s, bvh_scale=take.bvh_scale, scene=take.scene or args.scene,
+            output=paths["output"], report=paths["report"], figure=paths["figure"] if args.figures else None,
+            truth=take.truth, truth_tolerance_s=args.truth_tolerance_s, debug=args.debug))
+    inputs = [item for job in jobs for item in job.inputs().items()]
+    check_outputs(inputs, [item for job in jobs for item in job.outputs()],
+                  advice="rename the input or use another --out-dir")
+    return manifest, shard, jobs, out_dir

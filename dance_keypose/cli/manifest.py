@@ -21,10 +21,9 @@ read the same manifest; the summaries record its digest.)
 
 Results mirror the inputs under ``--out-dir``: ``day1/take_01.blend`` ->
 ``OUT/day1/take_01_keyposes.{blend,json,png}`` (:func:`outputs_for`), so two takes with the
-same file name in different folders never collide. ``--skip-existing`` skips a take when
-:func:`up_to_date` says so: its result and report exist, are newer than its input files, and the
-report's :data:`PROVENANCE_KEY` block names the same version and options
-(:func:`provenance`). Summaries in ``OUT``: a run without
+same file name in different folders never collide. A take whose result and report are complete
+and up to date is kept, not run again (:mod:`.resume`, the one skip mechanism of ``detect``).
+Summaries in ``OUT``: a run without
 ``--shard`` writes :data:`SUMMARY_NAME`; shard K of N writes :func:`shard_summary_name` (K, N)
 = ``dance_keypose_summary.shard-K-of-N.json``, and ``summary merge OUT`` (:mod:`.merge`) merges
 those into :data:`SUMMARY_NAME`.
@@ -39,21 +38,18 @@ import math
 import os
 import posixpath
 import re
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path, PurePosixPath
 
 from ..core.errors import InvalidInputError
+from .summary import SUMMARY_NAME  # noqa: F401 - the batch summary (unsharded, or the shards merged)
 
-#: The batch summary (an unsharded run, or the merge of the shards' summaries).
-SUMMARY_NAME = "dance_keypose_summary.json"
 #: Suffix of each take's result file, report and figure (``<stem>_keyposes.blend``).
 RESULT_SUFFIX = "_keyposes"
 #: Per-take options of a JSON line (besides ``input``) and the type each must have.
 TAKE_OPTIONS = {"audio": str, "audio_offset": float, "armature": str, "scene": str,
                 "bvh_scale": float, "sound_strip": str, "truth": str}
 _PATH_OPTIONS = ("audio", "truth")
-#: The report's block that ``--skip-existing`` compares: ``{"version", "options_sha256"}``.
-PROVENANCE_KEY = "provenance"
 #: How the shard summaries are named (K and N the shard's numbers, :func:`shard_summary_name`).
 SHARD_SUMMARY_PATTERN = "dance_keypose_summary.shard-K-of-N.json"
 _SHARD_NAME = re.compile(r"^dance_keypose_summary\.shard-(\d+)-of-(\d+)\.json$")
@@ -282,75 +278,3 @@ def outputs_for(take: Take, out_dir: str | os.PathLike) -> dict[str, str]:
     base = Path(os.path.abspath(out_dir)).joinpath(*PurePosixPath(_result_stem(take.key)).parts)
     stem = f"{base}{RESULT_SUFFIX}"
     return {"output": stem + ".blend", "report": stem + ".json", "figure": stem + ".png"}
-
-
-# --------------------------------------------------------------------------------------------
-# --skip-existing
-
-
-def package_version() -> str:
-    """The version in ``blender_manifest.toml`` (the one source of truth), wherever the package is.
-
-    The manifest sits beside the package's ``__init__.py`` in the extension zip and in the wheel
-    (``pyproject.toml`` force-includes it), and one folder up in a checkout.
-    """
-    import tomllib
-
-    package = Path(__file__).resolve().parents[1]
-    for path in (package / "blender_manifest.toml", package.parent / "blender_manifest.toml"):
-        if path.is_file():
-            return str(tomllib.loads(path.read_text(encoding="utf-8"))["version"])
-    raise ManifestError(f"no blender_manifest.toml beside or above {package}: the package is incomplete")
-
-
-def provenance(*, options: Mapping, version: str | None = None) -> dict:
-    """The block a report records under :data:`PROVENANCE_KEY` for :func:`up_to_date`.
-
-    ``options`` are the run's settings (e.g. ``dataclasses.asdict(RunOptions)``) with the take's
-    own options; their SHA-256 is over canonical JSON (sorted keys), so equal settings match.
-    ``version`` defaults to :func:`package_version`.
-    """
-    text = json.dumps(options, sort_keys=True, separators=(",", ":"), default=str)
-    return {"version": str(version or package_version()),
-            "options_sha256": hashlib.sha256(text.encode("utf-8")).hexdigest()}
-
-
-def up_to_date(take: Take, out_dir: str | os.PathLike, *, expected: Mapping) -> tuple[bool, str]:
-    """Whether ``--skip-existing`` may skip ``take``, and why (for the progress line).
-
-    Parameters
-    ----------
-    take : Take
-    out_dir : path
-        The run's ``--out-dir`` (results at :func:`outputs_for`).
-    expected : mapping
-        :func:`provenance` of this run.
-
-    Returns
-    -------
-    (bool, str)
-        True with "up to date" when the result and the report exist, neither is older than
-        the take's input files (``input``, ``audio``, ``truth``), and the report's provenance
-        equals ``expected``; else False with what differs.
-    """
-    paths = outputs_for(take, out_dir)
-    try:
-        made = min(os.stat(paths["output"]).st_mtime, os.stat(paths["report"]).st_mtime)
-    except OSError:
-        return False, "no result yet"
-    for source in filter(None, (take.input, take.audio, take.truth)):
-        try:
-            if os.stat(source).st_mtime > made:
-                return False, f"{os.path.basename(source)} changed since the result was made"
-        except OSError:
-            return False, f"{source} is missing"
-    try:
-        recorded = json.loads(Path(paths["report"]).read_text(encoding="utf-8")).get(PROVENANCE_KEY)
-    except (OSError, ValueError, AttributeError):
-        return False, "the report cannot be read"
-    if not isinstance(recorded, Mapping):
-        return False, "the report records no version and options"
-    for key, what in (("version", "version"), ("options_sha256", "options")):
-        if recorded.get(key) != expected.get(key):
-            return False, f"made with other {what}"
-    return True, "up to date"

@@ -6,8 +6,11 @@ Each shard of a manifest run (``detect --manifest M --shard K/N --out-dir OUT``)
 ``OUT/dance_keypose_summary.json``: every take of the manifest, in the manifest's order, as
 ``ok``, ``empty``, ``failed`` or ``missing`` (no shard listed it, or its shard stopped before
 it), with the totals and the slowest takes. A take listed by several summaries (a shard run
-twice into another chunk size) keeps the row of the most recently written summary, so shards
-may run in any order, and again, and merge to the same result as one unsharded run.
+twice, or into another chunk size) keeps the row of the most recently written summary that
+finished it (an ``interrupted`` or ``not_started`` row never replaces an ``ok``, ``empty`` or
+``failed`` one), so shards may run in any order, and again, and merge to the same result as
+one unsharded run. Rows are those of a batch summary (:data:`.summary.OUTCOME_KEYS`) with the
+take's ``shard`` and ``summary`` file.
 Exit status: 0 when every take is ok or empty, 1 otherwise (the farm job then shows failed);
 with ``--allow-failed``, failed takes (listed in the summary) do not make it 1, missing ones do.
 """
@@ -22,28 +25,37 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from ..core.errors import DanceKeyposeError
-from . import EXIT_FAILED, EXIT_OK
+from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from .manifest import (SHARD_SUMMARY_PATTERN, SUMMARY_NAME, Manifest, ManifestError, Take,
                        parse_shard_summary_name, read_manifest, shard_summary_name)
+from .outputs import check_outputs, write_json
+from .summary import MERGED_STATUSES, OUTCOME_KEYS, summary_document
+from .validators import UsageError
 
-#: The statuses of a merged take, in the order the totals list them.
-STATUSES = ("ok", "empty", "failed", "missing")
-SCHEMA = 1
+#: The statuses of a merged take, in the order the totals list them (:data:`.summary.MERGED_STATUSES`).
+STATUSES = MERGED_STATUSES
 
 
 def shard_summary(rows: Sequence[Mapping], *, manifest: Manifest, shard: tuple[int, int],
-                  options: Mapping | None = None, written_at: str | None = None) -> dict:
+                  options: Mapping | None = None, interrupted_by: str | None = None,
+                  written_at: str | None = None) -> dict:
     """The summary document one shard writes (to ``OUT/`` + :func:`~.manifest.shard_summary_name`).
+
+    A batch summary (:func:`.summary.summary_document`, ``kind: "shard"``) with the shard, the
+    manifest and when it was written.
 
     Parameters
     ----------
     rows : sequence of outcome dicts
-        The batch's rows (keys of ``batch.OUTCOME_KEYS``: at least ``input`` and ``status``).
+        The batch's rows (keys of :data:`.summary.OUTCOME_KEYS`; at least ``input`` and
+        ``status``); a row without ``key`` gains the key of its take (matched by ``input``).
     manifest : Manifest
-        The manifest the shard read; each row gains the ``key`` of its take.
+        The manifest the shard read.
     shard : (K, N)
     options : mapping, optional
         The settings every take ran with.
+    interrupted_by : str, optional
+        The signal that stopped the shard's batch.
     written_at : str, optional
         ISO 8601 UTC time; now by default.
     """
@@ -51,20 +63,27 @@ def shard_summary(rows: Sequence[Mapping], *, manifest: Manifest, shard: tuple[i
     takes = []
     for row in rows:
         take = by_input.get(_path_key(row["input"])) if row.get("input") else None
-        takes.append({**row, "key": row.get("key") or (take.key if take else None)})
-    n_ok = sum(1 for r in takes if _status(r) in ("ok", "empty"))
+        takes.append(_row({**row, "key": row.get("key") or (take.key if take else None)}))
     k, n = shard
-    return {"schema": SCHEMA, "kind": "shard", "shard": f"{k}/{n}", "manifest": manifest.path,
-            "manifest_sha256": manifest.sha256, "manifest_n_takes": len(manifest.takes),
-            "written_at": written_at or _now(), "n_takes": len(takes), "n_ok": n_ok,
-            "n_failed": len(takes) - n_ok, "options": options, "takes": takes}
+    return summary_document(takes, kind="shard", options=options, interrupted_by=interrupted_by,
+                            shard=f"{k}/{n}", manifest=manifest.path, manifest_sha256=manifest.sha256,
+                            manifest_n_takes=len(manifest.takes), written_at=written_at or _now())
 
 
 def write_shard_summary(rows: Sequence[Mapping], out_dir: str | os.PathLike, *, manifest: Manifest,
-                        shard: tuple[int, int], options: Mapping | None = None) -> Path:
-    """Write :func:`shard_summary` to ``out_dir`` under its shard's name; returns the path."""
-    return _write(shard_summary(rows, manifest=manifest, shard=shard, options=options),
-                  Path(out_dir) / shard_summary_name(*shard))
+                        shard: tuple[int, int], options: Mapping | None = None,
+                        interrupted_by: str | None = None) -> Path:
+    """Write :func:`shard_summary` to ``out_dir`` under its shard's name, atomically; returns the path."""
+    document = shard_summary(rows, manifest=manifest, shard=shard, options=options, interrupted_by=interrupted_by)
+    return write_json(document, Path(out_dir) / shard_summary_name(*shard))
+
+
+def write_merged(out_dir: str | os.PathLike, *, manifest: str | os.PathLike | None = None,
+                 output: str | os.PathLike | None = None, n_slowest: int = 10) -> tuple[Path, dict]:
+    """:func:`merge_summaries` written to ``output`` (default ``OUT_DIR/dance_keypose_summary.json``)."""
+    merged = merge_summaries(out_dir, manifest=manifest, n_slowest=n_slowest)
+    path = Path(output) if output else Path(out_dir) / SUMMARY_NAME
+    return write_json(merged, path), merged
 
 
 def merge_summaries(out_dir: str | os.PathLike, *, manifest: str | os.PathLike | None = None,
@@ -120,37 +139,56 @@ def merge_summaries(out_dir: str | os.PathLike, *, manifest: str | os.PathLike |
             if key not in by_key:
                 extra.add(str(key or row.get("input")))
                 continue
-            rows[key] = {**row, "key": key, "shard": document.get("shard"), "summary": name}
+            if _status(row) not in STATUSES and key in rows and _status(rows[key]) in STATUSES:
+                continue  # a later run stopped before (or while) redoing a finished take: the take is done
+            earlier = rows.get(key)
+            row = {**row, "key": key, "shard": document.get("shard"), "summary": name}
+            if row.get("reused") and row.get("seconds") is None and earlier and earlier.get("seconds") is not None:
+                row["seconds"] = earlier["seconds"]  # kept from that run: its time stays the take's time
+            rows[key] = row
     if extra:
         warnings.append(f"{len(extra)} take(s) in the shard summaries are not in the manifest (ignored)")
 
     takes = [_merged_row(rows.get(t.key), t) for t in m.takes]
-    counts = {s: sum(1 for r in takes if r["status"] == s) for s in STATUSES}
+    settings = {json.dumps(d.get("options"), sort_keys=True) for _, _, d in summaries}
+    if len(settings) > 1:
+        warnings.append(f"the shards ran with {len(settings)} different sets of options")
     timed = sorted((r for r in takes if isinstance(r.get("seconds"), (int, float))),
                    key=lambda r: (-r["seconds"], r["key"]))
     shard_ns = {parse_shard_summary_name(name)[1] for _, name, _ in summaries}
     present = {parse_shard_summary_name(name) for _, name, _ in summaries}
-    return {
-        "schema": SCHEMA, "kind": "merged", "manifest": m.path, "manifest_sha256": m.sha256,
-        "n_takes": len(takes), **{f"n_{s}": counts[s] for s in STATUSES},
-        "seconds_total": round(sum(r["seconds"] for r in timed), 3),
-        "slowest": [{k: r.get(k) for k in ("key", "input", "status", "seconds")} for r in timed[:n_slowest]],
-        "shards": [{"file": name, "shard": d.get("shard"), "n_takes": len(d["takes"]), "written_at": at}
-                   for at, name, d in sorted(summaries, key=lambda s: s[1])],
-        "shards_absent": [f"{k}/{n}" for n in sorted(shard_ns) for k in range(1, n + 1) if (k, n) not in present],
-        "extra": sorted(extra), "warnings": warnings, "takes": takes,
-    }
+    n_missing = sum(1 for r in takes if r["status"] == "missing")
+    return summary_document(
+        takes, kind="merged", complete=n_missing == 0, statuses=STATUSES, manifest=m.path,
+        options=json.loads(settings.pop()) if len(settings) == 1 else None,
+        manifest_sha256=m.sha256, seconds_total=round(sum(r["seconds"] for r in timed), 3),
+        slowest=[{k: r.get(k) for k in ("key", "input", "status", "seconds")} for r in timed[:n_slowest]],
+        shards=[{"file": name, "shard": d.get("shard"), "n_takes": len(d["takes"]), "written_at": at}
+                for at, name, d in sorted(summaries, key=lambda s: s[1])],
+        shards_absent=[f"{k}/{n}" for n in sorted(shard_ns) for k in range(1, n + 1) if (k, n) not in present],
+        extra=sorted(extra), warnings=warnings)
+
+
+def _row(row: Mapping) -> dict:
+    """A row in the one format (:data:`.summary.OUTCOME_KEYS`), whatever an older writer left out."""
+    out = dict.fromkeys(OUTCOME_KEYS)
+    out.update(warnings=[], reused=False)
+    out.update({k: v for k, v in row.items() if k in OUTCOME_KEYS})
+    return out
 
 
 def _merged_row(row: Mapping | None, take: Take) -> dict:
+    """The take's row (keys of OUTCOME_KEYS, plus the ``shard`` and ``summary`` it came from)."""
     if row is None:
-        return {"input": take.input, "key": take.key, "status": "missing", "ok": False,
-                "error": "no shard summary lists this take (its shard has not run)", "seconds": None,
+        return {**_row({"input": take.input, "key": take.key, "status": "missing", "ok": False,
+                        "error": "no shard summary lists this take (its shard has not run)"}),
                 "shard": None, "summary": None}
+    where = {"shard": row.get("shard"), "summary": row.get("summary")}
     status = _status(row)
-    if status not in STATUSES:  # "not-started": the shard stopped before this take
-        return {**row, "status": "missing", "ok": False, "error": row.get("error") or f"take {status}"}
-    return {**row, "status": status}
+    if status not in STATUSES:  # interrupted / not_started: the shard stopped during or before it
+        return {**_row({**row, "status": "missing", "ok": False,
+                        "error": row.get("error") or f"take {status.replace('_', ' ')}"}), **where}
+    return {**_row({**row, "status": status}), **where}
 
 
 def _status(row: Mapping) -> str:
@@ -175,14 +213,6 @@ def _path_key(path: str) -> str:
 
 def _now() -> str:
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="microseconds")
-
-
-def _write(document: Mapping, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(document, indent=2, allow_nan=False, default=str) + "\n", encoding="utf-8")
-    os.replace(tmp, path)  # a reader (the merge) never sees half a file
-    return path
 
 
 # --------------------------------------------------------------------------------------------
@@ -211,8 +241,13 @@ def add_parser(subparsers):
 
 def run(args) -> int:
     """The ``summary merge`` sub-command."""
-    merged = merge_summaries(args.out_dir, manifest=args.manifest, n_slowest=max(0, args.slowest))
-    path = _write(merged, Path(args.output) if args.output else Path(args.out_dir) / SUMMARY_NAME)
+    target = os.path.abspath(args.output or os.path.join(args.out_dir, SUMMARY_NAME))
+    try:
+        check_outputs([], [("the merged summary", target, "json")], advice="give --output FILE")
+    except UsageError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    path, merged = write_merged(args.out_dir, manifest=args.manifest, output=target, n_slowest=max(0, args.slowest))
     for warning in merged["warnings"]:
         print(f"warning: {warning}", file=sys.stderr)
     if merged["shards_absent"]:

@@ -1,11 +1,16 @@
-"""Re-running a batch: what a take's report records about its run, and when a result is kept.
+"""Re-runs: what a take's report records about its run, and when a result is kept (the one skip).
 
 Each report written by the command line carries a ``"run"`` block (:func:`fingerprint`):
 the program version, every input's path, size and modification time, the run's options
-and its output paths. A re-run with the same command keeps a take (:func:`reused_row`)
-when its report is ours, complete (written last, atomically), records the same
-fingerprint, and its result file (and figure, when asked for) is on disk; every other
-take runs again.
+and its output paths. A take is kept instead of run again (:func:`reused_row`) when its
+report is ours, complete (written last, atomically), records the same fingerprint, and its
+result file (and figure, when asked for) is on disk; every other take runs again.
+
+This is ``detect``'s only skip mechanism: a batch and a ``--manifest`` run use it by default
+(the same command finishes a stopped run, a retried farm task redoes only what is not done),
+``--skip-existing`` asks for it explicitly (also for one take with ``--report``), and
+``--no-skip-existing`` turns it off. Equal size and modification time (not merely "newer than
+the result") catch an input replaced by an older copy, too.
 """
 
 from __future__ import annotations

@@ -1,10 +1,12 @@
-"""One take's outcome (a row) and the batch's ``dance_keypose_summary.json``.
+"""One take's outcome (a row) and the summaries: a batch's, a shard's and a merged one.
 
 Every take's outcome has the keys of :data:`OUTCOME_KEYS`, whatever happened to it; its
 ``status`` is one of :data:`STATUSES`. The summary lists every take of the batch, also
 those that failed, were interrupted or never started, and is written atomically into
 ``--out-dir`` or the inputs' one folder (:func:`summary_path`); an existing file of that
-name is replaced only when we wrote it.
+name is replaced only when we wrote it. One document format (:func:`summary_document`)
+serves a batch, each shard of a manifest run and their merge (:mod:`.merge`, whose rows
+have :data:`MERGED_STATUSES`).
 """
 
 from __future__ import annotations
@@ -24,10 +26,14 @@ SUMMARY_NAME = "dance_keypose_summary.json"
 #: saved; ``failed``: an error (``error`` says which); ``interrupted``: stopped by SIGINT/SIGTERM
 #: while it ran, nothing of it written; ``not_started``: the batch was stopped before it.
 STATUSES = ("ok", "empty", "failed", "interrupted", "not_started")
-#: Keys of one take's outcome (the progress line and the summary). ``ok`` is true for a run
-#: without error (``ok`` and ``empty``); ``reused`` is true when an up-to-date result of an
-#: earlier run with the same inputs and options was kept instead of running again.
-OUTCOME_KEYS = ("input", "status", "ok", "error", "output", "report", "figure", "scene", "armature",
+#: A merged summary's statuses: ``missing`` = no shard finished the take (its shard did not run,
+#: or stopped before or during it).
+MERGED_STATUSES = ("ok", "empty", "failed", "missing")
+#: Keys of one take's outcome (the progress line and the summary). ``key`` names a manifest's
+#: take (None outside a manifest); ``ok`` is true for a run without error (``ok`` and ``empty``);
+#: ``reused`` is true when an up-to-date result of an earlier run with the same inputs and
+#: options was kept instead of running again.
+OUTCOME_KEYS = ("input", "key", "status", "ok", "error", "output", "report", "figure", "scene", "armature",
                 "tempo_bpm", "n_beats", "n_key_poses", "accuracy", "warnings", "seconds", "reused")
 
 
@@ -115,22 +121,30 @@ def check_summary_path(path: str, jobs: Sequence) -> None:
     check_outputs(inputs, [*outputs, ("the summary", path, "json")], advice="use --out-dir")
 
 
-def counts(rows: Sequence[Mapping]) -> dict[str, int]:
-    """``{"n_takes", "n_ok", "n_empty", "n_failed", "n_interrupted", "n_not_started", "n_reused"}``."""
+def counts(rows: Sequence[Mapping], statuses: Sequence[str] = STATUSES) -> dict[str, int]:
+    """``{"n_takes", "n_<status>" for each of statuses, "n_reused"}``."""
     out = {"n_takes": len(rows)}
-    out.update({f"n_{s}": sum(1 for r in rows if r["status"] == s) for s in STATUSES})
+    out.update({f"n_{s}": sum(1 for r in rows if r["status"] == s) for s in statuses})
     out["n_reused"] = sum(1 for r in rows if r.get("reused"))
     return out
 
 
-def write_summary(rows: Sequence[Mapping], path: str | os.PathLike, *, options: Mapping | None = None,
-                  interrupted_by: str | None = None) -> Path:
-    """Write the summary (atomically): the counts, the settings, and every take's outcome.
+def summary_document(rows: Sequence[Mapping], *, kind: str = "batch", options: Mapping | None = None,
+                     interrupted_by: str | None = None, complete: bool | None = None,
+                     statuses: Sequence[str] = STATUSES, **fields) -> dict:
+    """A summary: the counts, the settings, every take's outcome.
 
-    ``{"generator": "dance_keypose", "schema": 1, "complete", "interrupted_by", "n_takes", "n_ok",
-    "n_empty", "n_failed", "n_interrupted", "n_not_started", "n_reused", "options", "takes": [...]}``;
-    ``complete`` is false when the batch was stopped (``interrupted_by`` names the signal).
+    ``{"generator": "dance_keypose", "schema": 1, "kind", "complete", "interrupted_by", "n_takes",
+    "n_<status>"..., "n_reused", "options", **fields, "takes": [...]}``. ``kind`` is ``"batch"``,
+    ``"shard"`` or ``"merged"``; ``complete`` (default: not interrupted) is false when the batch
+    was stopped (``interrupted_by`` names the signal) or a merged take is missing.
     """
-    summary = {"generator": GENERATOR, "schema": 1, "complete": interrupted_by is None,
-               "interrupted_by": interrupted_by, **counts(rows), "options": options, "takes": list(rows)}
-    return write_json(summary, path)
+    return {"generator": GENERATOR, "schema": 1, "kind": kind,
+            "complete": interrupted_by is None if complete is None else complete,
+            "interrupted_by": interrupted_by, **counts(rows, statuses), "options": options, **fields,
+            "takes": list(rows)}
+
+
+def write_summary(rows: Sequence[Mapping], path: str | os.PathLike, **document) -> Path:
+    """Write :func:`summary_document` (``rows``, ``**document``) to ``path``, atomically."""
+    return write_json(summary_document(rows, **document), path)

@@ -72,8 +72,8 @@ def test_the_installed_command_runs_from_any_folder(wheel, tmp_path):
     elsewhere = tmp_path / "takes folder"
     elsewhere.mkdir()
 
-    where = subprocess.run([str(python), "-c", "import dance_keypose; from dance_keypose.cli import manifest; "
-                            "print(dance_keypose.__file__); print(manifest.package_version())"],
+    where = subprocess.run([str(python), "-c", "import dance_keypose; from dance_keypose.cli import resume; "
+                            "print(dance_keypose.__file__); print(resume.version())"],
                            cwd=elsewhere, env=env, capture_output=True, text=True, check=True)
     location, version = where.stdout.split()
     assert Path(location).is_relative_to(venv) and version == MANIFEST["version"]
