@@ -1,4 +1,4 @@
-"""Command line: ``python -m dance_keypose <command> ...``.
+"""Command line: ``python -m dance_keypose <command> ...`` (installed: ``dance-keypose <command> ...``).
 
 Each sub-command lives in its own module with ``add_parser(subparsers)`` and
 ``run(args) -> int``. Building the parser imports neither numpy, scipy nor bpy (a
@@ -46,8 +46,20 @@ def build_parser(prog: str = "python -m dance_keypose") -> argparse.ArgumentPars
     return parser
 
 
-def main(argv: Sequence[str] | None = None, *, prog: str = "python -m dance_keypose") -> int:
-    parser = build_parser(prog)
+def program_name(argv0: str | None = None) -> str:
+    """How the user called us, for help and errors: the installed ``dance-keypose`` command by its
+    name, anything else (``python -m dance_keypose``, a script that calls :func:`main`) as
+    ``python -m dance_keypose``."""
+    path = (sys.argv[0] if sys.argv else "") if argv0 is None else argv0
+    name = path.replace("\\", "/").rsplit("/", 1)[-1]  # either separator: also a Windows launcher
+    for suffix in (".exe", "-script.py", ".py"):  # pip's Windows launchers
+        name = name.removesuffix(suffix)
+    return "dance-keypose" if name == "dance-keypose" else "python -m dance_keypose"
+
+
+def main(argv: Sequence[str] | None = None, *, prog: str | None = None) -> int:
+    """The command line (``prog``: the name in help and errors; default :func:`program_name`)."""
+    parser = build_parser(prog or program_name())
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: --help (0) or bad usage (2)

@@ -5,7 +5,7 @@
 // Install: copy this file into the `scripts/` folder next to the flamenco-manager executable and
 // restart the Manager (farm/README.md). One task per chunk of takes runs
 //   {blender} -b --factory-startup --addons <module> --command dance_keypose detect
-//       --manifest M --shard K/N --out-dir OUT [--skip-existing] [--allow-failed-takes]
+//       --manifest M --shard K/N --out-dir OUT --skip-existing|--no-skip-existing [--allow-failed-takes]
 //       [detect options]
 // (shard K of N = ceil(takes / chunk size); every take is in exactly one shard, see
 // dance_keypose/cli/manifest.py; inside Blender the takes of a task run one after another, so a
@@ -39,7 +39,8 @@ const JOB_TYPE = {
         { key: "chunk_size", type: "int32", default: 20, required: true, visible: "submission",
           propargs: { min: 1 }, description: "Takes per task (one Blender start per task; BENCHMARKS.md has the per-take cost)" },
         { key: "skip_existing", type: "bool", default: true, visible: "submission",
-          description: "Skip takes whose results are up to date (a re-run redoes only what failed or changed)" },
+          description: "Keep takes whose results are up to date (a re-run redoes only what failed or changed); " +
+                       "off: redo every take" },
         { key: "failed_takes_fail_job", type: "bool", default: false, visible: "submission",
           description: "A take that fails fails its task and the job (else it is listed in the summary " +
                        "and the others go on)" },
@@ -67,7 +68,7 @@ function compileJob(job) {
     for (let k = 1; k <= nShards; k++) {
         const args = ["detect", "--manifest", settings.manifest, "--shard", `${k}/${nShards}`,
                       "--out-dir", settings.out_dir];
-        if (settings.skip_existing) args.push("--skip-existing");
+        args.push(settings.skip_existing ? "--skip-existing" : "--no-skip-existing");
         if (!settings.failed_takes_fail_job) args.push("--allow-failed-takes");
         const task = author.Task(`detect-${k}-of-${nShards}`, "blender");
         task.addCommand(blenderCommand(settings, args.concat(extra)));

@@ -97,6 +97,7 @@ def test_settings_change_the_command():
     assert argv[1:5] == ["-b", "--factory-startup", "--addons", "bl_ext.studio_repo.dance_keypose"]
     assert "--jobs" not in argv  # inside Blender the takes of a task run one after another
     assert "--skip-existing" not in argv and "--allow-failed-takes" not in argv
+    assert "--no-skip-existing" in argv  # a manifest run keeps up-to-date takes unless told not to
     assert argv[-3:] == ["--figures", "--beats", "C:\\beat files\\b.txt"]
     assert "--allow-failed" not in _argv(tasks[-1])
 

@@ -80,6 +80,11 @@ def test_the_installed_command_runs_from_any_folder(wheel, tmp_path):
     command = bindir / "dance-keypose"
     usage = subprocess.run([str(command), "--help"], cwd=elsewhere, env=env, capture_output=True, text=True)
     assert usage.returncode == 0 and all(c in usage.stdout for c in ("beats", "detect", "summary"))
+    assert usage.stdout.startswith("usage: dance-keypose ") and "python -m" not in usage.stdout
+    bad = subprocess.run([str(command), "detect", "--window", "0.9"], cwd=elsewhere, env=env, capture_output=True,
+                         text=True)
+    assert bad.returncode == 2 and bad.stderr.startswith("dance-keypose detect: error: argument --window")
+    assert "(see dance-keypose detect --help)" in bad.stderr
 
     from dance_keypose.cli import manifest as mf, merge
 
@@ -92,3 +97,17 @@ def test_the_installed_command_runs_from_any_folder(wheel, tmp_path):
     assert run.returncode == 0, run.stderr
     assert "2 takes: 2 ok, 0 empty, 0 failed, 0 missing" in run.stdout
     assert json.loads((elsewhere / "out" / mf.SUMMARY_NAME).read_text())["n_ok"] == 2
+
+
+@pytest.mark.parametrize("argv0, prog", [
+    ("/home/u/.venv/bin/dance-keypose", "dance-keypose"), ("C:\\venv\\Scripts\\dance-keypose.exe", "dance-keypose"),
+    ("/repo/dance_keypose/__main__.py", "python -m dance_keypose"), ("-c", "python -m dance_keypose"),
+    ("", "python -m dance_keypose"), ("/usr/bin/pytest", "python -m dance_keypose"),
+])
+def test_the_program_calls_itself_as_it_was_called(argv0, prog, monkeypatch, capsys):
+    from dance_keypose.cli import EXIT_USAGE, main, program_name
+
+    assert program_name(argv0) == prog
+    monkeypatch.setattr(sys, "argv", [argv0])
+    assert main(["detect", "--jobs", "0"]) == EXIT_USAGE
+    assert capsys.readouterr().err.startswith(f"{prog} detect: error: argument --jobs")
