@@ -217,12 +217,23 @@ def test_the_compiled_job_runs_here_and_merges_every_take_once(tmp_path):
     detect, merge = tasks[:-1], tasks[-1]
     order = detect + detect[:1]  # any order, one task twice (a retried task)
     random.Random(1).shuffle(order)
+    seen = set()
     for task in order:
         run = _run(_argv(task), cwd=tmp_path)
         assert run.returncode == 0, f"{task['name']}: {run.stdout[-2000:]}{run.stderr[-2000:]}"
+        assert ("up to date, kept" in run.stdout) == (task["name"] in seen), run.stdout  # a retry keeps them
+        seen.add(task["name"])
+    assert not (out / mf.SUMMARY_NAME).exists()  # only the merge task writes it
     run = _run(_argv(merge), cwd=tmp_path)
     assert run.returncode == 0, run.stdout + run.stderr
+    assert "20 takes: 20 ok, 0 empty, 0 failed, 0 missing" in run.stdout
     summary = json.loads((out / mf.SUMMARY_NAME).read_text())
+    assert summary["shards_absent"] == [] and len(summary["shards"]) == len(detect)
+    for entry in summary["shards"]:  # each shard's summary lists its own takes, once
+        shard = json.loads((out / entry["file"]).read_text())
+        k, n = mf.parse_shard(shard["shard"])
+        assert sorted(r["key"] for r in shard["takes"]) == sorted(
+            t.key for t in mf.shard_takes(mf.read_manifest(manifest).takes, k, n))
     keys = [row["key"] for row in summary["takes"]]
     assert sorted(keys) == sorted(t.key for t in mf.read_manifest(manifest).takes) and len(set(keys)) == 20
     assert summary["n_ok"] + summary["n_empty"] == 20 and summary["n_missing"] == summary["n_failed"] == 0
