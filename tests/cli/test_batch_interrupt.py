@@ -31,8 +31,10 @@ from tests.conftest import ROOT  # noqa: E402
 
 N_TAKES = 12
 N_ROUNDS = 20
-#: Short takes: building and detecting each stays well under a second of analysis.
-SCENARIO = {"name": "clean", "seed": 3, "fps": 30.0, "sr": 16000, "n_beats": 6}
+#: Short takes: building and detecting each stays well under a second of analysis. 8 beats: since the
+#: DP beat tracker, 6 beats of this scenario give no key pose (some seeds no beat at all); 8 give the
+#: truth's 2 key poses for seeds 0-5.
+SCENARIO = {"name": "clean", "seed": 3, "fps": 30.0, "sr": 16000, "n_beats": 8}
 SEED = 20261216
 #: Longest wait before the signal: a few takes finish in a round, so that the rounds stop the batch
 #: at every stage (starting, between takes, during a take, while one writes) and the run time stays short.
