@@ -164,6 +164,9 @@ class DANCE_OT_adjust_beats(_RunMixin, bpy.types.Operator):
     tempo: EnumProperty(name="Tempo", items=TEMPO_ITEMS, default="keep")
     keep_odd: BoolProperty(name="Odd beats", default=False, description="When halving, keep beats 2, 4, ...")
     shift_ms: FloatProperty(name="Shift (ms)", default=0.0, description="Move every beat by this many ms")
+    downbeat_here: BoolProperty(name="Downbeat here", default=False,
+                                description="The beat nearest the current frame is a downbeat: renumber the "
+                                            "counts (and the beat markers' names) from it")
 
     @classmethod
     def why_disabled(cls, context):
@@ -180,8 +183,10 @@ class DANCE_OT_adjust_beats(_RunMixin, bpy.types.Operator):
         keep_odd = self.keep_odd if self.properties.is_property_set("keep_odd") else s.adjust_keep_odd
         shift_ms = self.shift_ms if self.properties.is_property_set("shift_ms") else s.adjust_shift_ms
         scene = context.scene
+        downbeat = float(scene.frame_current) if self.downbeat_here else None
         return self._run(context, lambda progress: run.adjust_beats_in_scene(
-            scene, _options(context), tempo=tempo, keep_odd=keep_odd, shift_ms=float(shift_ms), progress=progress))
+            scene, _options(context), tempo=tempo, keep_odd=keep_odd, shift_ms=float(shift_ms),
+            downbeat_frame=downbeat, progress=progress))
 
 
 class DANCE_OT_clear_results(_PollMixin, bpy.types.Operator):

@@ -72,6 +72,7 @@ def _draw_main(self, context):
     else:
         layout.prop(s, "beat_file")
     layout.prop(s, "mode")
+    layout.prop(s, "beat_check")
     row = layout.row(align=True)
     row.prop(s, "use_frame_range")
     sub = row.row(align=True)
@@ -128,6 +129,7 @@ def _draw_beat_tracking(self, context):
     sub.prop(s, "tempo_hint_bpm", text="")
     layout.prop(s, "beat_method")
     _column(layout, s, "window_s", "hop_s", "search_fraction")
+    _column(layout, s, "meter", "beat_names")
 
 
 def _draw_thresholds(self, context):
@@ -149,6 +151,8 @@ def _draw_adjust(self, context):
     layout.prop(s, "adjust_shift_ms")
     layout.prop(s, "reuse_beats")
     layout.operator("dance.adjust_beats", icon="FILE_REFRESH")
+    op = layout.operator("dance.adjust_beats", text="Downbeat Here", icon="MARKER_HLT")
+    op.downbeat_here, op.tempo, op.shift_ms = True, "keep", 0.0  # only the counts change
 
 
 def _draw_results(self, context):
@@ -160,11 +164,30 @@ def _draw_results(self, context):
     col = layout.column(align=True)
     col.label(text=f"Tempo: {s.tempo_bpm:.1f} BPM" if s.tempo_bpm else "Tempo: -")
     col.label(text=f"Beats: {s.n_beats}")
+    meter = _meter_text(s)
+    if meter:
+        col.label(text=meter)
     col.label(text=f"Key poses: {len(s.key_poses)}")
     if s.analysis_object:
         col.label(text=f"Curves: {s.analysis_object} (Graph Editor)", icon="GRAPH")
     layout.template_list("DANCE_UL_key_poses", "", s, "key_poses", s, "key_pose_index", rows=5)
     layout.operator("dance.jump_to_key_pose", icon="TIME")
+
+
+def _meter_text(s) -> str:
+    """"Meter: 4 per bar (confidence 0.83)" from the last report, "" when there is none; and what the dancer's
+    check of the grid did."""
+    import json
+
+    try:
+        report = json.loads(s.report_json or "{}")
+    except ValueError:
+        return ""
+    check = report.get("beat_check") or {}
+    fixed = f"; beat check: {check.get('correction')}" if check.get("corrected") else ""
+    if report.get("meter"):
+        return f"Meter: {report['meter']} per bar ({report.get('meter_confidence') or 0:.2f}){fixed}"
+    return f"Meter: unknown{fixed}" if report else ""
 
 
 _PANELS = (

@@ -22,7 +22,7 @@ from .core.body import ALL_ROLES, REQUIRED_ROLES
 from .core.errors import InvalidInputError
 from .core.params import MODES, BeatParams, KeyPoseParams
 from .core.keyposes import COMPONENTS
-from .run_options import BEAT_SOURCES, RunOptions
+from .run_options import BEAT_CHECKS, BEAT_NAMES, BEAT_SOURCES, RunOptions
 
 _RUN = RunOptions()
 _BEAT = BeatParams()
@@ -35,13 +35,25 @@ _DIGITS = 7
 _BEAT_SOURCE_TEXT = {
     "audio": ("Audio", "Track the beats in the sound strip's music"),
     "markers": ("Markers", "Use your own timeline markers (matching the name pattern) as the beats"),
-    "file": ("File", "Read beat times (s) from a file: one per line, or the JSON of `beats --json`"),
+    "file": ("File", "Read beats from a file: one time (s) per line, the `time position` TSV of beat/downbeat "
+                     "trackers, or the JSON of `beats --json`"),
 }
 _MODE_TEXT = {
     "paper": ("Paper", "Hands, feet, centre of mass and the music (the full method, §3.2.3)"),
     "speed_only": ("Speed only", "Hands and feet only: no music, no centre of mass (§4.2.1)"),
     "no_cm": ("No CM", "Hands, feet and the music, without the centre of mass (§4.2.2)"),
     "no_music": ("No music", "Hands, feet and centre of mass, without the music (§4.2.3)"),
+}
+_BEAT_NAMES_TEXT = {
+    "count": ("Count", "Bar and beat: dkp 12.1 on the downbeat of bar 12, dkp 12.2 ...; [n] marks the start "
+                       "of the n-th 8-count phrase"),
+    "downbeats": ("Downbeats", "Only the downbeats are named (dkp 12.1); the other beats' markers are unnamed"),
+    "plain": ("Plain", "dkp_beat_001, dkp_beat_002, ... (no counts)"),
+}
+_BEAT_CHECK_TEXT = {
+    "motion": ("Dancer", "Check the music's beat grid against the dancer's own tempo and phase, and correct "
+                         "it (twice, half the tempo, half a beat off) before placing the key poses"),
+    "none": ("Off", "Use the music's beat grid as it is"),
 }
 #: The beat-grid corrections (``run.TEMPO_ADJUSTMENTS``), for the panel and the operator.
 TEMPO_ITEMS = [("keep", "Keep", "Keep the tempo"), ("halve", "Halve", "Keep every other beat"),
@@ -113,8 +125,9 @@ class DanceKeyposeSettings(PropertyGroup):
     beat_source: EnumProperty(name="Beats from", items=_items(BEAT_SOURCES, _BEAT_SOURCE_TEXT),
                               default=_RUN.beat_source)
     beat_file: StringProperty(name="Beats file", subtype="FILE_PATH", default=_RUN.beat_file or "",
-                              description="One time in seconds per line, or the JSON of `beats --json`; "
-                                          "in the strip's audio time when there is a sound strip")
+                              description="One time in seconds per line, `time position` per line (the "
+                                          "beat/downbeat TSV of neural trackers: 1 = downbeat), or the JSON of "
+                                          "`beats --json`; in the strip's audio time when there is a sound strip")
     beat_marker_glob: StringProperty(name="Marker pattern", default=_RUN.beat_marker_glob,
                                      description="Glob over marker names (e.g. beat*); our markers never count")
     bones: PointerProperty(type=DanceKeyposeBones, name="Bone mapping")
@@ -144,6 +157,10 @@ class DanceKeyposeSettings(PropertyGroup):
                               default=_BEAT.method)
     meter: IntProperty(name="Beats per bar", default=_BEAT.meter or 0, min=0, max=12,
                        description="Beats per bar, 2-12; 0 = from the music")
+    beat_names: EnumProperty(name="Beat names", items=_items(BEAT_NAMES, _BEAT_NAMES_TEXT),
+                             default=_RUN.beat_names, description="How the beat markers are named")
+    beat_check: EnumProperty(name="Beat check", items=_items(BEAT_CHECKS, _BEAT_CHECK_TEXT),
+                             default=_RUN.beat_check)
 
     # --- key poses (KeyPoseParams)
     mode: EnumProperty(name="Mode", items=_items(MODES, _MODE_TEXT), default=_KEY.mode)
@@ -216,7 +233,7 @@ def to_run_options(s) -> RunOptions:
         armature=s.armature or None, sound_strip=s.sound_strip or None, beat_source=s.beat_source,
         beat_file=s.beat_file or None, beat_marker_glob=s.beat_marker_glob, bones=bones,
         frame_range=(int(s.frame_range_start), int(s.frame_range_end)) if s.use_frame_range else None,
-        beat=beat, keypose=keypose)
+        beat=beat, keypose=keypose, beat_names=s.beat_names, beat_check=s.beat_check)
 
 
 CLASSES = (DanceKeyposeName, DanceKeyposeKeyPose, DanceKeyposeBones, DanceKeyposeSettings)

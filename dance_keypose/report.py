@@ -3,9 +3,14 @@
 The document (schema 1, issue 5)::
 
     {"schema": 1, "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm",
-     "beats": [{"frame", "audio_s", "strength", "marker", "key_pose", "stopped"}],
+     "beats": [{"frame", "audio_s", "strength", "marker", "key_pose", "stopped", "bar", "beat_in_bar"}],
+     "meter", "meter_confidence", "beat_check",
      "key_poses": [{"frame", "segment", "asset"}], "segments", "warnings"}
 
+Each beat's ``bar`` (1 = the first downbeat's bar, 0 a pick-up before it; null when unknown) and
+``beat_in_bar`` (1 = downbeat, 0 = unknown); ``meter`` (beats per bar, null when unknown);
+``beat_check``: what the dancer's check of the grid said and corrected (null for a beats-only run;
+``{"method": "none"}`` when it was off), see :mod:`dance_keypose.blender.run.beat_check`;
 plus ``"accuracy"`` (:func:`accuracy`) when the command line is given the true key poses.
 The same document is kept on ``Scene.dance_keypose.report_json`` and written by ``--report``.
 Pure Python: no Blender import, numpy only inside the functions (the command line's parser
@@ -52,6 +57,9 @@ def report_dict(result: RunResult) -> dict:
         "schema": SCHEMA, "scene": result.scene, "armature": result.armature, "fps": float(clock.fps),
         "mode": result.mode, "params": _params(result), "bones": dict(result.bones),
         "tempo_bpm": None if beats is None else finite_or_none(beats.tempo_bpm),
+        "meter": None if beats is None or beats.meter is None else int(beats.meter),
+        "meter_confidence": None if beats is None else finite_or_none(beats.meter_confidence),
+        "beat_check": None if beats is None else beats.check,
         "beats": _beat_rows(result, beat_markers),
         "key_poses": [{"frame": int(f), "segment": [int(seg[0]), int(seg[1])], "asset": a}
                       for f, seg, a in zip(key_frames, key_segments, assets)],
@@ -70,6 +78,7 @@ def _params(result: RunResult) -> dict:
         "frame_range": list(options.frame_range) if options.frame_range else None,
         "beat": dataclasses.asdict(options.beat), "keypose": dataclasses.asdict(options.keypose),
         "beats_adjusted": beats.adjusted if beats is not None else "",
+        "beat_names": options.beat_names, "beat_check": options.beat_check,
     }
     if kp is not None:
         out["thresholds"] = {k: float(v) for k, v in kp.thresholds.items()}
@@ -90,6 +99,7 @@ def _beat_rows(result: RunResult, markers) -> list[dict]:
     if beats is None:
         return []
     decisions = result.keyposes.beats if result.keyposes is not None else ()
+    counts, bars, known = beats.counts(), beats.bars(), beats.meter is not None
     rows = []
     for i, frame in enumerate(beats.frames):
         d = decisions[i] if i < len(decisions) else None
@@ -100,6 +110,8 @@ def _beat_rows(result: RunResult, markers) -> list[dict]:
             "marker": markers[i][0] if i < len(markers) else "",
             "key_pose": bool(d.key_pose) if d is not None else False,
             "stopped": list(d.stopped) if d is not None else [],
+            "bar": int(bars[i]) if known and counts[i] > 0 else None,
+            "beat_in_bar": int(counts[i]),
         })
     return rows
 

@@ -13,6 +13,11 @@ from .core.params import BeatParams, KeyPoseParams
 
 #: Where the beats come from: the sound strip's audio, the user's timeline markers, or a file of times.
 BEAT_SOURCES = ("audio", "markers", "file")
+#: How beat markers are named: ``count`` (``dkp 12.1``, bar and beat), ``downbeats`` (only the downbeats
+#: named, the other beats' markers unnamed), ``plain`` (``dkp_beat_001``, as before issue 11).
+BEAT_NAMES = ("count", "downbeats", "plain")
+#: The dancer checks the music's beat grid (``motion``) in the music modes of Detect Key Poses, or not (``none``).
+BEAT_CHECKS = ("motion", "none")
 
 
 @dataclass(frozen=True)
@@ -28,3 +33,5 @@ class RunOptions:
     frame_range: tuple[int, int] | None = None  # inclusive scene frames; None = the whole take
     beat: BeatParams = field(default_factory=BeatParams)
     keypose: KeyPoseParams = field(default_factory=KeyPoseParams)
+    beat_names: str = "count"  # one of BEAT_NAMES: how beat markers are named
+    beat_check: str = "motion"  # one of BEAT_CHECKS: the dancer's check of the beat grid (music modes)

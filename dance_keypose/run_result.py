@@ -86,6 +86,10 @@ def _array_from_json(a):
     return None if a is None else np.array([np.nan if v is None else v for v in a], dtype=float)
 
 
+def _ints_from_json(a):
+    return None if a is None else np.asarray(a, dtype=int)
+
+
 @dataclass(frozen=True)
 class Beats:
     """Beats on the scene's clock, wherever they came from.
@@ -111,6 +115,17 @@ class Beats:
     audio : object or None
         ``blender.read.StripAudio`` when tracked from the audio in this run.
     warnings : tuple of str
+    beat_in_bar : np.ndarray [shape=(n,)] int or None
+        Count of each beat in its bar (1 = downbeat, 0 = unknown); None: all unknown.
+    meter : int or None
+        Beats per bar, None when unknown.
+    meter_confidence : float
+        0..1 (1 for counts the user or a beats file gave).
+    bar : np.ndarray [shape=(n,)] int or None
+        Bar of each beat when it is not the one ``beat_in_bar`` implies (a frame range kept the
+        middle of the music: the bars keep their numbers); None: :func:`core.meter.bar_numbers`.
+    check : dict or None
+        What the dancer's check of the grid said and corrected (:mod:`dance_keypose.blender.run.beat_check`).
     """
 
     frames: np.ndarray
@@ -124,19 +139,43 @@ class Beats:
     result: object = None
     audio: object = None
     warnings: tuple = ()
+    beat_in_bar: np.ndarray | None = None
+    meter: int | None = None
+    meter_confidence: float = 0.0
+    bar: np.ndarray | None = None
+    check: dict | None = None
+
+    def counts(self) -> np.ndarray:
+        """``beat_in_bar`` as ints, 0 (unknown) for every beat when there is none. [shape=(n,)]"""
+        if self.beat_in_bar is None or self.meter is None:
+            return np.zeros(np.size(self.frames), dtype=int)
+        return np.asarray(self.beat_in_bar, dtype=int).reshape(-1)
+
+    def bars(self) -> np.ndarray:
+        """Bar of each beat (1 = the first downbeat's bar, 0 before it or when unknown). [shape=(n,)] int"""
+        if self.bar is not None and self.meter is not None:
+            return np.asarray(self.bar, dtype=int).reshape(-1)
+        from .core.meter import bar_numbers
+
+        return bar_numbers(self.counts())
 
     def to_json(self) -> str:
         return json.dumps({"frames": [float(f) for f in self.frames], "audio_s": _array_json(self.audio_s),
                            "strength": _array_json(self.strength), "tempo_bpm": finite_or_none(self.tempo_bpm),
                            "source": self.source, "key": self.key, "strip": self.strip,
-                           "adjusted": self.adjusted})
+                           "adjusted": self.adjusted, "beat_in_bar": [int(c) for c in self.counts()],
+                           "meter": self.meter, "meter_confidence": float(self.meter_confidence),
+                           "bar": None if self.bar is None else [int(b) for b in self.bar], "check": self.check})
 
     @classmethod
     def from_json(cls, text: str) -> "Beats":
         d = json.loads(text)
         return cls(frames=np.asarray(d["frames"], dtype=float), audio_s=_array_from_json(d.get("audio_s")),
                    strength=_array_from_json(d.get("strength")), tempo_bpm=d.get("tempo_bpm"), source=d["source"],
-                   key=d.get("key", ""), strip=d.get("strip"), adjusted=d.get("adjusted", ""))
+                   key=d.get("key", ""), strip=d.get("strip"), adjusted=d.get("adjusted", ""),
+                   beat_in_bar=_ints_from_json(d.get("beat_in_bar")), meter=d.get("meter"),
+                   meter_confidence=float(d.get("meter_confidence", 0.0)), bar=_ints_from_json(d.get("bar")),
+                   check=d.get("check"))
 
 
 @dataclass(frozen=True)

@@ -51,8 +51,8 @@ def _result(*, key_s=(), beat_frames=(), n_frames=120, written=True) -> RunResul
 def test_report_of_a_run_is_the_documented_json():
     # key poses at 0.5 s and 1.0083 s (frame 61.5 -> 62, halves up as the markers)
     r = report_dict(_result(key_s=[0.5, 60.5 / FPS], beat_frames=[31.0, 61.5, 91.0]))
-    assert list(r) == ["schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
-                       "key_poses", "segments", "warnings"]
+    assert list(r) == ["schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "meter",
+                       "meter_confidence", "beat_check", "beats", "key_poses", "segments", "warnings"]
     assert (r["schema"], r["scene"], r["armature"], r["fps"], r["tempo_bpm"]) == (SCHEMA, "S", "Dancer", FPS, 120.0)
     assert r["key_poses"] == [{"frame": 31, "segment": [1, 31], "asset": "take key 01"},
                               {"frame": 62, "segment": [32, 62], "asset": "take key 02"}]

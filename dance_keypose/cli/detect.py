@@ -28,7 +28,7 @@ from pathlib import Path
 
 from ..core.errors import DanceKeyposeError
 from ..core.params import MODES, KeyPoseParams
-from ..run_options import RunOptions
+from ..run_options import BEAT_CHECKS, BEAT_NAMES, RunOptions
 from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE, interrupts
 from . import validators as v
 from .beat_options import add_beat_options
@@ -130,12 +130,22 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     beats = p.add_argument_group("beats (paper §2)")
     beats.add_argument("--beats", default=_RUN.beat_source, metavar="audio|markers|FILE",
                        help="where the beats come from: the sound strip's audio, existing timeline markers, "
-                            "or a FILE of times (one second value per line, or `beats --json` output; "
+                            "or a FILE of times (one second value per line; `time position` per line, the "
+                            "beat/downbeat TSV of neural trackers such as madmom or beat_this, 1 = downbeat, "
+                            "whose positions become the counts; or `beats --json` output; "
                             "in the sound strip's audio time when the scene has one, else seconds from the "
                             "scene's first frame) (default: %(default)s)")
     beats.add_argument("--beat-markers", default=_RUN.beat_marker_glob, metavar="GLOB",
                        help="with --beats markers: marker names to use, never ours (default: %(default)s)")
     add_beat_options(beats, method_flag="--beat-method")  # one definition, shared with `beats`
+    beats.add_argument("--beat-names", choices=BEAT_NAMES, default=_RUN.beat_names,
+                       help="beat markers' names: 'count' = bar.beat (dkp 12.1 on the downbeat of bar 12, "
+                            "dkp 9.1 [5] where the 5th 8-count phrase starts), 'downbeats' = only the downbeats "
+                            "named, 'plain' = dkp_beat_001, ...; without a meter always plain (default: %(default)s)")
+    beats.add_argument("--beat-check", choices=BEAT_CHECKS, default=_RUN.beat_check,
+                       help="music modes: 'motion' checks the music's beat grid against the dancer's own tempo "
+                            "and phase and corrects it (twice/half the tempo, half a beat off; the report's "
+                            "beat_check says what and why), 'none' keeps the grid (default: %(default)s)")
 
     keys = p.add_argument_group("key poses (paper §3)")
     keys.add_argument("--mode", choices=MODES, default=_KEY.mode,

@@ -114,7 +114,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         _RUN, armature=args.armature, sound_strip=args.sound_strip, beat_source=source, beat_file=beat_file,
         beat_marker_glob=args.beat_markers, bones=tuple(bones.items()),
         frame_range=tuple(args.frame_range) if args.frame_range is not None else None,
-        beat=beat, keypose=keypose,
+        beat=beat, keypose=keypose, beat_names=args.beat_names, beat_check=args.beat_check,
     )
 
 

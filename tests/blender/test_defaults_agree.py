@@ -10,7 +10,7 @@ import pytest
 
 import bpy
 from dance_keypose.core.params import MODES, BeatParams, KeyPoseParams
-from dance_keypose.run_options import BEAT_SOURCES, RunOptions
+from dance_keypose.run_options import BEAT_CHECKS, BEAT_NAMES, BEAT_SOURCES, RunOptions
 
 #: dataclass field -> (property on Scene.dance_keypose, how the property stores the default)
 RUN_FIELDS = {
@@ -23,6 +23,8 @@ RUN_FIELDS = {
     "bones": (None, None),  # one property per role, checked below
     "beat": (None, None),  # BeatParams, below
     "keypose": (None, None),  # KeyPoseParams, below
+    "beat_names": ("beat_names", lambda v: v),
+    "beat_check": ("beat_check", lambda v: v),
 }
 BEAT_FIELDS = {
     "window_s": ("window_s", lambda v: v),
@@ -67,6 +69,8 @@ def test_every_field_has_a_property_with_its_default(cls, table, rna):
 def test_enums_list_the_same_choices(rna):
     assert [i.identifier for i in rna["mode"].enum_items] == list(MODES)
     assert [i.identifier for i in rna["beat_source"].enum_items] == list(BEAT_SOURCES)
+    assert [i.identifier for i in rna["beat_names"].enum_items] == list(BEAT_NAMES)
+    assert [i.identifier for i in rna["beat_check"].enum_items] == list(BEAT_CHECKS)
     from dance_keypose.core.beats import METHODS
 
     assert {i.identifier for i in rna["beat_method"].enum_items} == set(METHODS)

@@ -146,7 +146,7 @@ def test_detect_key_poses_operator_writes_markers_assets_and_curves(registered, 
     assert found.size == truth.size and np.all(np.abs(found - truth) <= KEY_TOLERANCE_FRAMES)
     key_markers = sorted(m.frame for m in scene.timeline_markers if m.name.startswith("dkp_key_"))
     assert key_markers == sorted(found.tolist())
-    beats = [m for m in scene.timeline_markers if m.name.startswith("dkp_beat_")]
+    beats = [m for m in scene.timeline_markers if m.name.startswith(("dkp_beat_", "dkp "))]  # plain or counts
     assert len(beats) == s.n_beats > 0 and not any(m.select for m in beats)
     assets = [bpy.data.actions[k.asset] for k in s.key_poses]
     assert all(a.asset_data is not None and a["dance_keypose_owned"] for a in assets)
@@ -343,6 +343,7 @@ class RecordingLayout:
         module, op = idname.split(".")
         assert op in dir(getattr(bpy.ops, module)), idname
         self.calls.append(("operator", idname))
+        return type("OperatorProperties", (), {})()  # the draw code may set the operator's properties
 
     def label(self, **kwargs):
         self.calls.append(("label", kwargs.get("text", "")))

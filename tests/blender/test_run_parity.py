@@ -15,8 +15,8 @@ from dance_keypose.run_options import RunOptions
 from .test_operators import registered, ui_context  # noqa: F401  (fixture)
 
 REPORT_KEYS = {"schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
-               "key_poses", "segments", "warnings"}
-BEAT_KEYS = {"frame", "audio_s", "strength", "marker", "key_pose", "stopped"}
+               "key_poses", "segments", "warnings", "meter", "meter_confidence", "beat_check"}
+BEAT_KEYS = {"frame", "audio_s", "strength", "marker", "key_pose", "stopped", "bar", "beat_in_bar"}
 
 
 def _core_by_hand(scene, arm, options: RunOptions):
@@ -171,7 +171,7 @@ def test_detect_beats_only(registered, synth_dancer_scene):
     report = report_dict(run.detect_beats_in_scene(ss.scene, RunOptions()))
     assert report["armature"] is None and report["key_poses"] == [] and len(report["beats"]) >= 10
     assert abs(report["tempo_bpm"] - ss.scenario.tempo_bpm) / ss.scenario.tempo_bpm < 0.02
-    ours = [m for m in ss.scene.timeline_markers if m.name.startswith("dkp_beat_")]
+    ours = [m for m in ss.scene.timeline_markers if m.name.startswith(("dkp_beat_", "dkp "))]
     assert len(ours) == len(report["beats"])
     truth = ss.scene.frame_start + np.asarray(ss.scenario.beat_times_s) * report["fps"]
     got = np.array([b["frame"] for b in report["beats"]])

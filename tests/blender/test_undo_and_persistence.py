@@ -15,7 +15,7 @@ from .test_operators import registered, snapshot, ui_context  # noqa: F401  (fix
 def _our_state(scene) -> dict:
     s = scene.dance_keypose
     return {
-        "markers": sorted((m.name, m.frame, m.select) for m in scene.timeline_markers if m.name.startswith("dkp_")),
+        "markers": sorted((m.name, m.frame, m.select) for m in scene.timeline_markers if m.name.startswith(("dkp_", "dkp "))),
         "assets": sorted((a.name, tuple(a["dance_keypose_segment"]), a["dance_keypose_frame"])
                          for a in bpy.data.actions if a.get("dance_keypose_owned") and a.asset_data),
         "key_poses": [(k.frame, k.segment_start, k.segment_end, k.asset) for k in s.key_poses],

@@ -16,10 +16,10 @@ import bpy
 import numpy as np
 
 from ...core.errors import InvalidInputError, SceneError
+from ...core.meter import bar_numbers
 from ...run_options import BEAT_SOURCES, RunOptions
 from ...run_result import Beats, TakeClock
 from .. import read, timing
-from .beat_file import parse_beat_file
 from .state import settings
 
 #: Tempo corrections of :func:`adjusted_beats`.
@@ -53,9 +53,7 @@ def _source_state(scene, options: RunOptions):
     """What beats from markers or a file were made of: the frames of the user's matching markers,
     or the SHA-1 of the beats file (None when unreadable; audio: None, the strip state says it)."""
     if options.beat_source == "markers":
-
-        ours = {item.name for item in settings(scene).owned_markers}
-        frames = read.read_beat_markers(scene, options.beat_marker_glob, exclude_names=ours)
+        frames = _user_beat_markers(scene, options)
         return [float(f) for f in np.unique(frames)]
     if options.beat_source == "file":
         try:
@@ -64,6 +62,13 @@ def _source_state(scene, options: RunOptions):
         except OSError:
             return None
     return None
+
+
+def _user_beat_markers(scene, options: RunOptions) -> np.ndarray:
+    """Frames of the user's markers matching the glob; ours (listed on the scene) never count."""
+    owned = settings(scene).owned_markers
+    return read.read_beat_markers(scene, options.beat_marker_glob, exclude_names={i.name for i in owned},
+                                  exclude_markers=[(i.name, i.frame) for i in owned])
 
 
 def _strip_for_beats(scene, options: RunOptions):
@@ -114,13 +119,15 @@ def _beats_from_audio(scene, options: RunOptions, progress) -> Beats:
     keep, warnings = _audible(scene, strip, frames)
     return Beats(frames=frames[keep], audio_s=times[keep], strength=np.asarray(result.strength, float)[keep],
                  tempo_bpm=result.tempo_bpm, source="audio", key=beat_key(options, scene, strip), strip=strip.name,
-                 result=result, audio=audio, warnings=tuple(result.warnings) + tuple(warnings))
+                 result=result, audio=audio, warnings=tuple(result.warnings) + tuple(warnings),
+                 beat_in_bar=np.asarray(result.beat_in_bar)[keep], meter=result.meter,
+                 meter_confidence=float(result.meter_confidence), bar=np.asarray(result.bar)[keep])
 
 
 def _beats_from_markers(scene, options: RunOptions) -> Beats:
 
     ours = {item.name for item in settings(scene).owned_markers}
-    frames = np.unique(read.read_beat_markers(scene, options.beat_marker_glob, exclude_names=ours))
+    frames = np.unique(_user_beat_markers(scene, options))
     if frames.size == 0:
         names = [m.name for m in scene.timeline_markers if m.name not in ours][:8]
         raise SceneError(f"no timeline marker matches {options.beat_marker_glob!r} (our own markers "
@@ -131,20 +138,44 @@ def _beats_from_markers(scene, options: RunOptions) -> Beats:
 
 
 def _beats_from_file(scene, options: RunOptions) -> Beats:
+    """Beats of a file (:func:`dance_keypose.core.beat_file.read_beat_file`: times, and the positions in bar
+    of the neural trackers' TSV or ``beats --json``, which become the counts)."""
+    from ...core.beat_file import read_beat_file
 
-    times = parse_beat_file(options.beat_file or "")
+    path = bpy.path.abspath(options.beat_file) if options.beat_file else ""
+    beat_file = read_beat_file(path)
+    times = beat_file.times_s
+    counts, meter = _file_counts(beat_file)
+    bars = None if counts is None else bar_numbers(counts)
     fps = timing.fps_eff(scene)
     strip = _strip_for_beats(scene, options)
     if strip is not None:
         frames = np.asarray(timing.audio_time_to_frame(scene, strip, times), dtype=float).reshape(-1)
         keep, warnings = _audible(scene, strip, frames)
         frames, audio_s, name = frames[keep], times[keep], strip.name
+        counts, bars = (None, None) if counts is None else (counts[keep], bars[keep])
     else:  # seconds from the scene's first frame
         clock = TakeClock(fps=fps, frame0=int(scene.frame_start))
         frames, audio_s, name, warnings = clock.frames(times), None, None, []
     return Beats(frames=frames, audio_s=audio_s, strength=None, tempo_bpm=_tempo_from_frames(frames, fps),
                  source="file", key=beat_key(options, scene, strip, state=_source_state(scene, options)),
-                 strip=name, warnings=tuple(warnings))
+                 strip=name, warnings=tuple(warnings), beat_in_bar=counts, meter=meter,
+                 meter_confidence=1.0 if meter is not None else 0.0,
+                 bar=bars)
+
+
+def _file_counts(beat_file) -> tuple[np.ndarray | None, int | None]:
+    """The positions in bar of a beats file as the run's counts, with its meter (None, None without).
+    A file whose every beat has a position (the TSV of the neural trackers, ``beats --json``) gives
+    them all; positions missing before the first downbeat count back from it."""
+    pos, meter = beat_file.positions, beat_file.meter
+    if pos is None or meter is None or not np.any(pos == 1):
+        return None, None
+    pos = np.asarray(pos, dtype=int)
+    first = int(np.flatnonzero(pos == 1)[0])
+    pos = pos.copy()
+    pos[:first] = np.where(pos[:first] > 0, pos[:first], (np.arange(first) - first) % meter + 1)
+    return pos, meter
 
 
 def get_beats(scene, options: RunOptions, progress=None) -> Beats:
@@ -154,8 +185,23 @@ def get_beats(scene, options: RunOptions, progress=None) -> Beats:
     if options.beat_source == "audio":
         return _beats_from_audio(scene, options, progress)
     if options.beat_source == "markers":
-        return _beats_from_markers(scene, options)
-    return _beats_from_file(scene, options)
+        return _forced_meter(_beats_from_markers(scene, options), options)
+    return _forced_meter(_beats_from_file(scene, options), options)
+
+
+def _forced_meter(beats: Beats, options: RunOptions) -> Beats:
+    """Markers or a file without counts, and a meter the user forces (``--meter``): counted from the first
+    beat (a warning says how to mark the real downbeat)."""
+    from ...core.meter import counts_from_downbeat
+
+    meter = options.beat.meter
+    if meter is None or beats.meter is not None or beats.frames.size == 0:
+        return beats
+    counts = counts_from_downbeat(beats.frames.size, meter, 0)
+    note = (f"the {beats.source} beats have no downbeats: counted in {meter} from the first beat (Adjust "
+            "Beats: Downbeat here marks the real one)")
+    return dataclasses.replace(beats, beat_in_bar=counts, meter=int(meter), meter_confidence=0.0,
+                               bar=bar_numbers(counts), warnings=(*beats.warnings, note))
 
 
 def stored_beats(scene) -> Beats | None:
@@ -208,7 +254,55 @@ def adjusted_beats(beats: Beats, *, tempo: str = "keep", keep_odd: bool = False,
         if cols["audio_s"] is not None:
             cols["audio_s"] = cols["audio_s"] + shift_s
         notes.append(f"shifted {shift_ms:+g} ms")
+    counts = {} if tempo == "keep" else {"beat_in_bar": None, "meter": None, "meter_confidence": 0.0, "bar": None}
     return dataclasses.replace(beats, frames=cols["frames"], audio_s=cols["audio_s"], strength=cols["strength"],
                                tempo_bpm=tempo_bpm, adjusted=", ".join(notes), result=None, audio=None,
-                               warnings=())
+                               warnings=(), **counts)  # a new tempo leaves the counts unknown
 
+
+#: Beats per bar assumed when the user marks a downbeat and neither they nor the music gave a meter.
+DEFAULT_METER = 4
+
+
+def with_downbeat(beats: Beats, *, downbeat_frame: float, meter: int | None = None) -> Beats:
+    """The counts renumbered with the beat nearest ``downbeat_frame`` (scene frame) a downbeat
+    (:func:`dance_keypose.core.meter.renumber_from_downbeat`): "Downbeat here" of Adjust Beats.
+
+    ``meter``: the user's (``--meter``, the panel's Beats per bar), else the beats' own, else
+    :data:`DEFAULT_METER`.
+    """
+    from ...core.meter import renumber_from_downbeat
+
+    meter = meter or beats.meter or DEFAULT_METER
+    # nearest beat in frames: the same beat as in seconds (the frame <-> time map is increasing)
+    counts = renumber_from_downbeat(beats.frames, meter=meter, downbeat_s=float(downbeat_frame))
+    note = f"downbeat at frame {float(downbeat_frame):g} ({meter} per bar)"
+    return dataclasses.replace(beats, beat_in_bar=counts, meter=int(meter), meter_confidence=1.0,
+                               bar=bar_numbers(counts), adjusted=", ".join(filter(None, [beats.adjusted, note])),
+                               result=None, audio=None, warnings=())
+
+
+
+def select_beats(beats: Beats, index) -> Beats:
+    """The beats at ``index`` (an index array or a boolean mask), every per-beat column with them; the bars
+    keep their numbers (a frame range keeps bar 12 as bar 12)."""
+    def pick(v):
+        return None if v is None else np.asarray(v)[index]
+
+    bars = beats.bars() if beats.meter is not None else None
+    return dataclasses.replace(beats, frames=np.asarray(beats.frames, dtype=float)[index], audio_s=pick(beats.audio_s),
+                               strength=pick(beats.strength), beat_in_bar=pick(beats.beat_in_bar), bar=pick(bars))
+
+
+def in_frame_range(beats: Beats, clock: TakeClock, frame_range) -> tuple[Beats, list[str]]:
+    """With a frame range, only the beats whose marker frame (nearest, halves up) lies in the analysed
+    frames ``clock.frame0 .. clock.last_frame``: the others are neither written nor reported (a warning
+    says how many were dropped). Without one, the beats as they are."""
+    if frame_range is None or beats.frames.size == 0:
+        return beats, []
+    marker = TakeClock.nearest(beats.frames)
+    keep = (marker >= clock.frame0) & (marker <= clock.last_frame)
+    if keep.all():
+        return beats, []
+    return select_beats(beats, keep), [f"{int((~keep).sum())} beat(s) outside the analysed frames "
+                                       f"{clock.frame0}..{clock.last_frame} were dropped (no marker, not reported)"]

@@ -22,12 +22,14 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ...core.errors import DanceKeyposeError, SceneError
+from ...core.errors import DanceKeyposeError, InvalidInputError, SceneError
 from ...run_options import RunOptions
 from ...run_result import Beats, RunResult, TakeClock, Written
 from .. import bones as bone_mapping
 from .. import read, timing, write
-from .beats import adjusted_beats, current_beat_key, get_beats, scaled_progress, stored_beats
+from .beat_check import check_grid
+from .beats import (adjusted_beats, current_beat_key, get_beats, in_frame_range, scaled_progress, select_beats,
+                    stored_beats, with_downbeat)
 from .curves import CURVE_HELP, audio_t0_s, onset_at_frames, speed_curves
 from .state import Rollback, clear_results, settings, store
 
@@ -47,6 +49,7 @@ def detect_beats_in_scene(scene, options: RunOptions, *, progress: Progress | No
     -------
     RunResult : no take, no key poses, ``armature`` None.
     """
+    _check_names(options)
     beats = get_beats(scene, options, scaled_progress(progress, 0.0, 0.9))
     warnings = list(beats.warnings)
     if beats.frames.size == 0:
@@ -71,7 +74,8 @@ def _write_beats_only(scene, result: RunResult) -> RunResult:
     onset = onset_at_frames(scene, beats, frames, result.clock.fps)
     clear_results(scene)
     with Rollback(scene) as out:
-        out.markers = write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
+        out.markers = write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX,
+                                          names=_beat_names(beats, result.options))
         if onset is not None:
             out.analysis = write.write_analysis_curves(scene, frames=frames, curves={"onset_D": onset},
                                                        descriptions=CURVE_HELP)
@@ -114,10 +118,15 @@ def detect_key_poses_in_scene(scene, options: RunOptions, *, progress: Progress 
 
 
 def adjust_beats_in_scene(scene, options: RunOptions, *, tempo: str = "keep", keep_odd: bool = False,
-                          shift_ms: float = 0.0, progress: Progress | None = None) -> RunResult:
+                          shift_ms: float = 0.0, downbeat_frame: float | None = None,
+                          progress: Progress | None = None) -> RunResult:
     """Correct the last run's beat grid (halve/double the tempo, shift by ``shift_ms``) and run the
     refinement again with it, without reading the audio. After a beats-only run only the beat
     markers are rewritten.
+
+    ``downbeat_frame`` (scene frame, e.g. the current frame: "Downbeat here"): the beat nearest it
+    becomes a downbeat and the counts (and the markers' names) are renumbered from it, with
+    ``options.beat.meter`` beats per bar (else the beats' meter, else 4).
 
     Raises
     ------
@@ -128,7 +137,10 @@ def adjust_beats_in_scene(scene, options: RunOptions, *, tempo: str = "keep", ke
     if stored is None or stored.frames.size == 0:
         raise SceneError("no beats to adjust yet: run Detect Beats or Detect Key Poses first")
     fps = float(timing.fps_eff(scene))
+    _check_names(options)
     beats = adjusted_beats(stored, tempo=tempo, keep_odd=keep_odd, shift_ms=shift_ms, fps=fps)
+    if downbeat_frame is not None:
+        beats = with_downbeat(beats, downbeat_frame=downbeat_frame, meter=options.beat.meter)
     last = json.loads(settings(scene).report_json or "{}")
     if not last.get("armature"):
         return _write_beats_only(scene, RunResult(scene=scene.name, options=options,
@@ -142,6 +154,7 @@ def adjust_beats_in_scene(scene, options: RunOptions, *, tempo: str = "keep", ke
 
 def _run_key_poses(scene, options: RunOptions, *, beats: Beats | None, fetch_beats: bool,
                    progress: Progress | None) -> RunResult:
+    _check_names(options)
     armature = read.get_armature(scene, options.armature)
     bone_map = bone_mapping.map_bones(armature, dict(options.bones) or None)
     with write.keep_pose(armature):  # reading and writing change frames: an unkeyed pose survives
@@ -171,9 +184,7 @@ def _sorted_unique(beats: Beats) -> Beats:
         order = order[first]
     if np.array_equal(order, np.arange(beats.frames.size)):
         return beats
-    return dataclasses.replace(beats, frames=beats.frames[order],
-                               audio_s=None if beats.audio_s is None else beats.audio_s[order],
-                               strength=None if beats.strength is None else beats.strength[order])
+    return select_beats(beats, order)
 
 
 def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beats | None, fetch_beats: bool,
@@ -189,6 +200,11 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
     if beats is not None:
         warnings.extend(beats.warnings)
         beats = _sorted_unique(beats)
+        if options.keypose.mode in MUSIC_MODES and beats.frames.size:
+            beats, checked = check_grid(beats, take, clock, options)  # the dancer checks the grid
+            warnings.extend(checked)
+        beats, dropped = in_frame_range(beats, clock, options.frame_range)
+        warnings.extend(dropped)
     result = RunResult(scene=scene.name, options=options, clock=clock, beats=beats, armature=armature.name,
                        bones=dict(bone_map), take=take, audio_t0_s=audio_t0_s(scene, beats, clock.frame0))
     if options.keypose.mode in MUSIC_MODES and (beats is None or beats.frames.size == 0):
@@ -215,7 +231,8 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
     clear_results(scene)
     with Rollback(scene) as out:
         if beats is not None:
-            out.markers += write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX)
+            out.markers += write.write_markers(scene, beats.frames, prefix=write.BEAT_PREFIX,
+                                               names=_beat_names(beats, options))
         beat_markers = list(out.markers)
         key_markers = write.write_markers(scene, [s.frame for s in specs], prefix=write.KEY_PREFIX)
         out.markers += key_markers
@@ -232,6 +249,20 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
     if progress:
         progress(1.0)
     return result
+
+
+def _beat_names(beats: Beats, options: RunOptions) -> list[str]:
+    """Our beat markers' names in the style ``options.beat_names`` asks for (:mod:`..write.beat_markers`)."""
+    return write.beat_marker_names(beats.frames.size, counts=beats.counts(), bars=beats.bars(), meter=beats.meter,
+                                   style=options.beat_names)
+
+
+def _check_names(options: RunOptions) -> None:
+    """The beat-marker style named by ``options`` is known (else nothing is run)."""
+    from ...run_options import BEAT_NAMES
+
+    if options.beat_names not in BEAT_NAMES:
+        raise InvalidInputError(f"beat names must be one of {BEAT_NAMES}, got {options.beat_names!r}")
 
 
 def _take_name(armature) -> str:

@@ -2,7 +2,8 @@
 
 Everything written here is marked as ours and nothing else is ever touched:
 
-- timeline markers named ``dkp_beat_###`` / ``dkp_key_###`` (the caller keeps their names on
+- timeline markers named ``dkp_beat_###`` / ``dkp_key_###``, beats also ``dkp 12.1`` or unnamed
+  (:mod:`.beat_markers`) (the caller keeps their names on
   ``Scene.dance_keypose`` and only markers with our prefix *and* a listed name are removed);
 - pose-asset Actions and the analysis object/Action carry the ID property
   ``dance_keypose_owned = True`` and the scene's name in ``dance_keypose_scene``; they are removed
@@ -17,6 +18,7 @@ in bulk and the analysis curves).
 """
 
 from ..pose_state import keep_pose
+from .beat_markers import COUNT_PREFIX, bars_per_phrase, beat_marker_names
 from .catalogs import (CATALOG_FILE, CATALOG_ROOT, NO_CATALOG, catalog_for, ensure_catalog, ensure_save_handler,
                        remove_save_handler, write_catalogs)
 from .curves import ANALYSIS_NAME, analysis_curve_at, write_analysis_curves
@@ -33,3 +35,4 @@ __all__ = ["ANALYSIS_NAME", "BEAT_PREFIX", "CATALOG_FILE", "CATALOG_ROOT", "FRAM
            "keep_pose", "marker_names", "pose_asset_name", "remove_markers", "remove_owned", "remove_save_handler",
            "sample_poses", "stick_figure_rgba", "write_analysis_curves", "write_catalogs", "write_markers",
            "write_pose_assets"]
+__all__ += ["COUNT_PREFIX", "bars_per_phrase", "beat_marker_names"]

@@ -1,10 +1,13 @@
-"""Our timeline markers: ``dkp_beat_###`` / ``dkp_key_###``, at the clock's nearest frame."""
+"""Our timeline markers: ``dkp_beat_###`` / ``dkp_key_###`` (beats also ``dkp 12.1`` or unnamed,
+:mod:`.beat_markers`), at the clock's nearest frame."""
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Collection
 
 from ...run_result import TakeClock
+from .beat_markers import COUNT_PREFIX
 
 BEAT_PREFIX = "dkp_beat_"
 KEY_PREFIX = "dkp_key_"
@@ -18,7 +21,7 @@ def marker_names(prefix: str, n: int) -> list[str]:
 # --------------------------------------------------------------------------- markers
 
 
-def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
+def write_markers(scene, frames, *, prefix: str, names=None) -> list[tuple[str, int]]:
     """Add one unselected timeline marker per frame, at the nearest whole frame.
 
     A name already used by a marker (a user's marker named like ours) gets a suffix, so ours
@@ -30,6 +33,9 @@ def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
     frames : array-like [shape=(n,)] float scene frames
     prefix : str
         ``BEAT_PREFIX`` or ``KEY_PREFIX``.
+    names : list of str, optional
+        The markers' names (:func:`.beat_markers.beat_marker_names`); default ``<prefix>001, ...``.
+        An empty name stays empty (an unnamed beat marker, recognised by its listed frame).
 
     Returns
     -------
@@ -39,9 +45,9 @@ def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
     taken = {m.name for m in scene.timeline_markers}
     out = []
     try:
-        for name, frame in zip(marker_names(prefix, frames.size), frames):
+        for name, frame in zip(marker_names(prefix, frames.size) if names is None else names, frames):
             unique, n = name, 1
-            while unique in taken:
+            while unique and unique in taken:
                 unique, n = f"{name}.{n}", n + 1
             taken.add(unique)
             marker = scene.timeline_markers.new(unique, frame=int(frame))
@@ -54,14 +60,20 @@ def write_markers(scene, frames, *, prefix: str) -> list[tuple[str, int]]:
 
 
 def remove_markers(scene, owned: Collection[tuple[str, int]]) -> int:
-    """Remove the markers listed as ``(name, frame)`` whose name has one of our prefixes.
+    """Remove the markers listed as ``(name, frame)`` whose name has one of our prefixes (or is empty:
+    an unnamed beat marker), at most one marker per listed entry.
 
     A user's marker of the same name elsewhere, or one of ours the user moved (it is theirs now),
-    stays. Returns how many were removed.
+    stays; so does a user's unnamed marker beside one of ours on the same frame. Returns how many
+    were removed.
     """
-    owned = {(str(name), int(frame)) for name, frame in owned}
-    ours = [m for m in scene.timeline_markers
-            if (m.name, int(m.frame)) in owned and m.name.startswith((BEAT_PREFIX, KEY_PREFIX))]
+    left = Counter((str(name), int(frame)) for name, frame in owned)
+    ours = []
+    for m in scene.timeline_markers:
+        key = (m.name, int(m.frame))
+        if left[key] > 0 and (not m.name or m.name.startswith((BEAT_PREFIX, KEY_PREFIX, COUNT_PREFIX))):
+            left[key] -= 1
+            ours.append(m)
     for marker in ours:
         scene.timeline_markers.remove(marker)
     return len(ours)
