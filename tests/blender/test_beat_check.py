@@ -1,0 +1,100 @@
+"""The dancer checks the beat grid in a real scene (issue 11): music whose strongest pulse is twice the
+dance's (``double_time``), a 180 BPM click tracked at 90 (``click_180``), loud off-beats (``offbeat``).
+With ``beat_check="motion"`` (the default) the corrected run's beats and key poses match the truth; with
+``"none"`` the music's own grid is kept, as a beats-only run finds it; a sample scene is left unchanged."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import bpy
+from dance_keypose.core import evaluate
+from dance_keypose.report import MATCH_TOLERANCE_BEATS, report_dict
+from dance_keypose.run_options import RunOptions
+
+from .test_operators import registered  # noqa: F401  (fixture)
+from ..conftest import ROOT
+
+#: Beat match window (s), as the beat evaluations.
+BEAT_TOLERANCE_S = 0.07
+#: Fewest beats of the corrected grid on a true beat, and of the true beats found (beat F >= this).
+MIN_BEAT_F = 0.95
+#: The scenarios as generated (all their beats), the motion at 60 fps.
+SCENE = {"fps": 60.0, "sr": 32000, "n_beats": None}
+#: scenario -> (the check's verdict, the grid's tempo without the check / the true tempo)
+CASES = {"double_time": ("halve", 2.0), "click_180": ("double", 0.5), "offbeat": ("half_beat_off", 1.0)}
+
+
+def _beat_f(found_s: np.ndarray, true_s: np.ndarray) -> float:
+    d = np.abs(found_s[:, None] - true_s[None, :])
+    precision = np.mean(d.min(axis=1) <= BEAT_TOLERANCE_S)
+    recall = np.mean(d.min(axis=0) <= BEAT_TOLERANCE_S)
+    return 0.0 if precision + recall == 0 else float(2 * precision * recall / (precision + recall))
+
+
+def _key_score(result, scenario) -> tuple[int, int, int]:
+    s = evaluate.score_key_poses(scenario.key_pose_times_s, result.key_pose_times_s(),
+                                 tolerance_s=MATCH_TOLERANCE_BEATS * 60.0 / scenario.tempo_bpm)
+    return s.correct, s.undetected, s.mis_detected
+
+
+def _core_with_true_beats(scenario) -> tuple[int, int, int]:
+    """The key-pose score the core reaches on the true beats (the best a corrected grid can do)."""
+    from dance_keypose.core.keyposes import detect_key_poses
+
+    kp = detect_key_poses(scenario.take.positions(), fps=scenario.take.fps, beat_times_s=scenario.beat_times_s)
+    s = evaluate.score_key_poses(scenario.key_pose_times_s, kp.key_pose_times_s,
+                                 tolerance_s=MATCH_TOLERANCE_BEATS * 60.0 / scenario.tempo_bpm)
+    return s.correct, s.undetected, s.mis_detected
+
+
+@pytest.mark.parametrize("synth_dancer_scene, name", [(dict(SCENE, name=n), n) for n in CASES],
+                         indirect=["synth_dancer_scene"], ids=list(CASES))
+def test_the_dancer_corrects_the_grid(registered, synth_dancer_scene, name):
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+
+    verdict, octave = CASES[name]
+    truth = np.asarray(ss.scenario.beat_times_s)
+    base = RunOptions(armature=ss.armature.name)
+    checked = run.detect_key_poses_in_scene(ss.scene, base)
+    report = report_dict(checked)
+    c = report["beat_check"]
+    assert (c["method"], c["verdict"], c["corrected"]) == ("motion", verdict, True) and c["confidence"] >= 0.5
+    assert c["why"] and c["why"] in report["warnings"]  # the problem and the likely fix
+    assert any(w.startswith("beat check: corrected the beat grid") for w in report["warnings"])
+    assert abs(report["tempo_bpm"] / ss.scenario.tempo_bpm - 1) < 0.02
+    assert c["motion_tempo_bpm"] == pytest.approx(ss.scenario.tempo_bpm, rel=0.02)
+    assert _beat_f(checked.clock.seconds(checked.beats.frames), truth) >= MIN_BEAT_F
+    correct, undetected, mis = _key_score(checked, ss.scenario)
+    best = _core_with_true_beats(ss.scenario)
+    assert correct >= best[0] - 1 and mis <= best[2] + 1, (correct, undetected, mis, best)
+    # the same grid on the scene: the markers are the corrected beats
+    assert len(report["beats"]) == checked.beats.frames.size == len(checked.written.beat_markers)
+
+    # off: the music's own grid, exactly as a beats-only run finds it, and worse key poses
+    off = run.detect_key_poses_in_scene(ss.scene, dataclasses.replace(base, beat_check="none"))
+    assert report_dict(off)["beat_check"] == {"method": "none"}
+    music = run.detect_beats_in_scene(ss.scene, base)
+    np.testing.assert_array_equal(off.beats.frames, music.beats.frames)
+    assert abs(off.beats.tempo_bpm / ss.scenario.tempo_bpm - octave) / octave < 0.02
+    if name != "double_time":  # a grid at twice the dance's beat still holds the dance's beats
+        assert _key_score(off, ss.scenario)[0] < correct
+
+
+def test_a_sample_scene_is_left_as_it_was(registered):
+    """On a sample scene the dancer's check corrects nothing: beats and key poses as with the check off."""
+    from dance_keypose.blender import run
+
+    bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_scenes" / "aizu_clean.blend"), load_ui=False)
+    scene = bpy.context.scene
+    checked = run.detect_key_poses_in_scene(scene, RunOptions())
+    c = report_dict(checked)["beat_check"]
+    assert c["method"] == "motion" and c["corrected"] is False and c["verdict"] in ("agree", "unsure")
+    off = run.detect_key_poses_in_scene(scene, RunOptions(beat_check="none"))
+    np.testing.assert_array_equal(checked.beats.frames, off.beats.frames)
+    np.testing.assert_array_equal(checked.key_pose_frames(), off.key_pose_frames())
+    assert [b["marker"] for b in report_dict(checked)["beats"]] == [b["marker"] for b in report_dict(off)["beats"]]
