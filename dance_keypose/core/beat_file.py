@@ -13,8 +13,8 @@ Formats (told apart by the text itself):
   ``beat_times_s``, ``beats``, ``times_s`` are read too), or a JSON list of times or of
   ``{"time_s": t}`` objects.
 
-The times-only behaviour is that of ``blender/run.py``'s ``parse_beat_file`` (which the integrator
-switches to this reader); the positions are the extension. Pure: no Blender, no path expansion
+The times-only behaviour is that of the adapter's former ``parse_beat_file`` (the adapter,
+``blender/run/beats.py``, now reads beats files only through this reader); the positions are the extension. Pure: no Blender, no path expansion
 (the caller resolves ``//`` paths).
 """
 
