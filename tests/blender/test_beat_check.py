@@ -76,7 +76,8 @@ def test_the_dancer_corrects_the_grid(registered, synth_dancer_scene, name):
     assert len(report["beats"]) == checked.beats.frames.size == len(checked.written.beat_markers)
 
     # off: the music's own grid, exactly as a beats-only run finds it, and worse key poses
-    off = run.detect_key_poses_in_scene(ss.scene, dataclasses.replace(base, beat_check="none"))
+    # (kept beats are reused only when they are the grid asked for: the corrected one is not the music's)
+    off = run.detect_key_poses_in_scene(ss.scene, dataclasses.replace(base, beat_check="none"), reuse_beats=True)
     assert report_dict(off)["beat_check"] == {"method": "none"}
     music = run.detect_beats_in_scene(ss.scene, base)
     np.testing.assert_array_equal(off.beats.frames, music.beats.frames)

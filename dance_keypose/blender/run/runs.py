@@ -112,8 +112,9 @@ def detect_key_poses_in_scene(scene, options: RunOptions, *, progress: Progress 
     beats = None
     if reuse_beats:
         stored = stored_beats(scene)
-        if stored is not None and stored.frames.size and stored.key == current_beat_key(scene, options):
-            beats = stored
+        if stored is not None and stored.frames.size and stored.key == current_beat_key(scene, options) \
+                and not (options.beat_check == "none" and (stored.check or {}).get("corrected")):
+            beats = stored  # (a grid the dancer corrected is not the music's grid that beat_check "none" asks for)
     return _run_key_poses(scene, options, beats=beats, fetch_beats=beats is None, progress=progress)
 
 
