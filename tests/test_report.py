@@ -53,8 +53,8 @@ def _result(*, key_s=(), beat_frames=(), n_frames=120, written=True, mode="paper
 def test_report_of_a_run_is_the_documented_json():
     # key poses at 0.5 s and 1.0083 s (frame 61.5 -> 62, halves up as the markers)
     r = report_dict(_result(key_s=[0.5, 60.5 / FPS], beat_frames=[31.0, 61.5, 91.0]))
-    assert list(r) == ["schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
-                       "key_poses", "segments", "label_counts", "warnings"]
+    assert list(r) == ["schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "meter",
+                       "meter_confidence", "beat_check", "beats", "key_poses", "segments", "label_counts", "warnings"]
     assert (r["schema"], r["scene"], r["armature"], r["fps"], r["tempo_bpm"]) == (2, "S", "Dancer", FPS, 120.0)
     assert SCHEMA == 2
     assert r["key_poses"] == [{"frame": 31, "segment": [1, 31], "asset": "take key 01", "label": None},
@@ -122,11 +122,15 @@ def test_labels_of_other_segments_are_not_reported_as_these():
 def test_the_meter_is_used_only_when_known_for_these_beats():
     result = _result(beat_frames=[31.0, 61.0, 91.0])
     assert result.beat_in_bar() is None
-    with_meter = RunResult(**{**result.__dict__, "beats": Beats(**{**result.beats.__dict__,
+    with_meter = RunResult(**{**result.__dict__, "beats": Beats(**{**result.beats.__dict__, "meter": 3,
                                                                      "beat_in_bar": np.array([1, 2, 3])})})
     assert with_meter.beat_in_bar().tolist() == [1, 2, 3]
     assert Beats.from_json(with_meter.beats.to_json()).beat_in_bar.tolist() == [1, 2, 3]
-    unknown = RunResult(**{**result.__dict__, "beats": Beats(**{**result.beats.__dict__,
-                                                                  "beat_in_bar": np.array([0, 0, 0])})})
-    other = RunResult(**{**result.__dict__, "beats": Beats(**{**result.beats.__dict__, "beat_in_bar": np.array([1, 2])})})
-    assert unknown.beat_in_bar() is None and other.beat_in_bar() is None  # meter unknown / other beats
+    unknown = RunResult(**{**result.__dict__, "beats": Beats(**{**result.beats.__dict__, "meter": 3,
+                                                                  "beat_in_bar": np.array([0, 1, 2])})})
+    no_meter = RunResult(**{**result.__dict__, "beats": Beats(**{**result.beats.__dict__,
+                                                                   "beat_in_bar": np.array([1, 2, 3])})})
+    other = RunResult(**{**result.__dict__, "beats": Beats(**{**result.beats.__dict__, "meter": 2,
+                                                                "beat_in_bar": np.array([1, 2])})})
+    # a count unknown (a pick-up), no meter, counts of other beats: the beats alone
+    assert unknown.beat_in_bar() is None and no_meter.beat_in_bar() is None and other.beat_in_bar() is None

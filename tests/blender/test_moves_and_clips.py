@@ -178,7 +178,7 @@ def test_moves_prefer_bar_lines_when_the_beats_know_the_meter(registered, synth_
     frames = scene.frame_start + plan.beat_times_s * fps
     scene.dance_keypose.beats_json = Beats(frames=frames, audio_s=plan.beat_times_s, strength=None,
                                            tempo_bpm=ss.scenario.tempo_bpm, source="file", key="true",
-                                           beat_in_bar=plan.beat_in_bar).to_json()
+                                           beat_in_bar=plan.beat_in_bar, meter=4, meter_confidence=1.0).to_json()
     result = run.adjust_beats_in_scene(scene, options, tempo="keep")
     np.testing.assert_array_equal(result.beat_in_bar(), plan.beat_in_bar)
     reasons = [b["reason"] for b in report_dict(result)["beats"]]
