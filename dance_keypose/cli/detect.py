@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import os
 import sys
 import time
 from pathlib import Path
@@ -227,8 +226,8 @@ def run(args: argparse.Namespace) -> int:
             from .jobs import manifest_jobs
 
             manifest = manifest_jobs(args, options)
-            jobs, batch, summary = manifest[2], True, None
-            for path in _manifest_summaries(args, manifest):
+            jobs, batch, summary = manifest.jobs, True, None
+            for path in manifest.summaries():
                 check_summary_path(path, jobs)
         else:
             if args.shard:
@@ -287,16 +286,7 @@ def _run_single(job, take, *, skip: bool) -> int:
     return EXIT_OK
 
 
-def _manifest_summaries(args: argparse.Namespace, manifest) -> list[str]:
-    """The shard's summary, and with no ``--shard`` also the merged one."""
-    from .manifest import shard_summary_name
-
-    _, shard, _, out_dir = manifest
-    own = [os.path.join(out_dir, shard_summary_name(*shard))]
-    return own if args.shard else [*own, os.path.join(out_dir, SUMMARY_NAME)]
-
-
-def _run_batch(args: argparse.Namespace, jobs, summary: str | None, options: RunOptions, manifest) -> int:
+def _run_batch(args: argparse.Namespace, jobs, summary: str | None, options: RunOptions, manifest=None) -> int:
     """Run the takes; write the batch's summary (or the shard's, and without --shard the merged one)."""
     from .batch import run_batch
     from .resume import reused_row
@@ -313,14 +303,14 @@ def _run_batch(args: argparse.Namespace, jobs, summary: str | None, options: Run
     else:
         from .merge import write_merged, write_shard_summary
 
-        m, shard, _, out_dir = manifest
-        paths = [write_shard_summary(rows, out_dir, manifest=m, shard=shard, options=settings, interrupted_by=name)]
-        if not args.shard:
-            paths.append(write_merged(out_dir, manifest=m.path)[0])
+        paths = [write_shard_summary(rows, manifest.out_dir, manifest=manifest.manifest, shard=manifest.shard,
+                                     options=settings, interrupted_by=name)]
+        if not manifest.sharded:
+            paths.append(write_merged(manifest.out_dir, manifest=manifest.manifest.path)[0])
     n = counts(rows)
     line = f"{n['n_ok']} of {len(jobs)} takes done, {n['n_empty']} without beats, {n['n_failed']} failed"
-    if manifest is not None and args.shard:
-        line = f"shard {manifest[1][0]}/{manifest[1][1]}: {line}"
+    if manifest is not None and manifest.sharded:
+        line = f"shard {manifest.shard[0]}/{manifest.shard[1]}: {line}"
     if n["n_reused"]:
         line += f" ({n['n_reused']} up to date, kept)"
     if signum:

@@ -249,7 +249,25 @@ def _abs(path: str | None) -> str | None:
     return os.path.abspath(path) if path else None
 
 
-def manifest_jobs(args: argparse.Namespace, options: RunOptions):
+@dataclasses.dataclass(frozen=True)
+class ManifestRun:
+    """The takes of one shard of a manifest, and where its summaries go."""
+
+    manifest: object  # manifest.Manifest
+    shard: tuple[int, int]  # (K, N)
+    jobs: list[Job]
+    out_dir: str
+    sharded: bool  # --shard given: write only the shard's summary (else also the merged one)
+
+    def summaries(self) -> list[str]:
+        """The shard's summary, and without ``--shard`` also the merged one."""
+        from .manifest import SUMMARY_NAME, shard_summary_name
+
+        own = [os.path.join(self.out_dir, shard_summary_name(*self.shard))]
+        return own if self.sharded else [*own, os.path.join(self.out_dir, SUMMARY_NAME)]
+
+
+def manifest_jobs(args: argparse.Namespace, options: RunOptions) -> ManifestRun:
     """The takes of ``--manifest`` FILE's shard ``--shard K/N``, one :class:`Job` each, outputs checked.
 
     Each take's own options (``.blend``, or ``.bvh`` with ``audio``, ``audio_offset``, ``bvh_scale``;
@@ -258,7 +276,7 @@ def manifest_jobs(args: argparse.Namespace, options: RunOptions):
 
     Returns
     -------
-    (manifest, (K, N), jobs, out_dir) : (Manifest, tuple, list of Job, str)
+    ManifestRun
 
     Raises
     ------
@@ -297,4 +315,4 @@ def manifest_jobs(args: argparse.Namespace, options: RunOptions):
     inputs = [item for job in jobs for item in job.inputs().items()]
     check_outputs(inputs, [item for job in jobs for item in job.outputs()],
                   advice="rename the input or use another --out-dir")
-    return manifest, shard, jobs, out_dir
+    return ManifestRun(manifest=manifest, shard=shard, jobs=jobs, out_dir=out_dir, sharded=bool(args.shard))

@@ -187,3 +187,42 @@ def test_write_shard_summary_names_the_file_and_keys_the_rows(tmp_path):
     assert [r["key"] for r in doc["takes"]] == [t.key for t in m.takes]
     assert (doc["kind"], doc["shard"], doc["manifest_sha256"]) == ("shard", "1/1", m.sha256)
     assert not list((tmp_path / "o").glob("*.tmp"))
+
+
+def test_one_row_and_document_format_for_batch_shard_and_merged_summaries(tmp_path):
+    """A batch row (``summary.outcome``) passes through a shard summary and the merge unchanged."""
+    from dance_keypose.cli.summary import OUTCOME_KEYS, outcome, summary_document
+
+    m = _manifest(tmp_path, n=3)
+    rows = [outcome(input=t.input, start=None, status="ok", output=f"/o/{i}.blend", report=f"/o/{i}.json",
+                    n_beats=8, n_key_poses=i, tempo_bpm=120.0, warnings=[f"w{i}"]) for i, t in enumerate(m.takes)]
+    rows[2] = outcome(input=m.takes[2].input, start=None, status="not_started")
+    batch = summary_document(rows)
+    shard = merge.shard_summary(rows, manifest=m, shard=(1, 1))
+    _run_shard(m, tmp_path / "out", 1, 1, written_at="2026-12-16T11:00:00+00:00", rows=rows)
+    merged = merge.merge_summaries(tmp_path / "out")
+    for document in (shard, merged):
+        assert set(batch) - {"n_interrupted", "n_not_started"} <= set(document)
+        assert document["generator"] == batch["generator"] and document["schema"] == batch["schema"]
+    assert (batch["kind"], shard["kind"], merged["kind"]) == ("batch", "shard", "merged")
+    for i, (row, got) in enumerate(zip(rows[:2], merged["takes"][:2])):
+        assert {k: got[k] for k in OUTCOME_KEYS} == {**row, "key": m.takes[i].key}
+        assert set(got) == {*OUTCOME_KEYS, "shard", "summary"}
+    assert merged["takes"][2]["status"] == "missing" and set(merged["takes"][2]) == {*OUTCOME_KEYS, "shard", "summary"}
+    assert (merged["n_ok"], merged["n_missing"], merged["complete"]) == (2, 1, False)
+
+
+def test_a_later_stopped_run_does_not_undo_a_finished_take(tmp_path):
+    m = _manifest(tmp_path, n=4)
+    out = tmp_path / "out"
+    done = [{**_row(t), "status": "ok", "ok": True, "seconds": 3.0} for t in m.takes]
+    _run_shard(m, out, 1, 1, written_at="2026-12-16T11:00:00+00:00", rows=done)
+    stopped = {r["input"]: {**r, "status": "not_started", "ok": None, "seconds": None} for r in done}
+    first = done[0]["input"]
+    stopped[first] = {**done[0], "reused": True, "seconds": None}  # kept by the re-run: its first time stays
+    for k in (1, 2):  # run again in 2 chunks, stopped
+        rows = [stopped[t.input] for t in mf.shard_takes(m.takes, k, 2)]
+        _run_shard(m, out, k, 2, written_at="2026-12-16T12:00:00+00:00", rows=rows)
+    got = merge.merge_summaries(out)
+    assert got["n_ok"] == 4 and got["n_missing"] == 0
+    assert [r["seconds"] for r in got["takes"]] == [3.0] * 4 and got["takes"][0]["reused"] is True
