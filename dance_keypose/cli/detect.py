@@ -7,9 +7,11 @@ One take::
     blender -b SCENE.blend --command dance_keypose detect [options]     (the open file)
 
 Batch: several ``.blend`` files and/or folders (every ``*.blend`` inside, our own
-``*_keyposes.blend`` results excepted), run in ``--jobs`` worker processes; one result
-file and one report per take plus ``dance_keypose_summary.json``; a take that fails is
-reported and the others still run; the same command again finishes a stopped batch.
+``*_keyposes.blend`` results excepted), or ``--manifest FILE [--shard K/N]`` (:mod:`.manifest`),
+run in ``--jobs`` worker processes; one result file and one report per take plus
+``dance_keypose_summary.json`` (a shard: ``dance_keypose_summary.shard-K-of-N.json``, merged by
+``summary merge``, :mod:`.merge`); a take that fails is reported and the others still run; the
+same command again finishes a stopped batch (up-to-date takes are kept, :mod:`.resume`).
 
 The jobs come from :mod:`.jobs` (paths checked by :mod:`.outputs` before anything runs),
 one take runs in :mod:`.take`, the batch in :mod:`.batch`, its summary in :mod:`.summary`,
