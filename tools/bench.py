@@ -1,6 +1,6 @@
 """`make bench`: run every benchmark in turn; each writes out/bench/<name>.json and prints a table.
 
-Usage: python tools/bench.py [NAME ...]   (names: beats, keyposes, blender; default all)
+Usage: python tools/bench.py [NAME ...]   (names: beats, keyposes, moves, blender; default all)
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-BENCHES = ("beats", "keyposes", "blender")
+BENCHES = ("beats", "keyposes", "moves", "blender")
 
 
 def main(argv: list[str]) -> int:

@@ -15,6 +15,7 @@ shared); ``label_segments`` on the moves' segments.
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import sys
 import time
@@ -68,8 +69,15 @@ def main(argv=None) -> int:
     for name, t in rows:
         print(f"| {name} | {t:.3f} |")
     added = rows[1][1] - rows[0][1] + rows[3][1]
-    print(f"moves mode + labels versus the paper mode: {added:+.3f} s (target <= {TARGET_ADDED_S} s)")
-    return 0
+    ok = added <= TARGET_ADDED_S
+    print(f"moves mode + labels versus the paper mode: {added:+.3f} s (target <= {TARGET_ADDED_S} s)"
+          f"{'' if ok else ' OVER TARGET'}")
+    out = Path(__file__).resolve().parents[1] / "out" / "bench" / "moves.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"runs": runs, "median_s": dict(rows), "added_s": added,
+                               "target_added_s": TARGET_ADDED_S}, indent=2) + "\n")
+    print(f"wrote {out}")
+    return 0 if ok else 1
 
 
 if __name__ == "__main__":
