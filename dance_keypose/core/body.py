@@ -23,6 +23,13 @@ REQUIRED_ROLES = ("waist", "hip_l", "hip_r", "hand_l", "hand_r", "foot_l", "foot
 CM_ROLES = ("head", "neck", "chest", "shoulder_l", "shoulder_r", "elbow_l", "elbow_r",
             "knee_l", "knee_r", "toe_l", "toe_r")
 ALL_ROLES = REQUIRED_ROLES + CM_ROLES
+#: Parts measured also relative to the dancer's path with ``path_s`` (besides the CM): a planted
+#: foot that glides with the travel or a turn is still relative to the path.
+PATH_FEET = ("foot_l", "foot_r")
+#: Drift (m/s) the feet follow: none below the first value (the estimation noise of
+#: :func:`path_drift` on a dancer who stays in place, 0.005-0.035 m/s on the synthetic dancers: a
+#: dancer without travel keeps world-space feet), all of it above the second, linearly between.
+FOOT_DRIFT_MPS = (0.05, 0.1)
 
 #: Rate (Hz) of the fixed time grid every take is analysed on, whatever its frame rate, so that
 #: the same motion gives the same answer at any fps (see :func:`analysis_grid`, :func:`part_speeds`).
@@ -263,7 +270,8 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
     in the body-local frame, feet and the CM in world space; with ``path_s``, the speed of the CM
     is the lower of its world speed and its speed relative to the dancer's path (the velocity
     minus :func:`path_drift` over ``path_s`` seconds), so a dancer travelling across the floor who
-    holds a pose stops there. Every step after the interpolation is the same at any frame rate.
+    holds a pose stops there, and so is each foot's, relative to the drift beyond
+    :data:`FOOT_DRIFT_MPS` (a planted foot gliding with the travel or a turn is planted). Every step after the interpolation is the same at any frame rate.
 
     Parameters
     ----------
@@ -321,6 +329,11 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
         still = (hands[0] < np.percentile(hands[0], 25)) & (hands[1] < np.percentile(hands[1], 25))
         drift = path_drift(vel["cm"], still, rate_hz=rate, window_s=path_s)
         speeds["cm"] = np.minimum(speeds["cm"], np.linalg.norm(vel["cm"] - drift, axis=1))
+        # the feet glide with the travel only, not with the drift's estimation noise
+        lo_mps, hi_mps = FOOT_DRIFT_MPS
+        travel = drift * np.clip((np.linalg.norm(drift, axis=1, keepdims=True) - lo_mps) / (hi_mps - lo_mps), 0, 1)
+        for p in PATH_FEET:
+            speeds[p] = np.minimum(speeds[p], np.linalg.norm(vel[p] - travel, axis=1))
     return speeds, grid_s, method
 
 

@@ -3,9 +3,13 @@
 Candidates of hands and CM (§3.2.2, Fig. 5): criterion 1, local speed minima below
 ``min_speed_mps``; criterion 2, successive candidates must have a speed maximum above
 ``max_speed_mps`` between them -- minima without such a maximum between them belong to one stop and
-are merged into one candidate. Placement rule: a stop's candidate is the middle of the run of
-samples below ``min_speed_mps`` that holds the stop's deepest minimum (in a held pose, noise makes
-many minima; the run below the threshold is the hold, and its middle is the hold's centre).
+are merged into one candidate (with take thresholds, minima are also separate stops when the
+speed between rises more than ``min_speed_mps`` above both: a slow movement from one hold to the
+next, whatever its peak). Placement rule: a stop's candidate lies in the run of samples below
+``min_speed_mps`` that holds the stop's deepest minimum (in a held pose, noise makes many minima;
+the run below the threshold is the hold): at its middle with the paper's absolute thresholds, at
+the centre of its stillness with take thresholds (each sample weighted by how far below the
+threshold it is: a slow approach or departure at the run's edge barely moves it).
 A hand or the CM is stopped at a beat when one of its candidates lies within the beat's window
 (``|candidate - beat| <= half-window``, §3.2.3); a dip below ``min_speed_mps`` that criterion 2
 merged into an earlier stop is NOT a stop.
@@ -41,20 +45,27 @@ def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return starts, ends
 
 
-def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mps: float) -> np.ndarray:
+def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mps: float,
+                    min_rise_mps: float | None = None, centre: str = "run") -> np.ndarray:
     """Candidate stops of a hand or the CM (§3.2.2, criteria 1 and 2), as sample indices.
 
     Criterion 1: local minima of the speed (``scipy.signal.find_peaks`` on ``-speed``; an end of
     the take counts when the speed rises or falls away from it) below ``min_speed_mps``.
     Criterion 2: successive minima without a maximum above ``max_speed_mps`` between them are one
-    stop. Placement: a stop's candidate is the middle of the run of samples below
-    ``min_speed_mps`` that holds its deepest minimum (in a held pose noise makes many minima; the
-    run is the hold).
+    stop -- unless ``min_rise_mps`` is given and the maximum between them rises more than that
+    above both minima (take thresholds: a slow movement between two holds still separates them).
+    Placement: a stop's candidate lies in the run of samples below ``min_speed_mps`` that holds its
+    deepest minimum (in a held pose noise makes many minima; the run is the hold): at the run's
+    middle (``centre="run"``, the paper's settings) or at the centre of its stillness
+    (``centre="stillness"``, take thresholds: each sample weighted by how far below
+    ``min_speed_mps`` it is, so a slow approach or departure at the run's edge barely moves it).
 
     Parameters
     ----------
     speed_mps : np.ndarray [shape=(n,)], m/s on a uniform time grid
     min_speed_mps, max_speed_mps : float, m/s
+    min_rise_mps : float, optional, m/s; None keeps criterion 2 as the paper's
+    centre : ``"run"`` or ``"stillness"``
 
     Returns
     -------
@@ -68,14 +79,25 @@ def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mp
         return np.zeros(0, dtype=int)
     # criterion 2: the maximum between successive minima
     between = np.maximum.reduceat(speed_mps, minima)[:-1] if minima.size > 1 else np.zeros(0)
-    group_id = np.concatenate([[0], np.cumsum(between > max_speed_mps)])
+    new_stop = between > max_speed_mps
+    if min_rise_mps is not None and minima.size > 1:  # or a movement rising well above both stops
+        new_stop |= between - np.maximum(speed_mps[minima[:-1]], speed_mps[minima[1:]]) > min_rise_mps
+    group_id = np.concatenate([[0], np.cumsum(new_stop)])
     order = np.lexsort((speed_mps[minima], group_id))
     first = np.concatenate([[True], np.diff(group_id[order]) != 0])
     deepest = minima[order[first]]
     # the run below min_speed around each deepest minimum
     starts, ends = _runs(speed_mps < min_speed_mps)
     run = np.searchsorted(starts, deepest, side="right") - 1
-    return np.sort((starts[run] + ends[run]) // 2).astype(int)
+    a, b = starts[run], ends[run] + 1
+    if centre == "run":
+        return np.sort((a + b - 1) // 2).astype(int)
+    # the centre of the stillness in that run: samples weighted by how far below min_speed they are
+    depth = np.maximum(min_speed_mps - speed_mps, 0.0)
+    cum_w = np.concatenate([[0.0], np.cumsum(depth)])
+    cum_tw = np.concatenate([[0.0], np.cumsum(depth * np.arange(speed_mps.size))])
+    centre = (cum_tw[b] - cum_tw[a]) / np.maximum(cum_w[b] - cum_w[a], 1e-300)
+    return np.sort(np.clip(np.rint(centre), a, b - 1)).astype(int)
 
 
 def foot_events(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,

@@ -25,7 +25,8 @@ this take, ``"absolute"`` the paper's m/s. Centre of mass (``KeyPoseParams.cm_fr
 (default) also relative to the dancer's path: the CM speed is the lower of its world speed and
 its speed relative to its drift (:func:`.body.path_drift`: the running median, over
 :data:`PATH_BEATS` beat intervals or :data:`PATH_S` in the modes without music, of the CM velocity
-while the hands are still), so that a dancer travelling across the floor who holds a pose stops there; ``"world"`` the paper's world-space CM.
+while the hands are still), so that a dancer travelling across the floor who holds a pose stops there, and the
+feet likewise (a planted foot gliding with the travel is planted); ``"world"`` the paper's world-space CM and feet.
 Gaps (untracked frames) are never a stop nor motion: there the speed is held between the part's
 two thresholds, feet are not planted, rise/decay points at a gap's edge do not count, and a beat
 in a gap is never a key pose.
@@ -210,7 +211,9 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     planted: dict[str, np.ndarray] = {}
     near_gap = binary_dilation(~valid, iterations=2)
     for part in _HAND_LIKE:
-        idx = stop_candidates(analysed[part], min_speed_mps=lo[part], max_speed_mps=hi[part])
+        rise = thr.get(f"min_rise_mps/{part}")  # take thresholds (see .thresholds)
+        idx = stop_candidates(analysed[part], min_speed_mps=lo[part], max_speed_mps=hi[part], min_rise_mps=rise,
+                              centre="run" if rise is None else "stillness")
         candidates[part] = grid_s[idx]
     for part in FEET:
         rises, decays, planted[part] = foot_events(analysed[part], fps=rate, min_speed_mps=lo[part],

@@ -15,7 +15,11 @@ other speed levels and other capture systems:
   (m/s * s = m): the paper's 0.6 m/s, 0.25 m/s and 0.08 m on a dancer whose median peak is
   1.2 m/s (the synthetic folk dancer, hands and feet, 1.1-1.3 m/s);
 - floors :data:`MIN_FLOOR_MPS` and :data:`MAX_FLOOR_MPS` keep the thresholds above the capture
-  noise; a part with fewer than :data:`MIN_PEAKS` peaks keeps the absolute values.
+  noise; a part with fewer than :data:`MIN_PEAKS` peaks keeps the absolute values;
+- ``min_rise = min_speed`` (hands and CM, :func:`.candidates.stop_candidates`): two speed minima
+  are also separate stops when the speed between them rises more than ``min_speed`` above both,
+  so a slow movement from one hold to the next (a peak below ``max_speed``: movements of very
+  different sizes in one take) does not merge them.
 """
 
 from __future__ import annotations
@@ -85,6 +89,7 @@ def part_thresholds(params: KeyPoseParams, speeds: Mapping[str, np.ndarray], val
                 thr[f"peak_mps/{part}"] = peak
                 hi = max(MAX_FRACTION * peak, MAX_FLOOR_MPS)
                 lo = max(MIN_FRACTION * peak, MIN_FLOOR_MPS)
+                thr[f"min_rise_mps/{part}"] = float(lo)  # criterion 2 also by the rise between stops
                 if part.startswith("foot"):
                     foot_peaks.append(peak)
         thr[f"min_speed_mps/{part}"] = float(lo)

@@ -198,3 +198,26 @@ def test_left_right_swap_swaps_the_speeds():
     for side in ("hand", "foot"):
         np.testing.assert_allclose(a[f"{side}_l"], b[f"{side}_r"], atol=1e-9)
     np.testing.assert_allclose(a["cm"], b["cm"], atol=1e-9)
+
+
+def test_feet_gliding_with_the_travel_are_still_relative_to_the_path():
+    """A standing body carried across the floor at 0.4 m/s (feet gliding with it, hands still):
+    with ``path_s`` the feet and the CM are still; in world space (the paper's) they move at 0.4 m/s.
+    Standing in place, the feet's speeds are the world's (no drift to subtract)."""
+    fps = 120.0
+    n = 1200
+    pos = _standing(n)
+    carried = {k: v + np.outer(np.arange(n) / fps, [0.4, 0.0, 0.0]) for k, v in pos.items()}  # m/s * s = m
+    world, _, _ = body.part_speeds(carried, fps=fps, sigma_s=0.05)
+    path, _, _ = body.part_speeds(carried, fps=fps, sigma_s=0.05, path_s=4.0)
+    inner = slice(120, -120)  # the first and last second: the smoothing meets the ends of the take
+    for part in ("foot_l", "foot_r", "cm"):
+        np.testing.assert_allclose(world[part][inner], 0.4, atol=1e-6)
+        assert np.max(path[part][inner]) < 0.01, part
+    rng = np.random.default_rng(0)
+    shuffled = {k: v + 0.02 * np.sin(np.arange(n)[:, None] / fps * [3.0, 5.0, 2.0] + rng.uniform(0, 6, 3))
+                for k, v in pos.items()}  # sways in place, no travel
+    world, _, _ = body.part_speeds(shuffled, fps=fps, sigma_s=0.05)
+    path, _, _ = body.part_speeds(shuffled, fps=fps, sigma_s=0.05, path_s=4.0)
+    for part in ("foot_l", "foot_r"):
+        np.testing.assert_allclose(path[part], world[part], atol=1e-12)

@@ -295,3 +295,24 @@ def test_bvh_text_round_trips_to_the_same_positions(clean):
     pos_z = pos_y @ Z_UP_TO_Y_UP  # back to z-up: C^T p
     order = [take.joint_names.index(n) for n in names]
     np.testing.assert_allclose(pos_z, take.joint_positions()[:, order], atol=POS_TOL_M)
+
+
+def test_minimum_jerk_dancer_holds_still_on_its_key_beats_and_moves_between():
+    """``minjerk`` (synth/minjerk.py): every joint still during each hold around a key beat, one
+    minimum-jerk movement between holds (zero velocity at its ends, moving in the middle)."""
+    from dance_keypose.core.synth.minjerk import minimum_jerk
+
+    tau = np.linspace(0, 1, 101)
+    s = minimum_jerk(tau)
+    assert s[0] == 0 and s[-1] == 1 and np.all(np.diff(s) >= 0)
+    assert np.gradient(s, tau)[50] == pytest.approx(1.875, rel=1e-3)  # peak speed 15/8 of the mean
+    sc = make_scenario("minjerk", seed=3, fps=60.0, with_music=False)
+    again = make_scenario("minjerk", seed=3, fps=60.0, with_music=False)
+    np.testing.assert_array_equal(sc.take.rotations_euler_deg, again.take.rotations_euler_deg)
+    pos = sc.take.positions()
+    t = np.arange(sc.take.n_frames) / 60.0
+    speed = np.linalg.norm(np.gradient(pos["hand_l"], axis=0) * 60.0, axis=1)  # m/frame * frames/s
+    hold = max(speed[np.abs(t - k) <= 0.1].max() for k in sc.key_pose_times_s)  # holds last >= 0.25 s
+    mids = 0.5 * (sc.key_pose_times_s[:-1] + sc.key_pose_times_s[1:])
+    moving = np.median([speed[np.argmin(np.abs(t - m))] for m in mids])
+    assert hold < 0.25 and moving > 0.5 and hold < 0.3 * moving, (hold, moving)  # tremor vs movement

@@ -5,8 +5,8 @@ Run with ``-s`` to see the F per seed (``| scenario | speed | fps | F seeds 0/1/
 
 Targets (defaults): key-pose F >= 0.95 on clean/misstep-like dances and >= 0.9 on fast ones, at
 every speed level 0.5x-2x (F averaged over the seeds, and no seed below 0.85). ``other`` (a
-deliberately different dancer, misstep-like, travelling) is measured, not a target: see
-:data:`OTHER_MEAN_F_MIN`.
+deliberately different dancer, misstep-like, travelling) is measured, short of the target at 0.5x
+and 1x: see :data:`OTHER_MEAN_F_MIN`.
 """
 
 from __future__ import annotations
@@ -27,8 +27,17 @@ SPEEDS = (0.5, 1.0, 2.0)
 TARGETS = {"travel": (120.0, 0.95), "gentle": (120.0, 0.95), "standing": (120.0, 0.95),
            "kinect": (24.0, 0.95), "fast": (120.0, 0.9)}
 WORST_SEED_F_MIN = 0.85
-#: ``other`` at 1x: measured mean F (issue 9 report), kept from getting worse.
-OTHER_MEAN_F_MIN = 0.8  # measured 0.85 (seeds 0-2: 0.76, 0.92, 0.87)
+#: Deliberately different dancers per speed level: least mean F over the seeds, the level measured
+#: (``-s`` prints it), kept from getting worse; short of the 0.95 target where below it.
+#: ``other`` (misstep-like, Mixamo names, travel, tremor) with the feet relative to the dancer's
+#: path, criterion 2 by the rise and stillness-centred candidates: 0.5x 0.835, 1x 0.944, 2x 0.96
+#: (before them, world-space feet: 0.76, 0.85, 0.85).
+OTHER_MEAN_F_MIN = {0.5: 0.82, 1.0: 0.93, 2.0: 0.95}
+#: ``minjerk`` (another generator: one minimum-jerk movement between holds of 0.25-0.8 s, key
+#: beats every 1-4 beats): 0.5x 0.90, 1x 0.88, 2x 0.79 (before the rise and stillness rules:
+#: 0.85, 0.76, 0.67). At 2x some movements between holds barely move the CM (steps clipped at the
+#: floor's edge): one long CM stop holds two key beats.
+MINJERK_MEAN_F_MIN = {0.5: 0.89, 1.0: 0.87, 2.0: 0.78}
 
 
 def _f(sc, **params):
@@ -57,12 +66,26 @@ def test_the_paper_settings_lose_the_travelling_and_gentle_dancers():
         assert paper <= 0.6 and default >= 0.9, (name, paper, default)
 
 
-def test_another_dancer_with_mixamo_names_and_other_proportions():
+@pytest.mark.parametrize("speed", SPEEDS)
+def test_another_dancer_with_mixamo_names_and_other_proportions(speed):
     sc = make_scenario("other", seed=0, with_music=False)
     assert sc.take.role_joints["hand_l"] == "mixamorig:LeftHand"
     assert "mixamorig:Hips" in sc.take.joint_names
-    scores = [_f(make_scenario("other", seed=s, with_music=False))[0] for s in SEEDS]
-    assert np.mean(scores) >= OTHER_MEAN_F_MIN, scores
+    scores = [_f(make_scenario("other", seed=s, with_music=False, speed=speed))[0] for s in SEEDS]
+    print(f"\n| other | {speed:g}x | 120 fps | " + " / ".join(f"{f:.2f}" for f in scores)
+          + f" | {np.mean(scores):.3f} |")
+    assert np.mean(scores) >= OTHER_MEAN_F_MIN[speed], scores
+
+
+@pytest.mark.parametrize("speed", SPEEDS)
+def test_a_minimum_jerk_dancer_from_another_generator(speed):
+    sc = make_scenario("minjerk", seed=0, with_music=False, speed=speed)
+    assert np.all(np.isin(sc.key_pose_times_s, sc.beat_times_s)) and 1 in np.diff(
+        np.searchsorted(sc.beat_times_s, sc.key_pose_times_s))  # key beats 1-4 beats apart
+    scores = [_f(make_scenario("minjerk", seed=s, with_music=False, speed=speed))[0] for s in SEEDS]
+    print(f"\n| minjerk | {speed:g}x | 120 fps | " + " / ".join(f"{f:.2f}" for f in scores)
+          + f" | {np.mean(scores):.3f} |")
+    assert np.mean(scores) >= MINJERK_MEAN_F_MIN[speed], scores
 
 
 def test_gentle_movement_peaks_below_the_papers_max_speed():

@@ -24,6 +24,9 @@ Scenarios modelled on takes from elsewhere (issue 9), with known answers:
   use :meth:`Scenario.positions`.
 - ``other``: a deliberately different dancer: other proportions, Mixamo joint names, longer and
   shorter holds, a different movement style between holds, more tremor; it also travels.
+- ``minjerk``: another generator altogether (:mod:`.minjerk`): one minimum-jerk movement of every
+  joint group and of the root between holds of varying length (0.25-0.8 s), key beats every 1-4
+  beats, other proportions; ``clean``'s music.
 
 Any scenario takes an overall speed level (``make_scenario(..., speed=0.5..2.0)``, default 1).
 
@@ -44,7 +47,7 @@ from . import variants
 from .dancer import DancePlan, SynthTake, dance
 from .grid import beat_grid
 
-SCENARIOS = ("clean", "misstep", "fast", "drift", "travel", "gentle", "standing", "kinect", "other")
+SCENARIOS = ("clean", "misstep", "fast", "drift", "travel", "gentle", "standing", "kinect", "other", "minjerk")
 #: Scenarios of the beat-grid check (issue 11), also built by :func:`make_scenario`.
 BEAT_CHECK_SCENARIOS = ("double_time", "click_180", "offbeat")
 #: Music style of each scenario (:func:`~.music.render_music`); "folk" when not listed.
@@ -52,7 +55,10 @@ MUSIC_STYLE = {"double_time": "double_time", "click_180": "click", "offbeat": "o
 #: Every-beat dancers (issue 11): scenario -> (tempo BPM, beats, hold s).
 EVERY_BEAT = {"double_time": (66.0, 40, 0.3), "click_180": (180.0, 96, 0.1), "offbeat": (100.0, 60, 0.18)}
 #: Scenarios built on the ``clean`` / ``misstep`` plans, with their changes (see the module docstring).
-_LIKE = {"travel": "clean", "gentle": "clean", "standing": "clean", "kinect": "misstep", "other": "misstep"}
+_LIKE = {"travel": "clean", "gentle": "clean", "standing": "clean", "kinect": "misstep", "other": "misstep",
+         "minjerk": "clean"}
+#: ``minjerk``: key beats every 1-4 beats (its own draw, not ``clean``'s 2-4).
+MINJERK_KEY_GAPS = (1, 2, 2, 3, 4)
 #: Standing start (s) before the music, per scenario.
 STANDING_S = {"standing": 6.0, "kinect": 4.0}
 #: Range of overall speed levels accepted by ``make_scenario(speed=...)``.
@@ -60,7 +66,7 @@ SPEED_RANGE = (0.25, 4.0)
 #: Peak relative tempo change of each scenario's music (``beat_grid(drift=...)``): the tempo rises
 #: by this fraction towards mid-piece and comes back, as live folk music drifts.
 DEFAULT_DRIFT = {"clean": 0.0, "misstep": 0.0, "fast": 0.0, "drift": 0.03, "travel": 0.0, "gentle": 0.0,
-                 "standing": 0.0, "kinect": 0.0, "other": 0.0, "double_time": 0.0, "click_180": 0.0,
+                 "standing": 0.0, "kinect": 0.0, "other": 0.0, "minjerk": 0.0, "double_time": 0.0, "click_180": 0.0,
                  "offbeat": 0.0}
 #: Largest ``|drift|`` accepted (the tempo factor ``1 + drift * sin(...)`` stays well above 0).
 MAX_DRIFT = 0.5
@@ -199,7 +205,16 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
     standing_s = STANDING_S.get(name, 0.0)
     plan, tempo = _plan(_LIKE.get(name, name), seed, n_beats, float(drift), start_s=0.6 + standing_s)
     plan = _restyle(name, plan, seed, standing_s, float(speed))
-    take = dance(plan, fps=fps, seed=seed)
+    if name == "minjerk":
+        from .minjerk import minimum_jerk_dance
+
+        keys = _key_beats(np.random.default_rng([seed, 1985, 1]), plan.beat_times_s.size, MINJERK_KEY_GAPS)
+        plan = dataclasses.replace(plan, key_beats=keys)
+        take = variants.reproportion(minimum_jerk_dance(plan.beat_times_s, keys, duration_s=plan.duration_s,
+                                                        fps=fps, seed=seed, speed=float(speed)),
+                                     arms=0.95, legs=1.06, trunk=0.94)
+    else:
+        take = dance(plan, fps=fps, seed=seed)
     if name in ("travel", "other"):
         take = variants.travel(take, speed_mps=(0.4 if name == "travel" else 0.25) * speed, seed=seed)
     if name == "other":
