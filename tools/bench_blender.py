@@ -118,6 +118,9 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             result = run.detect_key_poses_in_scene(scene, options)
             times.append(time.perf_counter() - t0)
+        from dance_keypose.report import report_dict
+
+        read_method = report_dict(result)["params"]["read_method"]  # while the scene is alive
         stages, take = _stage_times(scene, arm, options)
         frame_set_s, frame_set_diff_m = _frame_set_read(scene, arm, take)
         audio_s = float(scenario.samples.shape[0]) / scenario.sr
@@ -136,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         "target_s": TARGET_S, "meets_target": median <= TARGET_S,
         "n_beats": int(result.beats.frames.size), "n_key_poses": int(result.key_pose_frames().size),
         "stages_s": stages, "frame_set_read_s": frame_set_s, "frame_set_over_fast_ratio": ratio,
-        "frame_set_vs_fast_max_diff_m": frame_set_diff_m, "read_method": report["params"]["read_method"],
+        "frame_set_vs_fast_max_diff_m": frame_set_diff_m, "read_method": read_method,
         "bpy_import_s": startup_s, "scene_build_s": build_s,
     }
     out = ROOT / "out" / "bench" / "blender.json"
@@ -155,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"| stage: {name[:-2].replace('_', ' ')} | {value:.3f} |")
     print(f"| same joints by `frame_set` on every frame | {frame_set_s:.3f} |")
     print(f"| ratio frame_set / fast read | {ratio:.1f}x |")
-    print(f"\nbeats {len(report['beats'])}, key poses {len(report['key_poses'])}, fast vs frame_set "
+    print(f"\nbeats {result['n_beats']}, key poses {result['n_key_poses']}, fast vs frame_set "
           f"max diff {frame_set_diff_m:.2e} m; written {out.relative_to(ROOT)}")
     return 0 if median <= TARGET_S else 1
 

@@ -108,8 +108,9 @@ def hampel(arr: np.ndarray, *, fps: float) -> tuple[np.ndarray, int]:
         return arr, 0
     # a sample OUTLIER_MIN_M away from the running median steps at least half that from a neighbour
     step = np.diff(arr, axis=0)
-    if not np.any(np.einsum("ij,ij->i", step, step) > (OUTLIER_MIN_M / 2) ** 2):
-        return arr, 0
+    big = OUTLIER_MIN_M / 2
+    if np.abs(step).max() <= big / np.sqrt(3.0) or not np.any(np.einsum("ij,ij->i", step, step) > big ** 2):
+        return arr, 0  # (no axis steps big / sqrt(3): no step of length big either)
     med = median_filter(arr, size=(size, 1), mode="nearest")
     dist = np.linalg.norm(arr - med, axis=1)
     scale = 1.4826 * float(np.median(np.abs(dist - np.median(dist))))
@@ -164,7 +165,8 @@ def clean(arrays: Mapping[str, np.ndarray], *, fps: float, required: tuple, base
     n_frames = next(iter(arrays.values())).shape[0]
     gap = np.zeros(n_frames, dtype=bool)
     cleaned, untracked, outliers, noise, sigma = {}, {}, {}, {}, {}
-    if all(np.isfinite(arr.sum()) and arr.any(axis=1).all() for arr in arrays.values()):
+    if all(np.isfinite(arr.sum()) and (np.count_nonzero(arr) == arr.size or arr.any(axis=1).all())
+           for arr in arrays.values()):
         masks = {role: np.zeros(n_frames, dtype=bool) for role in arrays}  # the usual, fully tracked take
     else:
         masks = {role: untracked_mask(arr) for role, arr in arrays.items()}
