@@ -12,7 +12,9 @@ the centre of its stillness with take thresholds (each sample weighted by how fa
 threshold it is: a slow approach or departure at the run's edge barely moves it).
 A hand or the CM is stopped at a beat when one of its candidates lies within the beat's window
 (``|candidate - beat| <= half-window``, §3.2.3); a dip below ``min_speed_mps`` that criterion 2
-merged into an earlier stop is NOT a stop.
+merged into an earlier stop is NOT a stop. With take thresholds the CM's stop lasts: the CM is
+stopped at a beat when any sample of a candidate's run below ``min_speed_mps`` lies within the
+window (:func:`held_runs`) -- the body's centre at rest while the limbs come to their pose.
 
 Candidates of a foot (§3.2.2, Fig. 6): the rise and decay points of its speed (crossing
 ``min_speed_mps`` up and down) whose area between them -- the distance moved -- exceeds
@@ -157,14 +159,41 @@ def _planted_at(planted: np.ndarray, grid_s: np.ndarray, times_s: np.ndarray) ->
     return out
 
 
-def stopped_at(times_s, half_s, candidates, planted, grid_s) -> dict:
+def held_runs(speed_mps: np.ndarray, candidates: np.ndarray, *, min_speed_mps: float) -> np.ndarray:
+    """``(n,)`` bool: the runs of samples below ``min_speed_mps`` that hold one of the candidates
+    (sample indices): the stops' whole durations."""
+    starts, ends = _runs(np.asarray(speed_mps) < min_speed_mps)
+    held = np.zeros(np.asarray(speed_mps).size, dtype=bool)
+    if starts.size == 0 or candidates.size == 0:
+        return held
+    run = np.searchsorted(starts, candidates, side="right") - 1
+    run = np.unique(run[(run >= 0) & (candidates <= ends[np.clip(run, 0, None)])])
+    marks = np.zeros(held.size + 1, dtype=np.int64)
+    np.add.at(marks, starts[run], 1)
+    np.add.at(marks, ends[run] + 1, -1)
+    return np.cumsum(marks[:-1]) > 0
+
+
+def _held_within(held: np.ndarray, grid_s: np.ndarray, times_s: np.ndarray, half_s) -> np.ndarray:
+    """Whether ``held`` (on the grid) is True anywhere within ``half_s`` of each time."""
+    rate = 1.0 / (grid_s[1] - grid_s[0])
+    cum = np.concatenate([[0], np.cumsum(held)])
+    a = np.clip(np.ceil((times_s - half_s) * rate - 1e-9).astype(np.int64), 0, held.size)
+    b = np.clip(np.floor((times_s + half_s) * rate + 1e-9).astype(np.int64) + 1, 0, held.size)
+    return cum[np.maximum(a, b)] - cum[a] > 0
+
+
+def stopped_at(times_s, half_s, candidates, planted, grid_s, held=None) -> dict:
     """Per part, whether it is stopped at each time (§3.2.3), ``part -> (n,) bool``.
 
-    Hands and CM: a candidate within ``half_s``. Feet: planted at the time, or a rise/decay point
-    within ``half_s``.
+    Hands and CM: a candidate within ``half_s`` (or, given ``held``, part -> ``(n_grid,)`` bool
+    from :func:`held_runs`, any sample of a candidate's stop within ``half_s``). Feet: planted at
+    the time, or a rise/decay point within ``half_s``.
     """
     times_s = np.asarray(times_s, dtype=float)
     out = {p: _nearest_distance(candidates[p], times_s) <= half_s for p in PARTS}
+    for p, mask in (held or {}).items():
+        out[p] |= _held_within(mask, grid_s, times_s, np.broadcast_to(half_s, times_s.shape))
     for p in FEET:
         out[p] |= _planted_at(planted[p], grid_s, times_s)
     return out

@@ -27,6 +27,12 @@ its speed relative to its drift (:func:`.body.path_drift`: the running median, o
 :data:`PATH_BEATS` beat intervals or :data:`PATH_S` in the modes without music, of the CM velocity
 while the hands are still), so that a dancer travelling across the floor who holds a pose stops there, and the
 feet likewise (a planted foot gliding with the travel is planted); ``"world"`` the paper's world-space CM and feet.
+With take thresholds, three rules adapt §3.2.2-3 to dancers unlike the paper's (movements of very
+different sizes, slow approaches, long holds of the body's centre): criterion 2 also separates two
+stops when the speed between them rises more than ``min_speed`` above both; a candidate sits at the
+centre of the stillness of its run below ``min_speed``; and the CM is stopped at a beat when its
+stop (that run) overlaps the beat's window (:mod:`.candidates`). The paper's absolute thresholds
+keep the rules as printed.
 Gaps (untracked frames) are never a stop nor motion: there the speed is held between the part's
 two thresholds, feet are not planted, rise/decay points at a gap's edge do not count, and a beat
 in a gap is never a key pose.
@@ -46,7 +52,7 @@ import numpy as np
 from scipy.ndimage import binary_dilation
 
 from . import body, cleaning
-from .candidates import (COMPONENTS, FEET, coincidences, foot_events, stop_candidates,
+from .candidates import (COMPONENTS, FEET, coincidences, foot_events, held_runs, stop_candidates,
                          stopped_at, stopped_components)
 from .cleaning import Cleaning
 from .errors import InvalidInputError
@@ -233,7 +239,11 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         thr["window_s"] = float(params.coincidence_window_s)
         if beats.size == 1:
             warnings.append("only one beat: the beat window falls back to coincidence_window_s")
-    stopped_at_beat = stopped_at(beats, half_s, candidates, planted, grid_s)
+    # take thresholds: the CM is stopped at a beat when its stop (the run below min_speed holding a
+    # candidate) overlaps the window: the body's centre at rest while the limbs come to their pose
+    held = ({"cm": held_runs(analysed["cm"], np.rint(candidates["cm"] * rate).astype(np.int64),
+                             min_speed_mps=lo["cm"])} if params.thresholds == "take" else None)
+    stopped_at_beat = stopped_at(beats, half_s, candidates, planted, grid_s, held)
 
     if mode in MUSIC_MODES:
         beat_idx = np.clip(np.rint(beats * rate).astype(int), 0, valid.size - 1)

@@ -18,7 +18,7 @@ import math
 import numpy as np
 import pytest
 
-import bpy  # noqa: F401  (both venvs ship the bpy module)
+import bpy  # noqa: E402  (both venvs ship the bpy module)
 
 from dance_keypose.blender import build, run
 from dance_keypose.core.evaluate import score_key_poses
@@ -30,9 +30,9 @@ from dance_keypose.registration import properties_registered
 from dance_keypose.run_options import RunOptions
 
 POSITION_TOLERANCE_M = 1e-4
-#: ``other``, seed 0, 1x, true beats: measured 0.917 (tests/core/test_takes_from_elsewhere.py -s
-#: prints 0.92 at 120 fps; the analysis grid makes 60 fps the same).
-F_MIN = 0.91
+#: ``other``, seed 0, 1x, true beats: measured 0.96 (tests/core/test_takes_from_elsewhere.py -s
+#: prints it at 120 fps; the analysis grid makes 60 fps the same).
+F_MIN = 0.95
 FPS = 60.0
 #: Take coordinates -> the rig's local ones under a +90 degree X object rotation: (x, y, z) -> (x, z, -y).
 UNDO_X90 = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
@@ -51,8 +51,16 @@ def _as_arrived(take, *, rotated: bool):
                                end_sites_m={j: np.asarray(o) * 100.0 for j, o in take.end_sites_m.items()})
 
 
+@pytest.fixture
+def scene_left_fresh(fresh_blend):
+    """``fresh_blend``, and a fresh file again afterwards: the run's results do not outlive the test."""
+    yield fresh_blend
+    bpy.ops.wm.read_homefile(use_factory_startup=True)
+
+
 @pytest.mark.parametrize("rotated", [False, True], ids=["bvh_cm_scaled", "fbx_like_scaled_rotated"])
-def test_a_mixamo_rig_in_centimetres_under_an_object_transform(fresh_blend, tmp_path, rotated):
+def test_a_mixamo_rig_in_centimetres_under_an_object_transform(scene_left_fresh, tmp_path, rotated):
+    fresh_blend = scene_left_fresh
     sc = make_scenario("other", seed=0, fps=FPS, with_music=False)
     arrived = dataclasses.replace(sc, take=_as_arrived(sc.take, rotated=rotated))
     armature, _strip = build.build_scene_from_scenario(arrived, workdir=tmp_path, scene=fresh_blend)

@@ -432,3 +432,27 @@ def test_result_arrays_are_read_only(scenarios):
         res.speeds["cm"] = np.zeros(3)
     with pytest.raises(TypeError):
         res.thresholds["min_speed_mps"] = 1.0
+
+
+def test_take_rules_rise_stillness_centre_and_held_runs():
+    """Criterion 2 by the rise, the stillness-centred candidate and a stop's whole run (take thresholds)."""
+    from dance_keypose.core.candidates import held_runs
+
+    fps = 100.0
+    t = np.arange(0, 4, 1 / fps)
+    # holds at 1 s and 2.5 s, a slow movement between (peak 0.4 m/s: below max_speed 0.6); the
+    # first hold is approached slowly from 0.5 s (0.2 m/s, below min_speed 0.25)
+    speed = np.where(t < 0.5, 1.0, 0.2)
+    speed = np.where((t >= 0.8) & (t <= 1.2), 0.02, speed)
+    speed = np.where((t > 1.2) & (t < 2.3), 0.4, speed)
+    speed = np.where((t >= 2.3) & (t <= 2.7), 0.02, speed)
+    speed = np.where(t > 2.7, 1.0, speed)
+    paper = stop_candidates(speed, min_speed_mps=0.25, max_speed_mps=0.6) / fps
+    np.testing.assert_allclose(paper, [0.85], atol=0.011)  # one stop, at the middle of the run 0.5-1.2 s
+    take = stop_candidates(speed, min_speed_mps=0.25, max_speed_mps=0.6, min_rise_mps=0.25,
+                           centre="stillness") / fps
+    # two stops, each at the centre of its stillness: (30 * 0.05 * 0.645 + 41 * 0.23 * 1.0) / (30 * 0.05 + 41 * 0.23)
+    np.testing.assert_allclose(take, [0.952, 2.5], atol=0.011)
+    held = held_runs(speed, np.rint(take * fps).astype(int), min_speed_mps=0.25)
+    assert held[int(0.6 * fps)] and held[int(2.6 * fps)] and not held[int(1.8 * fps)]
+    assert not held_runs(speed, np.zeros(0, dtype=int), min_speed_mps=0.25).any()

@@ -29,15 +29,15 @@ TARGETS = {"travel": (120.0, 0.95), "gentle": (120.0, 0.95), "standing": (120.0,
 WORST_SEED_F_MIN = 0.85
 #: Deliberately different dancers per speed level: least mean F over the seeds, the level measured
 #: (``-s`` prints it), kept from getting worse; short of the 0.95 target where below it.
-#: ``other`` (misstep-like, Mixamo names, travel, tremor) with the feet relative to the dancer's
-#: path, criterion 2 by the rise and stillness-centred candidates: 0.5x 0.835, 1x 0.944, 2x 0.96
-#: (before them, world-space feet: 0.76, 0.85, 0.85).
-OTHER_MEAN_F_MIN = {0.5: 0.82, 1.0: 0.93, 2.0: 0.95}
+#: ``other`` (misstep-like, Mixamo names, travel, tremor), with the feet relative to the dancer's
+#: path and the take-threshold rules of criterion 2 and of the CM's stop (core/candidates.py):
+#: 0.5x 0.915 (0.92, 0.87, 0.96), 1x 0.973 (0.96, 1.0, 0.96), 2x 0.96 (0.96 each); before them
+#: (world-space feet, point candidates) 0.76, 0.85, 0.85.
+OTHER_MEAN_F_MIN = {0.5: 0.9, 1.0: 0.96, 2.0: 0.95}
 #: ``minjerk`` (another generator: one minimum-jerk movement between holds of 0.25-0.8 s, key
-#: beats every 1-4 beats): 0.5x 0.90, 1x 0.88, 2x 0.79 (before the rise and stillness rules:
-#: 0.85, 0.76, 0.67). At 2x some movements between holds barely move the CM (steps clipped at the
-#: floor's edge): one long CM stop holds two key beats.
-MINJERK_MEAN_F_MIN = {0.5: 0.89, 1.0: 0.87, 2.0: 0.78}
+#: beats every 1-4 beats): 0.5x 0.896 (0.84, 0.92, 0.93), 1x 0.907 (0.90, 0.82, 1.0), 2x 0.921
+#: (0.94, 0.86, 0.97); before those rules 0.85, 0.76, 0.67.
+MINJERK_MEAN_F_MIN = {0.5: 0.88, 1.0: 0.89, 2.0: 0.9}
 
 
 def _f(sc, **params):
