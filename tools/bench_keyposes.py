@@ -28,7 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dance_keypose.core.keyposes import detect_key_poses  # noqa: E402
-from dance_keypose.core.params import MODES, KeyPoseParams  # noqa: E402
+from dance_keypose.core.params import STOP_MODES, KeyPoseParams  # noqa: E402
 from dance_keypose.core.synth import make_scenario  # noqa: E402
 
 TARGET_S = 0.1
@@ -53,7 +53,7 @@ def main(argv: list[str] | None = None) -> int:
     n_frames, n_joints = joints.shape[:2]
 
     rows = []
-    runs_of = {mode: KeyPoseParams(mode=mode) for mode in MODES}
+    runs_of = {mode: KeyPoseParams(mode=mode) for mode in STOP_MODES}
     runs_of["paper*"] = KeyPoseParams(cm_frame="world", thresholds="absolute")  # the paper's settings, baseline
     for mode, params in runs_of.items():
         detect_key_poses(positions, fps=take.fps, beat_times_s=beats, params=params)  # warm-up

@@ -38,7 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from dance_keypose.core.keyposes import detect_key_poses  # noqa: E402
-from dance_keypose.core.params import MODES, PARTS, KeyPoseParams  # noqa: E402
+from dance_keypose.core.params import PARTS, STOP_MODES, KeyPoseParams  # noqa: E402
 
 DATA = ROOT.parent / "shared" / "data" / "dance"
 MOTION_FPS = 25.0  # Dance-with-Melody frame rate (its README)
@@ -64,7 +64,7 @@ DWM_JOINTS = {
     "head": (0, 1), "neck": (3, 12),  # mid-shoulders stands for the cervicale
 }
 #: Rows per take: label -> KeyPoseParams fields.
-ROWS = {**{m: {"mode": m} for m in MODES}, "paper*": {"mode": "paper", "cm_frame": "world",
+ROWS = {**{m: {"mode": m} for m in STOP_MODES}, "paper*": {"mode": "paper", "cm_frame": "world",
                                                       "thresholds": "absolute"}}
 
 

@@ -10,7 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 #: Modes of the paper's comparisons (§4.2). ``paper`` is the full method.
-MODES = ("paper", "speed_only", "no_cm", "no_music", "moves")
+#: The stop modes (:func:`dance_keypose.core.keyposes.detect_key_poses`); ``moves`` is
+#: :func:`dance_keypose.core.moves.detect_moves`, and :func:`dance_keypose.core.detect.detect` runs either.
+STOP_MODES = ("paper", "speed_only", "no_cm", "no_music")
+MODES = (*STOP_MODES, "moves")
 
 #: Where the stop thresholds come from (``KeyPoseParams.thresholds``): the take's own speed peaks,
 #: or the paper's absolute m/s.

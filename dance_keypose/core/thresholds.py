@@ -31,8 +31,6 @@ from scipy.signal import find_peaks
 
 from .params import PARTS, KeyPoseParams
 
-#: Settings of ``KeyPoseParams.thresholds``.
-THRESHOLD_SOURCES = ("take", "absolute")
 #: Fractions of the median speed peak ``P`` (the paper's 0.6 and 0.25 m/s at P = 1.2 m/s).
 MAX_FRACTION = 0.5
 MIN_FRACTION = 0.21

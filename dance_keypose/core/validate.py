@@ -6,19 +6,19 @@ import numpy as np
 
 from .candidates import COMPONENTS
 from .errors import InvalidInputError
-from .params import MODES, KeyPoseParams
-from .thresholds import THRESHOLD_SOURCES
+from .params import CM_FRAMES, STOP_MODES, THRESHOLDS, KeyPoseParams
 
-#: Settings of ``KeyPoseParams.cm_frame``.
-CM_FRAMES = ("path", "world")
 
 
 def check_params(params: KeyPoseParams) -> None:
     """Raise :class:`InvalidInputError` naming the first out-of-range or mistyped field."""
-    if params.mode not in MODES:
-        raise InvalidInputError(f"mode must be one of {MODES}, got {params.mode!r}")
-    if params.thresholds not in THRESHOLD_SOURCES:
-        raise InvalidInputError(f"thresholds must be one of {THRESHOLD_SOURCES}, got {params.thresholds!r}")
+    if params.mode == "moves":
+        raise InvalidInputError("mode 'moves' cuts at changes of movement, not at stops: call "
+                                "dance_keypose.core.detect.detect (or core.moves.detect_moves), not detect_key_poses")
+    if params.mode not in STOP_MODES:
+        raise InvalidInputError(f"mode must be one of {STOP_MODES}, got {params.mode!r}")
+    if params.thresholds not in THRESHOLDS:
+        raise InvalidInputError(f"thresholds must be one of {THRESHOLDS}, got {params.thresholds!r}")
     if params.cm_frame not in CM_FRAMES:
         raise InvalidInputError(f"cm_frame must be one of {CM_FRAMES}, got {params.cm_frame!r}")
     for name in ("sigma_s", "min_speed_mps", "max_speed_mps", "foot_length_m", "window_fraction",

@@ -12,7 +12,7 @@ from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.evaluate import score_key_poses
 from dance_keypose.core.keyposes import (BeatDecision, KeyPoseResult, detect_key_poses, foot_events,
                                          segments_from_keys, stop_candidates)
-from dance_keypose.core.params import MODES, PARTS, KeyPoseParams
+from dance_keypose.core.params import PARTS, STOP_MODES, KeyPoseParams
 from dance_keypose.core.synth import make_scenario
 
 #: Frame rates of the invariance tests, friendly and not (NTSC, PAL, odd multiples of the grid).
@@ -200,7 +200,7 @@ def _circling(n=600, fps=60.0):
     return out
 
 
-@pytest.mark.parametrize("mode", MODES)
+@pytest.mark.parametrize("mode", STOP_MODES)
 def test_never_stopping_take_gives_an_empty_result_with_a_warning(mode):
     fps = 60.0
     res = detect_key_poses(_circling(fps=fps), fps=fps, beat_times_s=np.arange(0.5, 9.5, 0.7),
@@ -208,6 +208,17 @@ def test_never_stopping_take_gives_an_empty_result_with_a_warning(mode):
     assert res.key_pose_times_s.size == 0 and res.key_pose_indices.size == 0
     assert res.segments == ((0, 599),)
     assert any("never stops" in w for w in res.warnings)
+
+
+def test_the_moves_mode_is_refused_by_the_stop_detector_and_runs_through_detect():
+    """``detect_key_poses`` is the stop detector: ``moves`` there would silently run the stop rule."""
+    from dance_keypose.core.detect import detect
+
+    fps = 60.0
+    beats = np.arange(0.5, 9.5, 0.7)
+    with pytest.raises(InvalidInputError, match="core.detect.detect"):
+        detect_key_poses(_circling(fps=fps), fps=fps, beat_times_s=beats, params=KeyPoseParams(mode="moves"))
+    assert detect(_circling(fps=fps), fps=fps, beat_times_s=beats, params=KeyPoseParams(mode="moves")).mode == "moves"
 
 
 def test_never_moving_take_gives_an_empty_result_with_a_warning():

@@ -22,7 +22,8 @@ import pytest
 
 from dance_keypose.core.evaluate import match_times, score_key_poses
 from dance_keypose.core.keyposes import detect_key_poses
-from dance_keypose.core.params import MODES, KeyPoseParams
+from dance_keypose.core.params import STOP_MODES as MODES  # the paper's §4.2 comparisons
+from dance_keypose.core.params import KeyPoseParams
 from dance_keypose.core.synth import make_scenario
 from tests.conftest import ROOT
 
