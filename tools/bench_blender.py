@@ -32,7 +32,7 @@ sys.path.insert(0, str(ROOT))
 os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="dkp-bench-user-"))
 
 #: Issue 4: the whole run in at most this, median (s).
-TARGET_S = 1.5
+TARGET_S = 1.0  # issue 9: the whole Detect Key Poses on a 3-minute 120 fps take under 1 s
 
 
 def _stage_times(scene, arm, options) -> tuple[dict, object]:
