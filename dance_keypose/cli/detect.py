@@ -319,25 +319,28 @@ def _run_batch(args: argparse.Namespace, jobs, summary: str | None, options: Run
         row["key"] = job.key
     name = interrupts.signal_name(signum) if signum else None
     settings = dataclasses.asdict(options)
-    if manifest is None:
-        paths = [write_summary(rows, summary, options=settings, interrupted_by=name)]
-    else:
-        from .merge import write_merged, write_shard_summary
+    # the takes are done (or stopped): a signal now waits until the summary is whole, and the summary
+    # says what was done, so a late signal does not change the outcome
+    with interrupts.catch(), interrupts.writing():
+        if manifest is None:
+            paths = [write_summary(rows, summary, options=settings, interrupted_by=name)]
+        else:
+            from .merge import write_merged, write_shard_summary
 
-        paths = [write_shard_summary(rows, manifest.out_dir, manifest=manifest.manifest, shard=manifest.shard,
-                                     options=settings, interrupted_by=name)]
-        if not manifest.sharded:
-            paths.append(write_merged(manifest.out_dir, manifest=manifest.manifest.path)[0])
-    n = counts(rows)
-    line = f"{n['n_ok']} of {len(jobs)} takes done, {n['n_empty']} without beats, {n['n_failed']} failed"
-    if manifest is not None and manifest.sharded:
-        line = f"shard {manifest.shard[0]}/{manifest.shard[1]}: {line}"
-    if n["n_reused"]:
-        line += f" ({n['n_reused']} up to date, kept)"
-    if signum:
-        line += f"; stopped by {name}: {n['n_interrupted']} interrupted, {n['n_not_started']} not started " \
-                "(run the same command again to finish)"
-    print(f"{line}; summary: {', '.join(map(str, paths))}", flush=True)
+            paths = [write_shard_summary(rows, manifest.out_dir, manifest=manifest.manifest,
+                                         shard=manifest.shard, options=settings, interrupted_by=name)]
+            if not manifest.sharded:
+                paths.append(write_merged(manifest.out_dir, manifest=manifest.manifest.path)[0])
+        n = counts(rows)
+        line = f"{n['n_ok']} of {len(jobs)} takes done, {n['n_empty']} without beats, {n['n_failed']} failed"
+        if manifest is not None and manifest.sharded:
+            line = f"shard {manifest.shard[0]}/{manifest.shard[1]}: {line}"
+        if n["n_reused"]:
+            line += f" ({n['n_reused']} up to date, kept)"
+        if signum:
+            line += f"; stopped by {name}: {n['n_interrupted']} interrupted, {n['n_not_started']} not started " \
+                    "(run the same command again to finish)"
+        print(f"{line}; summary: {', '.join(map(str, paths))}", flush=True)
     if signum:
         return interrupts.exit_status(signum)
     return EXIT_FAILED if n["n_failed"] and not args.allow_failed_takes else EXIT_OK
