@@ -26,7 +26,7 @@ from collections.abc import Iterable, Mapping
 
 from ..core.errors import BoneMappingError
 
-from ..core.body import CM_ROLES, REQUIRED_ROLES
+from ..core.params import CM_ROLES, REQUIRED_ROLES
 
 #: One line per role: which joint it is and which bone's head gives it.
 ROLE_HELP: dict[str, str] = {

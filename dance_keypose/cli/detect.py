@@ -26,7 +26,6 @@ import argparse
 import dataclasses
 import sys
 import time
-from pathlib import Path
 
 from ..core.errors import DanceKeyposeError
 from ..core.params import CM_FRAMES, MODES, THRESHOLDS, KeyPoseParams
@@ -44,9 +43,9 @@ _RUN = RunOptions()
 
 
 def _roles_epilog() -> str:
-    roles = _literals(Path(__file__).parent.parent / "core" / "body.py", "REQUIRED_ROLES", "CM_ROLES")
-    REQUIRED_ROLES, CM_ROLES = roles["REQUIRED_ROLES"], roles["CM_ROLES"]
-    ROLE_HELP = _literals(Path(__file__).parent.parent / "blender" / "bones.py", "ROLE_HELP").get("ROLE_HELP", {})
+    from ..blender.bones import ROLE_HELP  # no bpy, numpy or scipy: role names from core.params
+    from ..core.params import CM_ROLES, REQUIRED_ROLES
+
     width = max(len(r) for r in REQUIRED_ROLES + CM_ROLES)
     lines = ["roles for --bone ROLE=BONE (a role's joint is the HEAD of the bone):",
              "  required (mapped automatically when the names are common, else give them):"]
@@ -65,35 +64,6 @@ def _roles_epilog() -> str:
         "exit status: 0 success, 1 a take or a file failed, 2 bad usage, 130/143 stopped by SIGINT/SIGTERM.",
     ]
     return "\n".join(lines)
-
-
-
-def _literals(path: Path, *names: str) -> dict:
-    """Top-level constants of a module, read from its source without importing it (``detect --help``
-    would otherwise import numpy and scipy for the role names); missing ones are imported."""
-    import ast
-
-    found = {}
-    try:
-        for node in ast.parse(path.read_text(encoding="utf-8")).body:
-            target = node.targets[0] if isinstance(node, ast.Assign) else getattr(node, "target", None)
-            if isinstance(target, ast.Name) and target.id in names and node.value is not None:
-                try:
-                    found[target.id] = ast.literal_eval(node.value)
-                except ValueError:  # an expression, e.g. A + B
-                    pass
-    except (OSError, SyntaxError):
-        pass
-    missing = [n for n in names if n not in found]
-    if missing:
-        import importlib
-
-        module = "..core.body" if path.parent.name == "core" else "..blender.bones"
-        try:
-            found.update({n: getattr(importlib.import_module(module, __package__), n) for n in missing})
-        except Exception:  # noqa: BLE001 - descriptions are a nicety; the names come from the core
-            pass
-    return found
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:

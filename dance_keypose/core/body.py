@@ -15,14 +15,8 @@ from numpy.lib.stride_tricks import sliding_window_view
 from scipy.ndimage import gaussian_filter1d, median_filter
 
 from .errors import InvalidInputError
-from .params import PARTS
+from .params import ALL_ROLES, CM_ROLES, PARTS, REQUIRED_ROLES  # noqa: F401 (roles re-exported)
 
-#: Roles every take must provide (waist centre, the hips for the waist axis, the end effectors).
-REQUIRED_ROLES = ("waist", "hip_l", "hip_r", "hand_l", "hand_r", "foot_l", "foot_r")
-#: Optional roles that refine the centre-of-mass estimate.
-CM_ROLES = ("head", "neck", "chest", "shoulder_l", "shoulder_r", "elbow_l", "elbow_r",
-            "knee_l", "knee_r", "toe_l", "toe_r")
-ALL_ROLES = REQUIRED_ROLES + CM_ROLES
 #: Parts measured also relative to the dancer's path with ``path_s`` (besides the CM): a planted
 #: foot that glides with the travel or a turn is still relative to the path.
 PATH_FEET = ("foot_l", "foot_r")

@@ -21,6 +21,13 @@ THRESHOLDS = ("take", "absolute")
 #: Frames of the centre of mass (``KeyPoseParams.cm_frame``): relative to the dancer's path, or world.
 CM_FRAMES = ("path", "world")
 
+#: Roles every take must provide (waist centre, the hips for the waist axis, the end effectors).
+REQUIRED_ROLES = ("waist", "hip_l", "hip_r", "hand_l", "hand_r", "foot_l", "foot_r")
+#: Optional roles that refine the centre-of-mass estimate.
+CM_ROLES = ("head", "neck", "chest", "shoulder_l", "shoulder_r", "elbow_l", "elbow_r",
+            "knee_l", "knee_r", "toe_l", "toe_r")
+ALL_ROLES = REQUIRED_ROLES + CM_ROLES
+
 #: Body parts tested at every beat (§3.1).
 PARTS = ("hand_l", "hand_r", "foot_l", "foot_r", "cm")
 
