@@ -19,7 +19,7 @@ import dataclasses
 import functools
 import json
 import os
-import re
+import tomllib
 from pathlib import Path
 
 from .outputs import is_our_json, jsonable, read_json
@@ -32,11 +32,11 @@ def version() -> str:
     here = Path(__file__).resolve().parent.parent
     for manifest in (here / "blender_manifest.toml", here.parent / "blender_manifest.toml"):
         try:
-            match = re.search(r'^version\s*=\s*"([^"]+)"', manifest.read_text(encoding="utf-8"), re.M)
-        except OSError:
+            found = tomllib.loads(manifest.read_text(encoding="utf-8")).get("version")
+        except (OSError, tomllib.TOMLDecodeError):
             continue
-        if match:
-            return match.group(1)
+        if isinstance(found, str) and found:
+            return found
     return "unknown"
 
 
