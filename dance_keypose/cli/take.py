@@ -97,6 +97,7 @@ def run_job(job) -> dict:
     with properties_registered():  # left as found: bpy 4.5 hangs at exit with our properties registered
         with _held_output(show=job.debug) as held, warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
+            warnings.simplefilter("ignore", ResourceWarning)  # e.g. Blender's BVH importer's open file
             report, result = _analyse(job)
         known = [str(w) for w in report.get("warnings", ())]
         report["warnings"] = known + [w for w in _warning_lines(caught) if w not in known]

@@ -267,6 +267,8 @@ def test_bvh_and_audio_build_the_same_scene(takes, subprocess_report, tmp_path):
     check_report(report, fps=SCENARIO["fps"])
     assert [k["frame"] for k in report["key_poses"]] == [k["frame"] for k in reference["key_poses"]]
     assert [b["frame"] for b in report["beats"]] == pytest.approx([b["frame"] for b in reference["beats"]], abs=1e-3)
+    # Blender's importer leaves the BVH open: a ResourceWarning is not the user's to act on
+    assert not any("unclosed file" in w for w in report["warnings"]), report["warnings"]
 
     # music time 0.5 s at the first frame: the same beats land 0.5 s (15 frames) earlier
     shifted = tmp_path / "shifted.json"
