@@ -4,8 +4,12 @@ Usage::
 
     .venv/bin/python tools/eval_moves.py [--seeds 5] [--json OUT] [--only synth|salsa] [--set NAME=VALUE ...]
 
-Synthetic: every style of :data:`dance_keypose.core.synth.flow.FLOW_STYLES` (seeds 0..n-1), with
-and without the meter (``beat_in_bar``). Real: ``../shared/data/dance/salsa_3dlife_bertrand_c3_t1``
+Synthetic: every style of :data:`dance_keypose.core.synth.flow.FLOW_STYLES` (seeds 0..n-1) in three
+conditions: ``meter`` (the true beats and ``beat_in_bar``), ``beats only`` (the true beats, no meter)
+and ``tracked`` (what a Blender run gets: the beats, meter and counts that
+:func:`dance_keypose.core.beats.track_beats` finds in the scenario's music with the default
+``BeatParams``, the counts passed only when the tracker gives a meter, as ``RunResult.beat_in_bar``
+does; the metrics' tolerances stay those of the true beats). Real: ``../shared/data/dance/salsa_3dlife_bertrand_c3_t1``
 (skipped when absent) with the 83 human beats (Kinect time = beat time + 13.85 s, see SALSA_BEAT_OFFSET_S) and their
 downbeats as the meter, and without the meter.
 
@@ -92,7 +96,9 @@ def load_salsa(folder: Path = SALSA) -> dict:
 
 
 def boundary_scores(ref_s, est_s, beats, rng, n_draws=500) -> dict:
-    """F at 1/4 beat and +-1 beat over the annotated span, and the chance F of as many random beats."""
+    """F at 1/4 beat and +-1 beat over the annotated span, and the chance F of as many random beats.
+
+    ``beats`` are the true beats: they set the tolerances and the beats the chance draws pick from."""
     import mir_eval
 
     iv = float(np.median(np.diff(beats)))
@@ -128,11 +134,23 @@ def pair_scores(true_bounds_s, true_labels, segments, our_labels, fps) -> dict:
             "true_pairs": same_true, "our_pairs": same_ours, "our_labels": "".join(o if len(o) == 1 else f"[{o}]" for o in ours)}
 
 
+def tracked_beats(sc) -> tuple[np.ndarray, np.ndarray | None]:
+    """The beats and counts a Blender run gets from the scenario's music (see the module docstring)."""
+    from dance_keypose.core.beats import track_beats
+
+    r = track_beats(sc.samples, sr=sc.sr)
+    beats = np.asarray(r.beat_times_s, dtype=float)
+    bib = np.asarray(r.beat_in_bar)
+    known = r.meter is not None and bib.size == beats.size and bib.size and np.all(bib >= 1)
+    return beats, (bib if known else None)
+
+
 def run_take(positions, fps, beats, beat_in_bar, bounds_s, labels, rng, params=MoveParams(),
-             label_params=LabelParams()) -> dict:
+             label_params=LabelParams(), true_beats=None) -> dict:
     res = detect_moves(positions, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar, params=params)
     lab = label_segments(positions, fps=fps, segments=res.segments, beat_times_s=beats, params=label_params)
-    out = boundary_scores(np.asarray(bounds_s), res.key_pose_times_s, np.asarray(beats), rng)
+    ref_beats = np.asarray(beats if true_beats is None else true_beats)
+    out = boundary_scores(np.asarray(bounds_s), res.key_pose_times_s, ref_beats, rng)
     out.update(pair_scores(np.asarray(bounds_s), list(labels), res.segments, lab.labels, fps))
     return out
 
@@ -195,16 +213,17 @@ def main(argv=None) -> int:
     params, label_params = replace(MoveParams(), **mp), replace(LabelParams(), **lp)
     rng = np.random.default_rng(0)
     results: dict = {}
-    for meter in ((True, False) if args.only != "salsa" else ()):
-        tag = "meter" if meter else "beats only"
+    for tag in (("meter", "beats only", "tracked") if args.only != "salsa" else ()):
         print(f"== synthetic flowing dances ({tag}), seeds 0..{args.seeds - 1}: mean over seeds")
         for name in FLOW_SCENARIOS:
             rows = []
             for seed in range(args.seeds):
-                sc = make_scenario(name, seed=seed, with_music=False)
+                sc = make_scenario(name, seed=seed, with_music=tag == "tracked")
                 pl = sc.plan
-                rows.append(run_take(sc.take.positions(), sc.take.fps, pl.beat_times_s,
-                                     pl.beat_in_bar if meter else None, pl.boundary_times_s, pl.labels, rng, params, label_params))
+                beats, bib = (pl.beat_times_s, pl.beat_in_bar if tag == "meter" else None) if tag != "tracked" \
+                    else tracked_beats(sc)
+                rows.append(run_take(sc.take.positions(), sc.take.fps, beats, bib, pl.boundary_times_s, pl.labels,
+                                     rng, params, label_params, true_beats=pl.beat_times_s))
             mean = {k: _mean([r[k] for r in rows]) for k in rows[0] if k != "our_labels"}
             results[f"{name}/{tag}"] = mean
             print(_fmt(name, mean))
