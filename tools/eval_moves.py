@@ -134,7 +134,7 @@ def pair_scores(true_bounds_s, true_labels, segments, our_labels, fps) -> dict:
             "true_pairs": same_true, "our_pairs": same_ours, "our_labels": "".join(o if len(o) == 1 else f"[{o}]" for o in ours)}
 
 
-def tracked_beats(sc) -> tuple[np.ndarray, np.ndarray | None]:
+def tracked_beats(sc) -> tuple[np.ndarray, np.ndarray | None, float]:
     """The beats and counts a Blender run gets from the scenario's music (see the module docstring)."""
     from dance_keypose.core.beats import track_beats
 
@@ -142,12 +142,13 @@ def tracked_beats(sc) -> tuple[np.ndarray, np.ndarray | None]:
     beats = np.asarray(r.beat_times_s, dtype=float)
     bib = np.asarray(r.beat_in_bar)
     known = r.meter is not None and bib.size == beats.size and bib.size and np.all(bib >= 1)
-    return beats, (bib if known else None)
+    return beats, (bib if known else None), float(r.meter_confidence)
 
 
 def run_take(positions, fps, beats, beat_in_bar, bounds_s, labels, rng, params=MoveParams(),
-             label_params=LabelParams(), true_beats=None) -> dict:
-    res = detect_moves(positions, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar, params=params)
+             label_params=LabelParams(), true_beats=None, meter_confidence=1.0) -> dict:
+    res = detect_moves(positions, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar,
+                       meter_confidence=meter_confidence, params=params)
     lab = label_segments(positions, fps=fps, segments=res.segments, beat_times_s=beats, params=label_params)
     ref_beats = np.asarray(beats if true_beats is None else true_beats)
     out = boundary_scores(np.asarray(bounds_s), res.key_pose_times_s, ref_beats, rng)
@@ -220,10 +221,10 @@ def main(argv=None) -> int:
             for seed in range(args.seeds):
                 sc = make_scenario(name, seed=seed, with_music=tag == "tracked")
                 pl = sc.plan
-                beats, bib = (pl.beat_times_s, pl.beat_in_bar if tag == "meter" else None) if tag != "tracked" \
-                    else tracked_beats(sc)
+                beats, bib, conf = (pl.beat_times_s, pl.beat_in_bar if tag == "meter" else None, 1.0) \
+                    if tag != "tracked" else tracked_beats(sc)
                 rows.append(run_take(sc.take.positions(), sc.take.fps, beats, bib, pl.boundary_times_s, pl.labels,
-                                     rng, params, label_params, true_beats=pl.beat_times_s))
+                                     rng, params, label_params, true_beats=pl.beat_times_s, meter_confidence=conf))
             mean = {k: _mean([r[k] for r in rows]) for k in rows[0] if k != "our_labels"}
             results[f"{name}/{tag}"] = mean
             print(_fmt(name, mean))

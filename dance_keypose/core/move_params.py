@@ -27,8 +27,10 @@ class MoveParams:
     #: flow_mixed 0.99 -> 0.69) and on the salsa take 0.25 lowered F at +-1 beat (0.83 -> 0.78);
     #: the dip is still reported at every beat.
     dip_weight: float = 0.0
-    #: Score added at a downbeat when ``beat_in_bar`` is given.
+    #: Score added at a downbeat, times the bars' confidence (1 for ``beat_in_bar`` given without one).
     bar_weight: float = 1.25
+    #: Find the bar from the motion (:mod:`.motion_meter`) when the music gives none or is less sure.
+    motion_bars: bool = True
     #: Shortest move (beats): peaks closer than this are thinned (``find_peaks(distance=...)``).
     min_move_beats: int = 2
     #: A boundary's score must exceed this (robust z-units of the novelty: (x - median) / (1.4826 MAD)).

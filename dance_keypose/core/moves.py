@@ -15,8 +15,11 @@ novelty"):
    (``kernel_beats``), each curve in robust z-units (median 0, 1.4826 MAD 1), averaged.
 3. The dip of the whole-body speed at each beat relative to the beats around it
    (``dip_context_beats``), in robust z-units, weighted by ``dip_weight``.
-4. A preference for bar lines when the meter is known: ``bar_weight`` is added at downbeats
-   (``beat_in_bar == 1``).
+4. A preference for bar lines: ``bar_weight`` times the bars' confidence is added at downbeats.
+   The bars are the music's counts (``beat_in_bar``, with ``meter_confidence``, 1 by default) or,
+   when they are not given or the motion is surer, the motion's own bar
+   (:func:`.motion_meter.choose_bars`: moves start on bar lines, so the novelty's peaks keep a
+   phase modulo the bar length; ``MoveParams.motion_bars``).
 
 Boundaries are the peaks of the score (``scipy.signal.find_peaks``: height ``min_score``, at
 least ``min_move_beats`` apart). Each boundary is a key pose of a :class:`~.keyposes.KeyPoseResult`
@@ -36,6 +39,7 @@ from scipy.spatial.distance import cdist
 from . import body
 from .errors import InvalidInputError
 from .keyposes import BeatDecision, KeyPoseResult, segments_from_keys
+from .motion_meter import BarEstimate, choose_bars
 from .move_params import MoveParams
 from .params import PARTS
 
@@ -55,8 +59,8 @@ class MoveAnalysis:
     novelty : np.ndarray [shape=(n,)], Foote novelty, robust z-units, averaged over the kernels
     dip : np.ndarray [shape=(n,)], relative dip of the whole-body speed (1 = still, 0 = as around)
     dip_z : np.ndarray [shape=(n,)], the dip in robust z-units
-    bar_position : np.ndarray [shape=(n,), int], ``beat_in_bar`` (0 when the meter is unknown)
-    score : np.ndarray [shape=(n,)], novelty + dip_weight * dip_z + bar_weight * downbeat
+    bar_position : np.ndarray [shape=(n,), int], position in the bar of the chosen bars (0 when no bar is known)
+    score : np.ndarray [shape=(n,)], novelty + dip_weight * dip_z + bar_weight * bar_confidence * downbeat
     boundaries : np.ndarray [int], positions (into the analysed beats) of the move boundaries
     """
 
@@ -70,6 +74,8 @@ class MoveAnalysis:
     bar_position: np.ndarray
     score: np.ndarray
     boundaries: np.ndarray
+    bar_source: str = "none"
+    bar_confidence: float = 0.0
 
     @property
     def boundary_times_s(self) -> np.ndarray:
@@ -242,7 +248,7 @@ def _check(params: MoveParams, beats, beat_in_bar):
 
 
 def analyse_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s, beat_in_bar=None,
-                  params: MoveParams = MoveParams(), _speeds=None) -> MoveAnalysis:
+                  meter_confidence: float = 1.0, params: MoveParams = MoveParams(), _speeds=None) -> MoveAnalysis:
     """Self-similarity, novelty, dips and boundaries of a take's beats (see the module docstring).
 
     Parameters
@@ -251,6 +257,7 @@ def analyse_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times
     fps : float, frames per second
     beat_times_s : array-like [shape=(n_beats,)], seconds, increasing
     beat_in_bar : array-like [shape=(n_beats,), int], optional, 1 = downbeat
+    meter_confidence : float, 0..1, how sure the music is of ``beat_in_bar`` (1: the user's, a file's)
     params : MoveParams
 
     Returns
@@ -263,7 +270,8 @@ def analyse_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times
     last_s = (n_frames - 1) / fps
     inside = np.flatnonzero((beats_all >= 0) & (beats_all <= last_s))
     beats = beats_all[inside]
-    bar = np.zeros(beats.size, dtype=int) if bib is None else np.asarray(bib)[inside].astype(int)
+    music_bar = None if bib is None else np.asarray(bib)[inside].astype(int)
+    bar = np.zeros(beats.size, dtype=int) if music_bar is None else music_bar
     if _speeds is None:
         _speeds = body.part_speeds(arrays, fps=fps, sigma_s=params.sigma_s)[:2]
     speeds, grid_s = _speeds
@@ -281,13 +289,20 @@ def analyse_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times
     novelty[0] = min(novelty[0], 0.0)
     dip = speed_dip(body_speed, int(params.dip_context_beats))
     dip_z = _robust_z(dip)
-    score = novelty + params.dip_weight * dip_z + params.bar_weight * (bar == 1)
+    if params.motion_bars:
+        bars = choose_bars(novelty, music_bar, meter_confidence=meter_confidence)
+    else:
+        bars = BarEstimate(music_bar, None, 0.0 if music_bar is None else 1.0, "none" if music_bar is None else "music")
+    if bars.beat_in_bar is not None:
+        bar = bars.beat_in_bar
+    score = novelty + params.dip_weight * dip_z + params.bar_weight * bars.confidence * (bar == 1)
     peaks, _ = find_peaks(score, height=params.min_score, distance=int(params.min_move_beats))
-    return MoveAnalysis(inside, beats, feats, ssm, novelty, dip, dip_z, bar, score, peaks.astype(int))
+    return MoveAnalysis(inside, beats, feats, ssm, novelty, dip, dip_z, bar, score, peaks.astype(int),
+                        bars.source, float(bars.confidence))
 
 
 def detect_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s, beat_in_bar=None,
-                 params: MoveParams = MoveParams()) -> KeyPoseResult:
+                 meter_confidence: float = 1.0, params: MoveParams = MoveParams()) -> KeyPoseResult:
     """Move boundaries as key poses (mode ``"moves"``), with the reason at every beat.
 
     Parameters are those of :func:`analyse_moves`. The result's ``speeds`` are the smoothed part
@@ -304,8 +319,8 @@ def detect_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_
     arrays, n_frames = body.validate_positions(positions, fps=fps)
     fps = float(fps)
     grid_speeds, grid_s, cm_method = body.part_speeds(arrays, fps=fps, sigma_s=params.sigma_s)
-    an = analyse_moves(arrays, fps=fps, beat_times_s=beats_all, beat_in_bar=beat_in_bar, params=params,
-                       _speeds=(grid_speeds, grid_s))
+    an = analyse_moves(arrays, fps=fps, beat_times_s=beats_all, beat_in_bar=beat_in_bar,
+                       meter_confidence=meter_confidence, params=params, _speeds=(grid_speeds, grid_s))
     key_times = an.boundary_times_s
     warnings = []
     if an.beat_times_s.size < 4:
@@ -321,7 +336,8 @@ def detect_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_
             reason = f"the beat lies outside the take (0..{(n_frames - 1) / fps:.3f} s)"
             decisions.append(BeatDecision(time_s=float(t), key_pose=False, stopped=(), not_stopped=(), reason=reason))
             continue
-        bar = f"bar position {an.bar_position[k]}" + (" (downbeat)" if an.bar_position[k] == 1 else "") \
+        src = "" if an.bar_source == "music" else f", bars from the motion, confidence {an.bar_confidence:.2f}"
+        bar = f"bar position {an.bar_position[k]}" + (" (downbeat" + src + ")" if an.bar_position[k] == 1 else "") \
             if an.bar_position[k] else "meter unknown"
         reason = (f"novelty {an.novelty[k]:.2f}, dip depth {an.dip[k]:.2f}, {bar}; score {an.score[k]:.2f}"
                   + (" -> move boundary" if k in boundary_set else f" (boundary needs a peak >= {params.min_score:g})"))
@@ -331,7 +347,7 @@ def detect_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_
     key_idx, first = np.unique(key_idx, return_index=True)
     thresholds = {"analysis_rate_hz": float(1.0 / (grid_s[1] - grid_s[0])), "min_score": float(params.min_score),
                   "min_move_beats": float(params.min_move_beats), "dip_weight": float(params.dip_weight),
-                  "bar_weight": float(params.bar_weight)}
+                  "bar_weight": float(params.bar_weight), "bar_confidence": float(an.bar_confidence)}
     return KeyPoseResult(
         key_pose_times_s=key_times[first], key_pose_indices=key_idx, segments=segments_from_keys(key_idx, n_frames),
         beats=tuple(decisions), speeds={p: body.at_frames(grid_speeds[p], grid_s, n_frames=n_frames, fps=fps) for p in PARTS},

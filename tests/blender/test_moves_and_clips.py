@@ -166,7 +166,8 @@ def test_clips_are_undone_with_the_run(registered, synth_dancer_scene):
 @pytest.mark.parametrize("synth_dancer_scene", [FLOW], indirect=True)
 def test_moves_prefer_bar_lines_when_the_beats_know_the_meter(registered, synth_dancer_scene):
     """Beats with ``beat_in_bar`` (kept on Scene.dance_keypose, as tracked beats with a meter are)
-    reach detect_moves: every beat's reason names its bar position; halving the tempo drops it."""
+    reach detect_moves: every beat's reason names its bar position; halving the tempo drops the
+    music's counts (the bars then come from the motion, and the reasons say so)."""
     ss = synth_dancer_scene
     from dance_keypose.blender import run
     from dance_keypose.run_result import Beats
@@ -187,4 +188,6 @@ def test_moves_prefer_bar_lines_when_the_beats_know_the_meter(registered, synth_
     assert all("meter unknown" not in r for r in reasons)
     halved = run.adjust_beats_in_scene(scene, options, tempo="halve")
     assert halved.beat_in_bar() is None
-    assert all("meter unknown" in b["reason"] for b in report_dict(halved)["beats"])
+    halved_reasons = [b["reason"] for b in report_dict(halved)["beats"]]
+    assert all("meter unknown" in r or "bar position" in r for r in halved_reasons)
+    assert all("bars from the motion" in r for r in halved_reasons if "(downbeat" in r)

@@ -78,10 +78,35 @@ def test_bar_lines_add_their_weight_to_the_score():
     plan = sc.plan
     pos = sc.take.positions()
     with_bar = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s, beat_in_bar=plan.beat_in_bar)
-    without = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s)
+    without = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s,
+                            params=replace(MoveParams(), motion_bars=False))
+    assert with_bar.bar_source == "music" and with_bar.bar_confidence == 1.0
+    assert without.bar_source == "none"
     np.testing.assert_allclose(with_bar.score - without.score,
                                MoveParams().bar_weight * (plan.beat_in_bar == 1))
-    assert "meter unknown" in detect_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s).beats[3].reason
+    res = detect_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s, params=replace(MoveParams(), motion_bars=False))
+    assert "meter unknown" in res.beats[3].reason
+
+
+def test_without_the_meter_the_bars_come_from_the_motion():
+    """The waltz's moves start on its bar lines (3 beats): the novelty's peaks find them."""
+    sc = make_scenario("flow_waltz", seed=0, with_music=False)
+    plan = sc.plan
+    pos = sc.take.positions()
+    an = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s)
+    assert an.bar_source == "motion" and an.bar_confidence > 0.5
+    np.testing.assert_array_equal(an.bar_position, plan.beat_in_bar)  # meter 3, the true downbeats
+    np.testing.assert_allclose(an.score - an.novelty, MoveParams().bar_weight * an.bar_confidence * (plan.beat_in_bar == 1))
+    # a music meter less sure than the motion gives way to it; a sure one is kept
+    wrong = (plan.beat_in_bar % 3) + 1  # downbeats one beat early
+    unsure = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s, beat_in_bar=wrong, meter_confidence=0.2)
+    assert unsure.bar_source == "motion"
+    np.testing.assert_array_equal(unsure.bar_position, plan.beat_in_bar)
+    sure = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s, beat_in_bar=wrong)
+    assert sure.bar_source == "music"
+    np.testing.assert_array_equal(sure.bar_position, wrong)
+    res = detect_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s)
+    assert "bars from the motion" in [d for d in res.beats if d.key_pose][0].reason
 
 
 def test_the_same_moves_at_another_frame_rate():
