@@ -19,7 +19,8 @@ Metrics, over the annotated span (first move start .. end of the last move, +- h
   the end of the last move, at 1/4 beat and at +-1 beat (the median beat interval);
 - chance F: as many boundaries as ours drawn at random among the beats inside the span (seeded,
   median of 500 draws), at +-1 beat;
-- same-move pairs: each true move takes the label of our segment that overlaps it most; over all
+- same-move pairs: each true move takes the label of our move that overlaps it most (a segment, or
+  the part of a compound segment ``A+B``, ``LabelledSegment.parts``, that covers it); over all
   pairs of true moves, recall = of the pairs that are the same move, the share we label alike;
   precision = of the pairs we label alike, the share that are the same move. "Same move" on the
   salsa take means the same human name (``suzie-q-a`` and ``suzie-q-b`` are the two different
@@ -114,9 +115,10 @@ def boundary_scores(ref_s, est_s, beats, rng, n_draws=500) -> dict:
             "n_est": int(est.size), "n_ref": int(len(ref_s))}
 
 
-def pair_scores(true_bounds_s, true_labels, segments, our_labels, fps) -> dict:
-    """Same-move pair recall and precision (see the module docstring)."""
-    seg_t = np.array([(a / fps, (b + 1) / fps) for a, b in segments])
+def pair_scores(true_bounds_s, true_labels, spans, our_labels, fps) -> dict:
+    """Same-move pair recall and precision (see the module docstring); ``spans`` are the inclusive
+    sample ranges of our moves (a compound segment's parts, every other segment whole)."""
+    seg_t = np.array([(a / fps, (b + 1) / fps) for a, b in spans])
     ours = []
     for t0, t1 in zip(true_bounds_s[:-1], true_bounds_s[1:]):
         overlap = np.clip(np.minimum(seg_t[:, 1], t1) - np.maximum(seg_t[:, 0], t0), 0, None)
@@ -149,10 +151,14 @@ def run_take(positions, fps, beats, beat_in_bar, bounds_s, labels, rng, params=M
              label_params=LabelParams(), true_beats=None, meter_confidence=1.0) -> dict:
     res = detect_moves(positions, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar,
                        meter_confidence=meter_confidence, params=params)
-    lab = label_segments(positions, fps=fps, segments=res.segments, beat_times_s=beats, params=label_params)
+    lab = label_segments(positions, fps=fps, segments=res.segments, beat_times_s=beats, beat_in_bar=beat_in_bar,
+                         meter_confidence=meter_confidence, params=label_params)
     ref_beats = np.asarray(beats if true_beats is None else true_beats)
     out = boundary_scores(np.asarray(bounds_s), res.key_pose_times_s, ref_beats, rng)
-    out.update(pair_scores(np.asarray(bounds_s), list(labels), res.segments, lab.labels, fps))
+    spans = [sp for seg in lab.segments for sp in seg.spans()]
+    out.update(pair_scores(np.asarray(bounds_s), list(labels), [f for f, _ in spans], [lb for _, lb in spans], fps))
+    out["our_segment_labels"] = " ".join(lab.labels)
+    out["label_units"] = lab.units
     return out
 
 
@@ -225,7 +231,7 @@ def main(argv=None) -> int:
                     if tag != "tracked" else tracked_beats(sc)
                 rows.append(run_take(sc.take.positions(), sc.take.fps, beats, bib, pl.boundary_times_s, pl.labels,
                                      rng, params, label_params, true_beats=pl.beat_times_s, meter_confidence=conf))
-            mean = {k: _mean([r[k] for r in rows]) for k in rows[0] if k != "our_labels"}
+            mean = {k: _mean([r[k] for r in rows]) for k in rows[0] if not isinstance(rows[0][k], str)}
             results[f"{name}/{tag}"] = mean
             print(_fmt(name, mean))
     if args.only == "synth":
@@ -238,7 +244,8 @@ def main(argv=None) -> int:
                          take["bounds_s"], take["labels"], rng, params, label_params)
             results[f"salsa/{tag}"] = r
             print(f"== real salsa take ({tag})")
-            print(_fmt("salsa_3dlife_bertrand_c3_t1", r), " labels", r["our_labels"])
+            print(_fmt("salsa_3dlife_bertrand_c3_t1", r), " labels", r["our_labels"], f"({r['label_units']}:",
+                  r["our_segment_labels"] + ")")
         if args.figure:
             draw_figure(take, args.figure, params, label_params)
     else:

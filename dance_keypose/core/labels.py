@@ -13,6 +13,19 @@ heights whose middle lies inside ``cut_range`` times the median distance between
 comparable length (within 25 %). Labels are ``"A"``, ``"B"``, ...
 in order of first appearance.
 
+With beats, the take is labelled through its **bars** when it has them (``LabelParams.bar_units``),
+so that a boundary missed or added does not change what a move is called: the bars are the
+music's counts (``beat_in_bar``) or the motion's own (:func:`.moves.analyse_moves`,
+:mod:`.motion_meter`; used when its confidence is at least ``min_bar_confidence``), and only when
+the segments are at least ``min_segment_bars`` bars long (median), as the moves mode's are (the
+stop modes' segments between key poses are often shorter than a bar: they keep the segment
+units). The bars are compared and clustered exactly as segments are; a segment's *word* is the
+sequence of its bars' classes, one-class runs counted once (:mod:`.bar_units`). Segments with the
+same word share a label; a segment whose word no other segment has and that splits into the words
+of other segments is a **compound**: two or more moves danced without a boundary between them,
+labelled ``"A+B"``, its ``parts`` saying which samples are which move; any other word is a move
+of its own.
+
 Report (planned, wired by the integrator): ``segments[]`` become objects ``{frames, label,
 similar_to, distance}`` with ``"schema": 2``; :func:`schema2_segments` turns a schema-1 list of
 ``[start, end]`` pairs into such objects (``label``, ``similar_to`` and ``distance`` None) so
@@ -31,9 +44,10 @@ from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.spatial.distance import pdist, squareform
 
 from . import body
+from .bar_units import bar_spans, read_segments
 from .errors import InvalidInputError
 from .move_params import LabelParams
-from .moves import _sample, pose_tracks
+from .moves import _sample, analyse_moves, pose_tracks
 
 #: Version of the report's ``segments[]`` with labels.
 SEGMENTS_SCHEMA = 2
@@ -46,20 +60,32 @@ class LabelledSegment:
     Attributes
     ----------
     frames : tuple (start, end), inclusive sample indices
-    label : str, ``"A"``, ``"B"``, ... (segments sharing it are the same primitive motion)
+    label : str, ``"A"``, ``"B"``, ... (segments sharing it are the same primitive motion);
+        ``"A+B"`` for a compound (moves A then B without a boundary between them)
     similar_to : int or None, index of the nearest other segment
     distance : float or None, distance to it (standardised units, see the module docstring)
+    parts : tuple of ((start, end), label), the moves of a compound in order, inclusive samples
+        covering ``frames``; empty for a single move
     """
 
     frames: tuple
     label: str
     similar_to: int | None
     distance: float | None
+    parts: tuple = ()
 
     def as_dict(self) -> dict:
-        """Schema-2 report object ``{frames, label, similar_to, distance}``."""
-        return {"frames": [int(self.frames[0]), int(self.frames[1])], "label": self.label,
-                "similar_to": self.similar_to, "distance": self.distance}
+        """Schema-2 report object ``{frames, label, similar_to, distance}``, and ``parts``
+        (``[{frames, label}, ...]``) for a compound."""
+        out = {"frames": [int(self.frames[0]), int(self.frames[1])], "label": self.label,
+               "similar_to": self.similar_to, "distance": self.distance}
+        if self.parts:
+            out["parts"] = [{"frames": [int(a), int(b)], "label": lab} for (a, b), lab in self.parts]
+        return out
+
+    def spans(self) -> tuple:
+        """``((start, end), label)`` of every move in the segment: its parts, or itself."""
+        return self.parts or ((self.frames, self.label),)
 
 
 @dataclass(frozen=True)
@@ -69,15 +95,19 @@ class SegmentLabels:
     Attributes
     ----------
     segments : tuple[LabelledSegment, ...]
-    counts : mapping label -> how many segments carry it
-    cut_distance : float, the linkage height the clusters were cut at (nan with < 3 segments)
-    distances : np.ndarray [shape=(n, n)], pairwise distances (read-only)
+    counts : mapping label -> how many segments carry it (a compound's label counts as one)
+    cut_distance : float, the linkage height the clusters (of the units) were cut at (nan with < 3 units)
+    distances : np.ndarray [shape=(n, n)], pairwise distances of the segments (read-only)
+    units : str, ``"bars"`` (labelled through the bars) or ``"segments"``
+    bar_source : str, where the bars came from (``"music"``, ``"motion"``; ``"none"`` with segment units)
     """
 
     segments: tuple
     counts: Mapping[str, int]
     cut_distance: float
     distances: np.ndarray
+    units: str = "segments"
+    bar_source: str = "none"
 
     def __post_init__(self):
         d = np.array(self.distances, dtype=np.float64)
@@ -181,6 +211,45 @@ def choose_cut(heights: np.ndarray, median_distance: float, cut_range: tuple) ->
     return float(mids[k])
 
 
+def silhouette(dist: np.ndarray, clusters: np.ndarray) -> float:
+    """Mean silhouette of a clustering (Rousseeuw 1987): per item ``(b - a) / max(a, b)``, ``a`` its
+    mean distance to its own cluster, ``b`` to the nearest other cluster; 0 for a singleton.
+
+    Parameters
+    ----------
+    dist : np.ndarray [shape=(n, n)], distances
+    clusters : np.ndarray [shape=(n,)], cluster ids (at least two distinct)
+    """
+    ids, inv = np.unique(clusters, return_inverse=True)
+    member = np.eye(ids.size)[inv]  # (n, k)
+    sizes = member.sum(axis=0)
+    mean_to = dist @ member  # (n, k) sums
+    own = sizes[inv]
+    a = mean_to[np.arange(inv.size), inv] / np.maximum(own - 1, 1)
+    other = mean_to / sizes[None, :]
+    other[np.arange(inv.size), inv] = np.inf
+    b = other.min(axis=1)
+    s = np.where(own > 1, (b - a) / np.maximum(np.maximum(a, b), 1e-12), 0.0)
+    return float(s.mean())
+
+
+def silhouette_cut(z: np.ndarray, dist: np.ndarray) -> float:
+    """The linkage height to cut at: the middle between successive merge heights whose clusters
+    (2 .. n - 1 of them) have the largest mean :func:`silhouette`."""
+    h = z[:, 2]
+    best = (-np.inf, float(h[-1]) + 1.0)
+    for k in range(h.size - 1):
+        if h[k + 1] <= h[k]:
+            continue
+        cut = 0.5 * (h[k] + h[k + 1])
+        clusters = fcluster(z, t=cut, criterion="distance")
+        if np.unique(clusters).size >= 2:
+            score = silhouette(dist, clusters)
+            if score > best[0] + 1e-12:
+                best = (score, cut)
+    return float(best[1])
+
+
 def _reference_distance(dist: np.ndarray, log_ratio: np.ndarray) -> float:
     """Median distance between segments of comparable length (within 25 %; all pairs when none are),
     the scale the cut is chosen on: a few long segments (a lead-in) must not inflate it."""
@@ -189,16 +258,64 @@ def _reference_distance(dist: np.ndarray, log_ratio: np.ndarray) -> float:
     return float(np.median(pairs[similar] if similar.any() else pairs))
 
 
+def _cluster(dist: np.ndarray, log_ratio: np.ndarray, params: LabelParams, *, bars: bool = False) -> tuple[np.ndarray, float]:
+    """Cluster ids of the items of a distance matrix, and the cut (nan with < 3 items)."""
+    n = dist.shape[0]
+    if n < 3:
+        return (np.arange(n) if n == 2 else np.zeros(n, dtype=int)), float("nan")
+    z = linkage(squareform(dist, checks=False), method=params.linkage)
+    if params.cut == "silhouette" or (params.cut == "auto" and bars):
+        cut = silhouette_cut(z, dist)
+    else:
+        cut = choose_cut(z[:, 2], _reference_distance(dist, log_ratio), tuple(params.cut_range))
+    return fcluster(z, t=cut, criterion="distance"), cut
+
+
+def _bar_classes(arrays, *, fps, bars, beats, params) -> tuple[np.ndarray, float]:
+    """Class of every bar, and the cut: the whole bars (within 25 % of the median bar) are clustered;
+    every other (the lead-in, the rest, a bar the counts make short) joins the cluster it is
+    nearest to on average, its length left out of the distance."""
+    dist, log_ratio = _distances(arrays, fps=fps, segments=bars, beat_times_s=beats, params=params)
+    whole = np.abs(log_ratio[np.argsort(log_ratio.sum(axis=1))[0]]) <= np.log(1.25)  # around the most typical bar
+    idx = np.flatnonzero(whole)
+    classes = np.zeros(len(bars), dtype=int)
+    sub, cut = _cluster(dist[np.ix_(idx, idx)], log_ratio[np.ix_(idx, idx)], params, bars=True)
+    classes[idx] = sub
+    shape = dist - params.duration_weight * log_ratio
+    ids = np.unique(sub)
+    for i in np.flatnonzero(~whole):
+        classes[i] = ids[int(np.argmin([shape[i, idx[sub == c]].mean() for c in ids]))] if idx.size else 0
+    return classes, cut
+
+
+def _bars(arrays, *, fps, n_frames, segs, beats, beat_in_bar, meter_confidence, params) -> tuple:
+    """The bars to label on, ``(spans, source)``, or ``(None, "none")`` (see the module docstring)."""
+    if not params.bar_units or beats is None or beats.size < 8 or len(segs) < 2:
+        return None, "none"
+    an = analyse_moves(arrays, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar, meter_confidence=meter_confidence)
+    downs = an.beat_times_s[an.bar_position == 1]
+    if an.bar_source == "none" or an.bar_confidence < params.min_bar_confidence or downs.size < 3:
+        return None, "none"
+    bar_s = float(np.median(np.diff(downs)))
+    seg_s = float(np.median([(b + 1 - a) / fps for a, b in segs]))
+    if seg_s < params.min_segment_bars * bar_s:
+        return None, "none"
+    return bar_spans(downs, fps=fps, n_frames=n_frames), an.bar_source
+
+
 def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments: Sequence, beat_times_s=None,
-                   params: LabelParams = LabelParams()) -> SegmentLabels:
+                   beat_in_bar=None, meter_confidence: float = 1.0, params: LabelParams = LabelParams()) -> SegmentLabels:
     """Label the segments of a take so that repeated primitive motions share a label.
 
     Parameters
     ----------
     positions : mapping role -> np.ndarray [shape=(n_frames, 3)], metres, z up
     fps : float, frames per second
-    segments : sequence of (start, end), inclusive sample indices (e.g. ``KeyPoseResult.segments``)
-    beat_times_s : array-like, optional, seconds: segments are then compared in beat time
+    segments : sequence of (start, end), inclusive sample indices, in order (e.g. ``KeyPoseResult.segments``)
+    beat_times_s : array-like, optional, seconds: segments are then compared in beat time, and
+        labelled through the bars when there are bars (see the module docstring)
+    beat_in_bar : array-like [shape=(n_beats,), int], optional, the music's counts (1 = downbeat)
+    meter_confidence : float, 0..1, how sure the music is of them (1: the user's, a file's)
     params : LabelParams
 
     Returns
@@ -212,43 +329,56 @@ def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments:
     """
     if params.linkage not in ("single", "complete", "average", "weighted"):
         raise InvalidInputError(f"LabelParams.linkage must be single, complete, average or weighted, got {params.linkage!r}")
+    if params.cut not in ("auto", "gap", "silhouette"):
+        raise InvalidInputError(f"LabelParams.cut must be auto, gap or silhouette, got {params.cut!r}")
     dist, log_ratio = _distances(positions, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params)
     segs = [(int(a), int(b)) for a, b in segments]  # checked by segment_distances
     n = len(segs)
     if n == 0:
         return SegmentLabels((), {}, float("nan"), np.zeros((0, 0)))
-    if n < 3:
-        clusters = np.arange(n) if n == 2 else np.zeros(1, dtype=int)
-        cut = float("nan")
-    else:
-        z = linkage(squareform(dist, checks=False), method=params.linkage)
-        cut = choose_cut(z[:, 2], _reference_distance(dist, log_ratio), tuple(params.cut_range))
-        clusters = fcluster(z, t=cut, criterion="distance")
+    arrays, n_frames = body.validate_positions(positions, fps=fps)
+    beats = None if beat_times_s is None else np.asarray(beat_times_s, dtype=float)
+    bars, source = _bars(arrays, fps=float(fps), n_frames=n_frames, segs=segs, beats=beats, beat_in_bar=beat_in_bar,
+                         meter_confidence=meter_confidence, params=params)
     names: dict = {}
-    labels = [names.setdefault(int(c), label_name(len(names))) for c in clusters]
+    if bars is None:
+        clusters, cut = _cluster(dist, log_ratio, params)
+        labels = [names.setdefault(int(c), label_name(len(names))) for c in clusters]
+        parts = [()] * n
+    else:
+        bar_class, cut = _bar_classes(arrays, fps=fps, bars=bars, beats=beats, params=params)
+        readings = read_segments(segs, bars, bar_class)
+        labels, parts = [], []
+        for r in readings:
+            pieces = [names.setdefault(p, label_name(len(names))) for p in r.pieces]
+            labels.append("+".join(pieces))
+            parts.append(tuple(zip(r.spans, pieces)) if r.compound else ())
     out = []
     for i, (a, b) in enumerate(segs):
         if n > 1:
             row = dist[i].copy()
             row[i] = np.inf
             j = int(np.argmin(row))
-            out.append(LabelledSegment((a, b), labels[i], j, float(row[j])))
+            out.append(LabelledSegment((a, b), labels[i], j, float(row[j]), parts[i]))
         else:
             out.append(LabelledSegment((a, b), labels[i], None, None))
-    return SegmentLabels(tuple(out), dict(Counter(labels)), cut, dist)
+    return SegmentLabels(tuple(out), dict(Counter(labels)), cut, dist, "segments" if bars is None else "bars", source)
 
 
 def schema2_segments(segments: Sequence) -> list:
     """Report ``segments`` of either schema as schema-2 objects ``{frames, label, similar_to, distance}``.
 
     A schema-1 entry ``[start, end]`` becomes ``{"frames": [start, end], "label": None,
-    "similar_to": None, "distance": None}``; a schema-2 object is returned as a copy.
+    "similar_to": None, "distance": None}``; a schema-2 object is returned as a copy (with its
+    ``parts`` when it has them).
     """
     out = []
     for s in segments:
         if isinstance(s, Mapping):
             out.append({"frames": [int(v) for v in s["frames"]], "label": s.get("label"),
                         "similar_to": s.get("similar_to"), "distance": s.get("distance")})
+            if s.get("parts"):
+                out[-1]["parts"] = [{"frames": [int(v) for v in p["frames"]], "label": p["label"]} for p in s["parts"]]
         else:
             a, b = s
             out.append({"frames": [int(a), int(b)], "label": None, "similar_to": None, "distance": None})

@@ -48,6 +48,18 @@ class LabelParams:
     duration_weight: float = 1.0
     #: ``scipy.cluster.hierarchy.linkage`` method.
     linkage: str = "average"
+    #: How the cut is chosen: ``"gap"`` (the widest gap between merge heights inside ``cut_range``),
+    #: ``"silhouette"`` (the clusters of the largest mean silhouette), ``"auto"``: the silhouette for
+    #: bars (many units of one length: on the flowing dances, meter known, seeds 0-2, the gap cut
+    #: split flow_subtle's bars into too many classes, pair recall 0.33 against 1.00), the gap for
+    #: segments (few, of many lengths: the silhouette took two clusters on the salsa take).
+    cut: str = "auto"
     #: Bounds of the cut, as fractions of the median pairwise distance; the cut is the widest gap
     #: between successive merge heights inside them.
     cut_range: tuple = (0.3, 0.9)
+    #: Label through the bars (:mod:`.bar_units`) when the take has bars and long enough segments.
+    bar_units: bool = True
+    #: Least confidence of the motion's bars (:mod:`.motion_meter`) to label through them.
+    min_bar_confidence: float = 0.3
+    #: Least median segment length (bars) to label through the bars.
+    min_segment_bars: float = 0.75
