@@ -11,9 +11,10 @@ here:
   repeats a one-bar cycle is one run however many bars it lasts;
 - :func:`read_segments`: the words and compounds: a segment's sequence of run classes is its
   *word*. A word another segment also has is a move; a word no other segment has, which splits
-  into two or more consecutive words of other segments (the fewest pieces), is those moves danced
-  one after the other without a boundary between them (a compound, ``"A+B"``); any other word
-  is a move of its own.
+  into two or more consecutive pieces of which at least one is another segment's word, is those
+  moves danced one after the other without a boundary between them (a compound, ``"A+B"``; the
+  fewest pieces, a run no word covers being a move of its own and counting as two pieces); any
+  other word is a move of its own.
 
 Pure combinatorics: no distances here.
 """
@@ -89,15 +90,25 @@ def segment_runs(segments, bars, bar_class) -> list:
 
 
 def _fewest_pieces(word: tuple, known: set):
-    """The split of ``word`` into the fewest consecutive pieces that are all in ``known`` (None if none)."""
+    """The split of ``word`` into consecutive pieces, each a word in ``known`` or a single run no
+    word covers, with the fewest pieces (an unknown run counting twice); None when no piece is known."""
     n = len(word)
-    best: list = [None] * (n + 1)
-    best[0] = []
+    best: list = [None] * (n + 1)  # (cost, pieces)
+    best[0] = (0, [])
     for j in range(1, n + 1):
         for i in range(j):
-            if best[i] is not None and word[i:j] in known and (best[j] is None or len(best[i]) + 1 < len(best[j])):
-                best[j] = best[i] + [(i, j)]
-    return best[n]
+            if best[i] is None:
+                continue
+            if word[i:j] in known:
+                cost = best[i][0] + 1
+            elif j == i + 1:
+                cost = best[i][0] + 2
+            else:
+                continue
+            if best[j] is None or cost < best[j][0]:
+                best[j] = (cost, best[i][1] + [(i, j)])
+    pieces = best[n][1]
+    return pieces if any(word[i:j] in known for i, j in pieces) else None
 
 
 def read_segments(segments, bars, bar_class) -> list:

@@ -235,7 +235,7 @@ def silhouette(dist: np.ndarray, clusters: np.ndarray) -> float:
 
 def silhouette_cut(z: np.ndarray, dist: np.ndarray) -> float:
     """The linkage height to cut at: the middle between successive merge heights whose clusters
-    (2 .. n - 1 of them) have the largest mean :func:`silhouette`."""
+    (2 .. n - 1 of them) have the largest mean :func:`silhouette` (the fewest clusters on a tie)."""
     h = z[:, 2]
     best = (-np.inf, float(h[-1]) + 1.0)
     for k in range(h.size - 1):
@@ -245,7 +245,7 @@ def silhouette_cut(z: np.ndarray, dist: np.ndarray) -> float:
         clusters = fcluster(z, t=cut, criterion="distance")
         if np.unique(clusters).size >= 2:
             score = silhouette(dist, clusters)
-            if score > best[0] + 1e-12:
+            if score >= best[0] - 1e-12:
                 best = (score, cut)
     return float(best[1])
 

@@ -59,7 +59,8 @@ class LabelParams:
     cut_range: tuple = (0.3, 0.9)
     #: Label through the bars (:mod:`.bar_units`) when the take has bars and long enough segments.
     bar_units: bool = True
-    #: Least confidence of the motion's bars (:mod:`.motion_meter`) to label through them.
-    min_bar_confidence: float = 0.3
+    #: Least confidence of the motion's bars (:mod:`.motion_meter`) to label through them (0.3 left
+    #: flow_subtle seed 0, confidence 0.28-0.30, on segment units: pair recall beats only 0.80, 0.2: 1.00).
+    min_bar_confidence: float = 0.2
     #: Least median segment length (bars) to label through the bars.
     min_segment_bars: float = 0.75

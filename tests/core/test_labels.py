@@ -72,3 +72,67 @@ def test_schema2_objects_from_either_schema():
     out = label_segments(sc.take.positions(), fps=sc.take.fps, segments=_true_segments(sc)[:4])
     new = [s.as_dict() for s in out.segments]
     assert schema2_segments(new) == new and new[0]["label"] == "A"
+
+
+def _merge(segs, i):
+    """Segments with segment ``i`` and ``i + 1`` as one (a missed boundary)."""
+    return segs[:i] + [(segs[i][0], segs[i + 1][1])] + segs[i + 2:]
+
+
+@pytest.mark.parametrize("name,meter", [("flow", True), ("flow", False), ("flow_salsa", True), ("flow_mixed", False)])
+def test_a_missed_boundary_gives_a_compound_of_the_two_moves(name, meter):
+    sc = make_scenario(name, seed=0, with_music=False)
+    segs, truth = _true_segments(sc), list(sc.plan.labels)
+    pos, fps, plan = sc.take.positions(), sc.take.fps, sc.plan
+    i = 3
+    out = label_segments(pos, fps=fps, segments=_merge(segs, i), beat_times_s=plan.beat_times_s,
+                         beat_in_bar=plan.beat_in_bar if meter else None)
+    assert out.units == "bars" and out.bar_source == ("music" if meter else "motion")
+    merged = out.segments[i]
+    assert merged.label == "+".join(lab for _, lab in merged.parts) and len(merged.parts) == 2
+    # the parts are the two true moves, split at the true boundary, and named as those moves elsewhere
+    assert [f for f, _ in merged.parts] == [segs[i], segs[i + 1]]
+    moves = [sp for s in out.segments for sp in s.spans()]
+    assert [f for f, _ in moves] == segs
+    assert _same_partition([lab for _, lab in moves], truth)
+    d = merged.as_dict()
+    assert d["parts"] == [{"frames": list(segs[i]), "label": merged.parts[0][1]},
+                          {"frames": list(segs[i + 1]), "label": merged.parts[1][1]}]
+    assert schema2_segments([d]) == [d]
+
+
+def test_an_extra_boundary_inside_a_move_leaves_the_other_labels_alone():
+    sc = make_scenario("flow", seed=1, with_music=False)  # moves of two bars, each bar the same cycle
+    segs, truth = _true_segments(sc), list(sc.plan.labels)
+    plan = sc.plan
+    a, b = segs[4]
+    mid = int(np.rint(plan.beat_times_s[plan.move_start_beats[4] + 4] * sc.take.fps))  # the move's second bar
+    split = segs[:4] + [(a, mid - 1), (mid, b)] + segs[5:]
+    out = label_segments(sc.take.positions(), fps=sc.take.fps, segments=split, beat_times_s=plan.beat_times_s,
+                         beat_in_bar=plan.beat_in_bar)
+    labels = list(out.labels)
+    assert labels[4] == labels[5]  # both halves are the move's one-bar cycle: its label
+    assert _same_partition(labels[:5] + labels[6:], truth)
+
+
+def test_short_segments_keep_the_segment_units():
+    """Segments shorter than a bar (the stop modes' key poses on every beat) are compared as segments."""
+    sc = make_scenario("flow", seed=0, with_music=False)
+    plan = sc.plan
+    idx = np.rint(plan.beat_times_s * sc.take.fps).astype(int)
+    segs = [(int(x), int(y) - 1) for x, y in zip(idx[:-1], idx[1:])]
+    out = label_segments(sc.take.positions(), fps=sc.take.fps, segments=segs, beat_times_s=plan.beat_times_s,
+                         beat_in_bar=plan.beat_in_bar)
+    assert out.units == "segments" and out.bar_source == "none" and not any(s.parts for s in out.segments)
+
+
+def test_silhouette_of_a_clear_clustering():
+    from dance_keypose.core.labels import silhouette
+
+    x = np.array([0.0, 0.1, 5.0, 5.1])
+    d = np.abs(x[:, None] - x[None, :])
+    # a = 0.1, b = mean distance to the other pair: 5.05 (items 0 and 3), 4.95 (items 1 and 2)
+    expected = np.mean([(5.05 - 0.1) / 5.05, (4.95 - 0.1) / 4.95, (4.95 - 0.1) / 4.95, (5.05 - 0.1) / 5.05])
+    assert silhouette(d, np.array([1, 1, 2, 2])) == pytest.approx(expected)
+    # singletons count 0; items 2 and 3: b = the nearer singleton, 4.9 and 5.0
+    assert silhouette(d, np.array([1, 2, 3, 3])) == pytest.approx(np.mean([0, 0, (4.9 - 0.1) / 4.9, (5.0 - 0.1) / 5.0]))

@@ -1,0 +1,47 @@
+"""Segments read as sequences of bars (core/bar_units.py): words, runs and compounds."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from dance_keypose.core.bar_units import bar_spans, read_segments, segment_runs
+
+
+def test_bar_spans_cover_the_take_with_lead_in_and_rest():
+    assert bar_spans(np.array([0.5, 1.5, 2.5]), fps=10.0, n_frames=30) == [(0, 4), (5, 14), (15, 24), (25, 29)]
+    assert bar_spans(np.array([0.0, 1.0]), fps=10.0, n_frames=20) == [(0, 9), (10, 19)]  # no empty lead-in
+
+
+def test_runs_count_a_repeated_bar_once_and_a_short_segment_takes_its_bar():
+    bars = [(0, 9), (10, 19), (20, 29), (30, 39)]
+    segs = [(0, 29), (30, 33), (34, 39)]
+    runs = segment_runs(segs, bars, [0, 0, 1, 2])
+    assert runs[0] == [(0, [0, 1]), (1, [2])]
+    assert runs[1] == [(2, [3])]  # holds no bar's middle (34.5): the bar it overlaps most
+    assert runs[2] == [(2, [3])]
+
+
+def test_a_segment_made_of_two_other_moves_is_a_compound():
+    # bars of 10 samples; moves: a = class 0 for 2 bars, b = class 1 for 1 bar, c = class 2
+    bars = [(10 * i, 10 * i + 9) for i in range(9)]
+    cls = [0, 0, 1, 0, 0, 1, 2, 0, 0]
+    segs = [(0, 19), (20, 29), (30, 49), (50, 59), (60, 69), (70, 89)]
+    r = read_segments(segs, bars, cls)
+    assert [x.pieces for x in r] == [((0,),), ((1,),), ((0,),), ((1,),), ((2,),), ((0,),)]
+    # a with b at the start merged: a is another segment's word, b a run no word covers -> a + b
+    segs2 = [(0, 29), (30, 49), (50, 69), (70, 89)]
+    r2 = read_segments(segs2, bars, cls)
+    assert r2[0].compound and r2[0].pieces == ((0,), (1,)) and r2[0].spans == ((0, 19), (20, 29))
+    assert r2[1].pieces == ((0,),) and not r2[1].compound
+    # neither run of (1, 2) is another segment's word (only whole segments' words count): a move of its own
+    assert r2[2].pieces == ((1, 2),) and r2[2].spans == ((50, 69),)
+    assert r2[3].pieces == ((0,),)
+
+
+def test_a_word_seen_twice_is_a_move_not_a_compound():
+    bars = [(10 * i, 10 * i + 9) for i in range(6)]
+    cls = [0, 1, 0, 1, 0, 1]
+    segs = [(0, 19), (20, 39), (40, 49), (50, 59)]
+    r = read_segments(segs, bars, cls)
+    assert [x.pieces for x in r[:2]] == [((0, 1),), ((0, 1),)]
+    assert not r[0].compound and r[0].spans == ((0, 19),)
