@@ -40,12 +40,13 @@ from types import MappingProxyType
 from typing import Mapping, Sequence
 
 import numpy as np
-from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.spatial.distance import pdist, squareform
 
 from . import body
 from .bar_units import bar_spans, read_segments
+from .clusters import choose_cut, cluster, silhouette
 from .errors import InvalidInputError
+from .motion_meter import MOTION_METERS
 from .move_params import LabelParams
 from .moves import _sample, analyse_moves, pose_tracks
 
@@ -189,88 +190,6 @@ def _distances(positions, *, fps, segments, beat_times_s, params) -> tuple[np.nd
     return squareform(pdist(vecs)) + params.duration_weight * log_ratio, log_ratio
 
 
-def choose_cut(heights: np.ndarray, median_distance: float, cut_range: tuple) -> float:
-    """The linkage height to cut at: the middle of the widest gap between successive merge heights.
-
-    Only gaps whose middle lies inside ``cut_range * median_distance`` count; without one the cut
-    is the range's upper end.
-
-    Parameters
-    ----------
-    heights : np.ndarray [shape=(n - 1,)], merge heights of the linkage
-    median_distance : float, median pairwise distance of the segments
-    cut_range : (low, high), fractions of ``median_distance``
-    """
-    lo, hi = cut_range[0] * median_distance, cut_range[1] * median_distance
-    h = np.sort(np.asarray(heights, dtype=float))
-    mids, gaps = 0.5 * (h[1:] + h[:-1]), np.diff(h)
-    ok = (mids >= lo) & (mids <= hi)
-    if not ok.any():
-        return float(hi)
-    k = int(np.flatnonzero(ok)[np.argmax(gaps[ok])])
-    return float(mids[k])
-
-
-def silhouette(dist: np.ndarray, clusters: np.ndarray) -> float:
-    """Mean silhouette of a clustering (Rousseeuw 1987): per item ``(b - a) / max(a, b)``, ``a`` its
-    mean distance to its own cluster, ``b`` to the nearest other cluster; 0 for a singleton.
-
-    Parameters
-    ----------
-    dist : np.ndarray [shape=(n, n)], distances
-    clusters : np.ndarray [shape=(n,)], cluster ids (at least two distinct)
-    """
-    ids, inv = np.unique(clusters, return_inverse=True)
-    member = np.eye(ids.size)[inv]  # (n, k)
-    sizes = member.sum(axis=0)
-    mean_to = dist @ member  # (n, k) sums
-    own = sizes[inv]
-    a = mean_to[np.arange(inv.size), inv] / np.maximum(own - 1, 1)
-    other = mean_to / sizes[None, :]
-    other[np.arange(inv.size), inv] = np.inf
-    b = other.min(axis=1)
-    s = np.where(own > 1, (b - a) / np.maximum(np.maximum(a, b), 1e-12), 0.0)
-    return float(s.mean())
-
-
-def silhouette_cut(z: np.ndarray, dist: np.ndarray) -> float:
-    """The linkage height to cut at: the middle between successive merge heights whose clusters
-    (2 .. n - 1 of them) have the largest mean :func:`silhouette` (the fewest clusters on a tie)."""
-    h = z[:, 2]
-    best = (-np.inf, float(h[-1]) + 1.0)
-    for k in range(h.size - 1):
-        if h[k + 1] <= h[k]:
-            continue
-        cut = 0.5 * (h[k] + h[k + 1])
-        clusters = fcluster(z, t=cut, criterion="distance")
-        if np.unique(clusters).size >= 2:
-            score = silhouette(dist, clusters)
-            if score >= best[0] - 1e-12:
-                best = (score, cut)
-    return float(best[1])
-
-
-def _reference_distance(dist: np.ndarray, log_ratio: np.ndarray) -> float:
-    """Median distance between segments of comparable length (within 25 %; all pairs when none are),
-    the scale the cut is chosen on: a few long segments (a lead-in) must not inflate it."""
-    pairs = squareform(dist, checks=False)
-    similar = squareform(log_ratio, checks=False) <= np.log(1.25)
-    return float(np.median(pairs[similar] if similar.any() else pairs))
-
-
-def _cluster(dist: np.ndarray, log_ratio: np.ndarray, params: LabelParams, *, bars: bool = False) -> tuple[np.ndarray, float]:
-    """Cluster ids of the items of a distance matrix, and the cut (nan with < 3 items)."""
-    n = dist.shape[0]
-    if n < 3:
-        return (np.arange(n) if n == 2 else np.zeros(n, dtype=int)), float("nan")
-    z = linkage(squareform(dist, checks=False), method=params.linkage)
-    if params.cut == "silhouette" or (params.cut == "auto" and bars):
-        cut = silhouette_cut(z, dist)
-    else:
-        cut = choose_cut(z[:, 2], _reference_distance(dist, log_ratio), tuple(params.cut_range))
-    return fcluster(z, t=cut, criterion="distance"), cut
-
-
 def _bar_classes(arrays, *, fps, bars, beats, params) -> tuple[np.ndarray, float]:
     """Class of every bar, and the cut: the whole bars (within 25 % of the median bar) are clustered;
     every other (the lead-in, the rest, a bar the counts make short) joins the cluster it is
@@ -279,7 +198,7 @@ def _bar_classes(arrays, *, fps, bars, beats, params) -> tuple[np.ndarray, float
     whole = np.abs(log_ratio[np.argsort(log_ratio.sum(axis=1))[0]]) <= np.log(1.25)  # around the most typical bar
     idx = np.flatnonzero(whole)
     classes = np.zeros(len(bars), dtype=int)
-    sub, cut = _cluster(dist[np.ix_(idx, idx)], log_ratio[np.ix_(idx, idx)], params, bars=True)
+    sub, cut = cluster(dist[np.ix_(idx, idx)], log_ratio[np.ix_(idx, idx)], params, bars=True)
     classes[idx] = sub
     shape = dist - params.duration_weight * log_ratio
     ids = np.unique(sub)
@@ -292,6 +211,9 @@ def _bars(arrays, *, fps, n_frames, segs, beats, beat_in_bar, meter_confidence, 
     """The bars to label on, ``(spans, source)``, or ``(None, "none")`` (see the module docstring)."""
     if not params.bar_units or beats is None or beats.size < 8 or len(segs) < 2:
         return None, "none"
+    beat_s = float(np.median(np.diff(beats)))
+    if np.median([(b + 1 - a) / fps for a, b in segs]) < params.min_segment_bars * min(MOTION_METERS) * beat_s:
+        return None, "none"  # shorter than any bar could make them: no need to look for the bars
     an = analyse_moves(arrays, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar, meter_confidence=meter_confidence)
     downs = an.beat_times_s[an.bar_position == 1]
     if an.bar_source == "none" or an.bar_confidence < params.min_bar_confidence or downs.size < 3:
@@ -342,7 +264,7 @@ def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments:
                          meter_confidence=meter_confidence, params=params)
     names: dict = {}
     if bars is None:
-        clusters, cut = _cluster(dist, log_ratio, params)
+        clusters, cut = cluster(dist, log_ratio, params)
         labels = [names.setdefault(int(c), label_name(len(names))) for c in clusters]
         parts = [()] * n
     else:
@@ -385,5 +307,5 @@ def schema2_segments(segments: Sequence) -> list:
     return out
 
 
-__all__ = ["label_segments", "segment_distances", "choose_cut", "schema2_segments", "LabelledSegment",
+__all__ = ["label_segments", "segment_distances", "choose_cut", "silhouette", "schema2_segments", "LabelledSegment",
            "SegmentLabels", "label_name", "SEGMENTS_SCHEMA"]
