@@ -175,7 +175,8 @@ def draw_figure(take: dict, out: Path, params, label_params) -> None:
     pos, fps, beats = take["positions"], take["fps"], take["beats"]
     an = analyse_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=take["beat_in_bar"], params=params)
     res = detect_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=take["beat_in_bar"], params=params)
-    lab = label_segments(pos, fps=fps, segments=res.segments, beat_times_s=beats, params=label_params)
+    lab = label_segments(pos, fps=fps, segments=res.segments, beat_times_s=beats, beat_in_bar=take["beat_in_bar"],
+                         params=label_params)
     spans = segment_times(res.segments, fps=fps)
     fig = Figure(figsize=(7, 9))
     ax = fig.add_axes((0.1, 0.3, 0.85, 0.65))
@@ -201,7 +202,7 @@ def _mean(values) -> float:
 
 def _fmt(name, r) -> str:
     return (f"{name:28s} F@1/4 {r['f_quarter']:.2f}  F@1beat {r['f_beat']:.2f} (chance {r['chance_f_beat']:.2f})"
-            f"  pairs R {r['pair_recall']:.2f} P {r['pair_precision']:.2f}  ({r["n_est"]:.1f} vs {r['n_ref']} bounds)")
+            f"  pairs R {r['pair_recall']:.2f} P {r['pair_precision']:.2f}  ({r['n_est']:.1f} vs {r['n_ref']} bounds)")
 
 
 def main(argv=None) -> int:

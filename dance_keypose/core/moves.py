@@ -228,7 +228,7 @@ def speed_dip(body_speed: np.ndarray, context_beats: int) -> np.ndarray:
     return out
 
 
-def _check(params: MoveParams, beats, beat_in_bar):
+def _check(params: MoveParams, beats, beat_in_bar, meter_confidence=1.0):
     if beats is None:
         raise InvalidInputError("mode 'moves' cuts the dance at beats and needs beat_times_s")
     beats = np.asarray(beats, dtype=np.float64)
@@ -240,6 +240,8 @@ def _check(params: MoveParams, beats, beat_in_bar):
             raise InvalidInputError(f"beat_in_bar must have one entry per beat ({beats.size}), got shape {beat_in_bar.shape}")
         if not np.all(np.isfinite(beat_in_bar.astype(float))) or np.any(beat_in_bar < 1):
             raise InvalidInputError("beat_in_bar must hold positions in the bar >= 1 (1 = downbeat)")
+    if not (np.isfinite(float(meter_confidence)) and 0.0 <= float(meter_confidence) <= 1.0):
+        raise InvalidInputError(f"meter_confidence must be a number from 0 to 1, got {meter_confidence!r}")
     if int(params.samples_per_beat) < 1 or not params.kernel_beats or min(params.kernel_beats) < 1:
         raise InvalidInputError("MoveParams.samples_per_beat and every kernel_beats must be >= 1")
     if params.min_move_beats < 1 or params.dip_context_beats < 1:
@@ -264,7 +266,7 @@ def analyse_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times
     -------
     MoveAnalysis (over the beats inside the take; fewer than 4 of them give no boundary)
     """
-    beats_all, bib = _check(params, beat_times_s, beat_in_bar)
+    beats_all, bib = _check(params, beat_times_s, beat_in_bar, meter_confidence)
     arrays, n_frames = body.validate_positions(positions, fps=fps)
     fps = float(fps)
     last_s = (n_frames - 1) / fps
@@ -312,10 +314,10 @@ def detect_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_
     Raises
     ------
     InvalidInputError
-        No beats, beats not increasing, ``beat_in_bar`` of another length or below 1, or the
-        errors of :func:`.body.validate_positions`.
+        No beats, beats not increasing, ``beat_in_bar`` of another length or below 1,
+        ``meter_confidence`` outside 0..1, or the errors of :func:`.body.validate_positions`.
     """
-    beats_all, _ = _check(params, beat_times_s, beat_in_bar)
+    beats_all, _ = _check(params, beat_times_s, beat_in_bar, meter_confidence)
     arrays, n_frames = body.validate_positions(positions, fps=fps)
     fps = float(fps)
     grid_speeds, grid_s, cm_method = body.part_speeds(arrays, fps=fps, sigma_s=params.sigma_s)

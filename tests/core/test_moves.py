@@ -129,5 +129,7 @@ def test_bad_input_is_refused():
         detect_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=[1, 2])
     with pytest.raises(InvalidInputError, match=">= 1"):
         detect_moves(pos, fps=fps, beat_times_s=beats, params=replace(MoveParams(), kernel_beats=(0,)))
+    with pytest.raises(InvalidInputError, match="meter_confidence"):
+        detect_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=sc.plan.beat_in_bar, meter_confidence=float("nan"))
     few = detect_moves(pos, fps=fps, beat_times_s=beats[:3])
     assert few.key_pose_times_s.size == 0 and "only 3 beat" in few.warnings[0]
