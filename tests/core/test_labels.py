@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.labels import (SEGMENTS_SCHEMA, choose_cut, label_name, label_segments,
                                        schema2_segments)
+from dance_keypose.core.move_params import LabelParams
 from dance_keypose.core.synth import make_scenario
 
 
@@ -20,17 +23,22 @@ def _same_partition(a, b) -> bool:
     return all((a[i] == a[j]) == (b[i] == b[j]) for i in range(len(a)) for j in range(len(a)))
 
 
-@pytest.mark.parametrize("name", ["flow", "flow_waltz", "flow_mixed"])
-def test_true_segments_get_the_true_labels(name):
+@pytest.mark.parametrize("name,bar_units", [("flow", True), ("flow_waltz", True), ("flow_mixed", True),
+                                            ("flow", False), ("flow_waltz", False), ("flow_mixed", False)])
+def test_true_segments_get_the_true_labels(name, bar_units):
     sc = make_scenario(name, seed=0, with_music=False)
     segs = _true_segments(sc)
-    out = label_segments(sc.take.positions(), fps=sc.take.fps, segments=segs, beat_times_s=sc.plan.beat_times_s)
+    out = label_segments(sc.take.positions(), fps=sc.take.fps, segments=segs, beat_times_s=sc.plan.beat_times_s,
+                         params=replace(LabelParams(), bar_units=bar_units))
+    assert out.units == ("bars" if bar_units else "segments")
     assert _same_partition(out.labels, sc.plan.labels)
+    assert not any(s.parts for s in out.segments)  # true moves: no compound
     # the nearest other segment is the same move danced again
     for i, seg in enumerate(out.segments):
         assert seg.frames == segs[i]
         assert sc.plan.labels[seg.similar_to] == sc.plan.labels[i] and seg.similar_to != i
-        assert seg.distance < out.cut_distance
+        if not bar_units:  # the cut is between segments (with bars, between bars)
+            assert seg.distance < out.cut_distance
     assert out.labels[0] == "A" and sorted(set(out.labels)) == [label_name(k) for k in range(len(set(out.labels)))]
     assert dict(out.counts) == {lab: out.labels.count(lab) for lab in set(out.labels)}
     assert sum(out.counts.values()) == len(segs)
