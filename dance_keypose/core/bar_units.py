@@ -14,7 +14,9 @@ here:
   into two or more consecutive pieces of which at least one is another segment's word, is those
   moves danced one after the other without a boundary between them (a compound, ``"A+B"``; the
   fewest pieces, a run no word covers being a move of its own and counting as two pieces); any
-  other word is a move of its own.
+  other word is a move of its own. Two neighbouring segments whose words no other segment has,
+  and which together make the word of at least two other segments, are the halves of that move
+  (a boundary inside it): both take its word.
 
 Pure combinatorics: no distances here.
 """
@@ -111,8 +113,31 @@ def _fewest_pieces(word: tuple, known: set):
     return pieces if any(word[i:j] in known for i, j in pieces) else None
 
 
+def _joined(a: tuple, b: tuple) -> tuple:
+    """Word ``a`` then word ``b``, a run that goes on across the junction counted once."""
+    return a + b[1:] if a and b and a[-1] == b[0] else a + b
+
+
+def _split_moves(words: list) -> dict:
+    """Segments that are the two halves of a move: ``{index: the whole move's word}``.
+
+    Two neighbouring segments whose words no other segment has, and which together make the word
+    of at least two other segments, are one move with a boundary inside it (left to right, each
+    segment in one pair at most)."""
+    out: dict = {}
+    for k in range(len(words) - 1):
+        if k in out:
+            continue
+        rest = words[:k] + words[k + 2:]
+        whole = _joined(words[k], words[k + 1])
+        if words[k] not in rest and words[k + 1] not in rest and rest.count(whole) >= 2:
+            out[k] = out[k + 1] = whole
+    return out
+
+
 def read_segments(segments, bars, bar_class) -> list:
-    """Each segment's reading: a move (one piece) or a compound of other segments' moves.
+    """Each segment's reading: a move (one piece: its word, or the whole move's it is half of), or a
+    compound of other segments' moves.
 
     Parameters are those of :func:`segment_runs`.
 
@@ -122,9 +147,13 @@ def read_segments(segments, bars, bar_class) -> list:
     """
     runs = segment_runs(segments, bars, bar_class)
     words = [tuple(c for c, _ in r) for r in runs]
+    halves = _split_moves(words)
     out = []
     for k, (word, seg_runs) in enumerate(zip(words, runs)):
-        others = [w for j, w in enumerate(words) if j != k]
+        if k in halves:
+            out.append(SegmentReading((halves[k],), (tuple(int(v) for v in segments[k]),)))
+            continue
+        others = [halves.get(j, w) for j, w in enumerate(words) if j != k]
         split = None
         if word not in others and len(word) > 1:
             split = _fewest_pieces(word, set(others))

@@ -45,3 +45,16 @@ def test_a_word_seen_twice_is_a_move_not_a_compound():
     r = read_segments(segs, bars, cls)
     assert [x.pieces for x in r[:2]] == [((0, 1),), ((0, 1),)]
     assert not r[0].compound and r[0].spans == ((0, 19),)
+
+
+def test_two_halves_of_a_move_danced_whole_elsewhere_take_its_word():
+    # move (0, 1) three times; its third instance cut in two at its inner bar line
+    bars = [(10 * i, 10 * i + 9) for i in range(8)]
+    cls = [0, 1, 2, 0, 1, 2, 0, 1]
+    segs = [(0, 19), (20, 29), (30, 49), (50, 59), (60, 69), (70, 79)]
+    r = read_segments(segs, bars, cls)
+    assert [x.pieces for x in r] == [((0, 1),), ((2,),), ((0, 1),), ((2,),), ((0, 1),), ((0, 1),)]
+    assert r[4].spans == ((60, 69),) and not r[4].compound
+    # seen whole only once elsewhere: the halves stay moves of their own (and the whole one reads as them)
+    r2 = read_segments(segs[2:], bars, cls)
+    assert [x.pieces for x in r2] == [((0,), (1,)), ((2,),), ((0,),), ((1,),)]

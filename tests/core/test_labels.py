@@ -144,3 +144,20 @@ def test_silhouette_of_a_clear_clustering():
     assert silhouette(d, np.array([1, 1, 2, 2])) == pytest.approx(expected)
     # singletons count 0; items 2 and 3: b = the nearer singleton, 4.9 and 5.0
     assert silhouette(d, np.array([1, 2, 3, 3])) == pytest.approx(np.mean([0, 0, (4.9 - 0.1) / 4.9, (5.0 - 0.1) / 5.0]))
+
+
+def test_a_waltz_move_cut_at_its_inner_bar_line_keeps_its_label_on_both_halves():
+    """A waltz move is two different bars: cut in two, each half is no move seen elsewhere, together
+    they are the move danced whole twice elsewhere: both halves take its label."""
+    sc = make_scenario("flow_waltz", seed=0, with_music=False)
+    segs, truth, plan = _true_segments(sc), list(sc.plan.labels), sc.plan
+    i = 2
+    a, b = segs[i]
+    mid = int(np.rint(plan.beat_times_s[plan.move_start_beats[i] + 3] * sc.take.fps))  # its second bar
+    split = segs[:i] + [(a, mid - 1), (mid, b)] + segs[i + 1:]
+    assert truth.count(truth[i]) >= 3
+    out = label_segments(sc.take.positions(), fps=sc.take.fps, segments=split, beat_times_s=plan.beat_times_s,
+                         beat_in_bar=plan.beat_in_bar)
+    labels = list(out.labels)
+    assert labels[i] == labels[i + 1] and not out.segments[i].parts
+    assert _same_partition(labels[:i + 1] + labels[i + 2:], truth)
