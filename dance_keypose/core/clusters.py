@@ -10,7 +10,7 @@ clusters of the largest mean silhouette (Rousseeuw 1987; the bars: many items of
 from __future__ import annotations
 
 import numpy as np
-from scipy.cluster.hierarchy import fcluster, linkage
+from scipy.cluster.hierarchy import cut_tree, fcluster, linkage
 from scipy.spatial.distance import squareform
 
 from .move_params import LabelParams
@@ -62,19 +62,21 @@ def silhouette(dist: np.ndarray, clusters: np.ndarray) -> float:
 
 def silhouette_cut(z: np.ndarray, dist: np.ndarray) -> float:
     """The linkage height to cut at: the middle between successive merge heights whose clusters
-    (2 .. n - 1 of them) have the largest mean :func:`silhouette` (the fewest clusters on a tie)."""
+    (2 .. n - 1 of them) have the largest mean :func:`silhouette` (the fewest clusters on a tie).
+
+    ``z`` must be monotonic (``single``, ``complete``, ``average``, ``weighted`` linkage): cutting
+    between merge ``k`` and ``k + 1`` leaves ``n - k - 1`` clusters, all taken by one ``cut_tree``."""
     h = z[:, 2]
-    best = (-np.inf, float(h[-1]) + 1.0)
-    for k in range(h.size - 1):
-        if h[k + 1] <= h[k]:
-            continue
-        cut = 0.5 * (h[k] + h[k + 1])
-        clusters = fcluster(z, t=cut, criterion="distance")
-        if np.unique(clusters).size >= 2:
-            score = silhouette(dist, clusters)
-            if score >= best[0] - 1e-12:
-                best = (score, cut)
-    return float(best[1])
+    n = h.size + 1
+    ks = [k for k in range(h.size - 1) if h[k + 1] > h[k] and 2 <= n - k - 1 <= n - 1]
+    if not ks:
+        return float(h[-1]) + 1.0
+    assignments = cut_tree(z, n_clusters=[n - k - 1 for k in ks])  # (n, len(ks))
+    scores = [silhouette(dist, assignments[:, i]) for i in range(len(ks))]
+    top = max(scores)
+    best = min((i for i in range(len(ks)) if scores[i] >= top - 1e-12), key=lambda i: n - ks[i] - 1)
+    k = ks[best]
+    return float(0.5 * (h[k] + h[k + 1]))
 
 
 def _reference_distance(dist: np.ndarray, log_ratio: np.ndarray) -> float:

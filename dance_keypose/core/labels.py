@@ -23,8 +23,9 @@ units). The bars are compared and clustered exactly as segments are; a segment's
 sequence of its bars' classes, one-class runs counted once (:mod:`.bar_units`). Segments with the
 same word share a label; a segment whose word no other segment has and that splits into the words
 of other segments is a **compound**: two or more moves danced without a boundary between them,
-labelled ``"A+B"``, its ``parts`` saying which samples are which move; any other word is a move
-of its own.
+labelled ``"A+B"``, its ``parts`` saying which samples are which move; two neighbouring segments
+that together are a move seen whole in two other segments are its halves and take its label; any
+other word is a move of its own.
 
 Report (planned, wired by the integrator): ``segments[]`` become objects ``{frames, label,
 similar_to, distance}`` with ``"schema": 2``; :func:`schema2_segments` turns a schema-1 list of
@@ -170,14 +171,20 @@ def segment_distances(positions: Mapping[str, np.ndarray], *, fps: float, segmen
     return _distances(positions, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params)[0]
 
 
-def _distances(positions, *, fps, segments, beat_times_s, params) -> tuple[np.ndarray, np.ndarray]:
-    """Pairwise distances and the pairwise ``|log(d_i / d_j)|`` of the durations."""
+def _standard_tracks(arrays, *, fps, params) -> tuple[np.ndarray, float]:
+    """:func:`.moves.pose_tracks` with every dimension standardised over the take, and their rate."""
+    tracks, rate = pose_tracks(arrays, fps=float(fps), sigma_s=params.sigma_s)
+    sd = tracks.std(axis=0)
+    return (tracks - tracks.mean(axis=0)) / np.where(sd > 1e-9, sd, 1.0), rate
+
+
+def _distances(positions, *, fps, segments, beat_times_s, params, tracks=None) -> tuple[np.ndarray, np.ndarray]:
+    """Pairwise distances and the pairwise ``|log(d_i / d_j)|`` of the durations (``tracks``:
+    :func:`_standard_tracks`, computed when not given)."""
     arrays, n_frames = body.validate_positions(positions, fps=fps)
     segs = _check_segments(segments, n_frames)
     beats = None if beat_times_s is None else np.asarray(beat_times_s, dtype=float)
-    tracks, rate = pose_tracks(arrays, fps=float(fps), sigma_s=params.sigma_s)
-    sd = tracks.std(axis=0)
-    tracks = (tracks - tracks.mean(axis=0)) / np.where(sd > 1e-9, sd, 1.0)
+    tracks, rate = _standard_tracks(arrays, fps=fps, params=params) if tracks is None else tracks
     vecs, durs = [], []
     for a, b in segs:
         times, dur = _resample_times(a, b, fps=float(fps), beats=beats, n=int(params.n_samples))
@@ -190,11 +197,11 @@ def _distances(positions, *, fps, segments, beat_times_s, params) -> tuple[np.nd
     return squareform(pdist(vecs)) + params.duration_weight * log_ratio, log_ratio
 
 
-def _bar_classes(arrays, *, fps, bars, beats, params) -> tuple[np.ndarray, float]:
+def _bar_classes(arrays, *, fps, bars, beats, params, tracks) -> tuple[np.ndarray, float]:
     """Class of every bar, and the cut: the whole bars (within 25 % of the median bar) are clustered;
     every other (the lead-in, the rest, a bar the counts make short) joins the cluster it is
     nearest to on average, its length left out of the distance."""
-    dist, log_ratio = _distances(arrays, fps=fps, segments=bars, beat_times_s=beats, params=params)
+    dist, log_ratio = _distances(arrays, fps=fps, segments=bars, beat_times_s=beats, params=params, tracks=tracks)
     whole = np.abs(log_ratio[np.argsort(log_ratio.sum(axis=1))[0]]) <= np.log(1.25)  # around the most typical bar
     idx = np.flatnonzero(whole)
     classes = np.zeros(len(bars), dtype=int)
@@ -253,12 +260,14 @@ def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments:
         raise InvalidInputError(f"LabelParams.linkage must be single, complete, average or weighted, got {params.linkage!r}")
     if params.cut not in ("auto", "gap", "silhouette"):
         raise InvalidInputError(f"LabelParams.cut must be auto, gap or silhouette, got {params.cut!r}")
-    dist, log_ratio = _distances(positions, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params)
-    segs = [(int(a), int(b)) for a, b in segments]  # checked by segment_distances
+    arrays, n_frames = body.validate_positions(positions, fps=fps)
+    tracks = _standard_tracks(arrays, fps=fps, params=params)
+    dist, log_ratio = _distances(arrays, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params,
+                                 tracks=tracks)
+    segs = [(int(a), int(b)) for a, b in segments]  # checked by _distances
     n = len(segs)
     if n == 0:
         return SegmentLabels((), {}, float("nan"), np.zeros((0, 0)))
-    arrays, n_frames = body.validate_positions(positions, fps=fps)
     beats = None if beat_times_s is None else np.asarray(beat_times_s, dtype=float)
     bars, source = _bars(arrays, fps=float(fps), n_frames=n_frames, segs=segs, beats=beats, beat_in_bar=beat_in_bar,
                          meter_confidence=meter_confidence, params=params)
@@ -268,7 +277,7 @@ def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments:
         labels = [names.setdefault(int(c), label_name(len(names))) for c in clusters]
         parts = [()] * n
     else:
-        bar_class, cut = _bar_classes(arrays, fps=fps, bars=bars, beats=beats, params=params)
+        bar_class, cut = _bar_classes(arrays, fps=fps, bars=bars, beats=beats, params=params, tracks=tracks)
         readings = read_segments(segs, bars, bar_class)
         labels, parts = [], []
         for r in readings:

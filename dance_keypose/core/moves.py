@@ -113,20 +113,19 @@ def foote_novelty(ssm: np.ndarray, half_width: int) -> np.ndarray:
     offsets = np.arange(-half_width, half_width)
     g = np.exp(-0.5 * ((offsets + 0.5) / max(half_width / 2.0, 0.5)) ** 2)
     past = offsets < 0
-    out = np.zeros(n)
-    for b in range(1, n):
-        idx = b + offsets
-        ok = (idx >= 0) & (idx < n)
-        p, f = ok & past, ok & ~past
-        if not p.any() or not f.any():
-            continue
-        ip, jf = idx[p], idx[f]
-        wp, wf = g[p], g[f]
-        within_p = wp @ ssm[np.ix_(ip, ip)] @ wp / wp.sum() ** 2
-        within_f = wf @ ssm[np.ix_(jf, jf)] @ wf / wf.sum() ** 2
-        across = wp @ ssm[np.ix_(ip, jf)] @ wf / (wp.sum() * wf.sum())
-        out[b] = within_p + within_f - 2.0 * across
-    return out
+    idx = np.arange(n)[:, None] + offsets[None, :]  # (n, 2h): the beats around each beat
+    ok = (idx >= 0) & (idx < n)
+    safe = np.clip(idx, 0, n - 1)
+    blocks = ssm[safe[:, :, None], safe[:, None, :]]  # (n, 2h, 2h)
+    wp = np.where(ok & past[None, :], g[None, :], 0.0)  # weights of the past, 0 past the edges
+    wf = np.where(ok & ~past[None, :], g[None, :], 0.0)
+    sp, sf = wp.sum(axis=1), wf.sum(axis=1)
+    has = (sp > 0) & (sf > 0)
+    sp, sf = np.where(has, sp, 1.0), np.where(has, sf, 1.0)
+    within_p = np.einsum("bi,bij,bj->b", wp, blocks, wp) / sp ** 2
+    within_f = np.einsum("bi,bij,bj->b", wf, blocks, wf) / sf ** 2
+    across = np.einsum("bi,bij,bj->b", wp, blocks, wf) / (sp * sf)
+    return np.where(has, within_p + within_f - 2.0 * across, 0.0)
 
 
 def _phase_times(beats: np.ndarray, samples_per_beat: int) -> np.ndarray:
