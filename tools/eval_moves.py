@@ -4,8 +4,12 @@ Usage::
 
     .venv/bin/python tools/eval_moves.py [--seeds 5] [--json OUT] [--only synth|salsa] [--set NAME=VALUE ...]
 
-Synthetic: every style of :data:`dance_keypose.core.synth.flow.FLOW_STYLES` (seeds 0..n-1), with
-and without the meter (``beat_in_bar``). Real: ``../shared/data/dance/salsa_3dlife_bertrand_c3_t1``
+Synthetic: every style of :data:`dance_keypose.core.synth.flow.FLOW_STYLES` (seeds 0..n-1) in three
+conditions: ``meter`` (the true beats and ``beat_in_bar``), ``beats only`` (the true beats, no meter)
+and ``tracked`` (what a Blender run gets: the beats, meter and counts that
+:func:`dance_keypose.core.beats.track_beats` finds in the scenario's music with the default
+``BeatParams``, the counts passed only when the tracker gives a meter, as ``RunResult.beat_in_bar``
+does; the metrics' tolerances stay those of the true beats). Real: ``../shared/data/dance/salsa_3dlife_bertrand_c3_t1``
 (skipped when absent) with the 83 human beats (Kinect time = beat time + 13.85 s, see SALSA_BEAT_OFFSET_S) and their
 downbeats as the meter, and without the meter.
 
@@ -15,7 +19,8 @@ Metrics, over the annotated span (first move start .. end of the last move, +- h
   the end of the last move, at 1/4 beat and at +-1 beat (the median beat interval);
 - chance F: as many boundaries as ours drawn at random among the beats inside the span (seeded,
   median of 500 draws), at +-1 beat;
-- same-move pairs: each true move takes the label of our segment that overlaps it most; over all
+- same-move pairs: each true move takes the label of our move that overlaps it most (a segment, or
+  the part of a compound segment ``A+B``, ``LabelledSegment.parts``, that covers it); over all
   pairs of true moves, recall = of the pairs that are the same move, the share we label alike;
   precision = of the pairs we label alike, the share that are the same move. "Same move" on the
   salsa take means the same human name (``suzie-q-a`` and ``suzie-q-b`` are the two different
@@ -92,7 +97,9 @@ def load_salsa(folder: Path = SALSA) -> dict:
 
 
 def boundary_scores(ref_s, est_s, beats, rng, n_draws=500) -> dict:
-    """F at 1/4 beat and +-1 beat over the annotated span, and the chance F of as many random beats."""
+    """F at 1/4 beat and +-1 beat over the annotated span, and the chance F of as many random beats.
+
+    ``beats`` are the true beats: they set the tolerances and the beats the chance draws pick from."""
     import mir_eval
 
     iv = float(np.median(np.diff(beats)))
@@ -108,9 +115,10 @@ def boundary_scores(ref_s, est_s, beats, rng, n_draws=500) -> dict:
             "n_est": int(est.size), "n_ref": int(len(ref_s))}
 
 
-def pair_scores(true_bounds_s, true_labels, segments, our_labels, fps) -> dict:
-    """Same-move pair recall and precision (see the module docstring)."""
-    seg_t = np.array([(a / fps, (b + 1) / fps) for a, b in segments])
+def pair_scores(true_bounds_s, true_labels, spans, our_labels, fps) -> dict:
+    """Same-move pair recall and precision (see the module docstring); ``spans`` are the inclusive
+    sample ranges of our moves (a compound segment's parts, every other segment whole)."""
+    seg_t = np.array([(a / fps, (b + 1) / fps) for a, b in spans])
     ours = []
     for t0, t1 in zip(true_bounds_s[:-1], true_bounds_s[1:]):
         overlap = np.clip(np.minimum(seg_t[:, 1], t1) - np.maximum(seg_t[:, 0], t0), 0, None)
@@ -128,12 +136,29 @@ def pair_scores(true_bounds_s, true_labels, segments, our_labels, fps) -> dict:
             "true_pairs": same_true, "our_pairs": same_ours, "our_labels": "".join(o if len(o) == 1 else f"[{o}]" for o in ours)}
 
 
+def tracked_beats(sc) -> tuple[np.ndarray, np.ndarray | None, float]:
+    """The beats and counts a Blender run gets from the scenario's music (see the module docstring)."""
+    from dance_keypose.core.beats import track_beats
+
+    r = track_beats(sc.samples, sr=sc.sr)
+    beats = np.asarray(r.beat_times_s, dtype=float)
+    bib = np.asarray(r.beat_in_bar)
+    known = r.meter is not None and bib.size == beats.size and bib.size and np.all(bib >= 1)
+    return beats, (bib if known else None), float(r.meter_confidence)
+
+
 def run_take(positions, fps, beats, beat_in_bar, bounds_s, labels, rng, params=MoveParams(),
-             label_params=LabelParams()) -> dict:
-    res = detect_moves(positions, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar, params=params)
-    lab = label_segments(positions, fps=fps, segments=res.segments, beat_times_s=beats, params=label_params)
-    out = boundary_scores(np.asarray(bounds_s), res.key_pose_times_s, np.asarray(beats), rng)
-    out.update(pair_scores(np.asarray(bounds_s), list(labels), res.segments, lab.labels, fps))
+             label_params=LabelParams(), true_beats=None, meter_confidence=1.0) -> dict:
+    res = detect_moves(positions, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar,
+                       meter_confidence=meter_confidence, params=params)
+    lab = label_segments(positions, fps=fps, segments=res.segments, beat_times_s=beats, beat_in_bar=beat_in_bar,
+                         meter_confidence=meter_confidence, params=label_params)
+    ref_beats = np.asarray(beats if true_beats is None else true_beats)
+    out = boundary_scores(np.asarray(bounds_s), res.key_pose_times_s, ref_beats, rng)
+    spans = [sp for seg in lab.segments for sp in seg.spans()]
+    out.update(pair_scores(np.asarray(bounds_s), list(labels), [f for f, _ in spans], [lb for _, lb in spans], fps))
+    out["our_segment_labels"] = " ".join(lab.labels)
+    out["label_units"] = lab.units
     return out
 
 
@@ -150,7 +175,8 @@ def draw_figure(take: dict, out: Path, params, label_params) -> None:
     pos, fps, beats = take["positions"], take["fps"], take["beats"]
     an = analyse_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=take["beat_in_bar"], params=params)
     res = detect_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=take["beat_in_bar"], params=params)
-    lab = label_segments(pos, fps=fps, segments=res.segments, beat_times_s=beats, params=label_params)
+    lab = label_segments(pos, fps=fps, segments=res.segments, beat_times_s=beats, beat_in_bar=take["beat_in_bar"],
+                         params=label_params)
     spans = segment_times(res.segments, fps=fps)
     fig = Figure(figsize=(7, 9))
     ax = fig.add_axes((0.1, 0.3, 0.85, 0.65))
@@ -176,7 +202,7 @@ def _mean(values) -> float:
 
 def _fmt(name, r) -> str:
     return (f"{name:28s} F@1/4 {r['f_quarter']:.2f}  F@1beat {r['f_beat']:.2f} (chance {r['chance_f_beat']:.2f})"
-            f"  pairs R {r['pair_recall']:.2f} P {r['pair_precision']:.2f}  ({r["n_est"]:.1f} vs {r['n_ref']} bounds)")
+            f"  pairs R {r['pair_recall']:.2f} P {r['pair_precision']:.2f}  ({r['n_est']:.1f} vs {r['n_ref']} bounds)")
 
 
 def main(argv=None) -> int:
@@ -195,17 +221,18 @@ def main(argv=None) -> int:
     params, label_params = replace(MoveParams(), **mp), replace(LabelParams(), **lp)
     rng = np.random.default_rng(0)
     results: dict = {}
-    for meter in ((True, False) if args.only != "salsa" else ()):
-        tag = "meter" if meter else "beats only"
+    for tag in (("meter", "beats only", "tracked") if args.only != "salsa" else ()):
         print(f"== synthetic flowing dances ({tag}), seeds 0..{args.seeds - 1}: mean over seeds")
         for name in FLOW_SCENARIOS:
             rows = []
             for seed in range(args.seeds):
-                sc = make_scenario(name, seed=seed, with_music=False)
+                sc = make_scenario(name, seed=seed, with_music=tag == "tracked")
                 pl = sc.plan
-                rows.append(run_take(sc.take.positions(), sc.take.fps, pl.beat_times_s,
-                                     pl.beat_in_bar if meter else None, pl.boundary_times_s, pl.labels, rng, params, label_params))
-            mean = {k: _mean([r[k] for r in rows]) for k in rows[0] if k != "our_labels"}
+                beats, bib, conf = (pl.beat_times_s, pl.beat_in_bar if tag == "meter" else None, 1.0) \
+                    if tag != "tracked" else tracked_beats(sc)
+                rows.append(run_take(sc.take.positions(), sc.take.fps, beats, bib, pl.boundary_times_s, pl.labels,
+                                     rng, params, label_params, true_beats=pl.beat_times_s, meter_confidence=conf))
+            mean = {k: _mean([r[k] for r in rows]) for k in rows[0] if not isinstance(rows[0][k], str)}
             results[f"{name}/{tag}"] = mean
             print(_fmt(name, mean))
     if args.only == "synth":
@@ -218,7 +245,8 @@ def main(argv=None) -> int:
                          take["bounds_s"], take["labels"], rng, params, label_params)
             results[f"salsa/{tag}"] = r
             print(f"== real salsa take ({tag})")
-            print(_fmt("salsa_3dlife_bertrand_c3_t1", r), " labels", r["our_labels"])
+            print(_fmt("salsa_3dlife_bertrand_c3_t1", r), " labels", r["our_labels"], f"({r['label_units']}:",
+                  r["our_segment_labels"] + ")")
         if args.figure:
             draw_figure(take, args.figure, params, label_params)
     else:

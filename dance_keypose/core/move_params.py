@@ -27,8 +27,10 @@ class MoveParams:
     #: flow_mixed 0.99 -> 0.69) and on the salsa take 0.25 lowered F at +-1 beat (0.83 -> 0.78);
     #: the dip is still reported at every beat.
     dip_weight: float = 0.0
-    #: Score added at a downbeat when ``beat_in_bar`` is given.
+    #: Score added at a downbeat, times the bars' confidence (1 for ``beat_in_bar`` given without one).
     bar_weight: float = 1.25
+    #: Find the bar from the motion (:mod:`.motion_meter`) when the music gives none or is less sure.
+    motion_bars: bool = True
     #: Shortest move (beats): peaks closer than this are thinned (``find_peaks(distance=...)``).
     min_move_beats: int = 2
     #: A boundary's score must exceed this (robust z-units of the novelty: (x - median) / (1.4826 MAD)).
@@ -46,6 +48,19 @@ class LabelParams:
     duration_weight: float = 1.0
     #: ``scipy.cluster.hierarchy.linkage`` method.
     linkage: str = "average"
+    #: How the cut is chosen: ``"gap"`` (the widest gap between merge heights inside ``cut_range``),
+    #: ``"silhouette"`` (the clusters of the largest mean silhouette), ``"auto"``: the silhouette for
+    #: bars (many units of one length: on the flowing dances, meter known, seeds 0-2, the gap cut
+    #: split flow_subtle's bars into too many classes, pair recall 0.33 against 1.00), the gap for
+    #: segments (few, of many lengths: the silhouette took two clusters on the salsa take).
+    cut: str = "auto"
     #: Bounds of the cut, as fractions of the median pairwise distance; the cut is the widest gap
     #: between successive merge heights inside them.
     cut_range: tuple = (0.3, 0.9)
+    #: Label through the bars (:mod:`.bar_units`) when the take has bars and long enough segments.
+    bar_units: bool = True
+    #: Least confidence of the motion's bars (:mod:`.motion_meter`) to label through them (0.3 left
+    #: flow_subtle seed 0, confidence 0.28-0.30, on segment units: pair recall beats only 0.80, 0.2: 1.00).
+    min_bar_confidence: float = 0.2
+    #: Least median segment length (bars) to label through the bars.
+    min_segment_bars: float = 0.75
