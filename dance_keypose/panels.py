@@ -43,6 +43,35 @@ def label_counts_text(s) -> str:
     return ", ".join(f"{label} x{n}" for label, n in sorted(counts.items(), key=lambda kv: (len(kv[0]), kv[0])))
 
 
+#: Parts of the thresholds' rows in the panel: (report key suffix, label).
+THRESHOLD_PARTS = (("hand_l", "L hand"), ("hand_r", "R hand"), ("foot_l", "L foot"), ("foot_r", "R foot"),
+                   ("cm", "CM"))
+
+
+def used_thresholds(s) -> tuple[str, list[str]]:
+    """The thresholds the last run actually used, from its stored report (``params.thresholds``).
+
+    Returns
+    -------
+    heading : str, ``"Used (take): ..."`` with the source (``take`` or ``absolute``); ``""`` before a
+        key-pose run
+    rows : list of str, one per part of :data:`THRESHOLD_PARTS` (``"L hand: 0.25-0.60 m/s"``: min
+        speed - max speed, m/s), then the foot length (m)
+    """
+    import json
+
+    report = json.loads(s.report_json) if s.report_json else {}
+    params = report.get("params") or {}
+    thr = params.get("thresholds") or {}
+    if "foot_length_m" not in thr:
+        return "", []
+    source = (params.get("keypose") or {}).get("thresholds", "")
+    rows = [f"{label}: {thr[f'min_speed_mps/{part}']:.2f}-{thr[f'max_speed_mps/{part}']:.2f} m/s"
+            for part, label in THRESHOLD_PARTS if f"min_speed_mps/{part}" in thr]
+    rows.append(f"Foot length: {thr['foot_length_m']:.3f} m")
+    return f"Used ({source}): min-max speed" if source else "Used: min-max speed", rows
+
+
 def _strips_owner(scene):
     se = scene.sequence_editor
     if se is None:
@@ -154,6 +183,12 @@ def _draw_thresholds(self, context):
         col.prop(s, name)
     layout.prop(s, "cm_frame")
     _column(layout, s, "sigma_s", "window_fraction", "coincidence_window_s", "min_components")
+    heading, rows = used_thresholds(s)
+    if rows:  # what the last run used, per part (take thresholds differ per part and per take)
+        box = layout.column(align=True)
+        box.label(text=heading)
+        for row in rows:
+            box.label(text=row)
 
 
 def _draw_adjust(self, context):

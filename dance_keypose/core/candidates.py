@@ -5,7 +5,8 @@ Candidates of hands and CM (§3.2.2, Fig. 5): criterion 1, local speed minima be
 ``max_speed_mps`` between them -- minima without such a maximum between them belong to one stop and
 are merged into one candidate (with take thresholds, minima are also separate stops when the
 speed between rises more than ``min_speed_mps`` above both: a slow movement from one hold to the
-next, whatever its peak). Placement rule: a stop's candidate lies in the run of samples below
+next, whatever its peak, and when the body moved between them: a hand or a foot above its own
+``max_speed_mps``). Placement rule: a stop's candidate lies in the run of samples below
 ``min_speed_mps`` that holds the stop's deepest minimum (in a held pose, noise makes many minima;
 the run below the threshold is the hold): at its middle with the paper's absolute thresholds, at
 the centre of its stillness with take thresholds (each sample weighted by how far below the
@@ -14,7 +15,11 @@ A hand or the CM is stopped at a beat when one of its candidates lies within the
 (``|candidate - beat| <= half-window``, §3.2.3); a dip below ``min_speed_mps`` that criterion 2
 merged into an earlier stop is NOT a stop. With take thresholds the CM's stop lasts: the CM is
 stopped at a beat when any sample of a candidate's run below ``min_speed_mps`` lies within the
-window (:func:`held_runs`) -- the body's centre at rest while the limbs come to their pose.
+window (:func:`held_runs`) -- the body's centre at rest while the limbs come to their pose --
+and so are the hands; and the body must be at rest as a whole at one instant of the window
+(:func:`body_stopped`): the CM and the components at rest at the same sample, not each at its
+own moment of the window (a hand stopping a quarter beat before the beat while the feet stop a
+quarter beat after it is no key pose).
 
 Candidates of a foot (§3.2.2, Fig. 6): the rise and decay points of its speed (crossing
 ``min_speed_mps`` up and down) whose area between them -- the distance moved -- exceeds
@@ -48,14 +53,18 @@ def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mps: float,
-                    min_rise_mps: float | None = None, centre: str = "run") -> np.ndarray:
+                    min_rise_mps: float | None = None, centre: str = "run",
+                    moved: np.ndarray | None = None) -> np.ndarray:
     """Candidate stops of a hand or the CM (§3.2.2, criteria 1 and 2), as sample indices.
 
     Criterion 1: local minima of the speed (``scipy.signal.find_peaks`` on ``-speed``; an end of
     the take counts when the speed rises or falls away from it) below ``min_speed_mps``.
     Criterion 2: successive minima without a maximum above ``max_speed_mps`` between them are one
     stop -- unless ``min_rise_mps`` is given and the maximum between them rises more than that
-    above both minima (take thresholds: a slow movement between two holds still separates them).
+    above both minima (take thresholds: a slow movement between two holds still separates them), or
+    ``moved`` is given and True anywhere between them (take thresholds: the body moved -- a hand or
+    a foot above its own ``max_speed`` -- so the minima belong to two poses, even when this part
+    itself moved little between them).
     Placement: a stop's candidate lies in the run of samples below ``min_speed_mps`` that holds its
     deepest minimum (in a held pose noise makes many minima; the run is the hold): at the run's
     middle (``centre="run"``, the paper's settings) or at the centre of its stillness
@@ -68,6 +77,7 @@ def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mp
     min_speed_mps, max_speed_mps : float, m/s
     min_rise_mps : float, optional, m/s; None keeps criterion 2 as the paper's
     centre : ``"run"`` or ``"stillness"``
+    moved : np.ndarray [shape=(n,), bool], optional; None keeps criterion 2 as the paper's
 
     Returns
     -------
@@ -84,6 +94,8 @@ def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mp
     new_stop = between > max_speed_mps
     if min_rise_mps is not None and minima.size > 1:  # or a movement rising well above both stops
         new_stop |= between - np.maximum(speed_mps[minima[:-1]], speed_mps[minima[1:]]) > min_rise_mps
+    if moved is not None and minima.size > 1:  # or the body moved between them
+        new_stop |= np.maximum.reduceat(np.asarray(moved, dtype=np.int8), minima)[:-1] > 0
     group_id = np.concatenate([[0], np.cumsum(new_stop)])
     order = np.lexsort((speed_mps[minima], group_id))
     first = np.concatenate([[True], np.diff(group_id[order]) != 0])
@@ -174,7 +186,7 @@ def held_runs(speed_mps: np.ndarray, candidates: np.ndarray, *, min_speed_mps: f
     return np.cumsum(marks[:-1]) > 0
 
 
-def _held_within(held: np.ndarray, grid_s: np.ndarray, times_s: np.ndarray, half_s) -> np.ndarray:
+def held_within(held: np.ndarray, grid_s: np.ndarray, times_s: np.ndarray, half_s) -> np.ndarray:
     """Whether ``held`` (on the grid) is True anywhere within ``half_s`` of each time."""
     rate = 1.0 / (grid_s[1] - grid_s[0])
     cum = np.concatenate([[0], np.cumsum(held)])
@@ -193,10 +205,22 @@ def stopped_at(times_s, half_s, candidates, planted, grid_s, held=None) -> dict:
     times_s = np.asarray(times_s, dtype=float)
     out = {p: _nearest_distance(candidates[p], times_s) <= half_s for p in PARTS}
     for p, mask in (held or {}).items():
-        out[p] |= _held_within(mask, grid_s, times_s, np.broadcast_to(half_s, times_s.shape))
+        out[p] |= held_within(mask, grid_s, times_s, np.broadcast_to(half_s, times_s.shape))
     for p in FEET:
         out[p] |= _planted_at(planted[p], grid_s, times_s)
     return out
+
+
+def body_stopped(held: dict, planted: dict, *, min_components: int, with_cm: bool) -> np.ndarray:
+    """``(n_grid,)`` bool: the samples where the body is at rest as a whole (take thresholds, §3.2.3).
+
+    At one and the same sample: the CM in one of its stops (``held["cm"]``, when ``with_cm``) and
+    at least ``min_components`` moving components stopped -- a hand in one of its stops
+    (``held[hand]``, :func:`held_runs`), the feet when both are planted.
+    """
+    n = (held["hand_l"].astype(np.int8) + held["hand_r"] + (planted["foot_l"] & planted["foot_r"]))
+    out = n >= min_components
+    return out & held["cm"] if with_cm else out
 
 
 def stopped_components(stopped: dict) -> dict:

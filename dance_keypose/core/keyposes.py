@@ -52,8 +52,8 @@ import numpy as np
 from scipy.ndimage import binary_dilation
 
 from . import body, cleaning
-from .candidates import (COMPONENTS, FEET, coincidences, foot_events, held_runs, stop_candidates,
-                         stopped_at, stopped_components)
+from .candidates import (COMPONENTS, FEET, body_stopped, coincidences, foot_events, held_runs, held_within,
+                         stop_candidates, stopped_at, stopped_components)
 from .cleaning import Cleaning
 from .errors import InvalidInputError
 from .params import PARTS, KeyPoseParams
@@ -216,10 +216,13 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     candidates: dict[str, np.ndarray] = {}
     planted: dict[str, np.ndarray] = {}
     near_gap = binary_dilation(~valid, iterations=2)
+    take = params.thresholds == "take"
+    # take thresholds, criterion 2: minima with a movement of the body between them are two stops
+    moved = np.any([analysed[p] > hi[p] for p in MOVING_PARTS], axis=0) if take else None
     for part in _HAND_LIKE:
         rise = thr.get(f"min_rise_mps/{part}")  # take thresholds (see .thresholds)
         idx = stop_candidates(analysed[part], min_speed_mps=lo[part], max_speed_mps=hi[part], min_rise_mps=rise,
-                              centre="run" if rise is None else "stillness")
+                              centre="run" if rise is None else "stillness", moved=moved)
         candidates[part] = grid_s[idx]
     for part in FEET:
         rises, decays, planted[part] = foot_events(analysed[part], fps=rate, min_speed_mps=lo[part],
@@ -240,15 +243,18 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         if beats.size == 1:
             warnings.append("only one beat: the beat window falls back to coincidence_window_s")
     # take thresholds: the CM is stopped at a beat when its stop (the run below min_speed holding a
-    # candidate) overlaps the window: the body's centre at rest while the limbs come to their pose
-    held = ({"cm": held_runs(analysed["cm"], np.rint(candidates["cm"] * rate).astype(np.int64),
-                             min_speed_mps=lo["cm"])} if params.thresholds == "take" else None)
-    stopped_at_beat = stopped_at(beats, half_s, candidates, planted, grid_s, held)
+    # candidate) overlaps the window; and the body must rest as a whole at one instant of the window:
+    # the CM and the components each in one of their stops (hands: runs holding a candidate) there
+    held = ({p: held_runs(analysed[p], np.rint(candidates[p] * rate).astype(np.int64), min_speed_mps=lo[p])
+             for p in _HAND_LIKE} if take else None)
+    stopped_at_beat = stopped_at(beats, half_s, candidates, planted, grid_s, held and {"cm": held["cm"]})
 
     if mode in MUSIC_MODES:
         beat_idx = np.clip(np.rint(beats * rate).astype(int), 0, valid.size - 1)
+        at_rest = (held_within(body_stopped(held, planted, min_components=params.min_components,
+                                            with_cm=mode == "paper"), grid_s, beats, half_s) if take else None)
         key_times, decisions = _refine_with_beats(beats, stopped_at_beat, mode, params.min_components,
-                                                  (n_frames - 1) / fps, ~valid[beat_idx])
+                                                  (n_frames - 1) / fps, ~valid[beat_idx], at_rest)
     else:
         key_times = coincidences(candidates, planted, grid_s, mode, params.min_components,
                                  params.coincidence_window_s)
@@ -267,7 +273,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     elif key_times.size == 0:
         warnings.append("no key poses: the body never stops as a whole"
                         + (" on a beat" if mode in MUSIC_MODES else ""))
-    key_idx = np.clip(np.rint(key_times * fps).astype(int), 0, n_frames - 1)
+    key_idx = np.clip(np.floor(key_times * fps + 0.5).astype(int), 0, n_frames - 1)  # halves up, as TakeClock
     key_idx, first = np.unique(key_idx, return_index=True)
     key_times = key_times[first]
     if progress:
@@ -309,8 +315,9 @@ def _cleaning_warnings(cleaned_by: Cleaning) -> list[str]:
     return notes
 
 
-def _refine_with_beats(beats, stopped_at_beat, mode, min_components, last_s, untracked):
-    """§3.2.3: a beat is a key pose when the CM stops AND >= ``min_components`` moving components stop."""
+def _refine_with_beats(beats, stopped_at_beat, mode, min_components, last_s, untracked, at_rest=None):
+    """§3.2.3: a beat is a key pose when the CM stops AND >= ``min_components`` moving components stop
+    (given ``at_rest``, ``(n_beats,)`` bool, take thresholds: and they rest at one instant of the window)."""
     decisions = []
     keys = []
     use_cm = mode == "paper"
@@ -330,6 +337,9 @@ def _refine_with_beats(beats, stopped_at_beat, mode, min_components, last_s, unt
             ok = False
             reason = (f"{len(comps)} moving component(s) stopped"
                       + (f" ({', '.join(comps)})" if comps else "") + f", {min_components} needed")
+        elif at_rest is not None and not at_rest[i]:
+            ok, reason = False, (("the CM and " if use_cm else "") + f"{len(comps)} moving components stopped "
+                                 f"({', '.join(comps)}), but never at one instant of the window")
         else:
             ok = True
             reason = ("CM and " if use_cm else "") + f"{len(comps)} moving components stopped ({', '.join(comps)})"

@@ -1,0 +1,52 @@
+"""Issue 9: after a run the Thresholds panel shows the thresholds actually used, per part, in m/s and m.
+
+The panel reads them from the stored last result (``Scene.dance_keypose.report_json``, the report's
+``params.thresholds``); drawn with the recording layout of ``test_operators`` (real bpy properties,
+operators and panels are checked there).
+"""
+
+from __future__ import annotations
+
+import json
+from types import SimpleNamespace
+
+import pytest
+
+from tests.blender.test_operators import RecordingLayout, registered, run_op  # noqa: F401 (fixture)
+
+bpy = pytest.importorskip("bpy")
+
+
+def _thresholds_panel_labels(context) -> list[str]:
+    from dance_keypose import panels
+
+    cls = next(c for c in panels.CLASSES if c.__name__ == "DANCE_PT_DS_thresholds")
+    calls = []
+    cls.draw(SimpleNamespace(layout=RecordingLayout(calls)), context)
+    return [text for kind, text in calls if kind == "label"]
+
+
+@pytest.mark.parametrize("source", ["take", "absolute"])
+def test_the_thresholds_panel_shows_what_the_last_run_used(source, registered, synth_dancer_scene):
+    ss = synth_dancer_scene
+    s = ss.scene.dance_keypose
+    context = SimpleNamespace(scene=ss.scene, active_object=ss.armature)
+    assert not [t for t in _thresholds_panel_labels(context) if t.startswith("Used")]  # no run yet
+    s.thresholds = source
+    assert run_op(bpy.ops.dance.detect_key_poses, ss.armature) == {"FINISHED"}
+    used = json.loads(s.report_json)["params"]["thresholds"]
+    labels = _thresholds_panel_labels(context)
+    assert f"Used ({source}): min-max speed" in labels
+    for part, name in (("hand_l", "L hand"), ("hand_r", "R hand"), ("foot_l", "L foot"), ("foot_r", "R foot"),
+                       ("cm", "CM")):
+        lo, hi = used[f"min_speed_mps/{part}"], used[f"max_speed_mps/{part}"]
+        assert f"{name}: {lo:.2f}-{hi:.2f} m/s" in labels
+        if source == "absolute":  # the paper's m/s for every part, as set in the panel
+            assert (lo, hi) == pytest.approx((s.min_speed_mps, s.max_speed_mps))
+    assert f"Foot length: {used['foot_length_m']:.3f} m" in labels
+    if source == "take":  # from this take's speed peaks: per part, not the absolute settings
+        assert "peak_mps/hand_l" in used and used["min_speed_mps/hand_l"] != pytest.approx(s.min_speed_mps)
+    else:
+        assert used["foot_length_m"] == pytest.approx(s.foot_length_m)
+    run_op(bpy.ops.dance.clear_results, ss.armature)
+    assert not [t for t in _thresholds_panel_labels(context) if t.startswith("Used")]  # cleared with the results
