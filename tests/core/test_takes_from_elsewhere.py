@@ -5,8 +5,8 @@ Run with ``-s`` to see the F per seed (``| scenario | speed | fps | F seeds 0/1/
 
 Targets (defaults): key-pose F >= 0.95 on clean/misstep-like dances and >= 0.9 on fast ones, at
 every speed level 0.5x-2x (F averaged over the seeds, and no seed below 0.85). ``other`` (a
-deliberately different dancer, misstep-like, travelling) is measured, short of the target at 0.5x
-and 1x: see :data:`OTHER_MEAN_F_MIN`.
+deliberately different dancer, misstep-like, travelling) meets it at every level; ``minjerk``
+(another generator) at 1x and 2x, short of it at 0.5x: see :data:`MINJERK_MEAN_F_MIN`.
 """
 
 from __future__ import annotations
@@ -29,16 +29,19 @@ TARGETS = {"travel": (120.0, 0.95), "gentle": (120.0, 0.95), "standing": (120.0,
 WORST_SEED_F_MIN = 0.85
 #: Deliberately different dancers per speed level: least mean F over the seeds, the level measured
 #: (``-s`` prints it), kept from getting worse; short of the 0.95 target where below it.
-#: ``other`` (misstep-like, Mixamo names, travel, tremor), with the feet relative to the dancer's
-#: path and the take-threshold rules of criterion 2 and of the CM's stop (core/candidates.py):
-#: 0.5x 0.915 (0.92, 0.87, 0.96), 1x 0.973 (0.96, 1.0, 0.96), 2x 0.96 (0.96 each); before them
-#: (world-space feet, point candidates) 0.76, 0.85, 0.85.
-OTHER_MEAN_F_MIN = {0.5: 0.9, 1.0: 0.96, 2.0: 0.95}
+#: ``other`` (misstep-like, Mixamo names, travel, tremor), with the take-threshold rules (feet
+#: relative to the dancer's path; criterion 2 also by the rise between stops and by a movement of
+#: the body between them; the CM's stop lasting its run; the body at rest as a whole at one instant
+#: of the beat's window, core/candidates.py): 0.5x 0.973 (0.96, 1.0, 0.96), 1x 0.987 (1.0, 1.0,
+#: 0.96), 2x 1.0; before the last two rules 0.915, 0.973, 0.96; before any, 0.76, 0.85, 0.85.
+OTHER_MEAN_F_MIN = {0.5: 0.97, 1.0: 0.98, 2.0: 0.99}
 #: ``minjerk`` (another generator: one minimum-jerk movement between holds of 0.25-0.8 s, key
-#: beats every 1-4 beats): 0.5x 0.896 (0.84, 0.92, 0.93), 1x 0.907 (0.90, 0.82, 1.0), 2x 0.921
-#: (0.94, 0.86, 0.97); before those rules 0.85, 0.76, 0.67.
-MINJERK_MEAN_F_MIN = {0.5: 0.88, 1.0: 0.89, 2.0: 0.9}
-
+#: beats every 1-4 beats): 0.5x 0.880 (0.85, 0.92, 0.88), 1x 0.990 (0.97, 1.0, 1.0), 2x 0.975
+#: (1.0, 0.96, 0.97); before the last two rules 0.896, 0.907, 0.921; before any, 0.85, 0.76, 0.67.
+#: At 0.5x every movement is small (the hands' thresholds sit at their floors): some holds merge
+#: with the next one (criterion 2: nothing moves above its max_speed between them) and some slow
+#: starts of a movement, below every min_speed on a beat next to a hold, pass as stops.
+MINJERK_MEAN_F_MIN = {0.5: 0.88, 1.0: 0.98, 2.0: 0.97}
 
 def _f(sc, **params):
     res = detect_key_poses(sc.positions(), fps=sc.take.fps, beat_times_s=sc.beat_times_s,
