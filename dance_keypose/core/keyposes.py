@@ -27,12 +27,15 @@ its speed relative to its drift (:func:`.body.path_drift`: the running median, o
 :data:`PATH_BEATS` beat intervals or :data:`PATH_S` in the modes without music, of the CM velocity
 while the hands are still), so that a dancer travelling across the floor who holds a pose stops there, and the
 feet likewise (a planted foot gliding with the travel is planted); ``"world"`` the paper's world-space CM and feet.
-With take thresholds, three rules adapt §3.2.2-3 to dancers unlike the paper's (movements of very
+With take thresholds, four rules adapt §3.2.2-3 to dancers unlike the paper's (movements of very
 different sizes, slow approaches, long holds of the body's centre): criterion 2 also separates two
-stops when the speed between them rises more than ``min_speed`` above both; a candidate sits at the
-centre of the stillness of its run below ``min_speed``; and the CM is stopped at a beat when its
-stop (that run) overlaps the beat's window (:mod:`.candidates`). The paper's absolute thresholds
-keep the rules as printed.
+stops when the speed between them rises more than ``min_speed`` above both, or when the body moved
+between them (a hand or foot above its ``max_speed``); a candidate sits at the centre of the
+stillness of its run below ``min_speed``; the CM is stopped at a beat when its stop (that run)
+overlaps the beat's window; and in the music modes the body must rest as a whole at one instant of
+the window (the CM and ``min_components`` components each in one of their stops at the same sample,
+:func:`.candidates.body_stopped`), not each part at its own moment. The key pose's time stays the
+beat. The paper's absolute thresholds keep the rules as printed.
 Gaps (untracked frames) are never a stop nor motion: there the speed is held between the part's
 two thresholds, feet are not planted, rise/decay points at a gap's edge do not count, and a beat
 in a gap is never a key pose.
@@ -101,7 +104,8 @@ class KeyPoseResult:
     Attributes
     ----------
     key_pose_times_s : np.ndarray [shape=(n_key,)], seconds from frame 0
-    key_pose_indices : np.ndarray [shape=(n_key,), int], nearest sample index
+    key_pose_indices : np.ndarray [shape=(n_key,), int], nearest sample index (halves up, as
+        the Blender side's ``TakeClock``)
     segments : tuple of (start, end) inclusive sample ranges covering the take, each ending at a
         key pose except the last, which ends at the last sample
     beats : tuple[BeatDecision, ...], one per beat given (empty without beats)
