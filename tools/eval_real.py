@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python tools/eval_real.py [--data DIR] [--json OUT] [--draws N]
+    .venv/bin/python tools/eval_real.py [--data DIR] [--json OUT] [--draws N] [--why]
 
 Takes (``/work/shared/data/README.md``; the data are read in place, never copied):
 
@@ -20,7 +20,8 @@ absolute thresholds) it prints key poses per minute of tracked motion; stillness
 whole-body speed (mean of the five part speeds) at the key poses over the take's median; and,
 where human boundaries exist, P/R/F of the key poses against them (``mir_eval.onset.f_measure``)
 within a quarter beat and within one beat, next to the chance F of as many beats drawn at random
-from the take's beats in the annotated span (seeded, median of ``--draws`` draws). Skips (exit 0)
+from the take's beats in the annotated span (seeded, median of ``--draws`` draws). ``--why`` also
+prints, for the ``paper`` rows, why the key poses are (not) still (:func:`why`). Skips (exit 0)
 when the data is absent.
 """
 
@@ -123,6 +124,28 @@ def stillness(res) -> tuple[float, float]:
     return float(np.median(speed[res.key_pose_indices])) / median, median
 
 
+def why(res, beats) -> dict:
+    """Why the key poses are (not) still, ``paper``-style: the whole-body speed over the take's median
+    (1) by phase of the beat (10 bins, median, within the beats' span), (2) at the beats: how many are
+    below 0.6, and (3) per key pose, at its beat frame and at the stillest frame within the beat's
+    window (``thresholds["window_s"]``), with that frame's offset."""
+    speed = np.mean([res.speeds[p] for p in PARTS], axis=0) / stillness(res)[1]
+    n = speed.size
+    t = np.arange(n) / res.fps
+    inside = (t >= beats[0]) & (t <= beats[-1])
+    phase = (np.interp(t[inside], beats, np.arange(beats.size)) + 0.5) % 1.0  # 0.5 = on the beat
+    bins = np.minimum((phase * 10).astype(int), 9)
+    at = np.clip(np.floor(beats * res.fps + 0.5).astype(int), 0, n - 1)
+    half = int(round(res.thresholds["window_s"] * res.fps))
+    rows = []
+    for k in res.key_pose_indices:
+        w = np.arange(max(0, k - half), min(n, k + half + 1))
+        rows.append({"beat_s": float(k / res.fps), "at_beat": float(speed[k]), "stillest": float(speed[w].min()),
+                     "offset_frames": int(w[np.argmin(speed[w])] - k)})
+    return {"by_phase": [float(np.median(speed[inside][bins == b])) for b in range(10)],
+            "beats_below_0.6": int(np.sum(speed[at] < 0.6)), "beats": int(beats.size), "key_poses": rows}
+
+
 def boundary_scores(keys_s, bounds_s, beats, *, draws: int, seed: int = 0) -> dict:
     """P/R/F of key poses vs boundaries within 1/4 beat and 1 beat, and the chance F of random beats."""
     import mir_eval
@@ -154,6 +177,8 @@ def evaluate(pos, fps, beats, minutes, bounds=None, *, draws: int) -> dict:
                "cleaning": res.cleaning.summary(), "warnings": list(res.warnings)}
         if bounds is not None:
             row["boundaries"] = boundary_scores(res.key_pose_times_s, bounds, beats, draws=draws)
+        if label == "paper" and beats.size >= 2:
+            row["why"] = why(res, beats)
         rows[label] = row
     return rows
 
@@ -170,6 +195,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--data", type=Path, default=DATA)
     ap.add_argument("--json", type=Path, default=None, help="also write the figures here")
     ap.add_argument("--draws", type=int, default=1000, help="random draws for the chance F (default: %(default)s)")
+    ap.add_argument("--why", action="store_true", help="also print, for the paper rows, the body speed by "
+                    "beat phase and at each key pose's beat and stillest frame of its window")
     args = ap.parse_args(argv)
     if not args.data.is_dir():
         print(f"skipped: no dance takes in {args.data} (the real data lives in ../shared, never in the repo)")
@@ -197,6 +224,17 @@ def main(argv: list[str] | None = None) -> int:
     print("\n`paper*`: the paper's own settings (world-space CM, absolute 0.25/0.6 m/s, 0.08 m); the other rows "
           "use the defaults (take thresholds, CM along the path). Stillness: median whole-body speed at the key "
           "poses over the take's median (tracked frames).")
+    if args.why:
+        for take, rows in report.items():
+            w = rows["paper"].get("why")
+            if w:
+                print(f"\n{take} (paper): body speed / median by beat phase (tenths of a beat from half a beat before to half "
+                      "after: the 5th and 6th meet on the beat): "
+                      + " ".join(f"{v:.2f}" for v in w["by_phase"])
+                      + f"; {w['beats_below_0.6']} of {w['beats']} beats below 0.6; key poses (beat s: at the beat,"
+                      " stillest in the window @ offset frames): "
+                      + ", ".join(f"{r['beat_s']:.2f}: {r['at_beat']:.2f}, {r['stillest']:.2f} @ {r['offset_frames']:+d}"
+                                  for r in w["key_poses"]))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(report, indent=2) + "\n")

@@ -16,7 +16,9 @@ A hand or the CM is stopped at a beat when one of its candidates lies within the
 merged into an earlier stop is NOT a stop. With take thresholds the CM's stop lasts: the CM is
 stopped at a beat when any sample of a candidate's run below ``min_speed_mps`` lies within the
 window (:func:`held_runs`) -- the body's centre at rest while the limbs come to their pose --
-and so are the hands; and the body must be at rest as a whole at one instant of the window
+and a hand is stopped at a beat also when one of its stops reaches into the window of the beat
+nearest to its candidate (:func:`stops_reaching`: a stop that lasts is stopped on its own beat,
+never on the next); and the body must be at rest as a whole at one instant of the window
 (:func:`body_stopped`): the CM and the components at rest at the same sample, not each at its
 own moment of the window (a hand stopping a quarter beat before the beat while the feet stop a
 quarter beat after it is no key pose).
@@ -54,7 +56,7 @@ def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mps: float,
                     min_rise_mps: float | None = None, centre: str = "run",
-                    moved: np.ndarray | None = None) -> np.ndarray:
+                    moved: np.ndarray | None = None, extents: bool = False):
     """Candidate stops of a hand or the CM (§3.2.2, criteria 1 and 2), as sample indices.
 
     Criterion 1: local minima of the speed (``scipy.signal.find_peaks`` on ``-speed``; an end of
@@ -77,18 +79,23 @@ def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mp
     min_speed_mps, max_speed_mps : float, m/s
     min_rise_mps : float, optional, m/s; None keeps criterion 2 as the paper's
     centre : ``"run"`` or ``"stillness"``
-    moved : np.ndarray [shape=(n,), bool], optional; None keeps criterion 2 as the paper's
+    moved : np.ndarray [shape=(n,), bool], optional; None keeps criterion 2 as the paper's. Stops
+        that then share one run below ``min_speed_mps`` (this part stayed slow while another moved)
+        each take their share of it, up to the movement between them.
+    extents : bool, also return each stop's first sample and the sample after its last
 
     Returns
     -------
-    np.ndarray [shape=(n_candidates,), int], increasing
+    np.ndarray [shape=(n_candidates,), int], increasing (with ``extents``: and the stops' ``start``,
+    ``end`` sample bounds, ``[start, end)``, in the same order)
     """
     speed_mps = np.asarray(speed_mps, dtype=np.float64)
     minima, _ = find_peaks(-speed_mps, height=-min_speed_mps)  # criterion 1
     ends_of_take = [i for i in (0, speed_mps.size - 1) if speed_mps.size and speed_mps[i] < min_speed_mps]
     minima = np.union1d(minima, ends_of_take).astype(int)
     if minima.size == 0:
-        return np.zeros(0, dtype=int)
+        none = np.zeros(0, dtype=int)
+        return (none, none, none) if extents else none
     # criterion 2: the maximum between successive minima
     between = np.maximum.reduceat(speed_mps, minima)[:-1] if minima.size > 1 else np.zeros(0)
     new_stop = between > max_speed_mps
@@ -104,14 +111,58 @@ def stop_candidates(speed_mps: np.ndarray, *, min_speed_mps: float, max_speed_mp
     starts, ends = _runs(speed_mps < min_speed_mps)
     run = np.searchsorted(starts, deepest, side="right") - 1
     a, b = starts[run], ends[run] + 1
+    if moved is not None and deepest.size > 1:  # stops that share one run: each gets its own share of it
+        a, b = _shares(a, b, minima, group_id, np.flatnonzero(moved))
     if centre == "run":
-        return np.sort((a + b - 1) // 2).astype(int)
+        idx = (a + b - 1) // 2
+        order = np.argsort(idx, kind="stable")
+        return (idx[order].astype(int), a[order], b[order]) if extents else idx[order].astype(int)
     # the centre of the stillness in that run: samples weighted by how far below min_speed they are
     depth = np.maximum(min_speed_mps - speed_mps, 0.0)
     cum_w = np.concatenate([[0.0], np.cumsum(depth)])
     cum_tw = np.concatenate([[0.0], np.cumsum(depth * np.arange(speed_mps.size))])
     centre = (cum_tw[b] - cum_tw[a]) / np.maximum(cum_w[b] - cum_w[a], 1e-300)
-    return np.sort(np.clip(np.rint(centre), a, b - 1)).astype(int)
+    idx = np.clip(np.rint(centre), a, b - 1).astype(int)
+    idx, keep = np.unique(idx, return_index=True)  # stops sharing one run and centre: one candidate
+    return (idx, a[keep], b[keep]) if extents else idx
+
+
+def stops_reaching(times_s, half_s, cand_s, start_s, end_s) -> np.ndarray:
+    """``(n,)`` bool: times whose window a stop reaches, each stop serving only the time nearest to
+    its candidate (take thresholds: a stop that lasts is stopped on its beat, not on the next).
+
+    ``cand_s``, ``start_s``, ``end_s``: each stop's candidate and first and last sample times (s)."""
+    times_s = np.asarray(times_s, dtype=float)
+    out = np.zeros(times_s.size, dtype=bool)
+    if times_s.size == 0 or np.size(cand_s) == 0:
+        return out
+    half_s = np.broadcast_to(half_s, times_s.shape)
+    j = np.zeros(np.size(cand_s), dtype=int)  # the time nearest to each candidate
+    if times_s.size > 1:
+        j = np.clip(np.searchsorted(times_s, cand_s), 1, times_s.size - 1)
+        j = np.where(np.abs(times_s[j - 1] - cand_s) <= np.abs(times_s[j] - cand_s), j - 1, j)
+    reach = (start_s <= times_s[j] + half_s[j]) & (end_s >= times_s[j] - half_s[j])
+    out[j[reach]] = True
+    return out
+
+
+def _shares(a, b, minima, group_id, moved_idx):
+    """Bounds ``[a, b)`` of each group's run narrowed to the group's share: from the last moved
+    sample before its first minimum (after the previous group's last) to the first after its last."""
+    if moved_idx.size == 0:
+        return a, b
+    bounds = np.flatnonzero(np.diff(group_id)) + 1  # index in minima of each group's first minimum
+    first = minima[np.concatenate([[0], bounds])]
+    last = minima[np.concatenate([bounds - 1, [minima.size - 1]])]
+    prev_last = np.concatenate([[-1], last[:-1]])
+    next_first = np.concatenate([first[1:], [np.iinfo(np.int64).max]])
+    k = np.searchsorted(moved_idx, first) - 1  # the last moved sample before each group
+    before = np.where(k >= 0, moved_idx[np.clip(k, 0, None)], -1)
+    lo = np.where(before > prev_last, before + 1, a)
+    k = np.searchsorted(moved_idx, last, side="right")  # the first moved sample after each group
+    after = np.where(k < moved_idx.size, moved_idx[np.clip(k, 0, moved_idx.size - 1)], np.iinfo(np.int64).max)
+    hi = np.where(after < next_first, after, b)
+    return np.maximum(a, lo), np.minimum(b, hi)
 
 
 def foot_events(speed_mps: np.ndarray, *, fps: float, min_speed_mps: float,

@@ -15,6 +15,8 @@ where the skeleton is not tracked) are cleaned before the speeds are taken (:mod
    (median absolute deviation, robust to the motion itself); the Gaussian sigma of that role is the
    smallest that brings the speed noise of such jitter down to :data:`SPEED_NOISE_TARGET_MPS`,
    never below ``KeyPoseParams.sigma_s`` nor above :data:`MAX_SIGMA_S`.
+
+:func:`notes` says what was done, for the report's warnings.
 """
 
 from __future__ import annotations
@@ -192,3 +194,24 @@ def clean(arrays: Mapping[str, np.ndarray], *, fps: float, required: tuple, base
     return cleaned, Cleaning(gap_frames=gap, gaps=tuple(_runs(gap)), filled=int((lost & ~gap).sum()),
                              untracked=untracked,
                              outliers=outliers, noise_m=noise, sigma_s=sigma)
+
+
+def notes(cleaned_by: Cleaning) -> list[str]:
+    """What was done to the capture, for the report (empty for a clean take)."""
+    out = []
+    if cleaned_by.gaps:
+        spans = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in cleaned_by.gaps[:6])
+        more = "" if len(cleaned_by.gaps) <= 6 else f" and {len(cleaned_by.gaps) - 6} more"
+        out.append(f"{int(cleaned_by.gap_frames.sum())} untracked frame(s) (frames {spans}{more}) are gaps: "
+                     "not analysed, never a stop")
+    if cleaned_by.filled:
+        out.append(f"{cleaned_by.filled} dropped frame(s) (untracked up to {SHORT_GAP_S:g} s) "
+                     "filled by interpolation")
+    n_out = sum(cleaned_by.outliers.values())
+    if n_out:
+        out.append(f"{n_out} outlier sample(s) (jumps away from the running median) replaced")
+    sig = cleaned_by.sigma_s.values()
+    if sig and max(sig) > min(sig) + 1e-9:
+        noisy = ", ".join(r for r, s in cleaned_by.sigma_s.items() if s > min(sig) + 1e-9)
+        out.append(f"smoothing raised to {max(sig):.3f} s on jittery roles ({noisy})")
+    return out

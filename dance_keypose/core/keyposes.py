@@ -27,13 +27,15 @@ its speed relative to its drift (:func:`.body.path_drift`: the running median, o
 :data:`PATH_BEATS` beat intervals or :data:`PATH_S` in the modes without music, of the CM velocity
 while the hands are still), so that a dancer travelling across the floor who holds a pose stops there, and the
 feet likewise (a planted foot gliding with the travel is planted); ``"world"`` the paper's world-space CM and feet.
-With take thresholds, four rules adapt §3.2.2-3 to dancers unlike the paper's (movements of very
+With take thresholds, these rules adapt §3.2.2-3 to dancers unlike the paper's (movements of very
 different sizes, slow approaches, long holds of the body's centre): criterion 2 also separates two
 stops when the speed between them rises more than ``min_speed`` above both, or when the body moved
-between them (a hand or foot above its ``max_speed``); a candidate sits at the centre of the
-stillness of its run below ``min_speed``; the CM is stopped at a beat when its stop (that run)
-overlaps the beat's window; and in the music modes the body must rest as a whole at one instant of
-the window (the CM and ``min_components`` components each in one of their stops at the same sample,
+between them (a hand or foot above its ``max_speed``; stops then sharing one run below ``min_speed``
+each take their share of it); a candidate sits at the centre of the stillness of its stop; the CM
+is stopped at a beat when its stop (its run) overlaps the beat's window, a hand also when its stop
+reaches the window of the beat nearest to its candidate; and in the music modes the body must rest
+as a whole at one instant of the window (the paper's "stop at the same time": the CM and
+``min_components`` components each in one of their stops at the same sample,
 :func:`.candidates.body_stopped`), not each part at its own moment. The key pose's time stays the
 beat. The paper's absolute thresholds keep the rules as printed.
 Gaps (untracked frames) are never a stop nor motion: there the speed is held between the part's
@@ -56,7 +58,7 @@ from scipy.ndimage import binary_dilation
 
 from . import body, cleaning
 from .candidates import (COMPONENTS, FEET, body_stopped, coincidences, foot_events, held_runs, held_within,
-                         stop_candidates, stopped_at, stopped_components)
+                         stop_candidates, stopped_at, stopped_components, stops_reaching)
 from .cleaning import Cleaning
 from .errors import InvalidInputError
 from .params import PARTS, KeyPoseParams
@@ -190,7 +192,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     if (~cleaned_by.gap_frames).sum() < 2:
         raise InvalidInputError(f"the body is tracked in {int((~cleaned_by.gap_frames).sum())} of {n_frames} "
                                 "frames (NaN or (0, 0, 0) positions of a required role): nothing to analyse")
-    warnings = _cleaning_warnings(cleaned_by)
+    warnings = cleaning.notes(cleaned_by)
     path_s = None
     if params.cm_frame == "path":
         path_s = (PATH_BEATS * float(np.median(np.diff(beats)))
@@ -221,13 +223,16 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     planted: dict[str, np.ndarray] = {}
     near_gap = binary_dilation(~valid, iterations=2)
     take = params.thresholds == "take"
+    extents = {}  # take thresholds: each stop's candidate, first and last time (s)
     # take thresholds, criterion 2: minima with a movement of the body between them are two stops
     moved = np.any([analysed[p] > hi[p] for p in MOVING_PARTS], axis=0) if take else None
     for part in _HAND_LIKE:
         rise = thr.get(f"min_rise_mps/{part}")  # take thresholds (see .thresholds)
-        idx = stop_candidates(analysed[part], min_speed_mps=lo[part], max_speed_mps=hi[part], min_rise_mps=rise,
-                              centre="run" if rise is None else "stillness", moved=moved)
+        idx, a, b = stop_candidates(analysed[part], min_speed_mps=lo[part], max_speed_mps=hi[part],
+                                    min_rise_mps=rise, centre="run" if rise is None else "stillness",
+                                    moved=moved, extents=True)
         candidates[part] = grid_s[idx]
+        extents[part] = (grid_s[idx], a / rate, (b - 1) / rate)
     for part in FEET:
         rises, decays, planted[part] = foot_events(analysed[part], fps=rate, min_speed_mps=lo[part],
                                                    foot_length_m=thr["foot_length_m"])
@@ -252,6 +257,8 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     held = ({p: held_runs(analysed[p], np.rint(candidates[p] * rate).astype(np.int64), min_speed_mps=lo[p])
              for p in _HAND_LIKE} if take else None)
     stopped_at_beat = stopped_at(beats, half_s, candidates, planted, grid_s, held and {"cm": held["cm"]})
+    for hand in ("hand_l", "hand_r") if take else ():  # a hand's lasting stop, on its own beat
+        stopped_at_beat[hand] |= stops_reaching(beats, half_s, *extents[hand])
 
     if mode in MUSIC_MODES:
         beat_idx = np.clip(np.rint(beats * rate).astype(int), 0, valid.size - 1)
@@ -296,27 +303,6 @@ def _valid_on_grid(cleaned_by: Cleaning, grid_s: np.ndarray, *, fps: float, rate
     touched = np.interp(grid_s, np.arange(gap.size) / fps, gap.astype(float)) > 0
     widen = int(np.ceil(2.0 * max(cleaned_by.sigma_s.values(), default=0.0) * rate))
     return ~(binary_dilation(touched, iterations=widen) if widen > 0 else touched)
-
-
-def _cleaning_warnings(cleaned_by: Cleaning) -> list[str]:
-    """What was done to the capture, for the report (empty for a clean take)."""
-    notes = []
-    if cleaned_by.gaps:
-        spans = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in cleaned_by.gaps[:6])
-        more = "" if len(cleaned_by.gaps) <= 6 else f" and {len(cleaned_by.gaps) - 6} more"
-        notes.append(f"{int(cleaned_by.gap_frames.sum())} untracked frame(s) (frames {spans}{more}) are gaps: "
-                     "not analysed, never a stop")
-    if cleaned_by.filled:
-        notes.append(f"{cleaned_by.filled} dropped frame(s) (untracked up to {cleaning.SHORT_GAP_S:g} s) "
-                     "filled by interpolation")
-    n_out = sum(cleaned_by.outliers.values())
-    if n_out:
-        notes.append(f"{n_out} outlier sample(s) (jumps away from the running median) replaced")
-    sig = cleaned_by.sigma_s.values()
-    if sig and max(sig) > min(sig) + 1e-9:
-        noisy = ", ".join(r for r, s in cleaned_by.sigma_s.items() if s > min(sig) + 1e-9)
-        notes.append(f"smoothing raised to {max(sig):.3f} s on jittery roles ({noisy})")
-    return notes
 
 
 def _refine_with_beats(beats, stopped_at_beat, mode, min_components, last_s, untracked, at_rest=None):

@@ -4,8 +4,9 @@ criterion 2 splits a part's minima when the body moved between them (core/candid
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from dance_keypose.core.candidates import body_stopped, held_within, stop_candidates
+from dance_keypose.core.candidates import body_stopped, held_within, stop_candidates, stops_reaching
 from dance_keypose.core.keyposes import detect_key_poses
 from dance_keypose.core.params import KeyPoseParams
 
@@ -61,6 +62,35 @@ def test_criterion_2_splits_two_minima_when_the_body_moved_between_them():
     assert stop_candidates(speed, moved=moved, **kw).tolist() == one.tolist()
 
 
+def test_a_lasting_stop_counts_on_the_beat_nearest_its_candidate_only():
+    beats = np.array([1.0, 1.5, 2.0, 2.5])
+    # a stop from 0.95 to 1.9 s whose candidate is at 1.3 s: nearest beat 1.5 s; it reaches 1.0 and
+    # 2.0 s too (windows +-0.125 s), but serves only its own beat
+    assert stops_reaching(beats, 0.125, np.array([1.3]), np.array([0.95]), np.array([1.9])).tolist() == [
+        False, True, False, False]
+    # a stop at 2.1-2.2 s with its candidate at 2.15 s: nearest beat 2.0 s, within reach of 2.0 +- 0.125
+    assert stops_reaching(beats, 0.125, np.array([2.15]), np.array([2.1]), np.array([2.2])).tolist() == [
+        False, False, True, False]
+    # a stop at 2.2-2.3 s, candidate 2.24 s: nearest beat 2.0 s, out of its reach (2.125 s): none
+    assert not stops_reaching(beats, 0.125, np.array([2.24]), np.array([2.2]), np.array([2.3])).any()
+    assert not stops_reaching(beats, 0.125, np.zeros(0), np.zeros(0), np.zeros(0)).any()
+    assert stops_reaching(np.array([3.0]), 0.1, np.array([3.5]), np.array([2.95]), np.array([3.6])).tolist() == [True]
+
+
+def test_stops_sharing_one_run_each_take_their_share():
+    # a part below min speed (0.1 m/s) from 0 to 2 s, with dips at 0.5 and 1.5 s; another part moves
+    # at 0.9-1.1 s: two stops, each placed in its share of the run, not both at the run's centre
+    t = np.arange(240) / RATE
+    speed = 0.05 - 0.04 * (np.exp(-0.5 * ((t - 0.5) / 0.1) ** 2) + np.exp(-0.5 * ((t - 1.5) / 0.1) ** 2))
+    moved = (t >= 0.9) & (t <= 1.1)
+    idx, a, b = stop_candidates(speed, min_speed_mps=0.1, max_speed_mps=0.6, min_rise_mps=0.1,
+                                centre="stillness", moved=moved, extents=True)
+    assert idx.size == 2 and abs(idx[0] / RATE - 0.5) < 0.05 and abs(idx[1] / RATE - 1.5) < 0.05
+    assert (a.tolist(), b.tolist()) == ([0, int(np.flatnonzero(moved)[-1]) + 1], [int(np.flatnonzero(moved)[0]), 240])
+    one = stop_candidates(speed, min_speed_mps=0.1, max_speed_mps=0.6, min_rise_mps=0.1, centre="stillness")
+    assert one.size == 1 and abs(one[0] / RATE - 1.0) < 0.05  # without the movement: one stop, at the centre
+
+
 def _take(n, fps, shift_s):
     """A dancer travelling with stops every 0.5 s, the hands swinging with stops ``shift_s`` earlier."""
     t = np.arange(n) / fps
@@ -90,3 +120,30 @@ def test_parts_resting_at_different_moments_of_the_window_are_no_key_pose():
     paper = detect_key_poses(_take(n, fps, 0.1), fps=fps, beat_times_s=beats,
                              params=KeyPoseParams(cm_frame="world", thresholds="absolute"))
     assert np.allclose(paper.key_pose_times_s, beats)  # the paper's rule: each part within the window
+
+
+#: Dance-with-Melody ``paper`` rows with the defaults (``tools/eval_real.py``): key poses per minute
+#: and stillness (median whole-body speed at the key poses over the take's median), measured: the
+#: waltz 8.6/min at 0.38 meets issue 9's target (6-90 per minute, <= 0.6); the cha-cha 8.3/min at
+#: 0.64 misses it (README "Key poses on real takes"); before the body-at-rest rules 11.8/min at 0.67
+#: and 8.6/min at 0.74. Each is kept from getting worse.
+REAL_STILLNESS_MAX = {"DANCE_C_8": 0.65, "DANCE_W_14": 0.6}
+
+
+@pytest.mark.parametrize("take", sorted(REAL_STILLNESS_MAX))
+def test_dance_with_melody_key_poses_come_at_a_rate_and_stillness(take):
+    import importlib.util
+
+    from tests.conftest import ROOT, shared_data
+
+    folder = shared_data("dance", take)
+    spec = importlib.util.spec_from_file_location("eval_real", ROOT / "tools" / "eval_real.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    pos, offset_s, n = tool.load_take(folder)
+    beats, _ = tool.beats_for(folder, offset_s, n / tool.MOTION_FPS)
+    res = detect_key_poses(pos, fps=tool.MOTION_FPS, beat_times_s=beats)
+    per_minute = res.key_pose_times_s.size / (n / tool.MOTION_FPS / 60.0)
+    ratio, _median = tool.stillness(res)
+    assert 6.0 <= per_minute <= 90.0 and ratio <= REAL_STILLNESS_MAX[take], (per_minute, ratio)
+    assert all(d.key_pose == (d.time_s in set(res.key_pose_times_s)) for d in res.beats)

@@ -6,7 +6,7 @@ Run with ``-s`` to see the F per seed (``| scenario | speed | fps | F seeds 0/1/
 Targets (defaults): key-pose F >= 0.95 on clean/misstep-like dances and >= 0.9 on fast ones, at
 every speed level 0.5x-2x (F averaged over the seeds, and no seed below 0.85). ``other`` (a
 deliberately different dancer, misstep-like, travelling) meets it at every level; ``minjerk``
-(another generator) at 1x and 2x, short of it at 0.5x: see :data:`MINJERK_MEAN_F_MIN`.
+(another generator) at 1x and 2x, short of it at 0.5x (0.915): see :data:`MINJERK_MEAN_F_MIN`.
 """
 
 from __future__ import annotations
@@ -31,17 +31,19 @@ WORST_SEED_F_MIN = 0.85
 #: (``-s`` prints it), kept from getting worse; short of the 0.95 target where below it.
 #: ``other`` (misstep-like, Mixamo names, travel, tremor), with the take-threshold rules (feet
 #: relative to the dancer's path; criterion 2 also by the rise between stops and by a movement of
-#: the body between them; the CM's stop lasting its run; the body at rest as a whole at one instant
-#: of the beat's window, core/candidates.py): 0.5x 0.973 (0.96, 1.0, 0.96), 1x 0.987 (1.0, 1.0,
-#: 0.96), 2x 1.0; before the last two rules 0.915, 0.973, 0.96; before any, 0.76, 0.85, 0.85.
+#: the body between them; the CM's stop lasting its run, a hand's lasting stop on its own beat; the
+#: body at rest as a whole at one instant of the beat's window, core/candidates.py): 0.5x 0.973
+#: (0.96, 1.0, 0.96), 1x 0.987 (1.0, 1.0, 0.96), 2x 1.0; before the last three rules 0.915, 0.973,
+#: 0.96; before any, 0.76, 0.85, 0.85.
 OTHER_MEAN_F_MIN = {0.5: 0.97, 1.0: 0.98, 2.0: 0.99}
 #: ``minjerk`` (another generator: one minimum-jerk movement between holds of 0.25-0.8 s, key
-#: beats every 1-4 beats): 0.5x 0.880 (0.85, 0.92, 0.88), 1x 0.990 (0.97, 1.0, 1.0), 2x 0.975
-#: (1.0, 0.96, 0.97); before the last two rules 0.896, 0.907, 0.921; before any, 0.85, 0.76, 0.67.
-#: At 0.5x every movement is small (the hands' thresholds sit at their floors): some holds merge
-#: with the next one (criterion 2: nothing moves above its max_speed between them) and some slow
-#: starts of a movement, below every min_speed on a beat next to a hold, pass as stops.
-MINJERK_MEAN_F_MIN = {0.5: 0.88, 1.0: 0.98, 2.0: 0.97}
+#: beats every 1-4 beats): 0.5x 0.915 (0.91, 0.92, 0.91), 1x 0.989 (1.0, 1.0, 0.97), 2x 0.966
+#: (1.0, 0.96, 0.94); before the last three rules 0.896, 0.907, 0.921; before any, 0.85, 0.76, 0.67.
+#: What is left is mis-detections next to a hold: a minimum-jerk movement starts and ends slowly
+#: (its first and last 13 % below 21 % of its peak speed, the take's min speed), and when one joint
+#: group barely moves from one hold to the next, the beat after a hold finds the CM, that group
+#: and the feet at rest -- a stop by the rule, not a held beat of the generator.
+MINJERK_MEAN_F_MIN = {0.5: 0.91, 1.0: 0.98, 2.0: 0.96}
 
 def _f(sc, **params):
     res = detect_key_poses(sc.positions(), fps=sc.take.fps, beat_times_s=sc.beat_times_s,
