@@ -3,8 +3,8 @@ popover in the Timeline's header (the Timeline has no sidebar in Blender 4.5 or 
 menu offers none, so a sidebar panel alone would never be seen there).
 
 Main panel: armature, sound strip, beat source, mode and the three buttons; sub-panels (closed
-by default): bone mapping, beat tracking (bands, tempo range), thresholds with their units,
-correcting the beat grid, and the results with a list of key poses with their move labels
+by default): bone mapping, beat tracking (bands, tempo range), thresholds with their units (and,
+after a run, the thresholds it used per part: :func:`used_thresholds`), correcting the beat grid, and the results with a list of key poses with their move labels
 (click one to jump to it) and how many times each label occurs.
 """
 
