@@ -27,12 +27,17 @@ its speed relative to its drift (:func:`.body.path_drift`: the running median, o
 :data:`PATH_BEATS` beat intervals or :data:`PATH_S` in the modes without music, of the CM velocity
 while the hands are still), so that a dancer travelling across the floor who holds a pose stops there, and the
 feet likewise (a planted foot gliding with the travel is planted); ``"world"`` the paper's world-space CM and feet.
-With take thresholds, three rules adapt §3.2.2-3 to dancers unlike the paper's (movements of very
+With take thresholds, these rules adapt §3.2.2-3 to dancers unlike the paper's (movements of very
 different sizes, slow approaches, long holds of the body's centre): criterion 2 also separates two
-stops when the speed between them rises more than ``min_speed`` above both; a candidate sits at the
-centre of the stillness of its run below ``min_speed``; and the CM is stopped at a beat when its
-stop (that run) overlaps the beat's window (:mod:`.candidates`). The paper's absolute thresholds
-keep the rules as printed.
+stops when the speed between them rises more than ``min_speed`` above both, or when the body moved
+between them (a hand or foot above its ``max_speed``; stops then sharing one run below ``min_speed``
+each take their share of it); a candidate sits at the centre of the stillness of its stop; the CM
+is stopped at a beat when its stop (its run) overlaps the beat's window, a hand also when its stop
+reaches the window of the beat nearest to its candidate; and in the music modes the body must rest
+as a whole at one instant of the window (the paper's "stop at the same time": the CM and
+``min_components`` components each in one of their stops at the same sample,
+:func:`.candidates.body_stopped`), not each part at its own moment. The key pose's time stays the
+beat. The paper's absolute thresholds keep the rules as printed.
 Gaps (untracked frames) are never a stop nor motion: there the speed is held between the part's
 two thresholds, feet are not planted, rise/decay points at a gap's edge do not count, and a beat
 in a gap is never a key pose.
@@ -52,8 +57,8 @@ import numpy as np
 from scipy.ndimage import binary_dilation
 
 from . import body, cleaning
-from .candidates import (COMPONENTS, FEET, coincidences, foot_events, held_runs, stop_candidates,
-                         stopped_at, stopped_components)
+from .candidates import (COMPONENTS, FEET, body_stopped, coincidences, foot_events, held_runs, held_within,
+                         stop_candidates, stopped_at, stopped_components, stops_reaching)
 from .cleaning import Cleaning
 from .errors import InvalidInputError
 from .params import PARTS, KeyPoseParams
@@ -101,7 +106,8 @@ class KeyPoseResult:
     Attributes
     ----------
     key_pose_times_s : np.ndarray [shape=(n_key,)], seconds from frame 0
-    key_pose_indices : np.ndarray [shape=(n_key,), int], nearest sample index
+    key_pose_indices : np.ndarray [shape=(n_key,), int], nearest sample index (halves up, as
+        the Blender side's ``TakeClock``)
     segments : tuple of (start, end) inclusive sample ranges covering the take, each ending at a
         key pose except the last, which ends at the last sample
     beats : tuple[BeatDecision, ...], one per beat given (empty without beats)
@@ -186,7 +192,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     if (~cleaned_by.gap_frames).sum() < 2:
         raise InvalidInputError(f"the body is tracked in {int((~cleaned_by.gap_frames).sum())} of {n_frames} "
                                 "frames (NaN or (0, 0, 0) positions of a required role): nothing to analyse")
-    warnings = _cleaning_warnings(cleaned_by)
+    warnings = cleaning.notes(cleaned_by)
     path_s = None
     if params.cm_frame == "path":
         path_s = (PATH_BEATS * float(np.median(np.diff(beats)))
@@ -216,11 +222,17 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     candidates: dict[str, np.ndarray] = {}
     planted: dict[str, np.ndarray] = {}
     near_gap = binary_dilation(~valid, iterations=2)
+    take = params.thresholds == "take"
+    extents = {}  # take thresholds: each stop's candidate, first and last time (s)
+    # take thresholds, criterion 2: minima with a movement of the body between them are two stops
+    moved = np.any([analysed[p] > hi[p] for p in MOVING_PARTS], axis=0) if take else None
     for part in _HAND_LIKE:
         rise = thr.get(f"min_rise_mps/{part}")  # take thresholds (see .thresholds)
-        idx = stop_candidates(analysed[part], min_speed_mps=lo[part], max_speed_mps=hi[part], min_rise_mps=rise,
-                              centre="run" if rise is None else "stillness")
+        idx, a, b = stop_candidates(analysed[part], min_speed_mps=lo[part], max_speed_mps=hi[part],
+                                    min_rise_mps=rise, centre="run" if rise is None else "stillness",
+                                    moved=moved, extents=True)
         candidates[part] = grid_s[idx]
+        extents[part] = (grid_s[idx], a / rate, (b - 1) / rate)
     for part in FEET:
         rises, decays, planted[part] = foot_events(analysed[part], fps=rate, min_speed_mps=lo[part],
                                                    foot_length_m=thr["foot_length_m"])
@@ -240,15 +252,20 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         if beats.size == 1:
             warnings.append("only one beat: the beat window falls back to coincidence_window_s")
     # take thresholds: the CM is stopped at a beat when its stop (the run below min_speed holding a
-    # candidate) overlaps the window: the body's centre at rest while the limbs come to their pose
-    held = ({"cm": held_runs(analysed["cm"], np.rint(candidates["cm"] * rate).astype(np.int64),
-                             min_speed_mps=lo["cm"])} if params.thresholds == "take" else None)
-    stopped_at_beat = stopped_at(beats, half_s, candidates, planted, grid_s, held)
+    # candidate) overlaps the window; and the body must rest as a whole at one instant of the window:
+    # the CM and the components each in one of their stops (hands: runs holding a candidate) there
+    held = ({p: held_runs(analysed[p], np.rint(candidates[p] * rate).astype(np.int64), min_speed_mps=lo[p])
+             for p in _HAND_LIKE} if take else None)
+    stopped_at_beat = stopped_at(beats, half_s, candidates, planted, grid_s, held and {"cm": held["cm"]})
+    for hand in ("hand_l", "hand_r") if take else ():  # a hand's lasting stop, on its own beat
+        stopped_at_beat[hand] |= stops_reaching(beats, half_s, *extents[hand])
 
     if mode in MUSIC_MODES:
         beat_idx = np.clip(np.rint(beats * rate).astype(int), 0, valid.size - 1)
+        at_rest = (held_within(body_stopped(held, planted, min_components=params.min_components,
+                                            with_cm=mode == "paper"), grid_s, beats, half_s) if take else None)
         key_times, decisions = _refine_with_beats(beats, stopped_at_beat, mode, params.min_components,
-                                                  (n_frames - 1) / fps, ~valid[beat_idx])
+                                                  (n_frames - 1) / fps, ~valid[beat_idx], at_rest)
     else:
         key_times = coincidences(candidates, planted, grid_s, mode, params.min_components,
                                  params.coincidence_window_s)
@@ -267,7 +284,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     elif key_times.size == 0:
         warnings.append("no key poses: the body never stops as a whole"
                         + (" on a beat" if mode in MUSIC_MODES else ""))
-    key_idx = np.clip(np.rint(key_times * fps).astype(int), 0, n_frames - 1)
+    key_idx = np.clip(np.floor(key_times * fps + 0.5).astype(int), 0, n_frames - 1)  # halves up, as TakeClock
     key_idx, first = np.unique(key_idx, return_index=True)
     key_times = key_times[first]
     if progress:
@@ -288,29 +305,9 @@ def _valid_on_grid(cleaned_by: Cleaning, grid_s: np.ndarray, *, fps: float, rate
     return ~(binary_dilation(touched, iterations=widen) if widen > 0 else touched)
 
 
-def _cleaning_warnings(cleaned_by: Cleaning) -> list[str]:
-    """What was done to the capture, for the report (empty for a clean take)."""
-    notes = []
-    if cleaned_by.gaps:
-        spans = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in cleaned_by.gaps[:6])
-        more = "" if len(cleaned_by.gaps) <= 6 else f" and {len(cleaned_by.gaps) - 6} more"
-        notes.append(f"{int(cleaned_by.gap_frames.sum())} untracked frame(s) (frames {spans}{more}) are gaps: "
-                     "not analysed, never a stop")
-    if cleaned_by.filled:
-        notes.append(f"{cleaned_by.filled} dropped frame(s) (untracked up to {cleaning.SHORT_GAP_S:g} s) "
-                     "filled by interpolation")
-    n_out = sum(cleaned_by.outliers.values())
-    if n_out:
-        notes.append(f"{n_out} outlier sample(s) (jumps away from the running median) replaced")
-    sig = cleaned_by.sigma_s.values()
-    if sig and max(sig) > min(sig) + 1e-9:
-        noisy = ", ".join(r for r, s in cleaned_by.sigma_s.items() if s > min(sig) + 1e-9)
-        notes.append(f"smoothing raised to {max(sig):.3f} s on jittery roles ({noisy})")
-    return notes
-
-
-def _refine_with_beats(beats, stopped_at_beat, mode, min_components, last_s, untracked):
-    """§3.2.3: a beat is a key pose when the CM stops AND >= ``min_components`` moving components stop."""
+def _refine_with_beats(beats, stopped_at_beat, mode, min_components, last_s, untracked, at_rest=None):
+    """§3.2.3: a beat is a key pose when the CM stops AND >= ``min_components`` moving components stop
+    (given ``at_rest``, ``(n_beats,)`` bool, take thresholds: and they rest at one instant of the window)."""
     decisions = []
     keys = []
     use_cm = mode == "paper"
@@ -330,6 +327,9 @@ def _refine_with_beats(beats, stopped_at_beat, mode, min_components, last_s, unt
             ok = False
             reason = (f"{len(comps)} moving component(s) stopped"
                       + (f" ({', '.join(comps)})" if comps else "") + f", {min_components} needed")
+        elif at_rest is not None and not at_rest[i]:
+            ok, reason = False, (("the CM and " if use_cm else "") + f"{len(comps)} moving components stopped "
+                                 f"({', '.join(comps)}), but never at one instant of the window")
         else:
             ok = True
             reason = ("CM and " if use_cm else "") + f"{len(comps)} moving components stopped ({', '.join(comps)})"
