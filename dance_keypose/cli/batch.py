@@ -85,6 +85,11 @@ def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable
     (rows, signum) : (list of dict, int or None)
         Every take's outcome, in the order of ``jobs``; the signal that stopped the batch.
 
+    The batch's own handler of SIGINT and SIGTERM is in place from the first take's check to
+    the last take's end; it returns with both signals *blocked*, so that one arriving after the
+    takes waits for the caller's handlers (the summary's writing) instead of killing the process:
+    the caller calls :func:`.interrupts.release` once they are in place.
+
     Inside a real Blender (not the bpy module) the takes run one after another in this
     process: a worker there could not import bpy.
     """
@@ -97,85 +102,99 @@ def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable
         rows[i] = row
         log(f"[{done}/{len(jobs)}] {jobs[i].label}: {describe(row)}", flush=True)
 
-    pending = []
-    for i, job in enumerate(jobs):
-        start = time.perf_counter()
-        try:
-            check(job)
-        except DanceKeyposeError as exc:
-            finish(i, outcome(input=job.source, start=start, error=exc))
-            continue
-        kept = reuse(job) if reuse else None
-        if kept is not None:
-            finish(i, kept)
-        else:
-            pending.append(i)
-
-    run = _run_here if _inside_blender() else _run_in_workers
-    signum = run(jobs, pending, n_jobs=n_jobs, run_one=run_one, finish=finish)
+    stop = _Stop()
+    old = {s: signal.signal(s, stop.on_signal) for s in interrupts.SIGNALS}
+    try:
+        pending = []
+        for i, job in enumerate(jobs):
+            if stop.signum is not None:
+                break
+            start = time.perf_counter()
+            try:
+                check(job)
+            except DanceKeyposeError as exc:
+                finish(i, outcome(input=job.source, start=start, error=exc))
+                continue
+            kept = reuse(job) if reuse else None
+            if kept is not None:
+                finish(i, kept)
+            else:
+                pending.append(i)
+        if stop.signum is None:
+            run = _run_here if _inside_blender() else _run_in_workers
+            run(jobs, pending, n_jobs=n_jobs, run_one=run_one, finish=finish, stop=stop)
+    finally:
+        # from here a signal waits (blocked) until the caller's handlers are in place: the
+        # default action would kill the batch before it writes its summary
+        signal.pthread_sigmask(signal.SIG_BLOCK, set(interrupts.SIGNALS))
+        for s, h in old.items():
+            signal.signal(s, h)
     for i, row in enumerate(rows):
         if row is None:
             rows[i] = outcome(input=jobs[i].source, start=None, status="not_started")
-    return rows, signum
+    return rows, stop.signum
 
 
-def _run_here(jobs, pending, *, n_jobs, run_one, finish) -> int | None:
+class _Stop:
+    """The signal that stops the batch (the first one), when, and the workers to stop."""
+
+    def __init__(self):
+        self.signum: int | None = None
+        self.at: float | None = None
+        self.running: dict = {}  # sentinel -> (index, process, connection, start)
+
+    def on_signal(self, signum, frame) -> None:
+        if self.signum is None:
+            self.signum, self.at = signum, time.monotonic()
+        for _, proc, _, _ in list(self.running.values()):
+            _terminate(proc)
+
+
+def _run_here(jobs, pending, *, n_jobs, run_one, finish, stop: _Stop) -> None:
     """The takes one after another in this process (inside Blender)."""
     with interrupts.catch():
         for i in pending:
             start = time.perf_counter()
             try:
                 finish(i, run_one(jobs[i]))
-            except interrupts.Interrupted as stop:
+            except interrupts.Interrupted as exc:
                 finish(i, outcome(input=jobs[i].source, start=None, status="interrupted"))
                 _clean(jobs[i])
-                return stop.signum
+                stop.signum = exc.signum
+                return
             except Exception as exc:  # noqa: BLE001 - reported, the batch goes on
                 finish(i, outcome(input=jobs[i].source, start=start, error=exc))
-        return interrupts.pending()
+        if interrupts.pending() is not None:
+            stop.signum = interrupts.pending()
 
 
-def _run_in_workers(jobs, pending, *, n_jobs, run_one, finish) -> int | None:
+def _run_in_workers(jobs, pending, *, n_jobs, run_one, finish, stop: _Stop) -> None:
     import multiprocessing
     from multiprocessing.connection import wait
 
     ctx = multiprocessing.get_context("spawn")
     python_path = _python_path_without_blender()
-    running: dict = {}  # sentinel -> (index, process, connection, start)
-    stop: dict = {"signum": None, "at": None}
-
-    def on_signal(signum, frame) -> None:
-        if stop["signum"] is None:
-            stop.update(signum=signum, at=time.monotonic())
-        for _, proc, _, _ in list(running.values()):
-            _terminate(proc)
-
+    running = stop.running
     queue = list(pending)
-    old = {s: signal.signal(s, on_signal) for s in interrupts.SIGNALS}
-    try:
-        while (queue and stop["signum"] is None) or running:
-            while queue and len(running) < n_jobs and stop["signum"] is None:
-                i = queue.pop(0)
-                receive, send = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_worker, args=(run_one, jobs[i], send, python_path),
-                                   name=f"dance_keypose-{i}")
-                old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})  # inherited by the worker
-                try:
-                    proc.start()
-                finally:
-                    signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
-                send.close()
-                running[proc.sentinel] = (i, proc, receive, time.perf_counter())
-            if stop["at"] is not None and time.monotonic() - stop["at"] > STOP_GRACE_S:
-                for _, proc, _, _ in running.values():
-                    proc.kill()
-            for sentinel in wait(list(running), timeout=0.5):
-                i, proc, receive, start = running.pop(sentinel)
-                finish(i, _collect(jobs[i], proc, receive, start, stopped=stop["signum"] is not None))
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)
-    return stop["signum"]
+    while (queue and stop.signum is None) or running:
+        while queue and len(running) < n_jobs and stop.signum is None:
+            i = queue.pop(0)
+            receive, send = ctx.Pipe(duplex=False)
+            proc = ctx.Process(target=_worker, args=(run_one, jobs[i], send, python_path),
+                               name=f"dance_keypose-{i}")
+            old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})  # inherited by the worker
+            try:
+                proc.start()
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)
+            send.close()
+            running[proc.sentinel] = (i, proc, receive, time.perf_counter())
+        if stop.at is not None and time.monotonic() - stop.at > STOP_GRACE_S:
+            for _, proc, _, _ in running.values():
+                proc.kill()
+        for sentinel in wait(list(running), timeout=0.5):
+            i, proc, receive, start = running.pop(sentinel)
+            finish(i, _collect(jobs[i], proc, receive, start, stopped=stop.signum is not None))
 
 
 def _collect(job, proc, receive, start: float, *, stopped: bool) -> dict:

@@ -284,7 +284,15 @@ def _run_batch(args: argparse.Namespace, jobs, summary: str | None, options: Run
     from .take import check_files, run_job
 
     reuse = None if args.skip_existing is False else reused_row
-    rows, signum = run_batch(jobs, n_jobs=args.jobs, run_one=run_job, check=check_files, reuse=reuse)
+    try:
+        return _batch_and_summary(args, jobs, summary, options, manifest,
+                                  run_batch(jobs, n_jobs=args.jobs, run_one=run_job, check=check_files, reuse=reuse))
+    finally:
+        interrupts.release()
+
+
+def _batch_and_summary(args, jobs, summary, options, manifest, ran) -> int:
+    rows, signum = ran
     for job, row in zip(jobs, rows):
         row["key"] = job.key
     name = interrupts.signal_name(signum) if signum else None
@@ -292,6 +300,7 @@ def _run_batch(args: argparse.Namespace, jobs, summary: str | None, options: Run
     # the takes are done (or stopped): a signal now waits until the summary is whole, and the summary
     # says what was done, so a late signal does not change the outcome
     with interrupts.catch(), interrupts.writing():
+        interrupts.release()  # a signal since the takes ended is noted now, and the summary still written
         if manifest is None:
             paths = [write_summary(rows, summary, options=settings, interrupted_by=name)]
         else:

@@ -76,3 +76,9 @@ def writing() -> Iterator[None]:
 def pending() -> int | None:
     """The signal received while writing, if any."""
     return _state["pending"]
+
+
+def release() -> None:
+    """Unblock SIGINT and SIGTERM (``run_batch`` returns with them blocked): a signal that came
+    meanwhile is delivered now, to the handlers in place."""
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, set(SIGNALS))
