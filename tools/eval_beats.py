@@ -5,7 +5,9 @@ Usage::
     .venv/bin/python tools/eval_beats.py [--data DIR] [--json OUT] [--no-synthetic] [--no-dance]
 
 1. Synthetic (seeded, ``dance_keypose.core.synth.music.TRACKS``): F / CMLt / AMLt of ``robust`` and
-   ``paper``, and the meter found.
+   ``paper``, and the meter found; then the music of the synthetic scenarios (the flowing dances of
+   ``core/synth/flow.py`` and the beat-check tracks) and fast tracks (:data:`FAST_TRACKS`): tempo, F,
+   meter, and the downbeat F with the meter found and with the true meter forced (``--meter``).
 2. Real annotated music (every folder of ``../shared/data/music`` with one audio file and one
    ``*.beats`` file, ``time_s position_in_bar``): our ``robust`` and ``paper`` and
    ``librosa.beat.beat_track`` on the same decoded samples, scored with mir_eval over the whole
@@ -101,6 +103,54 @@ def synthetic_table() -> tuple[list[str], dict]:
     return rows, out
 
 
+#: Fast and ambiguous tracks (issue 10/11 leftovers): name -> render_track keyword arguments, true meter.
+FAST_TRACKS = {"click 180 BPM": (dict(tempo_bpm=180, n_beats=90, style="click"), None),
+               "waltz 180 BPM": (dict(tempo_bpm=180, n_beats=90, style="waltz"), 3),
+               "kick + hat 176 BPM": (dict(tempo_bpm=176, n_beats=90, style="kick_hat"), None),
+               "kick + hat 200 BPM": (dict(tempo_bpm=200, n_beats=90, style="kick_hat"), None)}
+
+
+def _scenario_row(name, samples, sr, truth, counts, meter):
+    """Tempo, F, meter and downbeat F (found, and with the true meter forced) of one scenario."""
+    res = track_beats(samples, sr=sr)
+    s = score(truth, res.beat_times_s)
+    cells = {"true_bpm": 60.0 / float(np.median(np.diff(truth))), "tempo_bpm": res.tempo_bpm, "F": s["F"],
+             "meter": res.meter, "true_meter": meter}
+    down = truth[counts == 1] if counts is not None else None
+    dbf, forced = "", ""
+    if down is not None and res.meter:
+        cells["downbeat_F"] = downbeat_f(down, res.beat_times_s[res.beat_in_bar == 1])
+        dbf = f"{cells['downbeat_F']:.3f}"
+    if down is not None and meter:
+        fr = track_beats(samples, sr=sr, params=BeatParams(meter=meter))
+        cells["downbeat_F_forced"] = downbeat_f(down, fr.beat_times_s[fr.beat_in_bar == 1])
+        forced = f"{cells['downbeat_F_forced']:.3f}"
+    row = (f"| {name} | {cells['true_bpm']:.1f} | {res.tempo_bpm:.1f} | {s['F']:.3f} | {res.meter} ({meter}) | "
+           f"{dbf} | {forced} |")
+    return row, cells
+
+
+def scenario_table() -> tuple[list[str], dict]:
+    """The synthetic scenarios' music (flowing dances, the beat-check tracks) and fast tracks."""
+    from dance_keypose.core.synth.flow import FLOW_SCENARIOS
+    from dance_keypose.core.synth.music import render_track
+    from dance_keypose.core.synth.scenarios import BEAT_CHECK_SCENARIOS, make_scenario
+
+    rows, out = [], {}
+    for name in FLOW_SCENARIOS + BEAT_CHECK_SCENARIOS:
+        sc = make_scenario(name, fps=30.0)
+        plan = getattr(sc, "plan", None)
+        counts, meter = (plan.beat_in_bar, int(plan.style.beats_per_bar)) if plan is not None else (None, None)
+        row, out[name] = _scenario_row(name, sc.samples, sc.sr, np.asarray(sc.beat_times_s), counts, meter)
+        rows.append(row)
+    for name, (kwargs, meter) in FAST_TRACKS.items():
+        y, sr, truth = render_track(**kwargs)
+        counts = (np.arange(truth.size) % meter + 1) if meter else None
+        row, out[name] = _scenario_row(name, y, sr, truth, counts, meter)
+        rows.append(row)
+    return rows, out
+
+
 def real_table(items) -> tuple[list[str], dict]:
     rows, real = [], {}
     for name, audio, ann in items:
@@ -133,7 +183,7 @@ def real_table(items) -> tuple[list[str], dict]:
 
 def dance_table(folders) -> tuple[list[str], dict]:
     from dance_keypose.core.beat_check import check_beats
-    from eval_dance import MOTION_FPS, load_take
+    from eval_real import MOTION_FPS, load_take
 
     rows, out = [], {}
     for folder in folders:
@@ -169,6 +219,13 @@ def main(argv=None) -> int:
         print("Synthetic tracks (seeded): F / CMLt / AMLt (BPM)\n")
         print("| track | true BPM | ours robust | ours paper | meter |")
         print("| --- | --- | --- | --- | --- |")
+        print("\n".join(rows) + "\n")
+    if not args.no_synthetic:
+        rows, out["scenarios"] = scenario_table()
+        print("Synthetic scenarios' music and fast tracks: tempo, F, meter found (true), downbeat F "
+              "(found meter; true meter forced)\n")
+        print("| music | true BPM | ours BPM | F | meter (true) | downbeat F | downbeat F, meter forced |")
+        print("| --- | --- | --- | --- | --- | --- | --- |")
         print("\n".join(rows) + "\n")
     items = find_items(args.data) if args.data.is_dir() else []
     if items:

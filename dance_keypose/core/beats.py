@@ -27,9 +27,10 @@ Two methods share that structure (``BeatParams.method``):
     intro without a pulse). When the programme finds nothing, the previous
     phase search (:func:`.beat_steps._robust_phase`) is used.
 
-Then the meter and the count of each beat (:mod:`.meter`); when the beats form no clear
-bar but alternate strong-weak and the grid at half the tempo forms bars (:func:`_meter_octave`), that grid is kept
-(``robust`` without a tempo hint or a forced meter; a warning says so).
+Then the meter and the count of each beat (:mod:`.meter`). Before it, ``robust`` without a tempo hint
+checks the octave against the beats' accents (:mod:`.beat_octave`): beats that alternate strong-weak
+and form no clear bar while the grid at half the tempo does are halved (not with a forced meter);
+beats whose midpoints are as strong as they are, with no alternation, are doubled. A warning says so.
 
 ``start_s`` is the first beat of the global sequence (``"paper"``: eq. 5's t_st);
 ``n_before_start`` beats were added before it by backward tracking.
@@ -51,7 +52,8 @@ from .beat_steps import (ONSET_FLOOR_FRACTION, TEMPO_SMOOTH_FRAMES, _active_rang
 from .beat_dp import TRIM_FRACTION, dp_beats, local_score
 from .beat_steps import _walk
 from .errors import InvalidInputError
-from .meter import check_meter, duple_evidence, estimate_meter, renumber_from_downbeat
+from .beat_octave import double, halve
+from .meter import check_meter, estimate_meter, renumber_from_downbeat
 from .onsets import (INTERNAL_SR, band_bins, bin_frequencies, internal_rate, is_real, onset_bands, stft_sizes,
                      to_internal_rate)
 from .params import BeatParams
@@ -71,10 +73,6 @@ LOW_BAND_HZ = (20.0, 250.0)
 #: d(t) of eq. (1) measures a rise that holds over frames t and t+1: the onset lies between
 #: them, so a beat at frame t is reported at (t + 0.5) / fps (measured: removes a -4 ms bias).
 ONSET_OFFSET_FRAMES = 0.5
-#: Robust: a grid at half or twice the tempo replaces one without a clear bar when its meter has this confidence.
-OCTAVE_MIN_CONFIDENCE = 0.8
-#: Robust: evidence (-log10 p) of a strong-weak alternation needed before halving (equal clicks: 0).
-OCTAVE_MIN_DUPLE = 2.0
 #: Fewest onset peaks for a rhythm (a single hit is degenerate).
 MIN_ONSETS = 3
 
@@ -273,26 +271,6 @@ def _dp_path(dt: np.ndarray, interval: float, half: int, floor: float, first: in
     return int(kept[min(n_back, kept.size - 1)]), kept.tolist(), n_back, c_bwd + c_fwd + bridged
 
 
-def _meter_octave(grid, frames, interval: float, lag_lo: int, lag_hi: int, fps: float, d: np.ndarray, low):
-    """Tempo octave informed by meter: when the beats of ``interval`` form no clear bar but alternate
-    strong-weak (:func:`.meter.duple_evidence` >= :data:`OCTAVE_MIN_DUPLE`: each beat and its "and"), the
-    grid at half the tempo is tracked too and kept if its beats form bars with a confidence of at least
-    :data:`OCTAVE_MIN_CONFIDENCE` (the Dance-with-Melody waltz tracked at 174 BPM is in 3 at 88).
-    Returns ``(grid(...), note)`` or None."""
-    if (estimate_meter(frames, onset=d, low_onset=low).meter is not None
-            or duple_evidence(frames, onset=d) < OCTAVE_MIN_DUPLE or 2 * interval > lag_hi):
-        return None
-    smooth = _smooth(d / d.mean(), TEMPO_SMOOTH_FRAMES)
-    alt = grid(_interval_robust(smooth, lag_lo, lag_hi, fps, 30.0 * fps / interval))
-    m = estimate_meter(alt[3], onset=d, low_onset=low)
-    if m.meter is None or m.confidence < OCTAVE_MIN_CONFIDENCE:
-        return None
-    before, after = 60.0 * fps / interval, 60.0 * fps / alt[0]
-    return alt, (f"the beats at {before:.1f} BPM alternate strong-weak and form no clear bar; at {after:.1f} BPM "
-                 f"they form bars of {m.meter}: tracked at {after:.1f} BPM (a tempo hint of {before:.0f} keeps "
-                 "the faster grid)")
-
-
 def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[str], *, low_onset, bands_hz,
            first_downbeat_s) -> BeatResult:
     """Eqs. (4), (5), §2.4 and the meter on per-band onsets ``(n_bands, n_frames)`` at ``fps``."""
@@ -336,11 +314,13 @@ def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[
             return (iv, h) + _dp_path(dt, iv, h, ONSET_FLOOR_FRACTION * dlevel, first, last)
 
         interval, half, start, frames, n_back, coasted = grid(interval)
-        if params.tempo_hint_bpm is None and params.meter is None:
-            alt = _meter_octave(grid, frames, interval, lag_lo, lag_hi, fps, d, low_onset)
-            if alt is not None:
-                (interval, half, start, frames, n_back, coasted), note = alt
-                warns.append(note)
+        if params.tempo_hint_bpm is None:  # the octave the beats' accents mark (:mod:`.beat_octave`)
+            for rule in ((halve, double) if params.meter is None else (double,)):
+                alt = rule(grid, frames, interval, lag_lo, lag_hi, fps, d, low_onset)
+                if alt is not None:
+                    (interval, half, start, frames, n_back, coasted), note = alt
+                    warns.append(note)
+                    break
         if coasted:
             warns.append(f"{coasted} beat(s) fell where the music has no onset (a pause?): "
                          "kept on the predicted grid")

@@ -38,6 +38,14 @@ T_SCALE = 2.0
 MIN_CONTRAST = 0.25
 #: Welch t of beat 1 over beat 3 below which a duple pattern is a bar of 2, not 4.
 MIN_T_BAR_OF_4 = 2.0
+#: A grid is steady (its beats fall at a repeating place between onset frames) within this rms (frames).
+STEADY_FRAMES = 0.75
+#: Longest period (beats) of the place between frames considered, and how far (frames) that place may drift
+#: over the whole piece (clicks at 85 BPM, 88.22 frames a beat, drift 0.68 frames over 24 beats: no period).
+MAX_PHASE_PERIOD = 12
+PHASE_TOLERANCE_FRAMES = 0.25
+#: Largest ratio of accents that where a beat falls between frames makes (measured: 1.65 on clicks).
+MAX_SAMPLING_SPREAD = 2.0
 
 
 @dataclass(frozen=True)
@@ -75,6 +83,41 @@ def _accents(beat_frames: np.ndarray, features: list[np.ndarray]) -> np.ndarray:
         med = np.median(acc)
         out.append(acc / med if med > 0 else acc)
     return np.array(out)
+
+
+def _frame_phase_period(frames: np.ndarray) -> int | None:
+    """Period q (2 .. :data:`MAX_PHASE_PERIOD` beats) with which a steady grid's beats fall at the same place
+    between two onset frames, or None. The accent of a sharp onset depends on where it falls between frames
+    (measured: +-30 % on clicks), so a click track at 180 BPM (41.67 frames a beat, the same place every 3
+    beats) shows a false bar of 3. The place must repeat to within :data:`PHASE_TOLERANCE_FRAMES` over the
+    whole piece. A grid is steady when its frames stay within :data:`STEADY_FRAMES` (rms)
+    of a straight line; played music drifts further and has no such period."""
+    k = np.arange(frames.size)
+    slope, icpt = np.polyfit(k, frames, 1)
+    if np.sqrt(np.mean((frames - (icpt + slope * k)) ** 2)) > STEADY_FRAMES:
+        return None
+    for q in range(1, min(MAX_PHASE_PERIOD, frames.size // MIN_BARS) + 1):  # >= MIN_BARS beats at each place
+        if abs(q * slope - round(q * slope)) * frames.size / q < PHASE_TOLERANCE_FRAMES:
+            return q if q > 1 else None  # q = 1: every beat at the same place, nothing to tell apart
+    return None
+
+
+def _without_frame_phase(acc: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """Accents divided by the mean of the beats at the same place between frames (:func:`_frame_phase_period`):
+    what is left is the music's accent (a bar of 4 on a grid whose beats alternate between two places keeps
+    its beat 1 against beat 3). A feature whose means at those places differ by more than the frame sampling
+    makes (:data:`MAX_SAMPLING_SPREAD`) is the music's pattern and is kept (a waltz at 180 BPM: bars of 3
+    on places repeating every 3 beats)."""
+    q = _frame_phase_period(frames)
+    if q is None:
+        return acc
+    k = np.arange(frames.size) % q
+    out = acc.copy()
+    for i, a in enumerate(acc):
+        means = np.maximum([a[k == p].mean() for p in range(q)], 1e-12)
+        if means.max() < MAX_SAMPLING_SPREAD * means.min():
+            out[i] = a / means[k]
+    return out
 
 
 def _welch(a: np.ndarray, b: np.ndarray) -> float:
@@ -141,7 +184,7 @@ def estimate_meter(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | No
         if meter is None:
             return MeterResult(None, np.zeros(n, dtype=int), 0.0, {})
         return MeterResult(meter, counts_from_downbeat(n, meter, 0), 0.0, {})
-    acc = _accents(frames, features)
+    acc = _without_frame_phase(_accents(frames, features), frames)
     down = acc[-1]  # the downbeat is read from the low band (kick, bass on the one) when there is one
     if meter is not None:
         phase, t = _phase(down, meter)
@@ -174,6 +217,37 @@ def duple_evidence(beat_frames, *, onset: np.ndarray) -> float:
     if frames.size < 2 * MIN_BARS:
         return 0.0
     return _periodicity(_accents(frames, [np.asarray(onset, dtype=float)])[0], 2)
+
+
+def offbeat_evidence(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | None = None) -> tuple[float, float]:
+    """How the beats' midpoints (each beat's "and") compare with the beats: ``(ratio, alternation)``.
+
+    ``ratio`` is the mean accent at the midpoints over the mean accent at the beats (whole spectrum,
+    the accents of :func:`estimate_meter`), ``alternation`` the evidence (-log10 p, summed over the
+    whole spectrum and the low band) that the grid of beats and midpoints alternates strong-weak. A
+    grid at half the music's beat has midpoints as strong as its beats and no alternation (a click
+    track at 180 BPM tracked at 90: ratio 1, alternation 0); on a right grid the "and"s are weaker
+    (measured: alternation >= 5 on the annotated waltz, the Hainsworth piece and both
+    Dance-with-Melody pieces). ``(0, inf)`` for fewer than 2 * :data:`MIN_BARS` beats.
+
+    Parameters
+    ----------
+    beat_frames : array_like of int [shape=(n_beats,)], onset frames of the beats, increasing
+    onset : np.ndarray [shape=(n_frames,)], D(t) of the whole spectrum
+    low_onset : np.ndarray [shape=(n_frames,)], optional, D(t) of the low band
+    """
+    frames = np.asarray(beat_frames, dtype=int).ravel()
+    if frames.size < 2 * MIN_BARS:
+        return 0.0, float("inf")
+    both = np.empty(2 * frames.size - 1, dtype=int)
+    both[0::2] = frames
+    both[1::2] = np.round((frames[:-1] + frames[1:]) / 2.0).astype(int)
+    features = [np.asarray(onset, dtype=float)]
+    if low_onset is not None and np.any(low_onset):
+        features.append(np.asarray(low_onset, dtype=float))
+    acc = _accents(both, features)
+    ratio = float(acc[0, 1::2].mean() / max(acc[0, 0::2].mean(), 1e-12))
+    return ratio, float(sum(_periodicity(a, 2) for a in acc))
 
 
 def check_meter(meter) -> int:

@@ -1,5 +1,5 @@
 """The dancer checks the beat grid in a real scene (issue 11): music whose strongest pulse is twice the
-dance's (``double_time``), a 180 BPM click tracked at 90 (``click_180``), loud off-beats (``offbeat``).
+dance's (``double_time``), a 180 BPM click tracked at 90 under a wrong tempo hint (``click_180``), loud off-beats (``offbeat``).
 With ``beat_check="motion"`` (the default) the corrected run's beats and key poses match the truth; with
 ``"none"`` the music's own grid is kept, as a beats-only run finds it; a sample scene is left unchanged."""
 
@@ -12,6 +12,7 @@ import pytest
 
 import bpy
 from dance_keypose.core import evaluate
+from dance_keypose.core.params import BeatParams
 from dance_keypose.report import MATCH_TOLERANCE_BEATS, report_dict
 from dance_keypose.run_options import RunOptions
 
@@ -26,6 +27,9 @@ MIN_BEAT_F = 0.95
 SCENE = {"fps": 60.0, "sr": 32000, "n_beats": None}
 #: scenario -> (the check's verdict, the grid's tempo without the check / the true tempo)
 CASES = {"double_time": ("halve", 2.0), "click_180": ("double", 0.5), "offbeat": ("half_beat_off", 1.0)}
+#: How the music misleads the tracker: the 180 BPM clicks (tracked at 180 by the music alone since the
+#: octave check of core/beat_octave.py) through a user's wrong tempo hint of 90.
+MISLEADING = {"click_180": BeatParams(tempo_hint_bpm=90.0)}
 
 
 def _beat_f(found_s: np.ndarray, true_s: np.ndarray) -> float:
@@ -59,7 +63,7 @@ def test_the_dancer_corrects_the_grid(registered, synth_dancer_scene, name):
 
     verdict, octave = CASES[name]
     truth = np.asarray(ss.scenario.beat_times_s)
-    base = RunOptions(armature=ss.armature.name)
+    base = RunOptions(armature=ss.armature.name, beat=MISLEADING.get(name, BeatParams()))
     checked = run.detect_key_poses_in_scene(ss.scene, base)
     report = report_dict(checked)
     c = report["beat_check"]
@@ -99,3 +103,16 @@ def test_a_sample_scene_is_left_as_it_was(registered):
     np.testing.assert_array_equal(checked.beats.frames, off.beats.frames)
     np.testing.assert_array_equal(checked.key_pose_frames(), off.key_pose_frames())
     assert [b["marker"] for b in report_dict(checked)["beats"]] == [b["marker"] for b in report_dict(off)["beats"]]
+
+
+@pytest.mark.parametrize("synth_dancer_scene", [dict(SCENE, name="click_180")], indirect=True)
+def test_a_180_click_track_needs_no_correction(registered, synth_dancer_scene):
+    """Without a hint the tracker finds the 180 BPM clicks by itself; the dancer agrees and no meter is made up."""
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+
+    result = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name))
+    report = report_dict(result)
+    assert report["beat_check"]["verdict"] == "agree" and report["beat_check"]["corrected"] is False
+    assert report["tempo_bpm"] == pytest.approx(180.0, rel=0.01) and report["meter"] is None
+    assert _beat_f(result.clock.seconds(result.beats.frames), np.asarray(ss.scenario.beat_times_s)) >= MIN_BEAT_F

@@ -11,7 +11,13 @@ import pytest
 from dance_keypose.core.beat_check import check_beats
 from dance_keypose.core.beats import track_beats
 from dance_keypose.core.errors import InvalidInputError
+from dance_keypose.core.params import BeatParams
 from dance_keypose.core.synth.scenarios import make_scenario
+
+
+#: The music alone misleads the tracker; ``click_180`` (equal clicks: since the octave check of
+#: core/beat_octave.py the tracker finds 180 by itself) misleads it through a user's wrong tempo hint.
+MISLEADING_PARAMS = {"click_180": BeatParams(tempo_hint_bpm=90.0)}
 
 
 @pytest.fixture(scope="module")
@@ -19,8 +25,17 @@ def tracked():
     out = {}
     for name in ("double_time", "click_180", "offbeat", "clean"):
         sc = make_scenario(name)
-        out[name] = (sc, track_beats(sc.samples, sr=sc.sr).beat_times_s)
+        params = MISLEADING_PARAMS.get(name, BeatParams())
+        out[name] = (sc, track_beats(sc.samples, sr=sc.sr, params=params).beat_times_s)
     return out
+
+
+def test_a_180_click_track_is_tracked_at_180_by_the_music_alone():
+    sc = make_scenario("click_180")
+    res = track_beats(sc.samples, sr=sc.sr)
+    assert res.tempo_bpm == pytest.approx(180.0, rel=0.01) and res.meter is None
+    assert mir_eval.beat.f_measure(sc.beat_times_s, res.beat_times_s) > 0.98
+    assert any("tracked at 180.0 BPM" in w for w in res.warnings)
 
 
 @pytest.mark.parametrize("name, tracked_bpm, verdict, ratio, offset, fix", [
