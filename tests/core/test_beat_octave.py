@@ -73,12 +73,13 @@ def test_a_grid_falling_at_three_places_between_frames_makes_no_bar():
     """Accents that repeat with where the beats fall between frames (every 3 beats at 41.67 frames a beat)
     are the sampling's; the same spread on a grid that drifts through the frames is the music's."""
     k = np.arange(60)
+    jitter = 1.0 + 0.02 * np.random.default_rng(0).standard_normal(k.size)
     onset = np.zeros(2600)
     frames = np.round(k * 125.0 / 3.0).astype(int) + 5  # three places between frames, repeating
-    onset[frames] = np.array([1.0, 1.3, 0.94])[k % 3]
+    onset[frames] = np.array([1.0, 1.3, 0.94])[k % 3] * jitter
     assert estimate_meter(frames, onset=onset).meter is None
     drifting = np.round(k * 43.3).astype(int) + 5  # the place drifts: a 1.3 accent every 3 beats is a bar
     onset2 = np.zeros(2700)
-    onset2[drifting] = np.array([1.3, 1.0, 0.94])[k % 3]
+    onset2[drifting] = np.array([1.0, 1.3, 0.94])[k % 3] * jitter
     m = estimate_meter(drifting, onset=onset2)
-    assert m.meter == 3 and list(m.beat_in_bar[:3]) == [1, 2, 3]
+    assert m.meter == 3 and list(m.beat_in_bar[:3]) == [3, 1, 2]
