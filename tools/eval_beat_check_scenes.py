@@ -4,9 +4,10 @@ Usage::
 
     .venv/bin/python tools/eval_beat_check_scenes.py [--fps 60]
 
-For each of ``double_time``, ``click_180``, ``offbeat`` and ``clean`` (built with
-``blender.build.build_scene_from_scenario``, every beat of the scenario) and each sample scene
-(``sample_scenes/*.blend``), Detect Key Poses runs with ``beat_check="motion"`` and ``"none"``;
+For each of ``double_time``, ``click_180`` (also under a wrong tempo hint of 90), ``offbeat`` and
+``clean``, the flowing dances of ``core/synth/flow.py`` in mode ``moves`` (``flow_salsa`` also under a
+wrong hint of 88) (built with ``blender.build.build_scene_from_scenario``, every beat of the scenario)
+and each sample scene (``sample_scenes/*.blend``), Detect Key Poses runs with ``beat_check="motion"`` and ``"none"``;
 prints the check's verdict, ratio and confidence, the tempo, the meter, how many reported beats lie
 within 70 ms of a true beat, the key-pose score (correct / undetected / mis-detected, a quarter beat),
 and the first beat markers' names. Numbers in the README and the reports come from this command.
@@ -40,7 +41,7 @@ def _row(label, check, result, true_beats_s, true_keys_s, tempo_bpm):
     s = evaluate.score_key_poses(true_keys_s, result.key_pose_times_s(),
                                  tolerance_s=MATCH_TOLERANCE_BEATS * 60.0 / tempo_bpm)
     conf = c.get("confidence")
-    print(f"| {label} | {check} | {c.get('verdict', '-')} | {c.get('ratio') or '-'} | "
+    print(f"| {label} | {check} | {c.get('verdict', '-')}{' (' + c['evidence'] + ')' if c.get('evidence') else ''} | {c.get('ratio') or '-'} | "
           f"{'-' if conf is None else f'{conf:.2f}'} | {r['tempo_bpm']:.1f} | {r['meter']} | "
           f"{hits}/{found.size} of {true_beats_s.size} | {s.correct}/{s.undetected}/{s.mis_detected} of "
           f"{true_keys_s.size} | {', '.join(b['marker'] or '(unnamed)' for b in r['beats'][:5])} |")
@@ -53,22 +54,29 @@ def main(argv=None) -> int:
     import bpy
 
     from dance_keypose.blender import build, run
+    from dance_keypose.core.params import BeatParams, KeyPoseParams
     from dance_keypose.core.synth import make_scenario
     from dance_keypose.registration import properties_registered
     from dance_keypose.run_options import RunOptions
 
+    moves = KeyPoseParams(mode="moves")
+    CASES = [(n, n, {}) for n in ("double_time", "click_180", "offbeat", "clean")]
+    CASES += [("click_180, hint 90", "click_180", {"beat": BeatParams(tempo_hint_bpm=90.0)})]
+    CASES += [(f"{n}, moves", n, {"keypose": moves}) for n in ("flow_salsa", "flow", "flow_waltz", "flow_mixed",
+                                                                 "flow_subtle")]
+    CASES += [("flow_salsa, moves, hint 88", "flow_salsa", {"keypose": moves, "beat": BeatParams(tempo_hint_bpm=88.0)})]
     print("| scene | beat check | verdict | ratio | confidence | tempo BPM | meter | beats on a true beat | "
           "key poses c/u/m | first markers |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     with properties_registered(), tempfile.TemporaryDirectory() as tmp:
-        for name in ("double_time", "click_180", "offbeat", "clean"):
+        for label, name, extra in CASES:
             bpy.ops.wm.read_homefile(use_factory_startup=True)
             sc = make_scenario(name, fps=args.fps)
             arm, _ = build.build_scene_from_scenario(sc, workdir=Path(tmp) / name, scene=bpy.context.scene)
             for check in ("motion", "none"):
-                result = run.detect_key_poses_in_scene(bpy.context.scene, RunOptions(armature=arm.name,
-                                                                                     beat_check=check))
-                _row(name, check, result, np.asarray(sc.beat_times_s), np.asarray(sc.key_pose_times_s),
+                options = RunOptions(armature=arm.name, beat_check=check, **extra)
+                result = run.detect_key_poses_in_scene(bpy.context.scene, options)
+                _row(label, check, result, np.asarray(sc.beat_times_s), np.asarray(sc.key_pose_times_s),
                      sc.tempo_bpm)
         for blend in sorted((ROOT / "sample_scenes").glob("*.blend")):
             truth = json.loads(blend.with_suffix(".truth.json").read_text())

@@ -3,7 +3,11 @@
 From the motion alone, a "stillness" signal says where the dancer lands: the whole-body speed
 (hands in the body frame, both feet -- a foot contact is a foot speed near zero -- and the centre
 of mass, whose speed holds its vertical bounce), each part's speed divided by its median and
-averaged, z-scored and negated (:func:`stillness`). Dancers land, stop or bounce on the beat.
+averaged, z-scored and negated (:func:`stillness`). Dancers land, stop or bounce on the beat. A flowing dance never stops: its beats are steps and
+changes of direction, so ``evidence="steps"`` (mode ``moves``) reads them from the acceleration
+instead (:func:`steps`: each part's acceleration magnitude divided by its median and averaged,
+z-scored; high = a step). The stillness of a stopping dancer peaks once a beat where the steps
+signal peaks twice (braking into the hold, leaving it), so each kind of dance keeps its own.
 
 1. **Tempo.** The autocorrelation of the stillness is read at the motion periods the audio grid
    allows: ``P / r`` for ratios ``r`` (motion tempo / audio tempo) in :data:`RATIOS` (2, 3/2, 1,
@@ -27,8 +31,9 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
+import scipy.ndimage
 
-from .body import part_speeds, validate_positions
+from .body import body_frame, centre_of_mass, part_speeds, to_local, validate_positions
 from .errors import InvalidInputError
 from .params import PARTS
 
@@ -46,6 +51,11 @@ PHASE_WINDOW = 0.1
 MIN_CONFIDENCE = 0.3
 #: Fewest audio beats for a check.
 MIN_BEATS = 8
+#: Smoothing (s) of the positions before the accelerations of :func:`steps` (measured on the flowing
+#: styles of core/synth/flow.py: 0.05 s leaves depth-camera-like noise in, 0.08-0.15 s confirm every style).
+STEPS_SIGMA_S = 0.1
+#: The motion evidence of :func:`check_beats`: whole-body stillness (stops) or steps (flowing dances).
+EVIDENCE = ("stillness", "steps")
 
 
 @dataclass(frozen=True)
@@ -102,6 +112,32 @@ def stillness(positions, *, fps: float) -> tuple[np.ndarray, float]:
     return -s, 1.0 / float(grid_s[1] - grid_s[0])
 
 
+def steps(positions, *, fps: float) -> tuple[np.ndarray, float]:
+    """Steps of a flowing dance on the frames: ``(signal (n,), rate Hz)``, z-scored, high = a step.
+
+    Each part's acceleration magnitude (hands in the body frame, feet and the centre of mass in the
+    world; positions Gaussian-smoothed by :data:`STEPS_SIGMA_S`), divided by its median and averaged:
+    the body changes direction on the beat (a step, a turn, the next pose of a move).
+
+    Parameters
+    ----------
+    positions : mapping role -> np.ndarray [shape=(n_frames, 3)], metres, z up
+    fps : float, frames per second (keyword-only)
+    """
+    arrays, _ = validate_positions(positions, fps=fps)
+    rot = body_frame(arrays["waist"], arrays["hip_l"], arrays["hip_r"])
+    cm, _ = centre_of_mass(arrays)
+    parts = [to_local(arrays[h], arrays["waist"], rot) for h in ("hand_l", "hand_r")]
+    parts += [arrays["foot_l"], arrays["foot_r"], cm]
+    norm = []
+    for p in parts:
+        x = scipy.ndimage.gaussian_filter1d(p, STEPS_SIGMA_S * float(fps), axis=0, mode="nearest")
+        acc = np.linalg.norm(np.gradient(np.gradient(x, axis=0), axis=0), axis=1) * float(fps) ** 2  # m/s^2
+        norm.append(acc / max(float(np.median(acc)), 1e-9))
+    s = np.mean(norm, axis=0)
+    return (s - s.mean()) / max(float(s.std()), 1e-9), float(fps)
+
+
 def _autocorr(x: np.ndarray, lag: float) -> float:
     """Normalised autocorrelation of ``x`` at a fractional ``lag`` (samples), linear between lags."""
     lo = int(np.floor(lag))
@@ -131,7 +167,7 @@ def _phase_score(signal: np.ndarray, rate: float, times_s: np.ndarray, half_s: f
 
 
 def check_beats(beat_times_s, positions, *, fps: float, motion_start_s: float = 0.0,
-                corrected: bool = False) -> BeatCheck:
+                corrected: bool = False, evidence: str = "stillness") -> BeatCheck:
     """Check an audio beat grid against the dancer's own periodicity (see the module docstring).
 
     Parameters
@@ -144,6 +180,9 @@ def check_beats(beat_times_s, positions, *, fps: float, motion_start_s: float = 
         Music time (s) of motion frame 0.
     corrected : bool
         Also return the corrected beat times (``corrected_beats_s``) when the verdict corrects.
+    evidence : {"stillness", "steps"}
+        What the dancer does on the beat: stops and lands (:func:`stillness`, the key-pose modes) or
+        steps on without stopping (:func:`steps`, flowing dances, mode ``moves``).
 
     Returns
     -------
@@ -154,7 +193,9 @@ def check_beats(beat_times_s, positions, *, fps: float, motion_start_s: float = 
         raise InvalidInputError("beat_times_s must be finite and increasing")
     if not np.isfinite(motion_start_s):
         raise InvalidInputError(f"motion_start_s={motion_start_s!r} must be a finite time in seconds")
-    signal, rate = stillness(positions, fps=fps)
+    if evidence not in EVIDENCE:
+        raise InvalidInputError(f"evidence must be one of {EVIDENCE}, got {evidence!r}")
+    signal, rate = (steps if evidence == "steps" else stillness)(positions, fps=fps)
     t1 = motion_start_s + (signal.size - 1) / rate
     inside = beats[(beats >= motion_start_s) & (beats <= t1)]
     if inside.size < MIN_BEATS:

@@ -116,3 +116,39 @@ def test_a_180_click_track_needs_no_correction(registered, synth_dancer_scene):
     assert report["beat_check"]["verdict"] == "agree" and report["beat_check"]["corrected"] is False
     assert report["tempo_bpm"] == pytest.approx(180.0, rel=0.01) and report["meter"] is None
     assert _beat_f(result.clock.seconds(result.beats.frames), np.asarray(ss.scenario.beat_times_s)) >= MIN_BEAT_F
+
+
+#: A flowing salsa (core/synth/flow.py) that never stops, at 176 BPM.
+FLOW_SALSA = {"name": "flow_salsa", "seed": 0, "fps": 60.0, "sr": 16000, "n_beats": None}
+
+
+@pytest.mark.parametrize("synth_dancer_scene", [FLOW_SALSA], indirect=True)
+def test_moves_mode_checks_the_grid_with_the_dancers_steps(registered, synth_dancer_scene):
+    """Mode ``moves``: the check runs too, on the dancer's steps (a flowing dance never stops). A user's hint
+    of 88 BPM gives a grid at half the dance's tempo: the steps double it, and the moves are cut on the
+    dancer's beats; without the hint the tracker finds 176 BPM by itself and the dancer agrees."""
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+    from dance_keypose.core.params import KeyPoseParams
+
+    truth = np.asarray(ss.scenario.beat_times_s)
+    moves = KeyPoseParams(mode="moves")
+    base = RunOptions(armature=ss.armature.name, keypose=moves, beat=BeatParams(tempo_hint_bpm=88.0))
+    checked = run.detect_key_poses_in_scene(ss.scene, base)
+    report = report_dict(checked)
+    c = report["beat_check"]
+    assert (c["method"], c["evidence"], c["verdict"], c["corrected"]) == ("motion", "steps", "double", True)
+    assert c["why"] in report["warnings"] and c["tempo_before_bpm"] == pytest.approx(88.0, rel=0.02)
+    assert report["tempo_bpm"] == pytest.approx(176.0, rel=0.02)
+    assert _beat_f(checked.clock.seconds(checked.beats.frames), truth) >= MIN_BEAT_F
+    off = run.detect_key_poses_in_scene(ss.scene, dataclasses.replace(base, beat_check="none"))
+    assert report_dict(off)["beat_check"] == {"method": "none"}
+    assert _beat_f(off.clock.seconds(off.beats.frames), truth) < 0.7
+    tol = MATCH_TOLERANCE_BEATS * 60.0 / ss.scenario.tempo_bpm
+    found = [evaluate.score_key_poses(ss.scenario.key_pose_times_s, r.key_pose_times_s(), tolerance_s=tol).correct
+             for r in (checked, off)]
+    assert found[0] > found[1], found  # more move starts found on the dancer's grid
+
+    plain = report_dict(run.detect_key_poses_in_scene(ss.scene, dataclasses.replace(base, beat=BeatParams())))
+    assert plain["beat_check"]["verdict"] == "agree" and plain["beat_check"]["evidence"] == "steps"
+    assert plain["tempo_bpm"] == pytest.approx(176.0, rel=0.02)

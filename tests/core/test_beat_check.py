@@ -12,6 +12,7 @@ from dance_keypose.core.beat_check import check_beats
 from dance_keypose.core.beats import track_beats
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.params import BeatParams
+from dance_keypose.core.synth.flow import FLOW_SCENARIOS
 from dance_keypose.core.synth.scenarios import make_scenario
 
 
@@ -84,3 +85,32 @@ def test_bad_input_and_too_few_beats(tracked):
         check_beats(sc.beat_times_s, sc.take.positions(), fps=sc.take.fps, motion_start_s=float("nan"))
     few = check_beats(sc.beat_times_s[:4], sc.take.positions(), fps=sc.take.fps)
     assert few.verdict == "unsure" and few.ratio is None and "only 4 beats" in few.warning
+
+
+@pytest.fixture(scope="module")
+def flows():
+    return {name: make_scenario(name, fps=60.0, with_music=False) for name in FLOW_SCENARIOS}
+
+
+@pytest.mark.parametrize("name", FLOW_SCENARIOS)
+def test_a_flowing_dancers_steps_check_the_grid(flows, name):
+    """A flowing dance never stops: its steps (evidence="steps") confirm the true grid, double a grid at half
+    its tempo and shift one half a beat off, on every flowing style."""
+    sc = flows[name]
+    truth, pos, fps = np.asarray(sc.beat_times_s), sc.take.positions(), sc.take.fps
+    agree = check_beats(truth, pos, fps=fps, evidence="steps")
+    assert agree.verdict == "agree" and agree.motion_tempo_bpm == pytest.approx(sc.tempo_bpm, rel=0.05)
+    half = check_beats(truth[::2], pos, fps=fps, evidence="steps", corrected=True)
+    assert half.verdict == "double" and "double the tempo" in half.warning
+    assert mir_eval.beat.f_measure(truth, half.corrected_beats_s) > 0.98
+    off = check_beats((truth[:-1] + truth[1:]) / 2, pos, fps=fps, evidence="steps", corrected=True)
+    assert off.verdict == "half_beat_off" and mir_eval.beat.f_measure(truth, off.corrected_beats_s) > 0.98
+
+
+def test_a_flowing_dance_has_no_stillness_to_check_with(flows):
+    """The stops' evidence says nothing on a dance that never stops (why moves mode uses the steps)."""
+    sc = flows["flow_salsa"]
+    check = check_beats(np.asarray(sc.beat_times_s)[::2], sc.take.positions(), fps=sc.take.fps)
+    assert check.verdict == "unsure"
+    with pytest.raises(InvalidInputError, match="evidence must be one of"):
+        check_beats(sc.beat_times_s, sc.take.positions(), fps=sc.take.fps, evidence="bounce")

@@ -7,8 +7,10 @@ follows replaces it: frames and audio times on that grid, the tracker's strength
 counts found again from the music's accents on the new grid
 (:func:`dance_keypose.core.meter.estimate_meter`, the forced meter kept), or, without the
 music's onsets, renumbered from the old first downbeat when a meter is forced, else unknown.
-The check's verdict and what was corrected go into ``Beats.check`` (the report's
-``beat_check``); its warning names the problem and the fix. Beats the user adjusted by hand are
+The check runs in every mode placed on beats (the key-pose modes and ``moves``); its evidence of the
+dancer's beat is the stillness of a dancer who stops (key-pose modes) or the steps of one who never
+does (``moves``; :func:`evidence_for`). The check's verdict, its evidence and what was corrected go
+into ``Beats.check`` (the report's ``beat_check``); its warning names the problem and the fix. Beats the user adjusted by hand are
 not checked (their grid is the user's word). Nothing here writes into the scene.
 """
 
@@ -53,8 +55,9 @@ def check_grid(beats: Beats, take, clock: TakeClock, options: RunOptions) -> tup
         return dataclasses.replace(beats, check={"method": "motion", "verdict": "skipped", "corrected": False,
                                                  "why": f"the beats were adjusted by hand ({beats.adjusted})"}), []
     times_s = clock.seconds(beats.frames)  # take clock: motion frame 0 at 0 s
-    c = check_beats(times_s, take.positions, fps=clock.fps, motion_start_s=0.0, corrected=True)
-    record = {"method": "motion", "verdict": c.verdict, "ratio": None if c.ratio is None else str(c.ratio),
+    evidence = evidence_for(options.keypose.mode)
+    c = check_beats(times_s, take.positions, fps=clock.fps, motion_start_s=0.0, corrected=True, evidence=evidence)
+    record = {"method": "motion", "evidence": evidence, "verdict": c.verdict, "ratio": None if c.ratio is None else str(c.ratio),
               "motion_tempo_bpm": finite_or_none(c.motion_tempo_bpm),
               "phase_offset_beats": float(c.phase_offset_beats), "confidence": float(c.confidence),
               "corrected": False, "why": c.warning, "tempo_before_bpm": finite_or_none(beats.tempo_bpm),
@@ -67,6 +70,14 @@ def check_grid(beats: Beats, take, clock: TakeClock, options: RunOptions) -> tup
                   n_beats_after=int(fixed.frames.size), meter_after=fixed.meter)
     warnings.append(f"beat check: corrected the beat grid ({_what(c)}); --beat-check none keeps the music's grid")
     return dataclasses.replace(fixed, check=record), warnings
+
+
+def evidence_for(mode: str) -> str:
+    """The dancer's evidence of the beat in ``mode``: ``"steps"`` for ``moves`` (flowing dances that never
+    stop), ``"stillness"`` for the key-pose modes (a key pose is a stop on the beat)."""
+    from ...core.detect import MOVES_MODE
+
+    return "steps" if mode == MOVES_MODE else "stillness"
 
 
 def _what(c) -> str:

@@ -191,7 +191,6 @@ def _sorted_unique(beats: Beats) -> Beats:
 def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beats | None, fetch_beats: bool,
                   progress: Progress | None) -> RunResult:
     from ...core.detect import BEAT_MODES, detect
-    from ...core.keyposes import MUSIC_MODES
     from ...core.labels import label_segments
 
     warnings: list[str] = []
@@ -203,7 +202,7 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
     if beats is not None:
         warnings.extend(beats.warnings)
         beats = _sorted_unique(beats)
-        if options.keypose.mode in MUSIC_MODES and beats.frames.size:
+        if options.keypose.mode in BEAT_MODES and beats.frames.size:
             beats, checked = check_grid(beats, take, clock, options)  # the dancer checks the grid
             warnings.extend(checked)
         beats, dropped = in_frame_range(beats, clock, options.frame_range)
