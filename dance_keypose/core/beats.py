@@ -348,6 +348,9 @@ def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[
             warns.append("first_downbeat_s needs a meter: the music's is unclear, give one (meter=3, --meter 3)")
         else:
             counts, conf = renumber_from_downbeat(times, meter=meter, downbeat_s=first_downbeat_s), 1.0
+    elif params.meter is not None and conf == 0.0:
+        warns.append(f"the music does not mark the bars of {meter}: counted from the first beat; mark the first "
+                     "downbeat by hand (Adjust Beats: Downbeat Here, or --first-downbeat)")
     return BeatResult(beat_times_s=times, interval_s=float(interval_s), tempo_bpm=float(tempo),
                       start_s=(start + ONSET_OFFSET_FRAMES) / fps, strength=np.clip(strength, 0.0, 1.0),
                       onset=d, onset_fps=fps, band_onsets=band_onsets, bands_hz=bands_hz, warnings=tuple(warns),

@@ -38,6 +38,10 @@ T_SCALE = 2.0
 MIN_CONTRAST = 0.25
 #: Welch t of beat 1 over beat 3 below which a duple pattern is a bar of 2, not 4.
 MIN_T_BAR_OF_4 = 2.0
+#: A forced meter: evidence (-log10 p, summed over the features) of accents repeating every bar below which
+#: the music does not mark the bar and the first beat is counted as one (measured: 0-0.5 on the flowing
+#: dances' music, whose kick plays every beat alike; >= 4.6 on the annotated waltz and Hainsworth piece).
+MIN_PHASE_EVIDENCE = 2.0
 #: A grid is steady (its beats fall at a repeating place between onset frames) within this rms (frames).
 STEADY_FRAMES = 0.75
 #: Longest period (beats) of the place between frames considered, and how far (frames) that place may drift
@@ -166,7 +170,8 @@ def estimate_meter(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | No
     low_onset : np.ndarray [shape=(n_frames,)], optional
         D(t) of the low band (drums, bass); adds a second accent feature.
     meter : int, optional
-        Force the beats per bar (2 .. 12); only the downbeat phase is estimated then.
+        Force the beats per bar (2 .. 12); only the downbeat phase is estimated then. When no accent repeats
+        every bar (:data:`MIN_PHASE_EVIDENCE`), the first beat is counted as one, with a confidence of 0.
 
     Returns
     -------
@@ -187,6 +192,8 @@ def estimate_meter(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | No
     acc = _without_frame_phase(_accents(frames, features), frames)
     down = acc[-1]  # the downbeat is read from the low band (kick, bass on the one) when there is one
     if meter is not None:
+        if sum(_periodicity(a, meter) for a in acc) < MIN_PHASE_EVIDENCE:
+            return MeterResult(meter, counts_from_downbeat(n, meter, 0), 0.0, {})  # unmarked: the first beat is one
         phase, t = _phase(down, meter)
         return MeterResult(meter, counts_from_downbeat(n, meter, phase), _conf(t), {})
     scores = {m: float(sum(_periodicity(a, m) for a in acc)) for m in METERS}

@@ -116,3 +116,21 @@ def test_a_waltz_tracked_at_twice_its_tempo_is_halved_by_its_meter():
     assert any("bars of 3" in w for w in res.warnings)
     fast = track_beats(seg, sr=sr, params=BeatParams(tempo_hint_bpm=174.0))
     assert fast.tempo_bpm == pytest.approx(174.3, abs=1.0) and fast.meter is None
+
+
+@pytest.mark.parametrize("name", ["flow_salsa", "flow", "flow_waltz"])
+def test_a_forced_meter_on_music_without_bar_accents_counts_from_the_first_beat(name):
+    """The flowing dances' music (a kick alike on every beat) marks no bar: with the meter forced, the phase is
+    not guessed from noise; the first beat is one (as the dances start on a bar line), with a confidence of
+    0 and a warning naming the fix."""
+    from dance_keypose.core.params import BeatParams
+    from dance_keypose.core.synth.scenarios import make_scenario
+
+    sc = make_scenario(name, fps=30.0, sr=32000)
+    meter = int(sc.plan.style.beats_per_bar)
+    res = track_beats(sc.samples, sr=sc.sr, params=BeatParams(meter=meter))
+    assert res.meter == meter and res.meter_confidence == 0.0
+    assert res.beat_in_bar[0] == 1 and sc.plan.beat_in_bar[0] == 1
+    found = res.beat_times_s[res.beat_in_bar == 1]
+    assert mir_eval.beat.f_measure(sc.beat_times_s[sc.plan.beat_in_bar == 1], found) > 0.95  # flow: 3 beats missed
+    assert any("does not mark the bars" in w and "--first-downbeat" in w for w in res.warnings)
