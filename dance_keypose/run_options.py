@@ -38,3 +38,6 @@ class RunOptions:
     write_clips: bool = False
     beat_names: str = "count"  # one of BEAT_NAMES: how beat markers are named
     beat_check: str = "motion"  # one of BEAT_CHECKS: the dancer's check of the beat grid (music modes)
+    #: A downbeat the user marks: "120" (scene frame) or "4.5s" (music time); the counts are renumbered
+    #: from the beat nearest it (core.meter.parse_downbeat). None: the counts found.
+    first_downbeat: str | None = None

@@ -1,7 +1,7 @@
 """The beat-tracker options shared by every command (``beats``, ``detect``): one definition.
 
-``--bands LO-HI,...``, ``--tempo-min``, ``--tempo-max``, ``--tempo-hint`` and the
-tracker method, with their defaults read from
+``--bands LO-HI,...``, ``--tempo-min``, ``--tempo-max``, ``--tempo-hint``, the
+tracker method, ``--meter`` and ``--first-downbeat``, with their defaults read from
 :class:`~dance_keypose.core.params.BeatParams` and the same validators everywhere
 (a tempo must lie inside :data:`dance_keypose.core.beats.TEMPO_LIMITS_BPM`). The core's
 analysis modules are imported only when a value is checked, so building a parser (and
@@ -47,6 +47,18 @@ def tempo_bpm(text: str) -> float:
     return value
 
 
+def first_downbeat(text: str) -> str:
+    """A downbeat the user marks, ``FRAME`` or ``Ns`` (:func:`dance_keypose.core.meter.parse_downbeat`),
+    as an argparse ``type=``: checked here, kept as the text."""
+    from ..core.meter import parse_downbeat  # numpy only once a value is checked
+
+    try:
+        parse_downbeat(text)
+    except InvalidInputError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return text.strip()
+
+
 def add_beat_options(parser_or_group, *, method_flag: str = "--method") -> None:
     """Add ``--bands``, ``--tempo-min``, ``--tempo-max``, ``--tempo-hint`` and the method option.
 
@@ -75,6 +87,10 @@ def add_beat_options(parser_or_group, *, method_flag: str = "--method") -> None:
                    help="'paper' as printed, 'robust' with the measured improvements (default: %(default)s)")
     g.add_argument("--meter", type=int, choices=range(2, 13), default=_BEAT.meter, metavar="N",
                    help="beats per bar, 2-12 (default: from the music)")
+    g.add_argument("--first-downbeat", type=first_downbeat, default=None, metavar="FRAME|Ns",
+                   help="the beat nearest this scene frame (120) or time of the music (4.5s) is a downbeat: the "
+                        "counts are renumbered from it, as Adjust Beats' Downbeat Here does (with --meter or the "
+                        "music's meter, else 4 per bar; default: from the music)")
 
 
 def beat_params_from_args(args: argparse.Namespace) -> BeatParams:

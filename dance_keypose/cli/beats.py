@@ -63,9 +63,15 @@ def run(args) -> int:
     from ..core.audio import load_audio
     from ..core.beats import check_params, track_beats
 
+    from ..core.meter import parse_downbeat
+
     params = beat_params_from_args(args)
     try:
         check_params(params)
+        down = None if args.first_downbeat is None else parse_downbeat(args.first_downbeat)
+        if down is not None and down[0] != "s":
+            raise InvalidInputError(f"--first-downbeat {args.first_downbeat}: an audio file has no frames, "
+                                    "give the time of the music in seconds (4.5s)")
     except InvalidInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -74,7 +80,8 @@ def run(args) -> int:
     except AudioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_FAILED
-    result = track_beats(samples, sr=sr, params=params)  # warnings come in result.warnings only
+    result = track_beats(samples, sr=sr, params=params,  # warnings come in result.warnings only
+                         first_downbeat_s=None if down is None else down[1])
     if args.json:
         print(json.dumps(result_dict(result)))
         return EXIT_OK

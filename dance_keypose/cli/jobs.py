@@ -122,7 +122,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         beat_marker_glob=args.beat_markers, bones=tuple(bones.items()),
         frame_range=tuple(args.frame_range) if args.frame_range is not None else None,
         beat=beat, keypose=keypose, beat_names=args.beat_names, beat_check=args.beat_check,
-        write_clips=getattr(args, "write_clips", _RUN.write_clips),
+        write_clips=getattr(args, "write_clips", _RUN.write_clips), first_downbeat=args.first_downbeat,
     )
 
 

@@ -286,6 +286,22 @@ def renumber_from_downbeat(beat_times_s, *, meter: int, downbeat_s: float) -> np
     return counts_from_downbeat(beats.size, meter, int(np.argmin(np.abs(beats - float(downbeat_s)))))
 
 
+def parse_downbeat(text) -> tuple[str, float]:
+    """A downbeat the user marks: ``"120"`` is scene frame 120, ``"4.5s"`` is 4.5 s of music time (the
+    clock of the audio file, of a beats file and of ``beats --json``). Returns ``(unit, value)``, unit
+    ``"frame"`` or ``"s"``; :class:`InvalidInputError` naming the text otherwise."""
+    t = str(text).strip().lower()
+    unit, number = ("s", t[:-1].strip()) if t.endswith("s") else ("frame", t)
+    try:
+        value = float(number)
+    except ValueError:
+        value = float("nan")
+    if not np.isfinite(value) or (unit == "s" and value < 0):
+        raise InvalidInputError(f"first downbeat {text!r} must be a scene frame (120) or a time of the music "
+                                "in seconds (4.5s)")
+    return unit, value
+
+
 def bar_numbers(beat_in_bar) -> np.ndarray:
     """Bar of each beat, 1 for the bar of the first downbeat; beats before it (a pick-up) are in bar 0.
     All 0 when the counts are unknown (``beat_in_bar`` all 0)."""

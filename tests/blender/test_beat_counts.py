@@ -181,3 +181,29 @@ def test_beats_outside_the_frame_range_are_neither_written_nor_reported(register
         in result.warnings
     ours = [m.frame for m in scene.timeline_markers if m.name.startswith(("dkp ", "dkp_beat_"))]
     assert sorted(ours) == sorted(f for f in marker_frames if 200 <= f <= 700)
+
+
+@pytest.mark.parametrize("synth_dancer_scene", [SCENE], indirect=True)
+def test_first_downbeat_option_renumbers_from_a_frame_or_a_music_time(registered, synth_dancer_scene):
+    """``--first-downbeat FRAME|Ns`` (RunOptions.first_downbeat): the counts renumbered from the beat nearest a
+    scene frame or a time of the music, as Downbeat Here does, in Detect Beats and Detect Key Poses; beats
+    from markers have no music times (a warning, counts kept)."""
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+
+    base = RunOptions(armature=ss.armature.name)
+    found = report_dict(run.detect_key_poses_in_scene(ss.scene, base))
+    third = found["beats"][2]
+    for mark in (str(third["frame"] + 2), f"{third['audio_s'] + 0.05:.3f}s"):
+        opts = dataclasses.replace(base, first_downbeat=mark)
+        for result in (run.detect_key_poses_in_scene(ss.scene, opts), run.detect_beats_in_scene(ss.scene, opts)):
+            rows = report_dict(result)["beats"]
+            assert [r["beat_in_bar"] for r in rows[:6]] == [3, 4, 1, 2, 3, 4], mark
+            assert rows[2]["marker"].startswith("dkp 1.1") and rows[0]["marker"] == "dkp 0.3"
+    for b in found["beats"]:  # beats from the user's markers: frames only, no music times
+        ss.scene.timeline_markers.new(f"beat{b['frame']}", frame=int(b["frame"]))
+    opts = dataclasses.replace(base, beat_source="markers", beat_marker_glob="beat*", first_downbeat="1.0s",
+                               beat=BeatParams(meter=4))
+    result = run.detect_key_poses_in_scene(ss.scene, opts)
+    assert any("have no music times; give a scene frame" in w for w in result.warnings)
+    assert report_dict(result)["beats"][0]["beat_in_bar"] == 1  # counted from the first beat, as before

@@ -26,6 +26,7 @@ RUN_FIELDS = {
     "write_clips": ("write_clips", lambda v: v),
     "beat_names": ("beat_names", lambda v: v),
     "beat_check": ("beat_check", lambda v: v),
+    "first_downbeat": (None, None),  # command line only: the panel marks a downbeat with Adjust Beats' Downbeat Here
 }
 BEAT_FIELDS = {
     "window_s": ("window_s", lambda v: v),

@@ -202,3 +202,20 @@ def test_json_meter_and_counts_and_a_forced_meter(tmp_path, capsys, music):
     assert back.meter == 3 and back.positions.tolist() == forced["beat_in_bar"]
     code, _, err = run(["beats", "--meter", "1", str(path)], capsys)
     assert code == EXIT_USAGE and "--meter" in err
+
+
+def test_first_downbeat_in_seconds_renumbers_the_counts(tmp_path, capsys, music):
+    """``--first-downbeat 2.3s``: the beat nearest 2.3 s of music is a downbeat (TRUTH's 4th beat, 2.3 s);
+    an audio file has no frames, so a frame is a usage error naming the fix."""
+    path = tmp_path / "m.wav"
+    soundfile.write(path, music, SR)
+    code, out, _ = run(["beats", "--json", "--meter", "4", "--first-downbeat", "2.3s", str(path)], capsys)
+    data = json.loads(out)
+    beats = np.asarray(data["beats_s"])
+    i = int(np.argmin(np.abs(beats - 2.3)))
+    assert code == EXIT_OK and abs(beats[i] - TRUTH[3]) < 0.07
+    assert data["beat_in_bar"][i] == 1 and data["beat_in_bar"][:i] == [2, 3, 4][-i:]
+    code, _, err = run(["beats", "--first-downbeat", "120", str(path)], capsys)
+    assert code == EXIT_USAGE and "seconds (4.5s)" in err
+    code, _, err = run(["beats", "--first-downbeat", "soon", str(path)], capsys)
+    assert code == EXIT_USAGE and "--first-downbeat" in err and "'soon'" in err

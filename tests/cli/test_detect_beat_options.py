@@ -1,4 +1,4 @@
-"""``detect --beat-names``, ``--beat-check`` and ``--meter`` (issue 11): parsed into RunOptions, refused when
+"""``detect --beat-names``, ``--beat-check``, ``--meter`` and ``--first-downbeat`` (issue 11): parsed into RunOptions, refused when
 misspelt, and reaching the markers and the report of a real run (in-process, the bpy module)."""
 
 from __future__ import annotations
@@ -32,6 +32,14 @@ def test_defaults_and_choices_are_the_run_options():
         for check in BEAT_CHECKS:
             opts = _parse("--beat-names", names, "--beat-check", check, "--meter", "3")
             assert (opts.beat_names, opts.beat_check, opts.beat.meter) == (names, check, 3)
+
+
+def test_first_downbeat_is_parsed_into_the_run_options(capsys):
+    assert _parse().first_downbeat is None
+    assert _parse("--first-downbeat", "120").first_downbeat == "120"
+    assert _parse("--first-downbeat", "4.5s").first_downbeat == "4.5s"
+    assert main(["detect", "take.blend", "--first-downbeat", "4.5 sec"]) == EXIT_USAGE
+    assert "scene frame (120) or a time of the music in seconds (4.5s)" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("argv", [["--beat-names", "counts"], ["--beat-check", "dancer"], ["--meter", "1"]])

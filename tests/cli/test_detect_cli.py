@@ -570,7 +570,8 @@ def test_bvh_scale_is_honoured(takes, tmp_path):
 OPTION_UNITS = {"--audio-offset": "(s)", "--bvh-scale": "metres", "--frame-range": "frames", "--bands": "Hz",
                 "--tempo-min": "BPM", "--tempo-max": "BPM", "--tempo-hint": "BPM", "--min-speed": "m/s",
                 "--max-speed": "m/s", "--foot-length": ", m ", "--sigma": ", s ", "--window": "beat interval",
-                "--coincidence-window": ", s ", "--truth-tolerance": ", s ", "--meter": "beats per bar"}
+                "--coincidence-window": ", s ", "--truth-tolerance": ", s ", "--meter": "beats per bar",
+                "--first-downbeat": "scene frame"}
 
 
 def test_help_names_every_numeric_options_unit():

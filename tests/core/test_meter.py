@@ -134,3 +134,16 @@ def test_a_forced_meter_on_music_without_bar_accents_counts_from_the_first_beat(
     found = res.beat_times_s[res.beat_in_bar == 1]
     assert mir_eval.beat.f_measure(sc.beat_times_s[sc.plan.beat_in_bar == 1], found) > 0.95  # flow: 3 beats missed
     assert any("does not mark the bars" in w and "--first-downbeat" in w for w in res.warnings)
+
+
+@pytest.mark.parametrize("text, want", [("120", ("frame", 120.0)), (" 12.5 ", ("frame", 12.5)), ("-3", ("frame", -3.0)),
+                                        ("4.5s", ("s", 4.5)), ("0S", ("s", 0.0)), ("4.5", ("frame", 4.5)),
+                                        ("-1s", None), ("s", None), ("nan", None), ("inf s", None), ("", None)])
+def test_parse_downbeat(text, want):
+    from dance_keypose.core.meter import parse_downbeat
+
+    if want is None:
+        with pytest.raises(InvalidInputError, match="scene frame .* or a time of the music"):
+            parse_downbeat(text)
+    else:
+        assert parse_downbeat(text) == want

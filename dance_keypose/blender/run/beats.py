@@ -283,6 +283,26 @@ def with_downbeat(beats: Beats, *, downbeat_frame: float, meter: int | None = No
 
 
 
+def with_first_downbeat(beats: Beats, options: RunOptions) -> tuple[Beats, list[str]]:
+    """The counts renumbered from the downbeat ``options.first_downbeat`` marks (``--first-downbeat``): the
+    beat nearest that scene frame, or nearest that time of the music (``"4.5s"``, on the beats' audio
+    times), is a downbeat, as :func:`with_downbeat` (Downbeat Here) does; the grid and the rest are kept.
+    Returns the beats and the warnings to add (why nothing was renumbered)."""
+    from ...core.meter import parse_downbeat, renumber_from_downbeat
+
+    if options.first_downbeat is None or beats.frames.size == 0:
+        return beats, []
+    unit, value = parse_downbeat(options.first_downbeat)
+    if unit == "s" and beats.audio_s is None:
+        return beats, [f"--first-downbeat {options.first_downbeat}: the {beats.source} beats have no music "
+                       "times; give a scene frame instead (counts left as they were)"]
+    meter = options.beat.meter or beats.meter or DEFAULT_METER
+    on = np.asarray(beats.frames if unit == "frame" else beats.audio_s, dtype=float)
+    counts = renumber_from_downbeat(on, meter=meter, downbeat_s=value)  # nearest beat on that clock
+    return dataclasses.replace(beats, beat_in_bar=counts, meter=int(meter), meter_confidence=1.0,
+                               bar=bar_numbers(counts)), []
+
+
 def select_beats(beats: Beats, index) -> Beats:
     """The beats at ``index`` (an index array or a boolean mask), every per-beat column with them; the bars
     keep their numbers (a frame range keeps bar 12 as bar 12)."""

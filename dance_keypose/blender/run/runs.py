@@ -29,7 +29,7 @@ from .. import bones as bone_mapping
 from .. import read, timing, write
 from .beat_check import check_grid
 from .beats import (adjusted_beats, current_beat_key, get_beats, in_frame_range, scaled_progress, select_beats,
-                    stored_beats, with_downbeat)
+                    stored_beats, with_downbeat, with_first_downbeat)
 from .curves import CURVE_HELP, audio_t0_s, onset_at_frames, speed_curves
 from .state import Rollback, clear_results, settings, store
 
@@ -52,6 +52,8 @@ def detect_beats_in_scene(scene, options: RunOptions, *, progress: Progress | No
     _check_names(options)
     beats = get_beats(scene, options, scaled_progress(progress, 0.0, 0.9))
     warnings = list(beats.warnings)
+    beats, marked = with_first_downbeat(beats, options)
+    warnings.extend(marked)
     if beats.frames.size == 0:
         warnings.append("no beats found: nothing was written")
     result = RunResult(scene=scene.name, options=options,
@@ -205,6 +207,8 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
         if options.keypose.mode in BEAT_MODES and beats.frames.size:
             beats, checked = check_grid(beats, take, clock, options)  # the dancer checks the grid
             warnings.extend(checked)
+        beats, marked = with_first_downbeat(beats, options)  # on the final grid
+        warnings.extend(marked)
         beats, dropped = in_frame_range(beats, clock, options.frame_range)
         warnings.extend(dropped)
     result = RunResult(scene=scene.name, options=options, clock=clock, beats=beats, armature=armature.name,
