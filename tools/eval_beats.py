@@ -16,7 +16,7 @@ Usage::
 3. The Dance-with-Melody takes (``../shared/data/dance/DANCE_*``, their motion segment from
    ``config.json``): tempo of ours and librosa's against the style's range (waltz 84-90, cha-cha
    120-128, rumba 96-108 BPM), then the dancer's check (``core.beat_check.check_beats``) on our
-   beats and the tempo after its correction.
+   beats and the tempo after its correction, and the check on the dancer's steps (mode ``moves``).
 
 Prints markdown tables; parts whose data is absent are skipped with a note (exit 0).
 librosa and mir_eval are dev-only dependencies.
@@ -194,15 +194,17 @@ def dance_table(folders) -> tuple[list[str], dict]:
         res = track_beats(seg, sr=sr)
         lib_beats, lib_tempo = run_librosa(to_mono(seg), sr)
         check = check_beats(res.beat_times_s, positions, fps=MOTION_FPS, corrected=True)
+        steps = check_beats(res.beat_times_s, positions, fps=MOTION_FPS, evidence="steps")  # as in mode moves
         after = (60.0 / float(np.median(np.diff(check.corrected_beats_s))) if check.corrects
                  else res.tempo_bpm)
         inside = lambda bpm: "yes" if lo <= bpm <= hi else "**no**"  # noqa: E731
         out[folder.name] = {"style": style, "range_bpm": [lo, hi], "ours_bpm": res.tempo_bpm,
                             "librosa_bpm": lib_tempo, "meter": res.meter, "check": check.verdict,
-                            "check_confidence": check.confidence, "after_check_bpm": after}
+                            "check_confidence": check.confidence, "after_check_bpm": after,
+                            "check_steps": steps.verdict, "check_steps_confidence": steps.confidence}
         rows.append(f"| {folder.name} | {style} {lo:g}-{hi:g} | {res.tempo_bpm:.1f} ({inside(res.tempo_bpm)}) | "
                     f"{lib_tempo:.1f} ({inside(lib_tempo)}) | {res.meter} | {check.verdict} "
-                    f"({check.confidence:.2f}) | {after:.1f} ({inside(after)}) |")
+                    f"({check.confidence:.2f}) | {after:.1f} ({inside(after)}) | {steps.verdict} ({steps.confidence:.2f}) |")
     return rows, out
 
 
@@ -240,8 +242,8 @@ def main(argv=None) -> int:
     if folders and not args.no_dance:
         rows, out["dance"] = dance_table(folders)
         print("Dance-with-Melody music over the motion segment: tempo (in the style's range?)\n")
-        print("| take | style (BPM) | ours | librosa | meter | dancer's check | after the check |")
-        print("| --- | --- | --- | --- | --- | --- | --- |")
+        print("| take | style (BPM) | ours | librosa | meter | dancer's check | after the check | check on steps (moves) |")
+        print("| --- | --- | --- | --- | --- | --- | --- | --- |")
         print("\n".join(rows))
     elif not args.no_dance:
         print(f"skipped: no Dance-with-Melody takes in {DANCE_DATA}")

@@ -46,7 +46,10 @@ MIN_PHASE_EVIDENCE = 2.0
 STEADY_FRAMES = 0.75
 #: Longest period (beats) of the place between frames considered, and how far (frames) that place may drift
 #: over the whole piece (clicks at 85 BPM, 88.22 frames a beat, drift 0.68 frames over 24 beats: no period).
-MAX_PHASE_PERIOD = 12
+#: Over more places the beats of one bar position spread across the frame and the sampling averages out
+#: (the Dance-with-Melody cha-cha, a steady studio grid at 60.58 frames a beat, repeats every 12 beats:
+#: taking those 12 places out took its bar of 4 with them).
+MAX_PHASE_PERIOD = 4
 PHASE_TOLERANCE_FRAMES = 0.25
 #: Largest ratio of accents that where a beat falls between frames makes (measured: 1.65 on clicks).
 MAX_SAMPLING_SPREAD = 2.0

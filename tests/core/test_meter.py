@@ -147,3 +147,17 @@ def test_parse_downbeat(text, want):
             parse_downbeat(text)
     else:
         assert parse_downbeat(text) == want
+
+
+def test_a_steady_studio_grid_keeps_its_bar():
+    """The Dance-with-Melody cha-cha is on a studio grid (60.58 onset frames a beat, steady to 0.4 frame), whose
+    beats fall at the same place between frames every 12 beats: the bar is still found (4/4 heard in 2)."""
+    import json
+
+    from dance_keypose.core.audio import load_audio
+
+    folder = shared_data("dance", "DANCE_C_8")
+    start_s = json.loads((folder / "config.json").read_text())["start_position"] / 25.0  # 25 fps music frames
+    y, sr = load_audio(folder / "audio.mp3")
+    res = track_beats(y[int(start_s * sr):int((start_s + 1271 / 25.0) * sr)], sr=sr)
+    assert res.tempo_bpm == pytest.approx(123.9, abs=1.0) and res.meter in (2, 4)
