@@ -6,7 +6,7 @@ Usage::
 
 For each of ``double_time``, ``click_180`` (also under a wrong tempo hint of 90), ``offbeat`` and
 ``clean``, the flowing dances of ``core/synth/flow.py`` in mode ``moves`` (``flow_salsa`` also under a
-wrong hint of 88) (built with ``blender.build.build_scene_from_scenario``, every beat of the scenario)
+wrong hint of 88, and with the true meter forced) (built with ``blender.build.build_scene_from_scenario``, every beat of the scenario)
 and each sample scene (``sample_scenes/*.blend``), Detect Key Poses runs with ``beat_check="motion"`` and ``"none"``;
 prints the check's verdict, ratio and confidence, the tempo, the meter, how many reported beats lie
 within 70 ms of a true beat, the key-pose score (correct / undetected / mis-detected, a quarter beat),
@@ -65,6 +65,8 @@ def main(argv=None) -> int:
     CASES += [(f"{n}, moves", n, {"keypose": moves}) for n in ("flow_salsa", "flow", "flow_waltz", "flow_mixed",
                                                                  "flow_subtle")]
     CASES += [("flow_salsa, moves, hint 88", "flow_salsa", {"keypose": moves, "beat": BeatParams(tempo_hint_bpm=88.0)})]
+    CASES += [(f"{n}, moves, --meter {m}", n, {"keypose": moves, "beat": BeatParams(meter=m)})
+              for n, m in (("flow_salsa", 4), ("flow", 4), ("flow_waltz", 3), ("flow_subtle", 4))]
     print("| scene | beat check | verdict | ratio | confidence | tempo BPM | meter | beats on a true beat | "
           "key poses c/u/m | first markers |")
     print("|---|---|---|---|---|---|---|---|---|---|")
