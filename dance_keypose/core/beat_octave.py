@@ -8,7 +8,8 @@ for any steady pulse. The beats themselves then say which octave the music marks
   while the grid at half the tempo forms bars: the slower grid is kept (the Dance-with-Melody waltz
   tracked at 174 BPM is in 3 at 88).
 * :func:`double`: beats whose midpoints are as strong as the beats, with no strong-weak
-  alternation in the grid of beats and midpoints (:func:`.meter.offbeat_evidence`): nothing in the
+  alternation in the grid of beats and midpoints (:func:`.meter.offbeat_ratio`,
+  :func:`.meter.offbeat_alternation`): nothing in the
   music tells a beat from its "and", so the slower level was the prior's choice alone, and a
   metrical level the music does not accent is not a beat level. The grid at twice the tempo is
   kept (a 180 BPM click track tracked at 90, a salsa whose kick plays every beat at 176 tracked at
@@ -22,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 
 from .beat_steps import TEMPO_SMOOTH_FRAMES, _interval_robust, _smooth
-from .meter import duple_evidence, estimate_meter, offbeat_evidence
+from .meter import duple_evidence, estimate_meter, offbeat_alternation, offbeat_ratio
 
 #: Halve: a grid at half the tempo replaces one without a clear bar when its meter has this confidence.
 MIN_CONFIDENCE = 0.8
@@ -78,8 +79,8 @@ def double(grid, frames, interval: float, lag_lo: int, lag_hi: int, fps: float, 
     """
     if interval / 2.0 < lag_lo:
         return None
-    ratio, alternation = offbeat_evidence(frames, onset=d, low_onset=low)
-    if ratio < MIN_OFFBEAT_RATIO or alternation >= MIN_ALTERNATION:
+    if (offbeat_ratio(frames, onset=d) < MIN_OFFBEAT_RATIO  # the cheap test first
+            or offbeat_alternation(frames, onset=d, low_onset=low) >= MIN_ALTERNATION):
         return None
     alt = _retrack(grid, d, lag_lo, lag_hi, fps, 120.0 * fps / interval)
     if not 1.6 < interval / alt[0] < 2.4:  # eq. (4) found no peak near twice the tempo

@@ -229,16 +229,37 @@ def duple_evidence(beat_frames, *, onset: np.ndarray) -> float:
     return _periodicity(_accents(frames, [np.asarray(onset, dtype=float)])[0], 2)
 
 
-def offbeat_evidence(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | None = None) -> tuple[float, float]:
-    """How the beats' midpoints (each beat's "and") compare with the beats: ``(ratio, alternation)``.
+def _with_midpoints(beat_frames) -> np.ndarray:
+    """The beats and the frames halfway between them, interleaved (beat, "and", beat, ...)."""
+    frames = np.asarray(beat_frames, dtype=int).ravel()
+    both = np.empty(2 * frames.size - 1, dtype=int)
+    both[0::2] = frames
+    both[1::2] = np.round((frames[:-1] + frames[1:]) / 2.0).astype(int)
+    return both
 
-    ``ratio`` is the mean accent at the midpoints over the mean accent at the beats (whole spectrum,
-    the accents of :func:`estimate_meter`), ``alternation`` the evidence (-log10 p, summed over the
-    whole spectrum and the low band) that the grid of beats and midpoints alternates strong-weak. A
-    grid at half the music's beat has midpoints as strong as its beats and no alternation (a click
-    track at 180 BPM tracked at 90: ratio 1, alternation 0); on a right grid the "and"s are weaker
-    (measured: alternation >= 5 on the annotated waltz, the Hainsworth piece and both
-    Dance-with-Melody pieces). ``(0, inf)`` for fewer than 2 * :data:`MIN_BARS` beats.
+
+def offbeat_ratio(beat_frames, *, onset: np.ndarray) -> float:
+    """Mean accent at the beats' midpoints (each beat's "and") over the mean accent at the beats, in D(t) of
+    the whole spectrum (the accents of :func:`estimate_meter`): about 1 on a grid at half the music's beat
+    (a click track at 180 BPM tracked at 90), well below 1 on a right grid. 0 for fewer than 2 *
+    :data:`MIN_BARS` beats.
+
+    Parameters
+    ----------
+    beat_frames : array_like of int [shape=(n_beats,)], onset frames of the beats, increasing
+    onset : np.ndarray [shape=(n_frames,)], D(t) of the whole spectrum
+    """
+    if np.size(beat_frames) < 2 * MIN_BARS:
+        return 0.0
+    acc = _accents(_with_midpoints(beat_frames), [np.asarray(onset, dtype=float)])[0]
+    return float(acc[1::2].mean() / max(acc[0::2].mean(), 1e-12))
+
+
+def offbeat_alternation(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | None = None) -> float:
+    """Evidence (-log10 p, summed over the whole spectrum and the low band) that the grid of the beats and
+    their midpoints alternates strong-weak: 0 when the "and"s are the beats' equals (a grid at half the
+    music's beat); measured >= 5 on the annotated waltz, the Hainsworth piece and both Dance-with-Melody
+    pieces. inf for fewer than 2 * :data:`MIN_BARS` beats.
 
     Parameters
     ----------
@@ -246,18 +267,12 @@ def offbeat_evidence(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | 
     onset : np.ndarray [shape=(n_frames,)], D(t) of the whole spectrum
     low_onset : np.ndarray [shape=(n_frames,)], optional, D(t) of the low band
     """
-    frames = np.asarray(beat_frames, dtype=int).ravel()
-    if frames.size < 2 * MIN_BARS:
-        return 0.0, float("inf")
-    both = np.empty(2 * frames.size - 1, dtype=int)
-    both[0::2] = frames
-    both[1::2] = np.round((frames[:-1] + frames[1:]) / 2.0).astype(int)
+    if np.size(beat_frames) < 2 * MIN_BARS:
+        return float("inf")
     features = [np.asarray(onset, dtype=float)]
     if low_onset is not None and np.any(low_onset):
         features.append(np.asarray(low_onset, dtype=float))
-    acc = _accents(both, features)
-    ratio = float(acc[0, 1::2].mean() / max(acc[0, 0::2].mean(), 1e-12))
-    return ratio, float(sum(_periodicity(a, 2) for a in acc))
+    return float(sum(_periodicity(a, 2) for a in _accents(_with_midpoints(beat_frames), features)))
 
 
 def check_meter(meter) -> int:

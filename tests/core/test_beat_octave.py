@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from dance_keypose.core.beats import track_beats
-from dance_keypose.core.meter import estimate_meter, offbeat_evidence
+from dance_keypose.core.meter import estimate_meter, offbeat_alternation, offbeat_ratio
 from dance_keypose.core.params import BeatParams
 from dance_keypose.core.synth.music import render_track
 from dance_keypose.core.synth.scenarios import make_scenario
@@ -55,18 +55,19 @@ def test_music_with_weaker_ands_is_not_doubled(bpm, style):
     res = track_beats(y, sr=sr)
     assert res.tempo_bpm == pytest.approx(bpm, rel=TEMPO_REL) and not res.warnings
     frames = np.round(res.beat_times_s * res.onset_fps - 0.5).astype(int)
-    ratio, alternation = offbeat_evidence(frames, onset=res.onset)
-    assert alternation > 10.0
+    assert offbeat_ratio(frames, onset=res.onset) < 0.75 or style == "kick_hat"  # kick_hat: louder off-beat hats
+    assert offbeat_alternation(frames, onset=res.onset) > 10.0
 
 
-def test_offbeat_evidence_of_equal_midpoints_and_too_few_beats():
+def test_offbeat_ratio_and_alternation_of_equal_midpoints_and_too_few_beats():
     onset = np.zeros(1000)
     onset[::20] = 1.0  # a pulse every 20 frames
-    ratio, alternation = offbeat_evidence(np.arange(0, 1000, 40), onset=onset)  # a grid at half its rate
-    assert ratio == pytest.approx(1.0) and alternation == 0.0
-    ratio, alternation = offbeat_evidence(np.arange(0, 1000, 20), onset=onset)  # the pulse: empty "and"s
-    assert ratio == 0.0 and alternation > 10.0
-    assert offbeat_evidence(np.arange(0, 100, 20), onset=onset) == (0.0, float("inf"))
+    half = np.arange(0, 1000, 40)  # a grid at half its rate
+    assert offbeat_ratio(half, onset=onset) == pytest.approx(1.0) and offbeat_alternation(half, onset=onset) == 0.0
+    pulse = np.arange(0, 1000, 20)  # the pulse itself: empty "and"s
+    assert offbeat_ratio(pulse, onset=onset) == 0.0 and offbeat_alternation(pulse, onset=onset) > 10.0
+    few = np.arange(0, 100, 20)
+    assert offbeat_ratio(few, onset=onset) == 0.0 and offbeat_alternation(few, onset=onset) == float("inf")
 
 
 def test_a_grid_falling_at_three_places_between_frames_makes_no_bar():
