@@ -16,7 +16,8 @@ BEAT_SOURCES = ("audio", "markers", "file")
 #: How beat markers are named: ``count`` (``dkp 12.1``, bar and beat), ``downbeats`` (only the downbeats
 #: named, the other beats' markers unnamed), ``plain`` (``dkp_beat_001``, as before issue 11).
 BEAT_NAMES = ("count", "downbeats", "plain")
-#: The dancer checks the music's beat grid (``motion``) in the music modes of Detect Key Poses, or not (``none``).
+#: The dancer checks the music's beat grid (``motion``) in the modes of Detect Key Poses on beats (the music
+#: modes and ``moves``), or not (``none``).
 BEAT_CHECKS = ("motion", "none")
 
 
@@ -37,7 +38,7 @@ class RunOptions:
     #: frames, named with its label) on a new muted NLA track of the armature.
     write_clips: bool = False
     beat_names: str = "count"  # one of BEAT_NAMES: how beat markers are named
-    beat_check: str = "motion"  # one of BEAT_CHECKS: the dancer's check of the beat grid (music modes)
+    beat_check: str = "motion"  # one of BEAT_CHECKS: the dancer's check of the beat grid (modes on beats)
     #: A downbeat the user marks: "120" (scene frame) or "4.5s" (music time); the counts are renumbered
     #: from the beat nearest it (core.meter.parse_downbeat). None: the counts found.
     first_downbeat: str | None = None

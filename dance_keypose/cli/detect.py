@@ -117,9 +117,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                             "dkp 9.1 [5] where the 5th 8-count phrase starts), 'downbeats' = only the downbeats "
                             "named, 'plain' = dkp_beat_001, ...; without a meter always plain (default: %(default)s)")
     beats.add_argument("--beat-check", choices=BEAT_CHECKS, default=_RUN.beat_check,
-                       help="music modes: 'motion' checks the music's beat grid against the dancer's own tempo "
-                            "and phase and corrects it (twice/half the tempo, half a beat off; the report's "
-                            "beat_check says what and why), 'none' keeps the grid (default: %(default)s)")
+                       help="modes on beats (paper, no_cm, moves): 'motion' checks the music's beat grid against "
+                            "the dancer's own tempo and phase (stops; steps in moves) and corrects it (twice/half "
+                            "the tempo, half a beat off; the report's beat_check says what and why), 'none' keeps "
+                            "the grid (default: %(default)s)")
 
     keys = p.add_argument_group("key poses (paper §3)")
     keys.add_argument("--mode", choices=MODES, default=_KEY.mode,
