@@ -38,6 +38,21 @@ T_SCALE = 2.0
 MIN_CONTRAST = 0.25
 #: Welch t of beat 1 over beat 3 below which a duple pattern is a bar of 2, not 4.
 MIN_T_BAR_OF_4 = 2.0
+#: A forced meter: evidence (-log10 p, summed over the features) of accents repeating every bar below which
+#: the music does not mark the bar and the first beat is counted as one (measured: 0-0.5 on the flowing
+#: dances' music, whose kick plays every beat alike; >= 4.6 on the annotated waltz and Hainsworth piece).
+MIN_PHASE_EVIDENCE = 2.0
+#: A grid is steady (its beats fall at a repeating place between onset frames) within this rms (frames).
+STEADY_FRAMES = 0.75
+#: Longest period (beats) of the place between frames considered, and how far (frames) that place may drift
+#: over the whole piece (clicks at 85 BPM, 88.22 frames a beat, drift 0.68 frames over 24 beats: no period).
+#: Over more places the beats of one bar position spread across the frame and the sampling averages out
+#: (the Dance-with-Melody cha-cha, a steady studio grid at 60.58 frames a beat, repeats every 12 beats:
+#: taking those 12 places out took its bar of 4 with them).
+MAX_PHASE_PERIOD = 4
+PHASE_TOLERANCE_FRAMES = 0.25
+#: Largest ratio of accents that where a beat falls between frames makes (measured: 1.65 on clicks).
+MAX_SAMPLING_SPREAD = 2.0
 
 
 @dataclass(frozen=True)
@@ -75,6 +90,41 @@ def _accents(beat_frames: np.ndarray, features: list[np.ndarray]) -> np.ndarray:
         med = np.median(acc)
         out.append(acc / med if med > 0 else acc)
     return np.array(out)
+
+
+def _frame_phase_period(frames: np.ndarray) -> int | None:
+    """Period q (2 .. :data:`MAX_PHASE_PERIOD` beats) with which a steady grid's beats fall at the same place
+    between two onset frames, or None. The accent of a sharp onset depends on where it falls between frames
+    (measured: +-30 % on clicks), so a click track at 180 BPM (41.67 frames a beat, the same place every 3
+    beats) shows a false bar of 3. The place must repeat to within :data:`PHASE_TOLERANCE_FRAMES` over the
+    whole piece. A grid is steady when its frames stay within :data:`STEADY_FRAMES` (rms)
+    of a straight line; played music drifts further and has no such period."""
+    k = np.arange(frames.size)
+    slope, icpt = np.polyfit(k, frames, 1)
+    if np.sqrt(np.mean((frames - (icpt + slope * k)) ** 2)) > STEADY_FRAMES:
+        return None
+    for q in range(1, min(MAX_PHASE_PERIOD, frames.size // MIN_BARS) + 1):  # >= MIN_BARS beats at each place
+        if abs(q * slope - round(q * slope)) * frames.size / q < PHASE_TOLERANCE_FRAMES:
+            return q if q > 1 else None  # q = 1: every beat at the same place, nothing to tell apart
+    return None
+
+
+def _without_frame_phase(acc: np.ndarray, frames: np.ndarray) -> np.ndarray:
+    """Accents divided by the mean of the beats at the same place between frames (:func:`_frame_phase_period`):
+    what is left is the music's accent (a bar of 4 on a grid whose beats alternate between two places keeps
+    its beat 1 against beat 3). A feature whose means at those places differ by more than the frame sampling
+    makes (:data:`MAX_SAMPLING_SPREAD`) is the music's pattern and is kept (a waltz at 180 BPM: bars of 3
+    on places repeating every 3 beats)."""
+    q = _frame_phase_period(frames)
+    if q is None:
+        return acc
+    k = np.arange(frames.size) % q
+    out = acc.copy()
+    for i, a in enumerate(acc):
+        means = np.maximum([a[k == p].mean() for p in range(q)], 1e-12)
+        if means.max() < MAX_SAMPLING_SPREAD * means.min():
+            out[i] = a / means[k]
+    return out
 
 
 def _welch(a: np.ndarray, b: np.ndarray) -> float:
@@ -123,7 +173,8 @@ def estimate_meter(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | No
     low_onset : np.ndarray [shape=(n_frames,)], optional
         D(t) of the low band (drums, bass); adds a second accent feature.
     meter : int, optional
-        Force the beats per bar (2 .. 12); only the downbeat phase is estimated then.
+        Force the beats per bar (2 .. 12); only the downbeat phase is estimated then. When no accent repeats
+        every bar (:data:`MIN_PHASE_EVIDENCE`), the first beat is counted as one, with a confidence of 0.
 
     Returns
     -------
@@ -141,9 +192,11 @@ def estimate_meter(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | No
         if meter is None:
             return MeterResult(None, np.zeros(n, dtype=int), 0.0, {})
         return MeterResult(meter, counts_from_downbeat(n, meter, 0), 0.0, {})
-    acc = _accents(frames, features)
+    acc = _without_frame_phase(_accents(frames, features), frames)
     down = acc[-1]  # the downbeat is read from the low band (kick, bass on the one) when there is one
     if meter is not None:
+        if sum(_periodicity(a, meter) for a in acc) < MIN_PHASE_EVIDENCE:
+            return MeterResult(meter, counts_from_downbeat(n, meter, 0), 0.0, {})  # unmarked: the first beat is one
         phase, t = _phase(down, meter)
         return MeterResult(meter, counts_from_downbeat(n, meter, phase), _conf(t), {})
     scores = {m: float(sum(_periodicity(a, m) for a in acc)) for m in METERS}
@@ -176,6 +229,52 @@ def duple_evidence(beat_frames, *, onset: np.ndarray) -> float:
     return _periodicity(_accents(frames, [np.asarray(onset, dtype=float)])[0], 2)
 
 
+def _with_midpoints(beat_frames) -> np.ndarray:
+    """The beats and the frames halfway between them, interleaved (beat, "and", beat, ...)."""
+    frames = np.asarray(beat_frames, dtype=int).ravel()
+    both = np.empty(2 * frames.size - 1, dtype=int)
+    both[0::2] = frames
+    both[1::2] = np.round((frames[:-1] + frames[1:]) / 2.0).astype(int)
+    return both
+
+
+def offbeat_ratio(beat_frames, *, onset: np.ndarray) -> float:
+    """Mean accent at the beats' midpoints (each beat's "and") over the mean accent at the beats, in D(t) of
+    the whole spectrum (the accents of :func:`estimate_meter`): about 1 on a grid at half the music's beat
+    (a click track at 180 BPM tracked at 90), well below 1 on a right grid. 0 for fewer than 2 *
+    :data:`MIN_BARS` beats.
+
+    Parameters
+    ----------
+    beat_frames : array_like of int [shape=(n_beats,)], onset frames of the beats, increasing
+    onset : np.ndarray [shape=(n_frames,)], D(t) of the whole spectrum
+    """
+    if np.size(beat_frames) < 2 * MIN_BARS:
+        return 0.0
+    acc = _accents(_with_midpoints(beat_frames), [np.asarray(onset, dtype=float)])[0]
+    return float(acc[1::2].mean() / max(acc[0::2].mean(), 1e-12))
+
+
+def offbeat_alternation(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | None = None) -> float:
+    """Evidence (-log10 p, summed over the whole spectrum and the low band) that the grid of the beats and
+    their midpoints alternates strong-weak: 0 when the "and"s are the beats' equals (a grid at half the
+    music's beat); measured >= 5 on the annotated waltz, the Hainsworth piece and both Dance-with-Melody
+    pieces. inf for fewer than 2 * :data:`MIN_BARS` beats.
+
+    Parameters
+    ----------
+    beat_frames : array_like of int [shape=(n_beats,)], onset frames of the beats, increasing
+    onset : np.ndarray [shape=(n_frames,)], D(t) of the whole spectrum
+    low_onset : np.ndarray [shape=(n_frames,)], optional, D(t) of the low band
+    """
+    if np.size(beat_frames) < 2 * MIN_BARS:
+        return float("inf")
+    features = [np.asarray(onset, dtype=float)]
+    if low_onset is not None and np.any(low_onset):
+        features.append(np.asarray(low_onset, dtype=float))
+    return float(sum(_periodicity(a, 2) for a in _accents(_with_midpoints(beat_frames), features)))
+
+
 def check_meter(meter) -> int:
     """``meter`` as an int in 2..12, or :class:`InvalidInputError` naming it."""
     if isinstance(meter, (bool, np.bool_)) or not isinstance(meter, (int, np.integer)) or not 2 <= meter <= 12:
@@ -203,6 +302,22 @@ def renumber_from_downbeat(beat_times_s, *, meter: int, downbeat_s: float) -> np
     if beats.size == 0:
         return np.zeros(0, dtype=int)
     return counts_from_downbeat(beats.size, meter, int(np.argmin(np.abs(beats - float(downbeat_s)))))
+
+
+def parse_downbeat(text) -> tuple[str, float]:
+    """A downbeat the user marks: ``"120"`` is scene frame 120, ``"4.5s"`` is 4.5 s of music time (the
+    clock of the audio file, of a beats file and of ``beats --json``). Returns ``(unit, value)``, unit
+    ``"frame"`` or ``"s"``; :class:`InvalidInputError` naming the text otherwise."""
+    t = str(text).strip().lower()
+    unit, number = ("s", t[:-1].strip()) if t.endswith("s") else ("frame", t)
+    try:
+        value = float(number)
+    except ValueError:
+        value = float("nan")
+    if not np.isfinite(value) or (unit == "s" and value < 0):
+        raise InvalidInputError(f"first downbeat {text!r} must be a scene frame (120) or a time of the music "
+                                "in seconds (4.5s)")
+    return unit, value
 
 
 def bar_numbers(beat_in_bar) -> np.ndarray:

@@ -116,3 +116,48 @@ def test_a_waltz_tracked_at_twice_its_tempo_is_halved_by_its_meter():
     assert any("bars of 3" in w for w in res.warnings)
     fast = track_beats(seg, sr=sr, params=BeatParams(tempo_hint_bpm=174.0))
     assert fast.tempo_bpm == pytest.approx(174.3, abs=1.0) and fast.meter is None
+
+
+@pytest.mark.parametrize("name", ["flow_salsa", "flow", "flow_waltz"])
+def test_a_forced_meter_on_music_without_bar_accents_counts_from_the_first_beat(name):
+    """The flowing dances' music (a kick alike on every beat) marks no bar: with the meter forced, the phase is
+    not guessed from noise; the first beat is one (as the dances start on a bar line), with a confidence of
+    0 and a warning naming the fix."""
+    from dance_keypose.core.params import BeatParams
+    from dance_keypose.core.synth.scenarios import make_scenario
+
+    sc = make_scenario(name, fps=30.0, sr=32000)
+    meter = int(sc.plan.style.beats_per_bar)
+    res = track_beats(sc.samples, sr=sc.sr, params=BeatParams(meter=meter))
+    assert res.meter == meter and res.meter_confidence == 0.0
+    assert res.beat_in_bar[0] == 1 and sc.plan.beat_in_bar[0] == 1
+    found = res.beat_times_s[res.beat_in_bar == 1]
+    assert mir_eval.beat.f_measure(sc.beat_times_s[sc.plan.beat_in_bar == 1], found) > 0.95  # flow: 3 beats missed
+    assert any("does not mark the bars" in w and "--first-downbeat" in w for w in res.warnings)
+
+
+@pytest.mark.parametrize("text, want", [("120", ("frame", 120.0)), (" 12.5 ", ("frame", 12.5)), ("-3", ("frame", -3.0)),
+                                        ("4.5s", ("s", 4.5)), ("0S", ("s", 0.0)), ("4.5", ("frame", 4.5)),
+                                        ("-1s", None), ("s", None), ("nan", None), ("inf s", None), ("", None)])
+def test_parse_downbeat(text, want):
+    from dance_keypose.core.meter import parse_downbeat
+
+    if want is None:
+        with pytest.raises(InvalidInputError, match="scene frame .* or a time of the music"):
+            parse_downbeat(text)
+    else:
+        assert parse_downbeat(text) == want
+
+
+def test_a_steady_studio_grid_keeps_its_bar():
+    """The Dance-with-Melody cha-cha is on a studio grid (60.58 onset frames a beat, steady to 0.4 frame), whose
+    beats fall at the same place between frames every 12 beats: the bar is still found (4/4 heard in 2)."""
+    import json
+
+    from dance_keypose.core.audio import load_audio
+
+    folder = shared_data("dance", "DANCE_C_8")
+    start_s = json.loads((folder / "config.json").read_text())["start_position"] / 25.0  # 25 fps music frames
+    y, sr = load_audio(folder / "audio.mp3")
+    res = track_beats(y[int(start_s * sr):int((start_s + 1271 / 25.0) * sr)], sr=sr)
+    assert res.tempo_bpm == pytest.approx(123.9, abs=1.0) and res.meter in (2, 4)
