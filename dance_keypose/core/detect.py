@@ -22,7 +22,7 @@ BEAT_MODES = (*MUSIC_MODES, MOVES_MODE)
 
 
 def detect(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s=None, beat_in_bar=None,
-           params: KeyPoseParams = KeyPoseParams(), move_params: MoveParams = MoveParams(),
+           meter_confidence: float = 1.0, params: KeyPoseParams = KeyPoseParams(), move_params: MoveParams = MoveParams(),
            progress: Callable[[float], None] | None = None) -> KeyPoseResult:
     """Key poses of a take in ``params.mode``.
 
@@ -32,6 +32,8 @@ def detect(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s=None
     fps : float, frames per second
     beat_times_s : array-like [shape=(n_beats,)], seconds, optional (required by :data:`BEAT_MODES`)
     beat_in_bar : array-like [shape=(n_beats,), int], optional, 1 = downbeat; used by ``moves`` only
+    meter_confidence : float, 0..1, how sure the counts are (1: the user's, a file's); ``moves`` only:
+        bars from the motion win over less sure counts
     params : KeyPoseParams, its ``mode`` chooses the detector
     move_params : MoveParams, the ``moves`` mode's parameters
     progress : callable(float), optional, fraction done 0..1
@@ -42,7 +44,8 @@ def detect(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s=None
     """
     if params.mode != MOVES_MODE:
         return detect_key_poses(positions, fps=fps, beat_times_s=beat_times_s, params=params, progress=progress)
-    result = detect_moves(positions, fps=fps, beat_times_s=beat_times_s, beat_in_bar=beat_in_bar, params=move_params)
+    result = detect_moves(positions, fps=fps, beat_times_s=beat_times_s, beat_in_bar=beat_in_bar,
+                          meter_confidence=meter_confidence, params=move_params)
     if progress:
         progress(1.0)
     return result

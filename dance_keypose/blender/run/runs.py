@@ -220,12 +220,15 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
         return dataclasses.replace(result, warnings=tuple(warnings))
 
     beat_s = None if beats is None else clock.seconds(beats.frames)
-    kp = detect(take.positions, fps=clock.fps, beat_times_s=beat_s, beat_in_bar=result.beat_in_bar(),
-                params=options.keypose, progress=scaled_progress(progress, _STAGES["beats"], _STAGES["keyposes"]))
+    counts = {"beat_in_bar": result.beat_in_bar(),
+              "meter_confidence": 0.0 if beats is None else float(np.clip(beats.meter_confidence, 0.0, 1.0))}
+    kp = detect(take.positions, fps=clock.fps, beat_times_s=beat_s, **counts, params=options.keypose,
+                progress=scaled_progress(progress, _STAGES["beats"], _STAGES["keyposes"]))
     warnings.extend(kp.warnings)
     result = dataclasses.replace(result, keyposes=kp, warnings=tuple(warnings))
     result = dataclasses.replace(result, labels=label_segments(take.positions, fps=clock.fps,
-                                                               segments=result.segment_indices(), beat_times_s=beat_s))
+                                                               segments=result.segment_indices(), beat_times_s=beat_s,
+                                                               **counts))
 
     # ---- everything is known: write (only now)
     curves = speed_curves(kp.speeds, take.frames.size)
