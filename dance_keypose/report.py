@@ -7,12 +7,14 @@ The document (schema 2, issue 10; schema 1 was issue 5's)::
      "beats": [{"frame", "audio_s", "strength", "marker", "key_pose", "stopped", "bar", "beat_in_bar"
                 [, "reason"]}],
      "key_poses": [{"frame", "segment", "asset", "label"}],
-     "segments": [{"frames", "label", "similar_to", "distance"}], "label_counts", "warnings"}
+     "segments": [{"frames", "label", "similar_to", "distance" [, "parts"]}], "label_counts", "warnings"}
 
 ``segments[i].frames`` is the inclusive scene-frame range (schema 1's ``[start, end]`` pair),
 ``label`` the primitive motion it is (``"A"``, ``"B"``, ...: segments alike share one; None when
 the run has no labels), ``similar_to`` the index of the nearest other segment and ``distance``
-how far it is (``core.labels``). ``label_counts``: label -> how many segments carry it. A key
+how far it is (``core.labels``); a compound (``"A+B"``: moves danced without a boundary between
+them) has ``parts``, ``[{"frames", "label"}]`` of each move in order, on scene frames, covering
+the segment's. ``label_counts``: label -> how many segments carry it. A key
 pose's ``label`` is the segment it ends in the stop modes (its ``segment``), the move it starts
 in mode ``moves`` (the next segment). ``beats[i].reason`` (mode ``moves`` only) is the core's
 reason: novelty, dip depth, bar position and score. Schema-1 readers:
@@ -82,17 +84,22 @@ def report_dict(result: RunResult) -> dict:
 
 
 def _segment_rows(result: RunResult) -> list[dict]:
-    """``{frames, label, similar_to, distance}`` per segment, on scene frames."""
+    """``{frames, label, similar_to, distance}`` per segment, on scene frames (``parts`` for a compound)."""
     from .run_result import finite_or_none
 
     frames = result.segment_frames()
     labelled = result.labels.segments if result.labels is not None else ()
     if len(labelled) != len(frames):
         labelled = [None] * len(frames)
-    return [{"frames": [a, b], "label": None if s is None else s.label,
-             "similar_to": None if s is None or s.similar_to is None else int(s.similar_to),
-             "distance": None if s is None else finite_or_none(s.distance)}
-            for (a, b), s in zip(frames, labelled)]
+    f0 = result.clock.frame0
+    rows = []
+    for (a, b), s in zip(frames, labelled):
+        rows.append({"frames": [a, b], "label": None if s is None else s.label,
+                     "similar_to": None if s is None or s.similar_to is None else int(s.similar_to),
+                     "distance": None if s is None else finite_or_none(s.distance)})
+        if s is not None and s.parts:
+            rows[-1]["parts"] = [{"frames": [int(f0 + pa), int(f0 + pb)], "label": lab} for (pa, pb), lab in s.parts]
+    return rows
 
 
 def _params(result: RunResult) -> dict:

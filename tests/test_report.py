@@ -113,6 +113,18 @@ def test_schema2_labels_segments_and_key_poses(mode, key_labels):
     json.dumps(r, allow_nan=False)
 
 
+def test_a_compound_segment_reports_its_parts_on_scene_frames():
+    labels = _labels(["A", "A+B"], [(0, 30), (31, 119)])
+    compound = LabelledSegment((31, 119), "A+B", 0, 1.5, (((31, 61), "A"), ((62, 119), "B")))
+    labels = SegmentLabels((labels.segments[0], compound), {"A": 1, "A+B": 1}, 1.0, np.zeros((2, 2)))
+    r = report_dict(_result(key_s=[0.5], beat_frames=[31.0], labels=labels))
+    assert "parts" not in r["segments"][0]
+    assert r["segments"][1] == {"frames": [32, 120], "label": "A+B", "similar_to": 0, "distance": 1.5,
+                                "parts": [{"frames": [32, 62], "label": "A"}, {"frames": [63, 120], "label": "B"}]}
+    assert schema2_segments(r["segments"]) == r["segments"]  # a schema-2 reader keeps the parts
+    json.dumps(r, allow_nan=False)
+
+
 def test_labels_of_other_segments_are_not_reported_as_these():
     """Labels made for other segments (a stale result) are not attached to these."""
     r = report_dict(_result(key_s=[0.5], beat_frames=[31.0], labels=_labels(["A", "B", "A"], [(0, 9), (10, 19), (20, 119)])))

@@ -16,7 +16,9 @@ here:
   fewest pieces, a run no word covers being a move of its own and counting as two pieces); any
   other word is a move of its own. Two neighbouring segments whose words no other segment has,
   and which together make the word of at least two other segments, are the halves of that move
-  (a boundary inside it): both take its word.
+  (a boundary inside it): both take its word. A boundary off a bar line leaves the edge of a bar
+  in the segment beside the one holding its middle: an edge of at least :data:`MIN_EDGE_BAR` of
+  the bar is a piece of its own, named as that bar's move.
 
 Pure combinatorics: no distances here.
 """
@@ -135,9 +137,20 @@ def _split_moves(words: list) -> dict:
     return out
 
 
+#: Least part of a bar (fraction of its samples) a segment must hold, of a bar whose middle lies in
+#: another segment, for those samples to be a part of their own, named as that bar's move.
+MIN_EDGE_BAR = 0.25
+
+
 def read_segments(segments, bars, bar_class) -> list:
     """Each segment's reading: a move (one piece: its word, or the whole move's it is half of), or a
     compound of other segments' moves.
+
+    A boundary off a bar line leaves the end of a bar in the next segment (or its start in the
+    one before), while the bar belongs to the segment holding its middle; when that edge is at least
+    :data:`MIN_EDGE_BAR` of the bar and its move differs from the segment's own at that end, its
+    samples are a piece of their own named as the move the bar is part of (so a segment starting a
+    beat before or after its move's bar line labels that beat as the move it belongs to).
 
     Parameters are those of :func:`segment_runs`.
 
@@ -148,10 +161,11 @@ def read_segments(segments, bars, bar_class) -> list:
     runs = segment_runs(segments, bars, bar_class)
     words = [tuple(c for c, _ in r) for r in runs]
     halves = _split_moves(words)
-    out = []
+    readings = []  # per segment: [(piece word, (start, end), bar indices)]
     for k, (word, seg_runs) in enumerate(zip(words, runs)):
+        a, b = segments[k]
         if k in halves:
-            out.append(SegmentReading((halves[k],), (tuple(int(v) for v in segments[k]),)))
+            readings.append([(halves[k], (int(a), int(b)), [i for _, ids in seg_runs for i in ids])])
             continue
         others = [halves.get(j, w) for j, w in enumerate(words) if j != k]
         split = None
@@ -159,14 +173,35 @@ def read_segments(segments, bars, bar_class) -> list:
             split = _fewest_pieces(word, set(others))
         if split is None or len(split) < 2:
             split = [(0, len(word))]
-        a, b = segments[k]
-        spans = []
+        pieces = []
         for n, (i, j) in enumerate(split):
             start = a if n == 0 else bars[seg_runs[i][1][0]][0]
             end = b if n == len(split) - 1 else bars[seg_runs[j - 1][1][-1]][1]
-            spans.append((int(max(a, start)), int(min(b, end))))
-        out.append(SegmentReading(tuple(word[i:j] for i, j in split), tuple(spans)))
-    return out
+            pieces.append((word[i:j], (int(max(a, start)), int(min(b, end))),
+                           [x for _, ids in seg_runs[i:j] for x in ids]))
+        readings.append(pieces)
+    owner = {x: piece for pieces in readings for piece, _, ids in pieces for x in ids}
+    return [_with_edges(pieces, segments[k], bars, owner) for k, pieces in enumerate(readings)]
+
+
+def _with_edges(pieces: list, segment, bars, owner: dict) -> SegmentReading:
+    """A segment's reading with the edges of other segments' bars as pieces (see :func:`read_segments`)."""
+    a, b = (int(v) for v in segment)
+    own = {x for _, _, ids in pieces for x in ids}
+    out = [(w, span) for w, span, _ in pieces]
+    for x, (s, e) in enumerate(bars):
+        if x in own or x not in owner or e < a or s > b:
+            continue
+        lo, hi = max(a, s), min(b, e)
+        if hi - lo + 1 < MIN_EDGE_BAR * (e - s + 1):
+            continue
+        if lo == a and owner[x] != out[0][0] and hi < out[0][1][1]:
+            out[0] = (out[0][0], (hi + 1, out[0][1][1]))
+            out.insert(0, (owner[x], (lo, hi)))
+        elif hi == b and owner[x] != out[-1][0] and lo > out[-1][1][0]:
+            out[-1] = (out[-1][0], (out[-1][1][0], lo - 1))
+            out.append((owner[x], (lo, hi)))
+    return SegmentReading(tuple(w for w, _ in out), tuple(span for _, span in out))
 
 
 __all__ = ["SegmentReading", "bar_spans", "segment_runs", "read_segments"]

@@ -58,3 +58,21 @@ def test_two_halves_of_a_move_danced_whole_elsewhere_take_its_word():
     # seen whole only once elsewhere: the halves stay moves of their own (and the whole one reads as them)
     r2 = read_segments(segs[2:], bars, cls)
     assert [x.pieces for x in r2] == [((0,), (1,)), ((2,),), ((0,),), ((1,),)]
+
+
+def test_the_edge_of_a_bar_owned_by_the_segment_before_is_named_as_its_move():
+    # bars of 8 samples: classes a b a b a b; the second boundary falls 3 samples into bar 2
+    # (whose middle, 19.5, lies in segment 1): samples 16..18 are bar 2's move, not segment 2's
+    bars = [(8 * i, 8 * i + 7) for i in range(6)]
+    cls = [0, 1, 0, 1, 0, 1]
+    segs = [(0, 7), (8, 20), (21, 31), (32, 39), (40, 47)]
+    r = read_segments(segs, bars, cls)
+    # segment 1 holds bar 1 and bar 2's middle: the compound b + a; segment 2 starts inside bar 2
+    assert r[1].pieces == ((1,), (0,)) and r[1].spans == ((8, 15), (16, 20))
+    assert r[2].pieces == ((0,), (1,)) and r[2].spans == ((21, 23), (24, 31))
+    # an edge shorter than MIN_EDGE_BAR of the bar (1 sample of 8) stays the segment's own move
+    r2 = read_segments([(0, 15), (16, 24), (25, 47)], bars, cls)
+    assert r2[1].pieces == ((0,),) and r2[1].spans == ((16, 24),)
+    # the edge of a bar of the same move as the segment's end is no piece of its own
+    r3 = read_segments([(0, 12), (13, 23), (24, 47)], bars, [0, 0, 0, 1, 1, 1])
+    assert r3[1].pieces == ((0,),) and r3[1].spans == ((13, 23),)

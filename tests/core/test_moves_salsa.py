@@ -1,8 +1,8 @@
 """The moves mode and the labels on the real salsa take with human move annotations (skips without ../shared).
 
 Figures of ``tools/eval_moves.py --only salsa`` (human beats, and their downbeats as the meter): the
-boundaries beat chance by far; with the meter the same-move pairs reach the recall target (>= 0.5),
-not the precision target (0.3; README, issue 10)."""
+boundaries beat chance by far; with the meter the same-move pairs reach the recall target (>= 0.5)
+and the precision target (>= 0.3; README, issue 10)."""
 
 from __future__ import annotations
 
@@ -36,7 +36,9 @@ def test_salsa_with_the_human_meter(salsa):
     assert r["label_units"] == "bars"
     assert r["f_beat"] >= 0.6 and r["f_beat"] >= 1.5 * r["chance_f_beat"]
     assert r["pair_recall"] >= 0.5
-    assert r["pair_precision"] > 0.1  # random labels: about 0.03
+    assert r["pair_precision"] >= 0.3  # random labels: about 0.03
+    # the first forward basic step (its bar's end after our boundary) is named as the other three
+    assert r["our_labels"][0] == r["our_labels"][2] == r["our_labels"][6] == r["our_labels"][10]
 
 
 def test_salsa_without_the_meter(salsa):
