@@ -5,7 +5,9 @@ Every segment (an inclusive ``(start, end)`` sample range, as ``KeyPoseResult.se
 resampled to ``n_samples`` points -- in beat time when beats are given, so a move danced slower or
 faster, or at a drifting tempo, is the same move -- of the body-local pose tracks of
 :func:`.moves.pose_tracks` (every role relative to the waist in the body frame, and the waist's
-velocity in that frame), each dimension standardised over the take. Two segments' distance is the
+velocity in that frame), each dimension standardised over the take, the hips left out, the lower
+body and the upper body each weighted to ``lower_body_share`` and the rest of the squared distance
+(:func:`_standard_tracks`). Two segments' distance is the
 root-mean-square difference of their resampled tracks plus ``duration_weight * |log(d_i / d_j)|``
 for their durations (beats, or seconds without beats). ``scipy.cluster.hierarchy`` clusters the
 segments (``linkage``); the cut is chosen from the take: the widest gap between successive merge
@@ -171,11 +173,33 @@ def segment_distances(positions: Mapping[str, np.ndarray], *, fps: float, segmen
     return _distances(positions, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params)[0]
 
 
+#: Roles of the lower body (with the waist's travel); every other role but the hips and the waist is
+#: of the upper body.
+LOWER_ROLES = ("knee_l", "knee_r", "foot_l", "foot_r", "toe_l", "toe_r")
+
+
 def _standard_tracks(arrays, *, fps, params) -> tuple[np.ndarray, float]:
-    """:func:`.moves.pose_tracks` with every dimension standardised over the take, and their rate."""
+    """:func:`.moves.pose_tracks`, standardised and weighted by body half, and their rate.
+
+    Every dimension is standardised over the take; the hips are left out (they define the body
+    frame, so their local positions are constant: standardised they would be noise); the lower
+    body's dimensions (:data:`LOWER_ROLES` and the waist's velocity) share ``lower_body_share`` of
+    the squared distance, the upper body's the rest, so that neither half weighs by how many joints
+    the skeleton gives it (the Kinect has nine above the hips and four below). The total variance
+    stays the number of dimensions kept, as with plain standardisation."""
     tracks, rate = pose_tracks(arrays, fps=float(fps), sigma_s=params.sigma_s)
+    roles = [r for r in body.ALL_ROLES if r in arrays and r != "waist"]  # pose_tracks' column order
+    role_of = [r for r in roles for _ in range(3)] + ["waist"] * 3
+    if len(role_of) != tracks.shape[1]:
+        raise AssertionError("pose_tracks' columns are not three per role and the waist's velocity")
+    lower = np.array([r in LOWER_ROLES or r == "waist" for r in role_of])
+    keep = np.array([not r.startswith("hip_") for r in role_of])
     sd = tracks.std(axis=0)
-    return (tracks - tracks.mean(axis=0)) / np.where(sd > 1e-9, sd, 1.0), rate
+    z = (tracks - tracks.mean(axis=0)) / np.where(sd > 1e-9, sd, 1.0)
+    share = float(params.lower_body_share)
+    n_low, n_up = int((keep & lower).sum()), int((keep & ~lower).sum())
+    weight = np.where(lower, share / max(n_low, 1), (1.0 - share) / max(n_up, 1)) * (n_low + n_up)
+    return (z * np.sqrt(weight))[:, keep], rate
 
 
 def _distances(positions, *, fps, segments, beat_times_s, params, tracks=None) -> tuple[np.ndarray, np.ndarray]:

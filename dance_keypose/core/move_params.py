@@ -64,3 +64,7 @@ class LabelParams:
     min_bar_confidence: float = 0.2
     #: Least median segment length (bars) to label through the bars.
     min_segment_bars: float = 0.75
+    #: Share of the distance given to the lower body (knees, feet, toes and the waist's travel), the
+    #: rest to the upper body (head, neck, chest, shoulders, elbows, hands), whatever joints the
+    #: skeleton has of each (:func:`dance_keypose.core.labels.segment_distances`).
+    lower_body_share: float = 0.5
