@@ -60,17 +60,22 @@ def silhouette(dist: np.ndarray, clusters: np.ndarray) -> float:
     return float(s.mean())
 
 
-def silhouette_cut(z: np.ndarray, dist: np.ndarray) -> float:
+def silhouette_cut(z: np.ndarray, dist: np.ndarray, max_height: float = np.inf) -> float:
     """The linkage height to cut at: the middle between successive merge heights whose clusters
-    (2 .. n - 1 of them) have the largest mean :func:`silhouette` (the fewest clusters on a tie).
+    (2 .. n - 1 of them) have the largest mean :func:`silhouette` (the fewest clusters on a tie),
+    among the cuts at most ``max_height`` (without one: ``max_height``).
 
     ``z`` must be monotonic (``single``, ``complete``, ``average``, ``weighted`` linkage): cutting
-    between merge ``k`` and ``k + 1`` leaves ``n - k - 1`` clusters, all taken by one ``cut_tree``."""
+    between merge ``k`` and ``k + 1`` leaves ``n - k - 1`` clusters, all taken by one ``cut_tree``.
+    ``max_height`` keeps items as far apart as the take's typical pair out of one cluster: on a
+    dance that never repeats, the silhouette alone takes two clusters, one odd bar against all the
+    others (all "the same move")."""
     h = z[:, 2]
     n = h.size + 1
-    ks = [k for k in range(h.size - 1) if h[k + 1] > h[k] and 2 <= n - k - 1 <= n - 1]
+    ks = [k for k in range(h.size - 1) if h[k + 1] > h[k] and 2 <= n - k - 1 <= n - 1
+          and 0.5 * (h[k] + h[k + 1]) <= max_height]
     if not ks:
-        return float(h[-1]) + 1.0
+        return float(h[-1]) + 1.0 if np.isinf(max_height) else float(max_height)
     assignments = cut_tree(z, n_clusters=[n - k - 1 for k in ks])  # (n, len(ks))
     scores = [silhouette(dist, assignments[:, i]) for i in range(len(ks))]
     top = max(scores)
@@ -94,7 +99,7 @@ def cluster(dist: np.ndarray, log_ratio: np.ndarray, params: LabelParams, *, bar
         return (np.arange(n) if n == 2 else np.zeros(n, dtype=int)), float("nan")
     z = linkage(squareform(dist, checks=False), method=params.linkage)
     if params.cut == "silhouette" or (params.cut == "auto" and bars):
-        cut = silhouette_cut(z, dist)
+        cut = silhouette_cut(z, dist, max_height=float(np.median(squareform(dist, checks=False))))
     else:
         cut = choose_cut(z[:, 2], _reference_distance(dist, log_ratio), tuple(params.cut_range))
     return fcluster(z, t=cut, criterion="distance"), cut
