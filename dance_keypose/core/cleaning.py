@@ -209,7 +209,9 @@ def notes(cleaned_by: Cleaning) -> list[str]:
                      "filled by interpolation")
     n_out = sum(cleaned_by.outliers.values())
     if n_out:
-        out.append(f"{n_out} outlier sample(s) (jumps away from the running median) replaced")
+        where = ", ".join(f"{r} x{n}" for r, n in sorted(cleaned_by.outliers.items(), key=lambda rn: -rn[1]) if n)
+        out.append(f"{n_out} outlier sample(s) (jumps away from the running median) replaced ({where}); on a clean "
+                   "capture at a low frame rate these can be very fast real moves")
     sig = cleaned_by.sigma_s.values()
     if sig and max(sig) > min(sig) + 1e-9:
         noisy = ", ".join(r for r, s in cleaned_by.sigma_s.items() if s > min(sig) + 1e-9)

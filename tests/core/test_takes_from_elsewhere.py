@@ -109,6 +109,8 @@ def test_kinect_capture_is_reported_and_gaps_are_never_key_poses():
     assert res.cleaning.outliers and sum(res.cleaning.outliers.values()) > 0
     assert max(res.cleaning.sigma_s.values()) > KeyPoseParams().sigma_s  # jitter raised the smoothing
     assert any("untracked" in w for w in res.warnings) and any("outlier" in w for w in res.warnings)
+    named = [w for w in res.warnings if "outlier" in w][0]
+    assert all(f"{r} x{n}" in named for r, n in res.cleaning.outliers.items() if n), named  # which parts
     in_gap = [d for d in res.beats if gap[min(int(round(d.time_s * 24.0)), gap.size - 1)]]
     assert all(not d.key_pose for d in in_gap)
     assert res.thresholds["gap_frames"] == float(gap.sum())
