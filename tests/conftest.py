@@ -25,6 +25,20 @@ def shared_data(*parts: str) -> Path:
     return path
 
 
+def make_scenes_module():
+    """``sample_scenes/make_scenes.py`` as a module (its ``SCENES``: the sample scenes' scenarios,
+    seeds, drifts and rates), loaded once."""
+    import importlib.util
+
+    module = sys.modules.get("make_scenes")  # tests/test_sample_scenes.py may have loaded it
+    if module is None:
+        spec = importlib.util.spec_from_file_location("make_scenes", ROOT / "sample_scenes" / "make_scenes.py")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules["make_scenes"] = module  # dataclasses look their module up there
+        spec.loader.exec_module(module)
+    return module
+
+
 _EXIT_STATUS: dict[str, int] = {}
 
 

@@ -114,21 +114,28 @@ def load_salsa(folder: Path) -> tuple[dict, np.ndarray, np.ndarray, int]:
     return _roles(zup, SALSA_JOINTS), beats, np.asarray(starts, dtype=float) / SALSA_FPS, n
 
 
-def stillness(res) -> tuple[float, float]:
-    """Median whole-body speed at the key poses over the take's median (tracked frames), and the median (m/s)."""
+def stillness(res, *, at: str = "beat") -> tuple[float, float]:
+    """Median whole-body speed at the key poses over the take's median (tracked frames), and the median (m/s).
+
+    ``at="beat"``: at the key poses' frames (their beats); ``at="pose"``: at the frames nearest to
+    their held poses (``KeyPoseResult.pose_times_s``, halves up as the key frames), where the pose
+    assets are sampled."""
     speed = np.mean([res.speeds[p] for p in PARTS], axis=0)
     tracked = ~res.cleaning.gap_frames
     median = float(np.median(speed[tracked]))
     if res.key_pose_indices.size == 0:
         return float("nan"), median
-    return float(np.median(speed[res.key_pose_indices])) / median, median
+    idx = (res.key_pose_indices if at == "beat" else
+           np.clip(np.floor(res.pose_times_s * res.fps + 0.5).astype(int), 0, speed.size - 1))
+    return float(np.median(speed[idx])) / median, median
 
 
 def why(res, beats) -> dict:
     """Why the key poses are (not) still, ``paper``-style: the whole-body speed over the take's median
     (1) by phase of the beat (10 bins, median, within the beats' span), (2) at the beats: how many are
-    below 0.6, and (3) per key pose, at its beat frame and at the stillest frame within the beat's
-    window (``thresholds["window_s"]``), with that frame's offset."""
+    below 0.6, and (3) per key pose, at its beat frame, at the stillest frame within the beat's
+    window (``thresholds["window_s"]``, by this measure) and at its held pose's frame (``pose_times_s``,
+    stillest by the core's own measure, among the body's rest), with those frames' offsets."""
     speed = np.mean([res.speeds[p] for p in PARTS], axis=0) / stillness(res)[1]
     n = speed.size
     t = np.arange(n) / res.fps
@@ -138,10 +145,12 @@ def why(res, beats) -> dict:
     at = np.clip(np.floor(beats * res.fps + 0.5).astype(int), 0, n - 1)
     half = int(round(res.thresholds["window_s"] * res.fps))
     rows = []
-    for k in res.key_pose_indices:
+    poses = np.clip(np.floor(res.pose_times_s * res.fps + 0.5).astype(int), 0, n - 1)
+    for k, p in zip(res.key_pose_indices, poses):
         w = np.arange(max(0, k - half), min(n, k + half + 1))
         rows.append({"beat_s": float(k / res.fps), "at_beat": float(speed[k]), "stillest": float(speed[w].min()),
-                     "offset_frames": int(w[np.argmin(speed[w])] - k)})
+                     "offset_frames": int(w[np.argmin(speed[w])] - k), "at_pose": float(speed[p]),
+                     "pose_offset_frames": int(p - k)})
     return {"by_phase": [float(np.median(speed[inside][bins == b])) for b in range(10)],
             "beats_below_0.6": int(np.sum(speed[at] < 0.6)), "beats": int(beats.size), "key_poses": rows}
 
@@ -172,7 +181,7 @@ def evaluate(pos, fps, beats, minutes, bounds=None, *, draws: int) -> dict:
         res = detect_key_poses(pos, fps=fps, beat_times_s=beats, params=KeyPoseParams(**fields))
         ratio, median = stillness(res)
         row = {"key_poses": int(res.key_pose_times_s.size), "per_minute": res.key_pose_times_s.size / minutes,
-               "stillness": ratio, "median_body_speed_mps": median,
+               "stillness": ratio, "stillness_at_pose": stillness(res, at="pose")[0], "median_body_speed_mps": median,
                "thresholds": {k: float(v) for k, v in res.thresholds.items()},
                "cleaning": res.cleaning.summary(), "warnings": list(res.warnings)}
         if bounds is not None:
@@ -213,17 +222,20 @@ def main(argv: list[str] | None = None) -> int:
     if not report:
         print(f"skipped: no dance takes in {args.data}")
         return 0
-    print("| take | mode | key poses | per minute | stillness (key / median) "
+    print("| take | mode | key poses | per minute | stillness at the beat | stillness at the held pose "
           "| P/R/F vs boundaries, 1/4 beat (chance F) | ±1 beat (chance F) |")
-    print("| --- | --- | ---: | ---: | ---: | --- | --- |")
+    print("| --- | --- | ---: | ---: | ---: | ---: | --- | --- |")
     for take, rows in report.items():
         for label, r in rows.items():
             b = r.get("boundaries")
             print(f"| {take} | {label} | {r['key_poses']} | {r['per_minute']:.1f} | {r['stillness']:.2f} | "
+                  f"{r['stillness_at_pose']:.2f} | "
                   f"{_fmt(b, 'quarter')} | {_fmt(b, 'beat')} |")
     print("\n`paper*`: the paper's own settings (world-space CM, absolute 0.25/0.6 m/s, 0.08 m); the other rows "
-          "use the defaults (take thresholds, CM along the path). Stillness: median whole-body speed at the key "
-          "poses over the take's median (tracked frames).")
+          "use the defaults (take thresholds, CM along the path). Stillness: median whole-body speed (mean of the five "
+          "part speeds) over the take's median (tracked frames), at the key poses' beat frames (their markers) and "
+          "at the frames of their held poses (pose_times_s: the stillest instant of each window, the pose assets' "
+          "frames).")
     if args.why:
         for take, rows in report.items():
             w = rows["paper"].get("why")
@@ -232,9 +244,9 @@ def main(argv: list[str] | None = None) -> int:
                       "after: the 5th and 6th meet on the beat): "
                       + " ".join(f"{v:.2f}" for v in w["by_phase"])
                       + f"; {w['beats_below_0.6']} of {w['beats']} beats below 0.6; key poses (beat s: at the beat,"
-                      " stillest in the window @ offset frames): "
+                      " stillest in the window @ offset frames, at the held pose @ offset frames): "
                       + ", ".join(f"{r['beat_s']:.2f}: {r['at_beat']:.2f}, {r['stillest']:.2f} @ {r['offset_frames']:+d}"
-                                  for r in w["key_poses"]))
+                                  f", {r['at_pose']:.2f} @ {r['pose_offset_frames']:+d}" for r in w["key_poses"]))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(report, indent=2) + "\n")

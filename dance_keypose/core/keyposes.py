@@ -37,7 +37,8 @@ reaches the window of the beat nearest to its candidate; and in the music modes 
 as a whole at one instant of the window (the paper's "stop at the same time": the CM and
 ``min_components`` components each in one of their stops at the same sample,
 :func:`.candidates.body_stopped`), not each part at its own moment. The key pose's time stays the
-beat. The paper's absolute thresholds keep the rules as printed.
+beat; the pose held there is at the window's stillest instant (``pose_times_s``, :mod:`.pose_times`).
+The paper's absolute thresholds keep the rules as printed.
 Gaps (untracked frames) are never a stop nor motion: there the speed is held between the part's
 two thresholds, feet are not planted, rise/decay points at a gap's edge do not count, and a beat
 in a gap is never a key pose.
@@ -62,6 +63,7 @@ from .candidates import (COMPONENTS, FEET, body_stopped, coincidences, foot_even
 from .cleaning import Cleaning
 from .errors import InvalidInputError
 from .params import PARTS, KeyPoseParams
+from .pose_times import body_stillness, held_pose_times
 from .thresholds import part_thresholds
 from .validate import check_beats, check_params
 
@@ -123,6 +125,9 @@ class KeyPoseResult:
     warnings : tuple[str, ...]
     cleaning : :class:`~.cleaning.Cleaning` or None, what was done to the capture (gaps, outliers,
         smoothing)
+    pose_times_s : np.ndarray [shape=(n_key,)], s, per key pose the instant of the pose held
+        (:func:`.pose_times.held_pose_times`: the stillest of its window); None (the default) means
+        ``key_pose_times_s``
     """
 
     key_pose_times_s: np.ndarray
@@ -137,9 +142,15 @@ class KeyPoseResult:
     cm_method: str
     warnings: tuple = field(default_factory=tuple)
     cleaning: Cleaning | None = None
+    pose_times_s: np.ndarray | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "key_pose_times_s", _frozen(self.key_pose_times_s, np.float64))
+        pose = self.key_pose_times_s if self.pose_times_s is None else self.pose_times_s
+        object.__setattr__(self, "pose_times_s", _frozen(pose, np.float64))
+        if self.pose_times_s.shape != self.key_pose_times_s.shape:
+            raise ValueError(f"pose_times_s {self.pose_times_s.shape} and key_pose_times_s "
+                             f"{self.key_pose_times_s.shape} differ in shape")
         object.__setattr__(self, "key_pose_indices", _frozen(self.key_pose_indices, np.int64))
         for name in ("speeds", "candidates"):
             frozen = {k: _frozen(v, np.float64) for k, v in getattr(self, name).items()}
@@ -260,23 +271,28 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     for hand in ("hand_l", "hand_r") if take else ():  # a hand's lasting stop, on its own beat
         stopped_at_beat[hand] |= stops_reaching(beats, half_s, *extents[hand])
 
+    still = body_stillness(analysed, hi)  # the held pose: the stillest instant of the window (.pose_times)
     if mode in MUSIC_MODES:
         beat_idx = np.clip(np.rint(beats * rate).astype(int), 0, valid.size - 1)
-        at_rest = (held_within(body_stopped(held, planted, min_components=params.min_components,
-                                            with_cm=mode == "paper"), grid_s, beats, half_s) if take else None)
+        rest = (body_stopped(held, planted, min_components=params.min_components, with_cm=mode == "paper")
+                & valid if take else valid)
         key_times, decisions = _refine_with_beats(beats, stopped_at_beat, mode, params.min_components,
-                                                  (n_frames - 1) / fps, ~valid[beat_idx], at_rest)
+                                                  (n_frames - 1) / fps, ~valid[beat_idx],
+                                                  held_within(rest, grid_s, beats, half_s) if take else None)
+        on_beat = np.array([d.key_pose for d in decisions], dtype=bool)
+        pose_times = held_pose_times(key_times, half_s[on_beat], still, grid_s, rest)
     else:
         key_times = coincidences(candidates, planted, grid_s, mode, params.min_components,
                                  params.coincidence_window_s)
         decisions = _report_beats(beats, half_s, stopped_at_beat, key_times, mode)
+        pose_times = held_pose_times(key_times, params.coincidence_window_s, still, grid_s, valid)
     if progress:
         progress(0.9)
 
     if beats.size == 0 and mode in MUSIC_MODES:
         warnings.append("no beats given: no key poses can be placed")
     if all(float(np.max(grid_speeds[p][valid])) <= hi[p] for p in PARTS):  # stillness is no stop (§3.2.2, criterion 2)
-        key_times = np.zeros(0)
+        key_times = pose_times = np.zeros(0)
         decisions = tuple(replace(d, key_pose=False, reason="the body never moves faster than max_speed_mps")
                           for d in decisions)
         warnings.append(f"the body never moves faster than max_speed_mps={thr['max_speed_mps']:.3g} m/s: "
@@ -286,13 +302,13 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
                         + (" on a beat" if mode in MUSIC_MODES else ""))
     key_idx = np.clip(np.floor(key_times * fps + 0.5).astype(int), 0, n_frames - 1)  # halves up, as TakeClock
     key_idx, first = np.unique(key_idx, return_index=True)
-    key_times = key_times[first]
+    key_times, pose_times = key_times[first], pose_times[first]
     if progress:
         progress(1.0)
     return KeyPoseResult(
         key_pose_times_s=key_times, key_pose_indices=key_idx, segments=segments_from_keys(key_idx, n_frames),
         beats=decisions, speeds=speeds, candidates=candidates, thresholds=thr, fps=fps, mode=mode,
-        cm_method=cm_method, warnings=tuple(warnings), cleaning=cleaned_by)
+        cm_method=cm_method, warnings=tuple(warnings), cleaning=cleaned_by, pose_times_s=pose_times)
 
 
 def _valid_on_grid(cleaned_by: Cleaning, grid_s: np.ndarray, *, fps: float, rate: float) -> np.ndarray:

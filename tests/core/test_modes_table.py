@@ -14,9 +14,6 @@ Run with ``-s`` to see the table.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-
 import numpy as np
 import pytest
 
@@ -25,20 +22,14 @@ from dance_keypose.core.keyposes import detect_key_poses
 from dance_keypose.core.params import STOP_MODES as MODES  # the paper's §4.2 comparisons
 from dance_keypose.core.params import KeyPoseParams
 from dance_keypose.core.synth import make_scenario
-from tests.conftest import ROOT
+from tests.conftest import make_scenes_module
 
 mir_eval = pytest.importorskip("mir_eval")
 
 
 def _sample_scene_drifts() -> dict:
     """scenario -> the tempo drift its sample scene asks for (``sample_scenes/make_scenes.py``)."""
-    module = sys.modules.get("make_scenes")  # tests/test_sample_scenes.py may have loaded it
-    if module is None:
-        spec = importlib.util.spec_from_file_location("make_scenes", ROOT / "sample_scenes" / "make_scenes.py")
-        module = importlib.util.module_from_spec(spec)
-        sys.modules["make_scenes"] = module  # dataclasses look their module up there
-        spec.loader.exec_module(module)
-    return {s.scenario: s.drift for s in module.SCENES}
+    return {s.scenario: s.drift for s in make_scenes_module().SCENES}
 
 
 #: label -> (scenario, drift): the named scenarios with their own drift, and ``misstep`` and
