@@ -6,7 +6,7 @@ The document (schema 2, issue 10; schema 1 was issue 5's)::
      "meter", "meter_confidence", "beat_check",
      "beats": [{"frame", "audio_s", "strength", "marker", "key_pose", "stopped", "bar", "beat_in_bar"
                 [, "reason"]}],
-     "key_poses": [{"frame", "segment", "asset", "label"}],
+     "key_poses": [{"frame", "segment", "asset", "label", "pose_frame", "pose_s"}],
      "segments": [{"frames", "label", "similar_to", "distance"}], "label_counts", "warnings"}
 
 ``segments[i].frames`` is the inclusive scene-frame range (schema 1's ``[start, end]`` pair),
@@ -14,7 +14,10 @@ The document (schema 2, issue 10; schema 1 was issue 5's)::
 the run has no labels), ``similar_to`` the index of the nearest other segment and ``distance``
 how far it is (``core.labels``). ``label_counts``: label -> how many segments carry it. A key
 pose's ``label`` is the segment it ends in the stop modes (its ``segment``), the move it starts
-in mode ``moves`` (the next segment). ``beats[i].reason`` (mode ``moves`` only) is the core's
+in mode ``moves`` (the next segment). A key pose's ``frame`` is its beat's (its marker, the end of
+its segment); ``pose_frame`` is where the pose held there is (its asset's pose: the stillest instant
+of the beat's window, ``core.pose_times``), ``pose_s`` that instant in seconds from the take's first
+frame, as the core found it (schema 2 still: added fields). ``beats[i].reason`` (mode ``moves`` only) is the core's
 reason: novelty, dip depth, bar position and score. Schema-1 readers:
 ``core.labels.schema2_segments`` turns either layout's ``segments`` into schema-2 objects.
 
@@ -63,6 +66,7 @@ def report_dict(result: RunResult) -> dict:
     key_frames = result.key_pose_frames()
     key_segments = result.key_pose_segments()
     key_labels = result.key_pose_labels()
+    pose_frames, pose_s = result.key_pose_pose_frames(), result.key_pose_pose_times_s()
     assets = written.assets if written is not None else ()
     beat_markers = written.beat_markers if written is not None else ()
     return {
@@ -73,8 +77,10 @@ def report_dict(result: RunResult) -> dict:
         "meter_confidence": None if beats is None else finite_or_none(beats.meter_confidence),
         "beat_check": None if beats is None else beats.check,
         "beats": _beat_rows(result, beat_markers),
-        "key_poses": [{"frame": int(f), "segment": [int(seg[0]), int(seg[1])], "asset": a, "label": lab}
-                      for f, seg, a, lab in zip(key_frames, key_segments, assets, key_labels)],
+        "key_poses": [{"frame": int(f), "segment": [int(seg[0]), int(seg[1])], "asset": a, "label": lab,
+                       "pose_frame": int(pf), "pose_s": finite_or_none(ps)}
+                      for f, seg, a, lab, pf, ps in zip(key_frames, key_segments, assets, key_labels, pose_frames,
+                                                        pose_s)],
         "segments": _segment_rows(result),
         "label_counts": {} if result.labels is None else {k: int(v) for k, v in result.labels.counts.items()},
         "warnings": list(result.warnings),

@@ -272,17 +272,40 @@ class RunResult:
     def mode(self) -> str:
         return self.options.keypose.mode
 
+    def _key_pose_samples(self) -> tuple[np.ndarray, np.ndarray]:
+        """(take sample index of each key pose, the index into the core's key poses of the first
+        one on it): the core's key pose times on the clock, by the one rounding rule, within the take."""
+        if self.keyposes is None:
+            return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
+        frames = self.clock.nearest(self.clock.frames(self.keyposes.key_pose_times_s))
+        return np.unique(np.clip(frames - self.clock.frame0, 0, max(self.clock.n_frames - 1, 0)), return_index=True)
+
     def key_pose_indices(self) -> np.ndarray:
         """Take sample index of each key pose: the core's key pose times on the clock, rounded by
         the one rule (:meth:`TakeClock.nearest`, halves up, as the beat markers are). [shape=(k,)] int."""
-        if self.keyposes is None:
-            return np.zeros(0, dtype=int)
-        frames = self.clock.nearest(self.clock.frames(self.keyposes.key_pose_times_s))
-        return np.unique(np.clip(frames - self.clock.frame0, 0, max(self.clock.n_frames - 1, 0)))
+        return self._key_pose_samples()[0]
 
     def key_pose_frames(self) -> np.ndarray:
-        """Scene frame of each key pose (where its marker and pose asset are). [shape=(k,)] int."""
+        """Scene frame of each key pose (where its marker is: its beat's frame). [shape=(k,)] int."""
         return self.clock.frame_of(self.key_pose_indices())
+
+    def key_pose_pose_times_s(self) -> np.ndarray:
+        """Seconds on the take clock of the pose held at each key pose (the core's ``pose_times_s``:
+        the stillest instant of its window; a result without them: the key pose times), in the order
+        of :meth:`key_pose_frames`. [shape=(k,)]"""
+        if self.keyposes is None:
+            return np.zeros(0)
+        pose_s = getattr(self.keyposes, "pose_times_s", None)
+        pose_s = self.keyposes.key_pose_times_s if pose_s is None else pose_s
+        return np.asarray(pose_s, dtype=float).reshape(-1)[self._key_pose_samples()[1]]
+
+    def key_pose_pose_frames(self) -> np.ndarray:
+        """Scene frame of the pose held at each key pose (where its pose asset is sampled): its
+        :meth:`key_pose_pose_times_s` on the clock, by the same rounding rule, within the take. In
+        the order of :meth:`key_pose_frames`, which it equals where the pose is held on the beat
+        (and in mode ``moves``). [shape=(k,)] int."""
+        frames = self.clock.nearest(self.clock.frames(self.key_pose_pose_times_s()))
+        return np.clip(frames, self.clock.frame0, self.clock.last_frame)
 
     def key_pose_times_s(self) -> np.ndarray:
         """Seconds on the take clock of the key poses' frames (what the markers show). [shape=(k,)]"""

@@ -57,8 +57,10 @@ def test_report_of_a_run_is_the_documented_json():
                        "meter_confidence", "beat_check", "beats", "key_poses", "segments", "label_counts", "warnings"]
     assert (r["schema"], r["scene"], r["armature"], r["fps"], r["tempo_bpm"]) == (2, "S", "Dancer", FPS, 120.0)
     assert SCHEMA == 2
-    assert r["key_poses"] == [{"frame": 31, "segment": [1, 31], "asset": "take key 01", "label": None},
-                              {"frame": 62, "segment": [32, 62], "asset": "take key 02", "label": None}]
+    assert r["key_poses"] == [{"frame": 31, "segment": [1, 31], "asset": "take key 01", "label": None,
+                               "pose_frame": 31, "pose_s": 0.5},
+                              {"frame": 62, "segment": [32, 62], "asset": "take key 02", "label": None,
+                               "pose_frame": 62, "pose_s": 60.5 / FPS}]
     assert [s["frames"] for s in r["segments"]] == [[1, 31], [32, 62], [63, 120]]
     assert all(s["label"] is None and s["similar_to"] is None for s in r["segments"]) and r["label_counts"] == {}
     assert [b["frame"] for b in r["beats"]] == [31.0, 61.5, 91.0]

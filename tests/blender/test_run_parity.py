@@ -201,9 +201,9 @@ def test_real_bvh_end_to_end_with_a_beat_file(registered, fresh_blend, tmp_path)
     assert len(report["beats"]) == grid.size
     assert report["segments"][0]["frames"][0] == first and report["segments"][-1]["frames"][1] == last
     assert len(report["key_poses"]) >= 1
-    for k in report["key_poses"]:  # every pose asset reproduces the take's pose at its frame
+    for k in report["key_poses"]:  # every pose asset reproduces the take's pose held there (its pose frame)
         action = bpy.data.actions[k["asset"]]
-        fresh_blend.frame_set(k["frame"])
+        fresh_blend.frame_set(k["pose_frame"])
         want = {pb.name: np.array(pb.matrix_basis) for pb in arm.pose.bones}
         fresh_blend.frame_set(first)
         arm.pose.apply_pose_from_action(action, evaluation_time=1.0)
@@ -255,7 +255,7 @@ def test_kept_beats_are_not_reused_after_the_markers_or_the_file_changed(registe
 def test_a_run_on_a_constrained_rig_keeps_an_unkeyed_pose_and_its_assets_apply(registered, synth_dancer_scene):
     """Exact path (a constraint on the hips): reading steps frame_set over the take, which must not
     throw away the animator's unkeyed pose; the assets hold the bones' own channels, so applying
-    one under the same constraint reproduces the pose at its frame."""
+    one under the same constraint reproduces the pose at its pose frame."""
     ss = synth_dancer_scene
     scene, arm = ss.scene, ss.armature
     from dance_keypose.blender import bones, run
@@ -271,7 +271,7 @@ def test_a_run_on_a_constrained_rig_keeps_an_unkeyed_pose_and_its_assets_apply(r
     assert report["params"]["read_method"] == "exact" and report["key_poses"]
     assert tuple(tweak.rotation_euler) == pytest.approx((0.25, -0.5, 0.75), abs=1e-7)
     for k in report["key_poses"]:
-        scene.frame_set(k["frame"])
+        scene.frame_set(k["pose_frame"])
         want = {pb.name: (np.array(pb.matrix_basis), np.array(pb.matrix)) for pb in arm.pose.bones}
         scene.frame_set(scene.frame_start)
         arm.pose.apply_pose_from_action(bpy.data.actions[k["asset"]], evaluation_time=1.0)

@@ -127,3 +127,37 @@ def test_sample_scene_holds_are_on_their_beats(spec):
         moved_m = max(float(np.max(np.linalg.norm(pos[r][pose_frames] - pos[r][res.key_pose_indices], axis=1)))
                       for r in pos)
         assert moved_m <= 0.003, moved_m
+
+
+#: Issue 9's stillness target on the Dance-with-Melody takes, read at the held pose (README "Key poses
+#: on real takes"; measured 0.33 on the cha-cha, 0.25 on the waltz, 0.64 and 0.38 at the beat frames).
+HELD_STILLNESS_MAX = 0.6
+
+
+@pytest.mark.parametrize("take", ["DANCE_C_8", "DANCE_W_14"])
+def test_dance_with_melody_held_poses_are_still(take):
+    from tests.conftest import shared_data
+
+    folder = shared_data("dance", take)
+    tool = _eval_real()
+    pos, offset_s, n = tool.load_take(folder)
+    beats, _ = tool.beats_for(folder, offset_s, n / tool.MOTION_FPS)
+    res = detect_key_poses(pos, fps=tool.MOTION_FPS, beat_times_s=beats)
+    at_pose, _ = tool.stillness(res, at="pose")
+    at_beat, _ = tool.stillness(res, at="beat")
+    assert 6.0 <= res.key_pose_times_s.size / (n / tool.MOTION_FPS / 60.0) <= 90.0
+    assert at_pose <= HELD_STILLNESS_MAX and at_pose < at_beat, (at_pose, at_beat)
+    offsets = np.floor(res.pose_times_s * tool.MOTION_FPS + 0.5) - res.key_pose_indices
+    assert np.all(np.abs(offsets) <= np.ceil(res.thresholds["window_s"] * tool.MOTION_FPS) + 1), offsets
+
+
+def _eval_real():
+    """tools/eval_real.py as a module (it loads the takes and measures the stillness)."""
+    import importlib.util
+
+    from tests.conftest import ROOT
+
+    spec = importlib.util.spec_from_file_location("eval_real", ROOT / "tools" / "eval_real.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    return tool

@@ -258,7 +258,8 @@ def _key_poses_of(scene, options: RunOptions, armature, bone_map, *, beats: Beat
 
 
 def key_pose_specs(result: RunResult) -> list:
-    """What to write per key pose: number, frame, segment (the one it ends), label and its count.
+    """What to write per key pose: number, frame, segment (the one it ends), label and its count,
+    and the frame of the pose held there (where its asset is sampled).
 
     The label is the segment the key pose ends in the stop modes and the move it starts in
     ``moves`` (:meth:`RunResult.key_pose_labels`).
@@ -266,9 +267,9 @@ def key_pose_specs(result: RunResult) -> list:
     counts = dict(result.labels.counts) if result.labels is not None else {}
     labels = result.key_pose_labels()
     return [write.KeyPoseSpec(number=n + 1, frame=int(frame), segment=segment, label=label,
-                              label_count=int(counts.get(label, 0)) if label else 0)
-            for n, (frame, segment, label) in enumerate(zip(result.key_pose_frames(), result.key_pose_segments(),
-                                                            labels))]
+                              label_count=int(counts.get(label, 0)) if label else 0, pose_frame=int(held))
+            for n, (frame, segment, label, held) in enumerate(zip(result.key_pose_frames(), result.key_pose_segments(),
+                                                                  labels, result.key_pose_pose_frames()))]
 def _beat_names(beats: Beats, options: RunOptions) -> list[str]:
     """Our beat markers' names in the style ``options.beat_names`` asks for (:mod:`..write.beat_markers`)."""
     return write.beat_marker_names(beats.frames.size, counts=beats.counts(), bars=beats.bars(), meter=beats.meter,

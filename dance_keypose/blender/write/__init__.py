@@ -26,8 +26,8 @@ from .clips import STRIP_PREFIX, TRACK_PREFIX, clip_name, remove_clips, write_cl
 from .curves import ANALYSIS_NAME, analysis_curve_at, write_analysis_curves
 from .markers import BEAT_PREFIX, KEY_PREFIX, key_marker_names, marker_names, remove_markers, write_markers
 from .owned import OWNED_KEY, SCENE_KEY, is_owned, remove_owned
-from .pose_assets import (FRAME_KEY, LABEL_KEY, MAX_NAME_LEN, SEGMENT_KEY, TAG, TAKE_KEY, KeyPoseSpec, label_tag,
-                          pose_asset_name, write_pose_assets)
+from .pose_assets import (FRAME_KEY, LABEL_KEY, MAX_NAME_LEN, POSE_FRAME_KEY, SEGMENT_KEY, TAG, TAKE_KEY, KeyPoseSpec,
+                          label_tag, pose_asset_name, write_pose_assets)
 from .poses import sample_poses
 from .preview import PREVIEW_SIZE_PX, stick_figure_rgba
 
@@ -39,3 +39,4 @@ __all__ = ["ANALYSIS_NAME", "BEAT_PREFIX", "CATALOG_FILE", "CATALOG_ROOT", "FRAM
            "sample_poses", "stick_figure_rgba", "write_analysis_curves", "write_catalogs", "write_markers",
            "write_pose_assets"]
 __all__ += ["COUNT_PREFIX", "bars_per_phrase", "beat_marker_names"]
+__all__ += ["POSE_FRAME_KEY"]

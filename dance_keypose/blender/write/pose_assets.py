@@ -1,4 +1,4 @@
-"""One pose asset per key pose: an Action with the pose at its frame, metadata, catalog and preview."""
+"""One pose asset per key pose: an Action with the pose held there, metadata, catalog and preview."""
 
 from __future__ import annotations
 
@@ -16,6 +16,7 @@ from .preview import PREVIEW_SIZE_PX, set_preview, stick_figure_rgba
 
 SEGMENT_KEY = "dance_keypose_segment"
 FRAME_KEY = "dance_keypose_frame"
+POSE_FRAME_KEY = "dance_keypose_pose_frame"
 LABEL_KEY = "dance_keypose_label"
 TAG = "dance_keypose"
 #: Blender's ID name limit (bytes, without the 2-letter type code) in 4.5.
@@ -31,7 +32,7 @@ class KeyPoseSpec:
     number : int >= 1
         Its rank in the take (1 = first key pose).
     frame : int
-        Scene frame of the key pose.
+        Scene frame of the key pose (its beat's: its marker and the end of its segment).
     segment : (int, int)
         Inclusive scene-frame range of the primitive motion that ends in this key pose.
     label : str or None
@@ -39,6 +40,9 @@ class KeyPoseSpec:
         it starts; None when unknown.
     label_count : int
         How many segments of the take carry ``label``.
+    pose_frame : int or None
+        Scene frame of the pose held there (``RunResult.key_pose_pose_frames``: the stillest
+        instant of the beat's window), where the pose is sampled; None: ``frame``.
     """
 
     number: int
@@ -46,6 +50,12 @@ class KeyPoseSpec:
     segment: tuple[int, int]
     label: str | None = None
     label_count: int = 0
+    pose_frame: int | None = None
+
+    @property
+    def held_frame(self) -> int:
+        """The frame the pose is sampled at: ``pose_frame``, else ``frame``."""
+        return int(self.frame if self.pose_frame is None else self.pose_frame)
 
 def fit_bytes(text: str, max_bytes: int) -> str:
     """``text`` cut to at most ``max_bytes`` of UTF-8 (Blender's limits count bytes), whole characters."""
@@ -64,11 +74,13 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
 
     Each Action has one slot for ``armature``, one layer and strip, and one constant key per bone
     channel (location, rotation per the bone's rotation mode, scale) at the key pose's frame
-    holding the pose Blender shows there, so ``pose.apply_pose_from_action`` at any evaluation
-    time reproduces it. Metadata: description (take, frame, segment), tags (``dance_keypose``,
+    holding the pose Blender shows at its held frame (:attr:`KeyPoseSpec.held_frame`), so
+    ``pose.apply_pose_from_action`` at any evaluation time reproduces the pose held. Metadata:
+    description (take, beat frame, held frame, segment), tags (``dance_keypose``,
     mode, take), a catalog per take (defined beside the .blend when it is saved, see
     :func:`write_catalogs`), ``dance_keypose_segment`` (inclusive
-    [start, end] frames) and ``dance_keypose_frame`` on the Action and its asset data, the manual
+    [start, end] frames), ``dance_keypose_frame`` (the beat's) and ``dance_keypose_pose_frame``
+    (the held pose's) on the Action and its asset data, the manual
     frame range set to the segment, and a stick-figure preview.
 
     Parameters
@@ -78,7 +90,7 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
     """
     if not specs:
         return []
-    samples = sample_poses(scene, armature, [s.frame for s in specs])
+    samples = sample_poses(scene, armature, [s.held_frame for s in specs])
     bones = list(armature.pose.bones)
     index = {pb.name: i for i, pb in enumerate(bones)}
     parents = [index[pb.parent.name] if pb.parent is not None else -1 for pb in bones]
@@ -146,11 +158,13 @@ def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, cat
     action.frame_end = end
     action[SEGMENT_KEY] = [start, end]
     action[FRAME_KEY] = int(spec.frame)
+    action[POSE_FRAME_KEY] = spec.held_frame
     action[TAKE_KEY] = take_name
     action.asset_mark()
     data = action.asset_data
     data.description = (
-        f"Key pose {spec.number} of take '{take_name}' at frame {spec.frame}; "
+        f"Key pose {spec.number} of take '{take_name}': beat frame {spec.frame}, pose held at frame "
+        f"{spec.held_frame}; "
         f"segment {start}-{end} (the primitive motion ending in this pose). "
         + (_label_text(spec, mode) if spec.label else "")
         + f"Detected by dance_keypose, mode '{mode}'."
@@ -160,6 +174,7 @@ def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, cat
         data.tags.new(fit_bytes(tag, MAX_NAME_LEN), skip_if_exists=True)
     data[SEGMENT_KEY] = [start, end]
     data[FRAME_KEY] = int(spec.frame)
+    data[POSE_FRAME_KEY] = spec.held_frame
     if spec.label:
         action[LABEL_KEY] = data[LABEL_KEY] = spec.label
     data[OWNED_KEY] = True
