@@ -31,9 +31,10 @@ With take thresholds, these rules adapt §3.2.2-3 to dancers unlike the paper's 
 different sizes, slow approaches, long holds of the body's centre): criterion 2 also separates two
 stops when the speed between them rises more than ``min_speed`` above both, or when the body moved
 between them (a hand or foot above its ``max_speed``; stops then sharing one run below ``min_speed``
-each take their share of it); a candidate sits at the centre of the stillness of its stop; the CM
-is stopped at a beat when its stop (its run) overlaps the beat's window, a hand also when its stop
-reaches the window of the beat nearest to its candidate; and in the music modes the body must rest
+each take their share of it); a candidate sits at the centre of the stillness of its stop; a hand
+or the CM is stopped at a beat when a candidate lies in the beat's window, or when a stop of it
+reaches the window of the beat nearest to its candidate (a stop lasting past its beat is not also
+the next beat's: a slow start after a hold is no new stop); and in the music modes the body must rest
 as a whole at one instant of the window (the paper's "stop at the same time": the CM and
 ``min_components`` components each in one of their stops at the same sample,
 :func:`.candidates.body_stopped`), not each part at its own moment. The key pose's time stays the
@@ -262,14 +263,15 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         thr["window_s"] = float(params.coincidence_window_s)
         if beats.size == 1:
             warnings.append("only one beat: the beat window falls back to coincidence_window_s")
-    # take thresholds: the CM is stopped at a beat when its stop (the run below min_speed holding a
-    # candidate) overlaps the window; and the body must rest as a whole at one instant of the window:
-    # the CM and the components each in one of their stops (hands: runs holding a candidate) there
+    # take thresholds: a hand or the CM is stopped at a beat when one of its stops (the run below
+    # min_speed holding a candidate) overlaps the window, each stop serving only the beat nearest its
+    # candidate; and the body must rest as a whole at one instant of the window: the CM and the
+    # components each in one of their stops (hands: runs holding a candidate) there
     held = ({p: held_runs(analysed[p], np.rint(candidates[p] * rate).astype(np.int64), min_speed_mps=lo[p])
              for p in _HAND_LIKE} if take else None)
-    stopped_at_beat = stopped_at(beats, half_s, candidates, planted, grid_s, held and {"cm": held["cm"]})
-    for hand in ("hand_l", "hand_r") if take else ():  # a hand's lasting stop, on its own beat
-        stopped_at_beat[hand] |= stops_reaching(beats, half_s, *extents[hand])
+    stopped_at_beat = stopped_at(beats, half_s, candidates, planted, grid_s)
+    for part in _HAND_LIKE if take else ():  # a lasting stop (hand or CM), on its own beat
+        stopped_at_beat[part] |= stops_reaching(beats, half_s, *extents[part])
 
     still = body_stillness(analysed, hi)  # the held pose: the stillest instant of the window (.pose_times)
     if mode in MUSIC_MODES:

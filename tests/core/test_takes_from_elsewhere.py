@@ -37,13 +37,12 @@ WORST_SEED_F_MIN = 0.85
 #: 0.96; before any, 0.76, 0.85, 0.85.
 OTHER_MEAN_F_MIN = {0.5: 0.97, 1.0: 0.98, 2.0: 0.99}
 #: ``minjerk`` (another generator: one minimum-jerk movement between holds of 0.25-0.8 s, key
-#: beats every 1-4 beats): 0.5x 0.915 (0.91, 0.92, 0.91), 1x 0.989 (1.0, 1.0, 0.97), 2x 0.966
-#: (1.0, 0.96, 0.94); before the last three rules 0.896, 0.907, 0.921; before any, 0.85, 0.76, 0.67.
-#: What is left is mis-detections next to a hold: a minimum-jerk movement starts and ends slowly
-#: (its first and last 13 % below 21 % of its peak speed, the take's min speed), and when one joint
-#: group barely moves from one hold to the next, the beat after a hold finds the CM, that group
-#: and the feet at rest -- a stop by the rule, not a held beat of the generator.
-MINJERK_MEAN_F_MIN = {0.5: 0.91, 1.0: 0.98, 2.0: 0.96}
+#: beats every 1-4 beats): 0.5x 0.964 (0.97, 0.92, 1.0), 1x 0.978 (1.0, 1.0, 0.93), 2x 0.968
+#: (1.0, 1.0, 0.90), since the CM's lasting stop counts only on the beat nearest its candidate, as a
+#: hand's (0.915, 0.989, 0.966 before: a minimum-jerk movement starts slowly, and the beat after a
+#: hold found the CM still in the hold's stop, one barely moving joint group and the feet at rest);
+#: before the last four rules 0.896, 0.907, 0.921; before any, 0.85, 0.76, 0.67.
+MINJERK_MEAN_F_MIN = {0.5: 0.96, 1.0: 0.97, 2.0: 0.96}
 
 def _f(sc, **params):
     res = detect_key_poses(sc.positions(), fps=sc.take.fps, beat_times_s=sc.beat_times_s,
