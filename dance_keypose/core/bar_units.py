@@ -11,7 +11,7 @@ here:
   repeats a one-bar cycle is one run however many bars it lasts;
 - :func:`read_segments`: the words and compounds: a segment's sequence of run classes is its
   *word*. A word another segment also has is a move; a word no other segment has, which splits
-  into two or more consecutive pieces of which at least one is another segment's word, is those
+  into two or more consecutive pieces of which at least half are other segments' words, is those
   moves danced one after the other without a boundary between them (a compound, ``"A+B"``; the
   fewest pieces, a run no word covers being a move of its own and counting as two pieces); any
   other word is a move of its own. Two neighbouring segments whose words no other segment has,
@@ -95,7 +95,9 @@ def segment_runs(segments, bars, bar_class) -> list:
 
 def _fewest_pieces(word: tuple, known: set):
     """The split of ``word`` into consecutive pieces, each a word in ``known`` or a single run no
-    word covers, with the fewest pieces (an unknown run counting twice); None when no piece is known."""
+    word covers, with the fewest pieces (an unknown run counting twice); None when fewer of its pieces
+    are known words than not (a segment of mostly unseen bars is a move of its own, not a compound
+    of one known move and several unnamed ones)."""
     n = len(word)
     best: list = [None] * (n + 1)  # (cost, pieces)
     best[0] = (0, [])
@@ -112,7 +114,8 @@ def _fewest_pieces(word: tuple, known: set):
             if best[j] is None or cost < best[j][0]:
                 best[j] = (cost, best[i][1] + [(i, j)])
     pieces = best[n][1]
-    return pieces if any(word[i:j] in known for i, j in pieces) else None
+    n_known = sum(word[i:j] in known for i, j in pieces)
+    return pieces if n_known and n_known >= len(pieces) - n_known else None
 
 
 def _joined(a: tuple, b: tuple) -> tuple:

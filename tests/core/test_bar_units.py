@@ -76,3 +76,15 @@ def test_the_edge_of_a_bar_owned_by_the_segment_before_is_named_as_its_move():
     # the edge of a bar of the same move as the segment's end is no piece of its own
     r3 = read_segments([(0, 12), (13, 23), (24, 47)], bars, [0, 0, 0, 1, 1, 1])
     assert r3[1].pieces == ((0,),) and r3[1].spans == ((13, 23),)
+
+
+def test_a_segment_of_mostly_unseen_bars_is_a_move_of_its_own_not_a_compound():
+    # class 0 is a move seen twice; one long segment holds it and three bars seen nowhere else
+    bars = [(10 * i, 10 * i + 9) for i in range(8)]
+    cls = [0, 1, 2, 3, 0, 4, 0, 5]
+    segs = [(0, 9), (10, 49), (50, 59), (60, 69), (70, 79)]  # words (0,), (1, 2, 3, 0), (4,), (0,), (5,)
+    r = read_segments(segs, bars, cls)
+    assert not r[1].compound and r[1].pieces == ((1, 2, 3, 0),)  # not 1+2+3+0: one known piece of four
+    # one unseen bar beside a known move is still that move and a bar of its own
+    r2 = read_segments([(0, 9), (10, 29), (30, 39), (40, 59), (60, 79)], bars, [0, 1, 0, 6, 6, 0, 7, 8])
+    assert r2[1].compound and r2[1].pieces == ((1,), (0,))
