@@ -19,7 +19,7 @@ from pathlib import Path
 from ..core.params import KeyPoseParams
 from ..run_options import RunOptions
 from .beat_options import beat_params_from_args
-from .manifest import RESULT_SUFFIX  # noqa: F401 - suffix of the result file and report of each input
+from .manifest import RESULT_SUFFIX  # the suffix of each input's result file and report (cli.detect uses it too)
 from .outputs import check_outputs, same_file_key
 from .validators import UsageError
 
@@ -122,7 +122,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         beat_marker_glob=args.beat_markers, bones=tuple(bones.items()),
         frame_range=tuple(args.frame_range) if args.frame_range is not None else None,
         beat=beat, keypose=keypose, beat_names=args.beat_names, beat_check=args.beat_check,
-        write_clips=getattr(args, "write_clips", _RUN.write_clips), first_downbeat=args.first_downbeat,
+        write_clips=args.write_clips, first_downbeat=args.first_downbeat,
     )
 
 

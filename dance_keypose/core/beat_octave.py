@@ -57,8 +57,10 @@ def halve(grid, frames, interval: float, lag_lo: int, lag_hi: int, fps: float, d
     -------
     ``(grid(...), note)`` or None
     """
+    if 2 * interval > lag_hi:  # the cheap test first
+        return None
     if (estimate_meter(frames, onset=d, low_onset=low).meter is not None
-            or duple_evidence(frames, onset=d) < MIN_ALTERNATION or 2 * interval > lag_hi):
+            or duple_evidence(frames, onset=d) < MIN_ALTERNATION):
         return None
     alt = _retrack(grid, d, lag_lo, lag_hi, fps, 30.0 * fps / interval)
     m = estimate_meter(alt[3], onset=d, low_onset=low)

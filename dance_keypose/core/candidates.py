@@ -13,12 +13,11 @@ the centre of its stillness with take thresholds (each sample weighted by how fa
 threshold it is: a slow approach or departure at the run's edge barely moves it).
 A hand or the CM is stopped at a beat when one of its candidates lies within the beat's window
 (``|candidate - beat| <= half-window``, §3.2.3); a dip below ``min_speed_mps`` that criterion 2
-merged into an earlier stop is NOT a stop. With take thresholds the CM's stop lasts: the CM is
-stopped at a beat when any sample of a candidate's run below ``min_speed_mps`` lies within the
-window (:func:`held_runs`) -- the body's centre at rest while the limbs come to their pose --
-and a hand is stopped at a beat also when one of its stops reaches into the window of the beat
-nearest to its candidate (:func:`stops_reaching`: a stop that lasts is stopped on its own beat,
-never on the next); and the body must be at rest as a whole at one instant of the window
+merged into an earlier stop is NOT a stop. With take thresholds a stop lasts: a hand or the CM
+is stopped at a beat also when one of its stops (the run below ``min_speed_mps`` holding a
+candidate, :func:`held_runs`) reaches into the window of the beat nearest to its candidate
+(:func:`stops_reaching`: a stop that lasts is stopped on its own beat, never on the next -- a
+movement starting slowly after a hold is no new stop); and the body must be at rest as a whole at one instant of the window
 (:func:`body_stopped`): the CM and the components at rest at the same sample, not each at its
 own moment of the window (a hand stopping a quarter beat before the beat while the feet stop a
 quarter beat after it is no key pose).
@@ -246,17 +245,14 @@ def held_within(held: np.ndarray, grid_s: np.ndarray, times_s: np.ndarray, half_
     return cum[np.maximum(a, b)] - cum[a] > 0
 
 
-def stopped_at(times_s, half_s, candidates, planted, grid_s, held=None) -> dict:
+def stopped_at(times_s, half_s, candidates, planted, grid_s) -> dict:
     """Per part, whether it is stopped at each time (§3.2.3), ``part -> (n,) bool``.
 
-    Hands and CM: a candidate within ``half_s`` (or, given ``held``, part -> ``(n_grid,)`` bool
-    from :func:`held_runs`, any sample of a candidate's stop within ``half_s``). Feet: planted at
-    the time, or a rise/decay point within ``half_s``.
+    Hands and CM: a candidate within ``half_s`` (take thresholds add the stops that last,
+    :func:`stops_reaching`). Feet: planted at the time, or a rise/decay point within ``half_s``.
     """
     times_s = np.asarray(times_s, dtype=float)
     out = {p: _nearest_distance(candidates[p], times_s) <= half_s for p in PARTS}
-    for p, mask in (held or {}).items():
-        out[p] |= held_within(mask, grid_s, times_s, np.broadcast_to(half_s, times_s.shape))
     for p in FEET:
         out[p] |= _planted_at(planted[p], grid_s, times_s)
     return out

@@ -27,6 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import find_peaks
 
+from .meter import counts_from_downbeat
+
 #: Bar lengths (beats) the motion's bar is looked for among (those of :mod:`.meter`).
 MOTION_METERS = (2, 3, 4)
 #: Share of a shorter bar's weight a bar of a multiple length must hold on its phase to be chosen.
@@ -51,11 +53,6 @@ class BarEstimate:
     meter: int | None
     confidence: float
     source: str
-
-
-def counts(n: int, meter: int, phase: int) -> np.ndarray:
-    """``beat_in_bar`` of ``n`` beats in bars of ``meter`` whose downbeats are the beats ``phase + k meter``."""
-    return (np.arange(n) - int(phase)) % int(meter) + 1
 
 
 def _best_bar(w: np.ndarray, meters: tuple) -> tuple[int, int, float]:
@@ -111,7 +108,7 @@ def estimate_motion_meter(novelty: np.ndarray, *, meters: tuple = MOTION_METERS)
     m, p, share = _best_bar(w, meters)
     null = _null_share(w, peaks, m)
     conf = float(np.clip((share - null) / (1.0 - null), 0.0, 1.0)) if null < 1.0 else 0.0
-    return BarEstimate(counts(n, m, p), int(m), conf, "motion")
+    return BarEstimate(counts_from_downbeat(n, m, p), int(m), conf, "motion")
 
 
 def choose_bars(novelty: np.ndarray, beat_in_bar=None, *, meter_confidence: float = 1.0) -> BarEstimate:
@@ -137,4 +134,4 @@ def choose_bars(novelty: np.ndarray, beat_in_bar=None, *, meter_confidence: floa
     return BarEstimate(bib, int(bib.max()) if bib.size else None, conf, "music")
 
 
-__all__ = ["BarEstimate", "estimate_motion_meter", "choose_bars", "counts", "MOTION_METERS"]
+__all__ = ["BarEstimate", "estimate_motion_meter", "choose_bars", "MOTION_METERS"]

@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dance_keypose.core.motion_meter import choose_bars, counts, estimate_motion_meter
+from dance_keypose.core.meter import counts_from_downbeat as counts
+from dance_keypose.core.motion_meter import choose_bars, estimate_motion_meter
 
 
 def _novelty(n, starts, rng, noise=0.3):

@@ -31,7 +31,7 @@ WORST_SEED_F_MIN = 0.85
 #: (``-s`` prints it), kept from getting worse; short of the 0.95 target where below it.
 #: ``other`` (misstep-like, Mixamo names, travel, tremor), with the take-threshold rules (feet
 #: relative to the dancer's path; criterion 2 also by the rise between stops and by a movement of
-#: the body between them; the CM's stop lasting its run, a hand's lasting stop on its own beat; the
+#: the body between them; a lasting stop (a hand's or the CM's) on its own beat only; the
 #: body at rest as a whole at one instant of the beat's window, core/candidates.py): 0.5x 0.973
 #: (0.96, 1.0, 0.96), 1x 0.987 (1.0, 1.0, 0.96), 2x 1.0; before the last three rules 0.915, 0.973,
 #: 0.96; before any, 0.76, 0.85, 0.85.

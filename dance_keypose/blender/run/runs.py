@@ -276,6 +276,8 @@ def key_pose_specs(result: RunResult) -> list:
                               label_count=int(counts.get(label, 0)) if label else 0, pose_frame=int(held))
             for n, (frame, segment, label, held) in enumerate(zip(result.key_pose_frames(), result.key_pose_segments(),
                                                                   labels, result.key_pose_pose_frames()))]
+
+
 def _beat_names(beats: Beats, options: RunOptions) -> list[str]:
     """Our beat markers' names in the style ``options.beat_names`` asks for (:mod:`..write.beat_markers`)."""
     return write.beat_marker_names(beats.frames.size, counts=beats.counts(), bars=beats.bars(), meter=beats.meter,
