@@ -1,25 +1,25 @@
-"""Operators: thin wrappers over :mod:`dance_keypose.blender.run` (the function scripts and the CLI call).
+"""Operators (``dance_keypose.*``): thin wrappers over :mod:`dance_keypose.blender.run` (the function
+scripts and the CLI call).
 
 Each one: ``poll`` explains why it is disabled, gathers :class:`RunOptions` from
-``Scene.dance_keypose``, calls the run with the window manager's progress, and tells the user
-(``Operator.report``). A :class:`DanceKeyposeError` becomes an ERROR message and CANCELLED; an
-unexpected exception prints its traceback and also cancels; a run that wrote nothing (e.g. silent
-music) shows its warnings and cancels; warnings of a run that wrote something are shown and it
-finishes (one undo step).
+``Scene.dance_keypose``, calls the run with the window manager's progress, and tells the user in one
+message (:func:`dance_keypose.messages.run_message`: Blender's status bar shows only the last report,
+so the warnings ride in it). A :class:`DanceKeyposeError` becomes an ERROR message in the panel's
+words and CANCELLED; an unexpected exception prints its traceback and also cancels; a run that wrote
+nothing (e.g. silent music) shows its warnings and cancels. numpy/scipy and the analysis are imported
+when an operator first runs, never at registration.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import traceback
 
 import bpy
-from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
+from bpy_extras.io_utils import ExportHelper
 
-from .blender import read, timing
-from .core.errors import DanceKeyposeError
-from .properties import TEMPO_ITEMS
-
+from .blender.properties import TEMPO_ITEMS
+from .modal_run import ModalRunMixin
 
 
 def _settings(context):
@@ -28,7 +28,7 @@ def _settings(context):
 
 def _options(context):
     """RunOptions from the panel; an empty armature field means the active armature."""
-    from .properties import to_run_options
+    from .blender.properties import to_run_options
 
     options = to_run_options(context.scene.dance_keypose)
     obj = getattr(context, "active_object", None)
@@ -37,24 +37,36 @@ def _options(context):
     return options
 
 
-def _armature_poll_message(context) -> str | None:
+def armature_poll_message(context) -> str | None:
     """Why no armature would be found (the run's own choice, ``read.find_armature``), or None."""
+    from .blender import read
+    from .messages import panel_words
+
     s = _settings(context)
-    _, why = read.find_armature(context.scene, (s.armature if s is not None else "") or None,
+    arm = s.armature if s is not None else None
+    _, why = read.find_armature(context.scene, arm.name if arm is not None else None,
                                 active=getattr(context, "active_object", None))
-    return None if why is None else why[:1].upper() + why[1:]
+    return None if why is None else panel_words(why)
 
 
-def _beats_poll_message(context) -> str | None:
+def user_markers(scene) -> list:
+    """The scene's timeline markers that are not ours (our beat and key-pose markers never count as beats)."""
+    owned = {(i.name, i.frame) for i in scene.dance_keypose.owned_markers}
+    return [m for m in scene.timeline_markers if (m.name, m.frame) not in owned]
+
+
+def beats_poll_message(context) -> str | None:
     """Why beats cannot be had from the chosen source, or None."""
+    from .blender.read import sound
+
     s = context.scene.dance_keypose
     if s.beat_source == "audio":
-        if not timing.sound_strips(context.scene):
+        if not sound.music_strips(context.scene):
             return ("No sound strip: add the music in the Video Sequencer (Add > Sound), "
                     "or take the beats from markers or a file")
     elif s.beat_source == "markers":
-        if not len(context.scene.timeline_markers):
-            return "No timeline markers to use as beats"
+        if not user_markers(context.scene):
+            return "No timeline markers of yours to use as beats (the add-on's own never count)"
     elif not s.beat_file:
         return "Choose a beats file in the Dance panel"
     return None
@@ -77,45 +89,38 @@ class _PollMixin:
 
 
 class _RunMixin(_PollMixin):
-    """Shared execute body: progress, error handling, reports."""
+    """Shared execute body: progress, error handling, the one report."""
 
-    def _run(self, context, call) -> set[str]:
+    def _run(self, context, call, *, notes=()) -> set[str]:
+        from .modal_run import PROGRESS_STEPS, report_error, report_result
+
         wm = context.window_manager
-        wm.progress_begin(0, 1000)
+        wm.progress_begin(0, PROGRESS_STEPS)
         try:
-            result = call(lambda f: wm.progress_update(int(round(1000 * f))))
-        except DanceKeyposeError as err:
-            self.report({"ERROR"}, str(err))
-            return {"CANCELLED"}
-        except Exception as err:  # noqa: BLE001 - a bug: show it, never finish after a failure
-            traceback.print_exc()
-            self.report({"ERROR"}, f"Unexpected error ({type(err).__name__}: {err}); see the system console")
-            return {"CANCELLED"}
+            result = call(lambda f: wm.progress_update(int(round(PROGRESS_STEPS * f))))
+        except Exception as err:  # noqa: BLE001 - a bug too: show it, never finish after a failure
+            return report_error(self, err)
         finally:
             wm.progress_end()
-        for warning in result.warnings:
-            self.report({"WARNING"}, warning)
-        if result.written is None:
-            return {"CANCELLED"}
-        beats = result.beats
-        tempo = f" at {beats.tempo_bpm:.1f} BPM" if beats is not None and beats.tempo_bpm else ""
-        what = f"{0 if beats is None else beats.frames.size} beats{tempo}"
-        if result.armature:
-            what += f", {result.key_pose_frames().size} key poses"
-        self.report({"INFO"}, f"Dance: {what}")
-        return {"FINISHED"}
+        return report_result(self, result, notes)
 
 
-class DANCE_OT_detect_beats(_RunMixin, bpy.types.Operator):
+class DANCE_KEYPOSE_OT_detect_beats(ModalRunMixin, _RunMixin, bpy.types.Operator):
     """Detect the beats of the music and mark them on the timeline"""
 
-    bl_idname = "dance.detect_beats"
+    bl_idname = "dance_keypose.detect_beats"
     bl_label = "Detect Beats"
     bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def why_disabled(cls, context):
-        return _beats_poll_message(context)
+        return beats_poll_message(context)
+
+    def invoke(self, context, event):
+        """A click: the run in steps, with progress and Esc (:mod:`.modal_run`)."""
+        from .blender.run.beats_run import BeatsRun
+
+        return self.invoke_stepped(context, lambda: (BeatsRun(context.scene, _options(context)), ()))
 
     def execute(self, context):
         from .blender import run
@@ -125,48 +130,82 @@ class DANCE_OT_detect_beats(_RunMixin, bpy.types.Operator):
                                                                             progress=progress))
 
 
-class DANCE_OT_detect_key_poses(_RunMixin, bpy.types.Operator):
+class DANCE_KEYPOSE_OT_detect_key_poses(ModalRunMixin, _RunMixin, bpy.types.Operator):
     """Detect the dancer's key poses on the beats: markers, pose assets and analysis curves"""
 
-    bl_idname = "dance.detect_key_poses"
+    bl_idname = "dance_keypose.detect_key_poses"
     bl_label = "Detect Key Poses"
     bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def why_disabled(cls, context):
-        from .core.detect import BEAT_MODES
+        from .core.params import mode_traits
 
-        message = _armature_poll_message(context)
+        message = armature_poll_message(context)
         if message:
             return message
-        if context.scene.dance_keypose.mode in BEAT_MODES:
-            message = _beats_poll_message(context)
+        if mode_traits(context.scene.dance_keypose.mode).uses_music:
+            message = beats_poll_message(context)
             if message:
                 return message + "; or use a mode without music"
         return None
 
+    def _prepared(self, context):
+        """``(options, notes)`` of the panel, the Frame Range checked against the take (raises when bad)."""
+        from .blender.run.frame_range import checked_frame_range
+
+        return checked_frame_range(context.scene, _options(context))
+
+    def invoke(self, context, event):
+        """A click: the run in steps, with progress and Esc (:mod:`.modal_run`)."""
+        from .blender.run.key_pose_run import KeyPoseRun
+
+        def make():
+            options, notes = self._prepared(context)
+            return KeyPoseRun(context.scene, options, reuse=context.scene.dance_keypose.reuse_beats), notes
+
+        return self.invoke_stepped(context, make)
+
     def execute(self, context):
         from .blender import run
+        from .modal_run import report_error
 
         scene, reuse = context.scene, context.scene.dance_keypose.reuse_beats
+        try:
+            options, notes = self._prepared(context)
+        except Exception as err:  # noqa: BLE001
+            return report_error(self, err)
         return self._run(context, lambda progress: run.detect_key_poses_in_scene(
-            scene, _options(context), progress=progress, reuse_beats=reuse))
+            scene, options, progress=progress, reuse_beats=reuse), notes=notes)
 
 
-class DANCE_OT_adjust_beats(_RunMixin, bpy.types.Operator):
-    """Correct the beat grid (halve or double the tempo, shift every beat) and refine the key poses
-    again, without reading the audio"""
+class DANCE_KEYPOSE_OT_adjust_beats(_RunMixin, bpy.types.Operator):
+    """Correct the beat grid and refine the key poses again, without reading the audio"""
 
-    bl_idname = "dance.adjust_beats"
+    bl_idname = "dance_keypose.adjust_beats"
     bl_label = "Adjust Beats"
     bl_options = {"REGISTER", "UNDO"}
 
-    tempo: EnumProperty(name="Tempo", items=TEMPO_ITEMS, default="keep")
-    keep_odd: BoolProperty(name="Odd beats", default=False, description="When halving, keep beats 2, 4, ...")
-    shift_ms: FloatProperty(name="Shift (ms)", default=0.0, description="Move every beat by this many ms")
-    downbeat_here: BoolProperty(name="Downbeat here", default=False,
+    tempo: EnumProperty(name="Tempo", items=TEMPO_ITEMS, default="keep",
+                        description="Halve or double the tempo of the beat grid, once")
+    keep_odd: BoolProperty(name="Odd Beats", default=False,
+                           description="When halving, keep beats 2, 4, 6 and so on instead of 1, 3, 5")
+    shift_ms: FloatProperty(name="Shift (ms)", default=0.0, soft_min=-500.0, soft_max=500.0,
+                            description="Move every beat by this many milliseconds, once")
+    downbeat_here: BoolProperty(name="Downbeat Here", default=False,
                                 description="The beat nearest the current frame is a downbeat: renumber the "
                                             "counts (and the beat markers' names) from it")
+
+    @classmethod
+    def description(cls, context, properties):
+        if properties.downbeat_here:
+            return ("Make the beat nearest the current frame a downbeat and renumber the counts (and the beat "
+                    "markers' names) from it")
+        what = {"halve": "Halve the tempo (keep every other beat)",
+                "double": "Double the tempo (add a beat half-way between each pair)"}.get(properties.tempo)
+        if what is None and properties.shift_ms:
+            what = f"Move every beat by {properties.shift_ms:+g} ms"
+        return f"{what or 'Correct the beat grid'}, then refine the key poses again without reading the audio"
 
     @classmethod
     def why_disabled(cls, context):
@@ -177,22 +216,17 @@ class DANCE_OT_adjust_beats(_RunMixin, bpy.types.Operator):
     def execute(self, context):
         from .blender import run
 
-        s = context.scene.dance_keypose
-        # unset operator properties take the panel's values
-        tempo = self.tempo if self.properties.is_property_set("tempo") else s.adjust_tempo
-        keep_odd = self.keep_odd if self.properties.is_property_set("keep_odd") else s.adjust_keep_odd
-        shift_ms = self.shift_ms if self.properties.is_property_set("shift_ms") else s.adjust_shift_ms
         scene = context.scene
         downbeat = float(scene.frame_current) if self.downbeat_here else None
         return self._run(context, lambda progress: run.adjust_beats_in_scene(
-            scene, _options(context), tempo=tempo, keep_odd=keep_odd, shift_ms=float(shift_ms),
+            scene, _options(context), tempo=self.tempo, keep_odd=self.keep_odd, shift_ms=float(self.shift_ms),
             downbeat_frame=downbeat, progress=progress))
 
 
-class DANCE_OT_clear_results(_PollMixin, bpy.types.Operator):
+class DANCE_KEYPOSE_OT_clear_results(_PollMixin, bpy.types.Operator):
     """Remove every marker, pose asset and curve Dance Key Poses wrote into this scene (nothing else)"""
 
-    bl_idname = "dance.clear_results"
+    bl_idname = "dance_keypose.clear_results"
     bl_label = "Clear Results"
     bl_options = {"REGISTER", "UNDO"}
 
@@ -207,14 +241,40 @@ class DANCE_OT_clear_results(_PollMixin, bpy.types.Operator):
         from .blender import run
 
         n = run.clear_results(context.scene)
-        self.report({"INFO"}, f"Dance: removed {n} item(s)")
+        self.report({"INFO"}, f"Dance: removed {n} item{'' if n == 1 else 's'}")
         return {"FINISHED"}
 
 
-class DANCE_OT_jump_to_key_pose(_PollMixin, bpy.types.Operator):
+class DANCE_KEYPOSE_OT_follow_music(_PollMixin, bpy.types.Operator):
+    """Move the beat markers with the music after its sound strip was moved (the key poses stay on the take)"""
+
+    bl_idname = "dance_keypose.follow_music"
+    bl_label = "Follow Music"
+    bl_options = {"REGISTER", "UNDO"}
+
+    @classmethod
+    def why_disabled(cls, context):
+        from .blender.run.follow import cannot_follow
+
+        return cannot_follow(context.scene)
+
+    def execute(self, context):
+        from .blender.run.follow import follow_music, followed_message
+        from .modal_run import report_error
+
+        try:
+            done = follow_music(context.scene)
+        except Exception as err:  # noqa: BLE001 - reported, never finished after a failure
+            return report_error(self, err)
+        level, text = followed_message(done)
+        self.report({level}, text)
+        return {"FINISHED"}
+
+
+class DANCE_KEYPOSE_OT_jump_to_key_pose(_PollMixin, bpy.types.Operator):
     """Jump to a detected key pose's frame"""
 
-    bl_idname = "dance.jump_to_key_pose"
+    bl_idname = "dance_keypose.jump_to_key_pose"
     bl_label = "Jump to Key Pose"
     bl_options = {"REGISTER"}
 
@@ -231,11 +291,79 @@ class DANCE_OT_jump_to_key_pose(_PollMixin, bpy.types.Operator):
         s = context.scene.dance_keypose
         index = s.key_pose_index if self.index < 0 else self.index
         if not 0 <= index < len(s.key_poses):
-            self.report({"ERROR"}, f"no key pose {index}: the list holds {len(s.key_poses)}")
+            self.report({"ERROR"}, f"No key pose {index}: the list holds {len(s.key_poses)}")
             return {"CANCELLED"}
         context.scene.frame_set(s.key_poses[index].frame)
         return {"FINISHED"}
 
 
-CLASSES = (DANCE_OT_detect_beats, DANCE_OT_detect_key_poses, DANCE_OT_adjust_beats, DANCE_OT_clear_results,
-           DANCE_OT_jump_to_key_pose)
+class DANCE_KEYPOSE_OT_show_curves(_PollMixin, bpy.types.Operator):
+    """Select the analysis curves' object and frame its curves in the Graph Editor"""
+
+    bl_idname = "dance_keypose.show_curves"
+    bl_label = "Show Curves"
+    bl_options = {"REGISTER"}
+
+    @classmethod
+    def why_disabled(cls, context):
+        name = context.scene.dance_keypose.analysis_object
+        if not name or context.scene.objects.get(name) is None:
+            return "No analysis curves yet: run Detect Beats or Detect Key Poses first"
+        return None
+
+    def execute(self, context):
+        obj = context.scene.objects[context.scene.dance_keypose.analysis_object]
+        view_layer = context.view_layer
+        if obj.name not in view_layer.objects:
+            self.report({"ERROR"}, f"The analysis object {obj.name!r} is not in this view layer")
+            return {"CANCELLED"}
+        obj.hide_set(False)
+        obj.select_set(True)  # the Graph Editor lists the channels of selected objects only
+        framed = 0
+        screen = getattr(context, "screen", None)
+        for area in (screen.areas if screen is not None else ()):
+            region = next((r for r in area.regions if r.type == "WINDOW"), None)
+            if area.type != "GRAPH_EDITOR" or region is None:
+                continue
+            with context.temp_override(area=area, region=region):
+                bpy.ops.graph.view_all()
+            framed += 1
+        where = "framed in the Graph Editor" if framed else "open a Graph Editor to see them"
+        self.report({"INFO"}, f"Dance: analysis curves of {obj.name!r} selected; {where}")
+        return {"FINISHED"}
+
+
+class DANCE_KEYPOSE_OT_export_csv(_PollMixin, bpy.types.Operator, ExportHelper):
+    """Export the last run's beats, bars, key poses and moves as a CSV table for other tools"""
+
+    bl_idname = "dance_keypose.export_csv"
+    bl_label = "Export Dance Structure"
+    bl_options = {"REGISTER"}
+
+    filename_ext = ".csv"
+    filter_glob: StringProperty(name="Filter", default="*.csv", options={"HIDDEN"},
+                                description="Files the browser lists")
+
+    @classmethod
+    def why_disabled(cls, context):
+        if not context.scene.dance_keypose.report_json:
+            return "Nothing to export: run Detect Beats or Detect Key Poses first"
+        return None
+
+    def execute(self, context):
+        import json
+
+        from .report_csv import write_csv
+
+        try:
+            path = write_csv(json.loads(context.scene.dance_keypose.report_json), self.filepath)
+        except OSError as err:
+            self.report({"ERROR"}, f"Cannot write {self.filepath}: {err.strerror or err}")
+            return {"CANCELLED"}
+        self.report({"INFO"}, f"Dance: wrote {path}")
+        return {"FINISHED"}
+
+
+CLASSES = (DANCE_KEYPOSE_OT_detect_beats, DANCE_KEYPOSE_OT_detect_key_poses, DANCE_KEYPOSE_OT_adjust_beats,
+           DANCE_KEYPOSE_OT_clear_results, DANCE_KEYPOSE_OT_follow_music, DANCE_KEYPOSE_OT_jump_to_key_pose,
+           DANCE_KEYPOSE_OT_show_curves, DANCE_KEYPOSE_OT_export_csv)

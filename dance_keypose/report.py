@@ -26,7 +26,7 @@ reason: novelty, dip depth, bar position and score. Schema-1 readers:
 Each beat's ``bar`` (1 = the first downbeat's bar, 0 a pick-up before it; null when unknown) and
 ``beat_in_bar`` (1 = downbeat, 0 = unknown); ``meter`` (beats per bar, null when unknown);
 ``beat_check``: what the dancer's check of the grid said and corrected (null for a beats-only run;
-``{"method": "none"}`` when it was off), see :mod:`dance_keypose.blender.run.beat_check`;
+``{"method": "none"}`` when it was off), see :mod:`dance_keypose.core.grid_decision`;
 plus ``"accuracy"`` (:func:`accuracy`) when the command line is given the true key poses.
 The same document is kept on ``Scene.dance_keypose.report_json`` and written by ``--report``.
 Pure Python: no Blender import, numpy only inside the functions (the command line's parser
@@ -37,6 +37,8 @@ from __future__ import annotations
 
 import dataclasses
 from typing import TYPE_CHECKING
+
+from .core.params import mode_traits
 
 if TYPE_CHECKING:
     from .run_result import RunResult
@@ -63,7 +65,7 @@ def report_dict(result: RunResult) -> dict:
     """
     from .run_result import finite_or_none
 
-    beats, kp, clock = result.beats, result.keyposes, result.clock
+    beats, clock = result.beats, result.clock
     written = result.written
     key_frames = result.key_pose_frames()
     key_segments = result.key_pose_segments()
@@ -78,6 +80,7 @@ def report_dict(result: RunResult) -> dict:
         "meter": None if beats is None or beats.meter is None else int(beats.meter),
         "meter_confidence": None if beats is None else finite_or_none(beats.meter_confidence),
         "beat_check": None if beats is None else beats.check,
+        "beats_reused": bool(result.beats_reused),
         "beats": _beat_rows(result, beat_markers),
         "key_poses": [{"frame": int(f), "segment": [int(seg[0]), int(seg[1])], "asset": a, "label": lab,
                        "pose_frame": int(pf), "pose_s": finite_or_none(ps)}
@@ -105,6 +108,8 @@ def _segment_rows(result: RunResult) -> list[dict]:
                      "distance": None if s is None else finite_or_none(s.distance)})
         if s is not None and s.parts:
             rows[-1]["parts"] = [{"frames": [int(f0 + pa), int(f0 + pb)], "label": lab} for (pa, pb), lab in s.parts]
+        if s is not None and s.entry is not None:  # the move vocabulary's entry and the segment's distance to it
+            rows[-1]["vocabulary"] = s.vocabulary_dict()
     return rows
 
 
@@ -153,7 +158,7 @@ def _beat_rows(result: RunResult, markers) -> list[dict]:
             "bar": int(bars[i]) if known and counts[i] > 0 else None,
             "beat_in_bar": int(counts[i]),
         })
-        if result.mode == "moves" and d is not None:
+        if mode_traits(result.mode).writes_moves and d is not None:
             rows[-1]["reason"] = d.reason
     return rows
 

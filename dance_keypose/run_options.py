@@ -42,3 +42,6 @@ class RunOptions:
     #: A downbeat the user marks: "120" (scene frame) or "4.5s" (music time); the counts are renumbered
     #: from the beat nearest it (core.meter.parse_downbeat). None: the counts found.
     first_downbeat: str | None = None
+    #: A move vocabulary file (JSON, core/vocabulary.py): read (made when absent), the labels named after
+    #: its entries, written back with the figures it had not seen. None: the take's own labels.
+    vocabulary: str | None = None

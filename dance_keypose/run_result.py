@@ -5,8 +5,9 @@ the figures (:mod:`dance_keypose.figures`) and the command line read a run witho
 ``dance_keypose.blender.run`` is the only code that builds one.
 
 Frames appear only at the Blender edge, through one :class:`TakeClock`: scene frames <->
-seconds from the take's first frame, and one rounding rule to whole frames (halves up), used
-by the markers, the key poses' frames and the ``--truth`` scoring alike.
+seconds from the take's first frame, and the one rounding rule to whole frames of
+:mod:`dance_keypose.core.timebase` (halves up), which the core's key-pose indices, the markers and
+the ``--truth`` scoring follow alike: a run uses the core's frames as they are.
 """
 
 from __future__ import annotations
@@ -14,11 +15,13 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
+from .core.params import mode_traits
+from .core.timebase import HALF_FRAME_SLACK, nearest_frame  # noqa: F401  (HALF_FRAME_SLACK: the clock's slack)
 from .run_options import RunOptions
 
 if TYPE_CHECKING:
@@ -31,10 +34,6 @@ def finite_or_none(value) -> float | None:
         return None
     value = float(value)
     return value if math.isfinite(value) else None
-
-
-#: Float noise (frames) of a frame -> seconds -> frame round trip, far below any real timing.
-HALF_FRAME_SLACK = 1e-6
 
 
 @dataclass(frozen=True)
@@ -57,12 +56,10 @@ class TakeClock:
 
     @staticmethod
     def nearest(frames) -> np.ndarray:
-        """The nearest whole frame of each (float) frame, halves rounded up. [shape=(n,)] int.
-
-        A frame within :data:`HALF_FRAME_SLACK` below a half counts as the half: a beat on a half
-        frame, taken to seconds for the core and back, must round as its marker does.
-        """
-        return np.floor(np.asarray(frames, dtype=float).reshape(-1) + (0.5 + HALF_FRAME_SLACK)).astype(int)
+        """The nearest whole frame of each (float) frame: the house's one rounding rule,
+        :func:`dance_keypose.core.timebase.nearest_frame` (halves up, with its half-frame slack).
+        [shape=(n,)] int."""
+        return nearest_frame(frames)
 
     def seconds(self, frames) -> np.ndarray:
         """Scene frames -> seconds on the take clock: (frame - frame0) / fps."""
@@ -128,8 +125,11 @@ class Beats:
     bar : np.ndarray [shape=(n,)] int or None
         Bar of each beat when it is not the one ``beat_in_bar`` implies (a frame range kept the
         middle of the music: the bars keep their numbers); None: :func:`core.meter.bar_numbers`.
+    run : str
+        What else decided this grid (the frame range, the grid's options, the take's joint tracks): the
+        kept beats are reused only by a run that would decide the same grid (``blender.run.beats.reusable``).
     check : dict or None
-        What the dancer's check of the grid said and corrected (:mod:`dance_keypose.blender.run.beat_check`).
+        What the dancer's check of the grid said and corrected (:mod:`dance_keypose.core.grid_decision`).
     """
 
     frames: np.ndarray
@@ -148,6 +148,7 @@ class Beats:
     meter_confidence: float = 0.0
     bar: np.ndarray | None = None
     check: dict | None = None
+    run: str = ""
 
     def counts(self) -> np.ndarray:
         """``beat_in_bar`` as ints, 0 (unknown) for every beat when there is none. [shape=(n,)]"""
@@ -163,23 +164,40 @@ class Beats:
 
         return bar_numbers(self.counts())
 
+    def grid(self, fps: float = 1.0):
+        """These beats as a :class:`dance_keypose.core.beat_grid.BeatGrid` on the scene's clock (``times``
+        the frames, ``rate`` ``fps``), for the grid functions."""
+        from .core.beat_grid import BeatGrid
+
+        return BeatGrid(times=np.asarray(self.frames, dtype=float), rate=float(fps), audio_s=self.audio_s,
+                        strength=self.strength, beat_in_bar=self.beat_in_bar, meter=self.meter,
+                        meter_confidence=float(self.meter_confidence), bar=self.bar, tempo_bpm=self.tempo_bpm,
+                        adjusted=self.adjusted)
+
+    def with_grid(self, grid) -> Beats:
+        """These beats with the columns of ``grid`` (a :meth:`grid` on the same clock, changed)."""
+        return replace(self, frames=np.asarray(grid.times, dtype=float), audio_s=grid.audio_s, strength=grid.strength,
+                       beat_in_bar=grid.beat_in_bar, meter=grid.meter, meter_confidence=float(grid.meter_confidence),
+                       bar=grid.bar, tempo_bpm=grid.tempo_bpm, adjusted=grid.adjusted)
+
     def to_json(self) -> str:
         return json.dumps({"frames": [float(f) for f in self.frames], "audio_s": _array_json(self.audio_s),
                            "strength": _array_json(self.strength), "tempo_bpm": finite_or_none(self.tempo_bpm),
                            "source": self.source, "key": self.key, "strip": self.strip,
                            "adjusted": self.adjusted, "beat_in_bar": [int(c) for c in self.counts()],
                            "meter": self.meter, "meter_confidence": float(self.meter_confidence),
-                           "bar": None if self.bar is None else [int(b) for b in self.bar], "check": self.check})
+                           "bar": None if self.bar is None else [int(b) for b in self.bar], "check": self.check,
+                           "run": self.run})
 
     @classmethod
-    def from_json(cls, text: str) -> "Beats":
+    def from_json(cls, text: str) -> Beats:
         d = json.loads(text)
         return cls(frames=np.asarray(d["frames"], dtype=float), audio_s=_array_from_json(d.get("audio_s")),
                    strength=_array_from_json(d.get("strength")), tempo_bpm=d.get("tempo_bpm"), source=d["source"],
                    key=d.get("key", ""), strip=d.get("strip"), adjusted=d.get("adjusted", ""),
                    beat_in_bar=_ints_from_json(d.get("beat_in_bar")), meter=d.get("meter"),
                    meter_confidence=float(d.get("meter_confidence", 0.0)), bar=_ints_from_json(d.get("bar")),
-                   check=d.get("check"))
+                   check=d.get("check"), run=d.get("run", ""))
 
 
 @dataclass(frozen=True)
@@ -233,6 +251,9 @@ class RunResult:
     labels : SegmentLabels or None
         ``core.labels.label_segments`` of :meth:`segment_indices` (the written segments, in
         order): repeated primitive motions share a label. None without a take or key poses.
+    beats_reused : bool
+        The run reused the beats kept from the last run (Reuse Beats) instead of finding them again: they
+        were the beats it would have found (same music, strip, frame range, options and take).
     """
 
     scene: str
@@ -247,6 +268,7 @@ class RunResult:
     audio_t0_s: float | None = None
     warnings: tuple[str, ...] = ()
     labels: SegmentLabels | None = None
+    beats_reused: bool = False
 
     @property
     def beat_result(self):
@@ -274,15 +296,15 @@ class RunResult:
 
     def _key_pose_samples(self) -> tuple[np.ndarray, np.ndarray]:
         """(take sample index of each key pose, the index into the core's key poses of the first
-        one on it): the core's key pose times on the clock, by the one rounding rule, within the take."""
+        one on it): the core's ``key_pose_indices`` as they are (the core rounds by the clock's rule,
+        :mod:`dance_keypose.core.timebase`), within the take."""
         if self.keyposes is None:
             return np.zeros(0, dtype=int), np.zeros(0, dtype=int)
-        frames = self.clock.nearest(self.clock.frames(self.keyposes.key_pose_times_s))
-        return np.unique(np.clip(frames - self.clock.frame0, 0, max(self.clock.n_frames - 1, 0)), return_index=True)
+        idx = np.asarray(self.keyposes.key_pose_indices, dtype=int).reshape(-1)
+        return np.unique(np.clip(idx, 0, max(self.clock.n_frames - 1, 0)), return_index=True)
 
     def key_pose_indices(self) -> np.ndarray:
-        """Take sample index of each key pose: the core's key pose times on the clock, rounded by
-        the one rule (:meth:`TakeClock.nearest`, halves up, as the beat markers are). [shape=(k,)] int."""
+        """Take sample index of each key pose: the core's, as they are. [shape=(k,)] int."""
         return self._key_pose_samples()[0]
 
     def key_pose_frames(self) -> np.ndarray:
@@ -339,7 +361,7 @@ class RunResult:
         (segment ``i + 1``). None where there is no such segment.
         """
         segments = self.segment_frames()
-        if self.mode == "moves":
+        if mode_traits(self.mode).writes_moves:
             where = {a: i for i, (a, _) in enumerate(segments)}
             return [where.get(int(f) + 1) for f in self.key_pose_frames()]
         where = {b: i for i, (_, b) in enumerate(segments)}

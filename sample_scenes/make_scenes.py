@@ -1,7 +1,7 @@
 """Rebuild every sample scene: ``make scenes`` (runs with .venv-lts, Blender 4.5 LTS).
 
 Each scene is generated from the project's own seeded synthetic dancer and
-music (``dance_keypose.core.synth``), so everything here is CC0 and known
+music (``dance_keypose_synth``), so everything here is CC0 and known
 exactly:
 
 - ``<name>.blend``  the dancer armature (imported from the synthetic BVH with
@@ -11,7 +11,7 @@ exactly:
   relative, ``//<name>.flac``);
 - ``<name>.truth.json`` the true beats (audio seconds and scene frames), the
   true key poses (take seconds and scene frames), fps, tempo and its drift,
-  scenario, seed, ``generator_version`` (``dance_keypose.core.synth.GENERATOR_VERSION``)
+  scenario, seed, ``generator_version`` (``dance_keypose_synth.GENERATOR_VERSION``)
   and ``layout_version`` (:data:`LAYOUT_VERSION`).
 
 Every scene's music drifts slightly in tempo (2-3 % faster mid-piece and back),
@@ -99,8 +99,8 @@ def build_scene(spec: SceneSpec, out_dir: Path) -> dict[str, Path]:
     import numpy as np
 
     from dance_keypose.blender import read, timing
-    from dance_keypose.blender.build import build_scene_from_scenario
-    from dance_keypose.core.synth import GENERATOR_VERSION, make_scenario
+    from dance_keypose_synth import GENERATOR_VERSION, make_scenario
+    from dance_keypose_synth.scene import build_scene_from_scenario
 
     out_dir = Path(out_dir).resolve()
     out_dir.mkdir(parents=True, exist_ok=True)

@@ -17,6 +17,8 @@ import zipfile
 
 import pytest
 
+from dance_keypose_synth import make_scenario
+from dance_keypose_synth.scene import write_take_files
 from tests.conftest import ROOT
 
 PY = f"{sys.version_info.major}.{sys.version_info.minor}"
@@ -54,6 +56,7 @@ def test_committed_manifest_passes_blenders_validator(tmp_path, blender_ext_tool
     assert (stage / "blender_manifest.toml").read_bytes() == builder.MANIFEST.read_bytes()
     assert "Success" in builder.validate(stage)
     assert not list(stage.rglob("__pycache__")) and not (stage / "tests").exists()
+    assert not list(stage.rglob("*synth*"))  # the synthetic generator is test machinery (dance_keypose_synth/)
 
 
 def test_validator_rejects_a_bad_manifest(tmp_path, blender_ext_tool):
@@ -102,13 +105,14 @@ def test_zip_bundles_this_pythons_wheels_and_their_licences(linux_zip):
     assert linux_zip.name == f"dance_keypose-{manifest['version']}-linux_x64.zip"
     assert "__init__.py" in names and "cli/detect.py" in names and "core/params.py" in names
     assert not [n for n in names if "__pycache__" in n or n.startswith("tests/") or n.endswith(".pyc")]
+    assert not [n for n in names if "synth" in n]
     wheels = sorted(n for n in names if n.startswith("wheels/"))
     assert manifest["wheels"] == [f"./{w}" for w in wheels]
     assert manifest["platforms"] == ["linux-x64"]
     dists = {w.split("/")[1].split("-")[0].lower() for w in wheels}
     assert dists == {"scipy", "soundfile", "cffi", "pycparser", "typing_extensions"}
     assert "numpy" not in dists
-    assert any(w.startswith(f"wheels/scipy-") and f"-{cp}-" in w for w in wheels)
+    assert any(w.startswith("wheels/scipy-") and f"-{cp}-" in w for w in wheels)
     assert all("manylinux" in w or w.endswith("-none-any.whl") for w in wheels)
     assert "THIRD_PARTY_LICENSES/README.txt" in names
     assert "THIRD_PARTY_LICENSES/soundfile/_soundfile_data/COPYING" in names  # libsndfile (LGPL)
@@ -127,36 +131,52 @@ def test_rebuild_is_byte_identical(linux_zip, tmp_path):
     assert {i.date_time for i in infos} == {(2026, 1, 1, 0, 0, 0)}
 
 
+def test_wheel_ships_the_package_without_the_synthetic_generator(tmp_path):
+    """``pip wheel .`` (hatchling, pyproject.toml) holds ``dance_keypose`` and its manifest, no ``synth``."""
+    proc = subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--wheel-dir",
+                           str(tmp_path), str(ROOT)], capture_output=True, text=True, timeout=600)
+    if proc.returncode != 0 and "hatchling" in proc.stderr and "No matching distribution" in proc.stderr:
+        pytest.skip(f"cannot fetch the build backend hatchling (no package registry?): {proc.stderr[-300:]}")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    (wheel,) = tmp_path.glob("dance_keypose-*.whl")
+    with zipfile.ZipFile(wheel) as zf:
+        names = zf.namelist()
+    packages = {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")}
+    assert packages == {"dance_keypose"}
+    assert "dance_keypose/blender_manifest.toml" in names and "dance_keypose/core/params.py" in names
+    assert not [n for n in names if "synth" in n]
+
+
 INSTALL_SCRIPT = textwrap.dedent(
     """
     import importlib, json, os, sys
     import bpy
 
-    zip_path, workdir = sys.argv[1], sys.argv[2]
+    zip_path, bvh_path, audio_path = sys.argv[1], sys.argv[2], sys.argv[3]
     out = {}
     bpy.ops.extensions.package_install_files(filepath=zip_path, repo="user_default", enable_on_install=True)
     repos = list(bpy.context.preferences.extensions.repos)
     repo_index = next(i for i, r in enumerate(repos) if r.module == "user_default")
     out["enabled"] = sorted(a.module for a in bpy.context.preferences.addons)
     out["operator_modules"] = [c.__module__ for c in bpy.types.Operator.__subclasses__()
-                               if getattr(c, "bl_idname", "") == "dance.detect_key_poses"]
+                               if getattr(c, "bl_idname", "") == "dance_keypose.detect_key_poses"]
     site = os.path.join(bpy.utils.user_resource("EXTENSIONS"), ".local", "lib",
                         "python%d.%d" % sys.version_info[:2], "site-packages")
     out["bundled"] = sorted(os.listdir(site)) if os.path.isdir(site) else []
 
     name = "{installed}"
-    synth = importlib.import_module(name + ".core.synth")
     build = importlib.import_module(name + ".blender.build")
     bpy.ops.wm.read_homefile(use_factory_startup=True)
-    scenario = synth.make_scenario("clean", fps=30.0, sr=16000, n_beats=12)
-    arm, strip = build.build_scene_from_scenario(scenario, workdir=workdir)
     scene = bpy.context.scene
+    scene.frame_start = 1
+    arm = build.import_bvh(bvh_path, scene=scene, scale=1.0)  # the take as a user's file arrives
+    build.set_scene_fps(scene, 30.0)
+    build.add_sound_strip(scene, audio_path, frame=scene.frame_start)
     bpy.context.view_layer.objects.active = arm
     arm.select_set(True)
     with bpy.context.temp_override(active_object=arm, object=arm, selected_objects=[arm]):
-        out["result"] = sorted(bpy.ops.dance.detect_key_poses())
-    out["key_markers"] = sorted(m.name for m in scene.timeline_markers if m.name.startswith("dkp_key_"))
-    out["n_true_keys"] = int(len(scenario.key_pose_times_s))
+        out["result"] = sorted(bpy.ops.dance_keypose.detect_key_poses())
+    out["key_frames"] = sorted(m.frame for m in scene.timeline_markers if m.name.startswith("dkp_key_"))
     out["figures_imported"] = (name + ".figures") in sys.modules or "matplotlib" in sys.modules
     bpy.ops.extensions.package_uninstall(repo_index=repo_index, pkg_id="dance_keypose")
     out["left_after_uninstall"] = os.path.exists(os.path.join(repos[repo_index].directory, "dance_keypose"))
@@ -171,9 +191,11 @@ def test_installed_zip_registers_and_runs_the_operator(linux_zip, tmp_path):
     pytest.importorskip("bpy", reason="the bpy module is not installed")
     script = tmp_path / "install.py"
     script.write_text(INSTALL_SCRIPT)
+    scenario = make_scenario("clean", fps=30.0, sr=16000, n_beats=12)
+    bvh_path, audio_path = write_take_files(scenario, tmp_path / "work")
     env = dict(os.environ, BLENDER_USER_RESOURCES=str(tmp_path / "user"))
     env.pop("PYTHONPATH", None)  # only the installed copy of the add-on may be importable
-    proc = subprocess.run([sys.executable, str(script), str(linux_zip), str(tmp_path / "work")],
+    proc = subprocess.run([sys.executable, str(script), str(linux_zip), str(bvh_path), str(audio_path)],
                           capture_output=True, text=True, env=env, cwd=tmp_path, timeout=600)
     lines = [line for line in proc.stdout.splitlines() if line.startswith("RESULT ")]
     assert proc.returncode == 0 and lines, proc.stdout[-3000:] + proc.stderr[-3000:]
@@ -182,6 +204,8 @@ def test_installed_zip_registers_and_runs_the_operator(linux_zip, tmp_path):
     assert out["operator_modules"] and all(m.startswith(INSTALLED + ".") for m in out["operator_modules"])
     assert {"scipy", "soundfile.py", "cffi", "pycparser", "typing_extensions.py"} <= set(out["bundled"])
     assert out["result"] == ["FINISHED"]
-    assert 0 < len(out["key_markers"]) <= out["n_true_keys"] + 2
+    known = [1 + t * 30.0 for t in scenario.key_pose_times_s]  # the dancer's true key poses (take at frame 1)
+    assert len(out["key_frames"]) == len(known), (out["key_frames"], known)
+    assert max(abs(f - k) for f, k in zip(out["key_frames"], known)) <= 1.0  # ±1 frame
     assert not out["figures_imported"], "the add-on must not import figures/ / matplotlib"
     assert not out["left_after_uninstall"]

@@ -9,11 +9,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from dance_keypose import figures
-from dance_keypose import report
+from dance_keypose import figures, report
+from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.figures import audio as figure_audio
 from dance_keypose.figures.truth import MATCH_FALLBACK_S, match_truth
-from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.run_options import RunOptions
 from dance_keypose.run_result import Beats, RunResult, TakeClock
 
@@ -86,7 +85,7 @@ def test_write_figure_with_audio_and_truth(tmp_path):
 def test_write_figure_from_the_core_results(tmp_path):
     from dance_keypose.core.beats import track_beats
     from dance_keypose.core.keyposes import detect_key_poses
-    from dance_keypose.core.synth import make_scenario
+    from dance_keypose_synth import make_scenario
 
     s = make_scenario("fast", fps=60.0, sr=16000, n_beats=16)
     beats = track_beats(s.samples, sr=s.sr)

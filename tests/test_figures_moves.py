@@ -2,16 +2,23 @@
 
 from __future__ import annotations
 
+import matplotlib
 import numpy as np
 import pytest
 
-matplotlib = pytest.importorskip("matplotlib")
 matplotlib.use("Agg")
 
 from matplotlib.figure import Figure  # noqa: E402
 
-from dance_keypose.figures.moves import (GID_BOUNDARY, GID_LABEL, GID_RIBBON, label_colour,  # noqa: E402
-                                         plot_label_ribbon, plot_self_similarity, segment_times)
+from dance_keypose.figures.moves import (  # noqa: E402
+    GID_BOUNDARY,
+    GID_LABEL,
+    GID_RIBBON,
+    label_colour,
+    plot_label_ribbon,
+    plot_self_similarity,
+    segment_times,
+)
 
 
 def test_self_similarity_draws_the_matrix_boundaries_and_labels():

@@ -8,16 +8,14 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-matplotlib = pytest.importorskip("matplotlib")
-
 from dance_keypose.core.labels import label_segments  # noqa: E402
 from dance_keypose.core.moves import detect_moves  # noqa: E402
 from dance_keypose.core.params import KeyPoseParams  # noqa: E402
-from dance_keypose.core.synth import make_scenario  # noqa: E402
 from dance_keypose.figures.moves import GID_BOUNDARY, GID_LABEL, GID_RIBBON  # noqa: E402
 from dance_keypose.figures.run import figure_of, write_figure  # noqa: E402
 from dance_keypose.run_options import RunOptions  # noqa: E402
 from dance_keypose.run_result import Beats, RunResult, TakeClock  # noqa: E402
+from dance_keypose_synth import make_scenario  # noqa: E402
 
 FPS = 60.0
 

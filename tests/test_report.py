@@ -30,8 +30,12 @@ def test_clock_rounds_halves_up_and_converts_both_ways():
 
 
 def _keyposes(times_s, n_frames):
-    """A KeyPoseResult-shaped stand-in (report_dict reads only these attributes)."""
+    """A KeyPoseResult-shaped stand-in (report_dict reads only these attributes); its indices are the core's,
+    by the one rounding rule (core/timebase.py)."""
+    from dance_keypose.core.timebase import frame_index
+
     return SimpleNamespace(key_pose_times_s=np.asarray(times_s, float), thresholds={"min_speed_mps": 0.25},
+                           key_pose_indices=frame_index(times_s, fps=FPS, n_frames=n_frames),
                            cm_method="de Leva", beats=(), segments=None, n_frames=n_frames)
 
 
@@ -54,7 +58,8 @@ def test_report_of_a_run_is_the_documented_json():
     # key poses at 0.5 s and 1.0083 s (frame 61.5 -> 62, halves up as the markers)
     r = report_dict(_result(key_s=[0.5, 60.5 / FPS], beat_frames=[31.0, 61.5, 91.0]))
     assert list(r) == ["schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "meter",
-                       "meter_confidence", "beat_check", "beats", "key_poses", "segments", "label_counts", "warnings"]
+                       "meter_confidence", "beat_check", "beats_reused", "beats", "key_poses", "segments",
+                       "label_counts", "warnings"]
     assert (r["schema"], r["scene"], r["armature"], r["fps"], r["tempo_bpm"]) == (2, "S", "Dancer", FPS, 120.0)
     assert SCHEMA == 2
     assert r["key_poses"] == [{"frame": 31, "segment": [1, 31], "asset": "take key 01", "label": None,
@@ -89,7 +94,9 @@ def test_accuracy_scores_the_markers_frames_with_a_quarter_beat():
 
 def _labels(names, frames):
     """SegmentLabels over sample-index ranges ``frames`` labelled ``names`` (nearest: the next one)."""
-    segs = tuple(LabelledSegment(tuple(f), n, (i + 1) % len(names), 0.5 + i) for i, (n, f) in enumerate(zip(names, frames)))
+    segs = tuple(
+        LabelledSegment(tuple(f), n, (i + 1) % len(names), 0.5 + i) for i, (n, f) in enumerate(zip(names, frames))
+    )
     counts = {n: names.count(n) for n in dict.fromkeys(names)}
     return SegmentLabels(segs, counts, 1.0, np.zeros((len(names), len(names))))
 
@@ -129,7 +136,9 @@ def test_a_compound_segment_reports_its_parts_on_scene_frames():
 
 def test_labels_of_other_segments_are_not_reported_as_these():
     """Labels made for other segments (a stale result) are not attached to these."""
-    r = report_dict(_result(key_s=[0.5], beat_frames=[31.0], labels=_labels(["A", "B", "A"], [(0, 9), (10, 19), (20, 119)])))
+    r = report_dict(
+        _result(key_s=[0.5], beat_frames=[31.0], labels=_labels(["A", "B", "A"], [(0, 9), (10, 19), (20, 119)]))
+    )
     assert [s["label"] for s in r["segments"]] == [None, None]
 
 

@@ -14,11 +14,11 @@ import sys
 
 import numpy as np
 import pytest
+import soundfile as sf
 
 from tests.conftest import ROOT
 
 bpy = pytest.importorskip("bpy")
-sf = pytest.importorskip("soundfile")
 
 SCENES_DIR = ROOT / "sample_scenes"
 #: Joint positions of the committed and the rebuilt scene agree within this (m).
@@ -79,7 +79,7 @@ def _open_and_read(blend_path):
 @pytest.mark.parametrize("name", NAMES)
 def test_committed_scenes_come_from_this_generator_version(name):
     """Cheap first check (no rebuild): the committed truth names the current generator and layout."""
-    from dance_keypose.core.synth import GENERATOR_VERSION
+    from dance_keypose_synth import GENERATOR_VERSION
 
     truth = json.loads(_committed(name)["truth"].read_text(encoding="utf-8"))
     committed = (truth.get("generator_version"), truth.get("layout_version"))
@@ -123,7 +123,7 @@ def test_music_matches(name, rebuilt):
     assert ours.shape == fresh.shape
     assert float(np.max(np.abs(ours - fresh))) < AUDIO_TOL, REBUILD
     spec = next(s for s in make_scenes.SCENES if s.name == name)
-    from dance_keypose.core.synth import make_scenario
+    from dance_keypose_synth import make_scenario
 
     synth = np.asarray(make_scenario(spec.scenario, seed=spec.seed, fps=spec.fps, sr=spec.sr,
                                      drift=spec.drift).samples)

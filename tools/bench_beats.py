@@ -35,8 +35,8 @@ sys.path.insert(0, str(ROOT))
 
 from dance_keypose.core.beats import track_beats  # noqa: E402
 from dance_keypose.core.params import BeatParams  # noqa: E402
-from dance_keypose.core.synth.grid import beat_grid  # noqa: E402
-from dance_keypose.core.synth.music import render_music  # noqa: E402
+from dance_keypose_synth.grid import beat_grid  # noqa: E402
+from dance_keypose_synth.music import render_music  # noqa: E402
 
 SR = 44100
 #: Odd rates (no small polyphase factors) benchmarked with the robust tracker too.

@@ -94,9 +94,10 @@ def main(argv: list[str] | None = None) -> int:
     t_start = time.perf_counter()
     import bpy
 
-    from dance_keypose.blender import build, run
-    from dance_keypose.core.synth import make_scenario
+    from dance_keypose.blender import run
     from dance_keypose.run_options import RunOptions
+    from dance_keypose_synth import make_scenario
+    from dance_keypose_synth.scene import build_scene_from_scenario
 
     startup_s = time.perf_counter() - t_start
     bpy.ops.wm.read_homefile(use_factory_startup=True)
@@ -106,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
 
     with tempfile.TemporaryDirectory(prefix="dkp-bench-") as workdir, properties_registered():
         t0 = time.perf_counter()
-        arm, strip = build.build_scene_from_scenario(scenario, workdir=workdir)
+        arm, strip = build_scene_from_scenario(scenario, workdir=workdir)
         build_s = time.perf_counter() - t0
         scene = bpy.context.scene
         n_frames = int(round(args.seconds * args.fps))  # exactly --seconds of the take
@@ -166,6 +167,8 @@ def main(argv: list[str] | None = None) -> int:
 if __name__ == "__main__":
     try:
         code = main(sys.argv[1:])
+    except SystemExit as exc:  # argparse: --help (0) or bad usage (2)
+        code = exc.code if isinstance(exc.code, int) else 2
     except BaseException:  # noqa: BLE001 - print it, then leave without the exit hang
         import traceback
 

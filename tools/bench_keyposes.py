@@ -29,7 +29,7 @@ sys.path.insert(0, str(ROOT))
 
 from dance_keypose.core.keyposes import detect_key_poses  # noqa: E402
 from dance_keypose.core.params import STOP_MODES, KeyPoseParams  # noqa: E402
-from dance_keypose.core.synth import make_scenario  # noqa: E402
+from dance_keypose_synth import make_scenario  # noqa: E402
 
 TARGET_S = 0.1
 

@@ -9,7 +9,8 @@ about 175 s, 21,000 frames at 120 fps, 18 body roles), built once before timing.
 ``--runs`` runs (>= 5), in the same run: the baseline ``detect_key_poses`` (mode ``paper``, true
 beats); ``detect_moves`` (true beats and meter; it computes the part speeds itself, as a mode
 would); ``analyse_moves`` given the part speeds (the cost the mode adds when the speeds are
-shared); ``label_segments`` on the moves' segments.
+shared); ``label_segments`` on the moves' segments, given the moves' analysis (as ``core.analyse`` runs
+them: the added cost) and on its own.
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ from dance_keypose.core import body  # noqa: E402
 from dance_keypose.core.keyposes import detect_key_poses  # noqa: E402
 from dance_keypose.core.labels import label_segments  # noqa: E402
 from dance_keypose.core.move_params import MoveParams  # noqa: E402
-from dance_keypose.core.moves import analyse_moves, detect_moves  # noqa: E402
-from dance_keypose.core.synth.flow import make_flow_scenario  # noqa: E402
+from dance_keypose.core.moves import analyse_moves, detect_moves, detect_moves_analysed  # noqa: E402
+from dance_keypose_synth.flow import make_flow_scenario  # noqa: E402
 
 TARGET_ADDED_S = 0.5
 
@@ -54,14 +55,19 @@ def main(argv=None) -> int:
     beats, bib = sc.plan.beat_times_s, sc.plan.beat_in_bar
     arrays, _ = body.validate_positions(pos, fps=fps)
     speeds = body.part_speeds(arrays, fps=fps, sigma_s=MoveParams().sigma_s)[:2]
-    res = detect_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=bib)
+    res, analysis = detect_moves_analysed(pos, fps=fps, beat_times_s=beats, beat_in_bar=bib)
     rows = [
-        ("detect_key_poses (paper, baseline)", _median_s(lambda: detect_key_poses(pos, fps=fps, beat_times_s=beats), runs)),
+        ("detect_key_poses (paper, baseline)",
+         _median_s(lambda: detect_key_poses(pos, fps=fps, beat_times_s=beats), runs)),
         ("detect_moves", _median_s(lambda: detect_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=bib), runs)),
         ("analyse_moves, speeds given", _median_s(lambda: analyse_moves(arrays, fps=fps, beat_times_s=beats,
                                                                         beat_in_bar=bib, _speeds=speeds), runs)),
-        ("label_segments", _median_s(lambda: label_segments(pos, fps=fps, segments=res.segments,
-                                                            beat_times_s=beats), runs)),
+        ("label_segments, the moves' analysis given (as core.analyse runs them)",
+         _median_s(lambda: label_segments(pos, fps=fps, segments=res.segments, beat_times_s=beats, beat_in_bar=bib,
+                                          moves=analysis), runs)),
+        ("label_segments on its own (its own analysis of the bars)",
+         _median_s(lambda: label_segments(pos, fps=fps, segments=res.segments, beat_times_s=beats,
+                                          beat_in_bar=bib), runs)),
     ]
     print(f"take: {sc.take.n_frames} frames at {fps:g} fps ({sc.take.duration_s:.1f} s), {beats.size} beats, "
           f"{len(res.segments)} segments; median of {runs} runs")

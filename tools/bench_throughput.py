@@ -60,13 +60,13 @@ def build_take(seconds: float, folder: Path) -> Path:
     import bpy
     import numpy as np
 
-    from dance_keypose.blender import build
-    from dance_keypose.core.synth import make_scenario
+    from dance_keypose_synth import make_scenario
+    from dance_keypose_synth.scene import build_scene_from_scenario
 
     bpy.ops.wm.read_homefile(use_factory_startup=True)
     n_beats = int(np.ceil(seconds * 85 / 60)) + 1
     scenario = make_scenario("clean", seed=0, fps=FPS, sr=SR, n_beats=n_beats)
-    build.build_scene_from_scenario(scenario, workdir=folder, name=f"Dancer{seconds:.0f}")
+    build_scene_from_scenario(scenario, workdir=folder, name=f"Dancer{seconds:.0f}")
     scene = bpy.context.scene
     scene.frame_end = scene.frame_start + int(round(seconds * FPS)) - 1  # exactly `seconds` of take
     path = folder / "take_00.blend"
@@ -80,17 +80,19 @@ def in_process_steps(blend: Path, out: Path) -> dict:
     import bpy
 
     from dance_keypose.blender import run
-    from dance_keypose.options import RunOptions
+    from dance_keypose.registration import properties_registered
+    from dance_keypose.run_options import RunOptions
 
     marks = [(time.perf_counter(), time.process_time())]
     bpy.ops.wm.open_mainfile(filepath=str(blend), load_ui=False)
     marks.append((time.perf_counter(), time.process_time()))
-    report = run.detect_key_poses_in_scene(bpy.context.scene, RunOptions())
+    with properties_registered():  # the run keeps its settings and results on Scene.dance_keypose
+        result = run.detect_key_poses_in_scene(bpy.context.scene, RunOptions())
     marks.append((time.perf_counter(), time.process_time()))
     bpy.ops.wm.save_as_mainfile(filepath=str(out), check_existing=False, copy=True)
     marks.append((time.perf_counter(), time.process_time()))
     bpy.ops.wm.read_homefile(use_factory_startup=True)
-    out_row = {"n_key_poses": len(report["key_poses"])}
+    out_row = {"n_key_poses": len(result.key_pose_frames())}
     for i, step in enumerate(STEPS):
         out_row[f"{step}_s"] = marks[i + 1][0] - marks[i][0]
         out_row[f"{step}_cpu_s"] = marks[i + 1][1] - marks[i][1]
@@ -250,6 +252,8 @@ if __name__ == "__main__":
     exit_code = 2
     try:
         exit_code = main(sys.argv[1:])
+    except SystemExit as exc:  # argparse: --help (0) or bad usage (2)
+        exit_code = exc.code if isinstance(exc.code, int) else 2
     except BaseException:  # noqa: BLE001 - os._exit below would swallow the traceback
         __import__("traceback").print_exc()
     finally:  # leave without the bpy module's exit teardown (it can hang after a large scene)

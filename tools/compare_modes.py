@@ -55,9 +55,8 @@ def run_modes(scene_name: str, modes, variants=None) -> list[dict]:
 
     from dance_keypose.blender import run
     from dance_keypose.core.params import KeyPoseParams
-    from dance_keypose.run_options import RunOptions
-
     from dance_keypose.registration import properties_registered
+    from dance_keypose.run_options import RunOptions
 
     truth = load_truth(scene_name)
     bpy.ops.wm.open_mainfile(filepath=str(ROOT / "sample_scenes" / f"{scene_name}.blend"), load_ui=False)

@@ -7,7 +7,10 @@ arguments) on ``sample_scenes/aizu_clean.blend`` and writes, in ``out/demo/``:
 - ``aizu_clean_report.json``    the JSON report,
 - ``aizu_clean.png``            the figure (waveform, spectrogram, D(t), speeds, the segments' label
   ribbon, key poses with the stored true key poses, and the beats' self-similarity matrix with the
-  key poses and labels), also copied to ``docs/figure_aizu_clean.png`` for the README.
+  key poses and labels).
+
+Nothing outside ``out/`` is written (``--docs`` refreshes the README's ``docs/figure_aizu_clean.png``
+on purpose, for a maintainer); the last lines say what to open next.
 
 The truth is handed to the run with ``detect --truth sample_scenes/<name>.truth.json``
 (matched within :data:`MATCH_FRACTION` of the true beat interval, ``--truth-tolerance``),
@@ -18,7 +21,7 @@ occurs, and that accuracy (correct / undetected / mis-detected, as in the paper'
 ``load_truth``, ``score`` and ``match_window_s`` are also used by
 ``tools/compare_modes.py``.
 
-Usage: python tools/demo.py [SCENE_NAME] [--out DIR] [--no-docs]
+Usage: python tools/demo.py [SCENE_NAME] [--out DIR] [--docs]
 """
 
 from __future__ import annotations
@@ -88,7 +91,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scene", nargs="?", default="aizu_clean", help="sample scene name (default aizu_clean)")
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "demo")
-    parser.add_argument("--no-docs", action="store_true", help="do not copy the figure into docs/")
+    parser.add_argument("--docs", action="store_true", help="also copy the figure into docs/ (for the README)")
+    parser.add_argument("--no-docs", action="store_true", help=argparse.SUPPRESS)  # the default now
     args = parser.parse_args(argv)
     os.environ.setdefault("BLENDER_USER_RESOURCES", tempfile.mkdtemp(prefix="dkp-blender-user-"))
 
@@ -119,20 +123,27 @@ def main(argv: list[str] | None = None) -> int:
     print(f"beats        {len(report['beats'])} tracked (true {len(truth['beats']['audio_s'])})")
     print(f"key poses    {len(found)} detected (true {acc['n_true']}) at frames "
           + ", ".join(str(f) for f in found))
-    labels = "".join(seg["label"] or "?" for seg in report["segments"])
-    counts = ", ".join(f"{k} x{n}" for k, n in report.get("label_counts", {}).items())
-    print(f"segments     {len(report['segments'])} labelled {labels} ({counts})")
+    counts = report.get("label_counts", {})
+    repeated = ", ".join(f"{k} x{n}" for k, n in counts.items() if n > 1) or "none"
+    print(f"segments     {len(report['segments'])}, {len(counts)} different moves (repeated: {repeated})")
     rate = f"  -> {100 * acc['correct'] / acc['n_true']:.0f}%" if acc["n_true"] else ""
     print(f"accuracy     {acc['correct']} correct, {acc['undetected']} undetected, {acc['mis_detected']} "
           f"mis-detected{rate} (match within ±{acc['tolerance_s']:.2f} s, paper §4.2)")
     for warning in report.get("warnings", []):
         print(f"warning      {warning}")
     for i, path in enumerate((result, report_path, figure)):
-        print(f"{'wrote' if i == 0 else '':13}{path.relative_to(ROOT) if path.is_relative_to(ROOT) else path}")
-    if not args.no_docs and name == "aizu_clean":
+        print(f"{'wrote' if i == 0 else '':13}{_shown(path)}")
+    if args.docs and name == "aizu_clean":
         shutil.copyfile(figure, ROOT / "docs" / "figure_aizu_clean.png")
         print("             docs/figure_aizu_clean.png")
+    print(f"next         open {_shown(result)} in Blender and press N in the 3D View: the Dance tab's Results "
+          f"list the key poses; Show Curves frames the analysis in the Graph Editor")
+    print(f"             the figure: {_shown(figure)}")
     return 0
+
+
+def _shown(path: Path) -> str:
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
 
 
 if __name__ == "__main__":

@@ -4,16 +4,20 @@ Usage::
 
     .venv/bin/python tools/eval_beats.py [--data DIR] [--json OUT] [--no-synthetic] [--no-dance]
 
-1. Synthetic (seeded, ``dance_keypose.core.synth.music.TRACKS``): F / CMLt / AMLt of ``robust`` and
+1. Synthetic (seeded, ``dance_keypose_synth.music.TRACKS``): F / CMLt / AMLt of ``robust`` and
    ``paper``, and the meter found; then the music of the synthetic scenarios (the flowing dances of
-   ``core/synth/flow.py`` and the beat-check tracks) and fast tracks (:data:`FAST_TRACKS`): tempo, F,
+   ``dance_keypose_synth/flow.py`` and the beat-check tracks) and fast tracks (:data:`FAST_TRACKS`): tempo, F,
    meter, and the downbeat F with the meter found and with the true meter forced (``--meter``).
-2. Real annotated music (every folder of ``../shared/data/music`` with one audio file and one
+2. The synthetic grooves (``dance_keypose_synth/grooves.py``: pop groove, half-time, soft piano in 4 and 3):
+   tempo, F, meter and downbeat F against their known answers, and the grid decision's one-line why.
+3. Real annotated music (every folder of ``../shared/data/music`` with one audio file and one
    ``*.beats`` file, ``time_s position_in_bar``): our ``robust`` and ``paper`` and
    ``librosa.beat.beat_track`` on the same decoded samples, scored with mir_eval over the whole
-   recording (no trimming of the first seconds): F at +-70 ms, CMLt, AMLt; for ours also the meter and the
-   downbeat F (+-70 ms, our downbeats against the annotated position 1).
-3. The Dance-with-Melody takes (``../shared/data/dance/DANCE_*``, their motion segment from
+   recording (no trimming of the first seconds): F at +-70 ms, CMLt, AMLt, the tempo at the annotated
+   level (+-4 %); for ours also the meter and the downbeat F (+-70 ms, our downbeats against the annotated
+   position 1; 0 with no meter); then a summary: mean F against librosa's, pieces at or above librosa, tempo
+   level, meter right, mean downbeat F (issue 19's figures).
+4. The Dance-with-Melody takes (``../shared/data/dance/DANCE_*``, their motion segment from
    ``config.json``): tempo of ours and librosa's against the style's range (waltz 84-90, cha-cha
    120-128, rumba 96-108 BPM), then the dancer's check (``core.beat_check.check_beats``) on our
    beats and the tempo after its correction, and the check on the dancer's steps (mode ``moves``).
@@ -45,6 +49,8 @@ DANCE_DATA = ROOT.parent / "shared" / "data" / "dance"
 AUDIO_EXT = (".wav", ".flac", ".ogg", ".mp3")
 #: Tempo range (BPM) of each Dance-with-Melody style (the folder's letter).
 STYLE_RANGE_BPM = {"W": ("waltz", 84.0, 90.0), "C": ("cha-cha", 120.0, 128.0), "R": ("rumba", 96.0, 108.0)}
+#: Meter of each style (beats per bar): a plausibility check of the meter found (no annotations).
+STYLE_METER = {"W": 3, "C": 4, "R": 4}
 
 
 def find_items(data: Path) -> list[tuple[str, Path, Path]]:
@@ -86,7 +92,7 @@ def run_librosa(mono: np.ndarray, sr: int) -> tuple[np.ndarray, float]:
 
 def synthetic_table() -> tuple[list[str], dict]:
     """Robust vs paper on the seeded synthetic tracks."""
-    from dance_keypose.core.synth.music import TRACKS, render_track
+    from dance_keypose_synth.music import TRACKS, render_track
 
     rows, out = [], {}
     for name, kwargs in TRACKS.items():
@@ -132,9 +138,9 @@ def _scenario_row(name, samples, sr, truth, counts, meter):
 
 def scenario_table() -> tuple[list[str], dict]:
     """The synthetic scenarios' music (flowing dances, the beat-check tracks) and fast tracks."""
-    from dance_keypose.core.synth.flow import FLOW_SCENARIOS
-    from dance_keypose.core.synth.music import render_track
-    from dance_keypose.core.synth.scenarios import BEAT_CHECK_SCENARIOS, make_scenario
+    from dance_keypose_synth.flow import FLOW_SCENARIOS
+    from dance_keypose_synth.music import render_track
+    from dance_keypose_synth.scenarios import BEAT_CHECK_SCENARIOS, make_scenario
 
     rows, out = [], {}
     for name in FLOW_SCENARIOS + BEAT_CHECK_SCENARIOS:
@@ -151,7 +157,26 @@ def scenario_table() -> tuple[list[str], dict]:
     return rows, out
 
 
+#: Tempo "at the annotated level": within this fraction of the annotation's tempo (60 / median interval).
+TEMPO_LEVEL_TOL = 0.04
+
+
+def _piece_scores(reference, ref_down, ref_tempo, ref_meter, beats, tempo, res) -> dict:
+    """F/CMLt/AMLt, the tempo level, and for ours the meter and the downbeat F (0 without a meter)."""
+    s = score(reference, beats)
+    s.update(tempo_bpm=tempo, n_beats=int(len(beats)),
+             tempo_level=bool(np.isfinite(tempo) and abs(tempo / ref_tempo - 1.0) <= TEMPO_LEVEL_TOL))
+    if res is not None:
+        s["meter"] = res.meter
+        s["meter_right"] = ref_meter is not None and res.meter == ref_meter
+        if ref_down is not None:
+            found = res.beat_times_s[res.beat_in_bar == 1] if res.meter else np.zeros(0)
+            s["downbeat_F"] = downbeat_f(ref_down, found) if found.size else 0.0
+    return s
+
+
 def real_table(items) -> tuple[list[str], dict]:
+    """Ours (robust, paper) and librosa on each annotated piece, decoded once, scored over the whole piece."""
     rows, real = [], {}
     for name, audio, ann in items:
         ref = np.loadtxt(ann, ndmin=2)
@@ -163,31 +188,69 @@ def real_table(items) -> tuple[list[str], dict]:
             results[f"ours {method}"] = (res.beat_times_s, res.tempo_bpm or float("nan"), res)
         beats, tempo = run_librosa(to_mono(samples), sr)
         results["librosa"] = (beats, tempo, None)
-        real[name] = {}
         ref_tempo = 60.0 / float(np.median(np.diff(reference)))
         ref_meter = int(ref[:, 1].max()) if ref.shape[1] > 1 else None
+        real[name] = {"annotated_bpm": ref_tempo, "annotated_meter": ref_meter}
         for label, (beats, tempo, res) in results.items():
-            s = score(reference, beats)
-            meter, dbf = "", ""
-            if res is not None:
-                meter = f"{res.meter} ({ref_meter})"
-                if ref_down is not None and res.meter:
-                    s["downbeat_F"] = downbeat_f(ref_down, res.beat_times_s[res.beat_in_bar == 1])
-                    dbf = f"{s['downbeat_F']:.3f}"
-                s["meter"] = res.meter
-            real[name][label] = dict(s, tempo_bpm=tempo, n_beats=int(len(beats)))
-            rows.append(f"| {name} | {ref_tempo:.1f} | {label} | {tempo:.1f} | {s['F']:.3f} | "
+            s = _piece_scores(reference, ref_down, ref_tempo, ref_meter, beats, tempo, res)
+            real[name][label] = s
+            meter = f"{s['meter']} ({ref_meter})" if res is not None else ""
+            dbf = f"{s['downbeat_F']:.3f}" if "downbeat_F" in s else ""
+            level = "yes" if s["tempo_level"] else "**no**"
+            rows.append(f"| {name} | {ref_tempo:.1f} | {label} | {tempo:.1f} ({level}) | {s['F']:.3f} | "
                         f"{s['CMLt']:.3f} | {s['AMLt']:.3f} | {meter} | {dbf} |")
     return rows, real
 
 
+def real_summary(real: dict) -> list[str]:
+    """The issue's figures over the pieces: mean F (ours vs librosa), pieces at or above librosa, tempo at the
+    annotated level, meter right, mean downbeat F."""
+    names = list(real)
+    rows = []
+    for label in ("ours robust", "ours paper", "librosa"):
+        f = np.array([real[n][label]["F"] for n in names])
+        lib = np.array([real[n]["librosa"]["F"] for n in names])
+        level = sum(real[n][label]["tempo_level"] for n in names)
+        cells = [f"{f.mean():.3f}", f"{f.mean() - lib.mean():+.3f}", f"{int(np.sum(f >= lib))}/{len(names)}",
+                 f"{level}/{len(names)}"]
+        with_meter = [n for n in names if real[n]["annotated_meter"]]
+        if label != "librosa":
+            right = sum(bool(real[n][label].get("meter_right")) for n in with_meter)
+            dbf = np.mean([real[n][label].get("downbeat_F", 0.0) for n in with_meter])
+            cells += [f"{right}/{len(with_meter)}", f"{dbf:.3f}"]
+        else:
+            cells += ["", ""]
+        rows.append(f"| {label} | " + " | ".join(cells) + " |")
+    return rows
+
+
+def groove_table() -> tuple[list[str], dict]:
+    """The grid decision on the synthetic grooves with known tempo, meter and downbeats."""
+    from dance_keypose_synth.grooves import GROOVES, render_groove_track
+
+    rows, out = [], {}
+    for name, g in GROOVES.items():
+        y, sr, truth, counts, meter = render_groove_track(name)
+        res = track_beats(y, sr=sr)
+        s = score(truth, res.beat_times_s)
+        found = res.beat_times_s[res.beat_in_bar == 1]
+        dbf = downbeat_f(truth[counts == 1], found) if found.size else 0.0
+        out[name] = dict(s, tempo_bpm=res.tempo_bpm, meter=res.meter, downbeat_F=dbf, true_bpm=g.tempo_bpm,
+                         true_meter=meter)
+        rows.append(f"| {name} | {g.tempo_bpm:g} in {meter} | {res.tempo_bpm:.1f} | {s['F']:.3f} | {res.meter} | "
+                    f"{dbf:.3f} | {res.grid_why} |")
+    return rows, out
+
+
 def dance_table(folders) -> tuple[list[str], dict]:
-    from dance_keypose.core.beat_check import check_beats
     from eval_real import MOTION_FPS, load_take
+
+    from dance_keypose.core.beat_check import check_beats
 
     rows, out = [], {}
     for folder in folders:
         style, lo, hi = STYLE_RANGE_BPM[folder.name.split("_")[1]]
+        style_meter = STYLE_METER[folder.name.split("_")[1]]
         positions, offset_s, n = load_take(folder)
         samples, sr = load_audio(folder / "audio.mp3")
         seg = samples[int(round(offset_s * sr)):int(round((offset_s + n / MOTION_FPS) * sr))]
@@ -197,14 +260,17 @@ def dance_table(folders) -> tuple[list[str], dict]:
         steps = check_beats(res.beat_times_s, positions, fps=MOTION_FPS, evidence="steps")  # as in mode moves
         after = (60.0 / float(np.median(np.diff(check.corrected_beats_s))) if check.corrects
                  else res.tempo_bpm)
-        inside = lambda bpm: "yes" if lo <= bpm <= hi else "**no**"  # noqa: E731
+        inside = lambda bpm, lo=lo, hi=hi: "yes" if lo <= bpm <= hi else "**no**"  # noqa: E731
         out[folder.name] = {"style": style, "range_bpm": [lo, hi], "ours_bpm": res.tempo_bpm,
-                            "librosa_bpm": lib_tempo, "meter": res.meter, "check": check.verdict,
+                            "librosa_bpm": lib_tempo, "meter": res.meter, "style_meter": style_meter,
+                            "check": check.verdict,
                             "check_confidence": check.confidence, "after_check_bpm": after,
                             "check_steps": steps.verdict, "check_steps_confidence": steps.confidence}
-        rows.append(f"| {folder.name} | {style} {lo:g}-{hi:g} | {res.tempo_bpm:.1f} ({inside(res.tempo_bpm)}) | "
-                    f"{lib_tempo:.1f} ({inside(lib_tempo)}) | {res.meter} | {check.verdict} "
-                    f"({check.confidence:.2f}) | {after:.1f} ({inside(after)}) | {steps.verdict} ({steps.confidence:.2f}) |")
+        rows.append(
+            f"| {folder.name} | {style} {lo:g}-{hi:g} | {res.tempo_bpm:.1f} ({inside(res.tempo_bpm)}) | "
+            f"{lib_tempo:.1f} ({inside(lib_tempo)}) | {res.meter} ({style_meter}) | {check.verdict} "
+            f"({check.confidence:.2f}) | {after:.1f} ({inside(after)}) | {steps.verdict} ({steps.confidence:.2f}) |"
+        )
     return rows, out
 
 
@@ -229,20 +295,37 @@ def main(argv=None) -> int:
         print("| music | true BPM | ours BPM | F | meter (true) | downbeat F | downbeat F, meter forced |")
         print("| --- | --- | --- | --- | --- | --- | --- |")
         print("\n".join(rows) + "\n")
+    if not args.no_synthetic:
+        rows, out["grooves"] = groove_table()
+        print("Synthetic grooves (dance_keypose_synth/grooves.py): the grid decision against the known answer\n")
+        print("| piece | true | ours BPM | F | meter | downbeat F | why |")
+        print("| --- | --- | --- | --- | --- | --- | --- |")
+        print("\n".join(rows) + "\n")
     items = find_items(args.data) if args.data.is_dir() else []
     if items:
         rows, out["real"] = real_table(items)
-        print("Real music (whole recordings, no trimming; mir_eval ±70 ms)\n")
-        print("| file | annotated BPM | method | BPM | F | CMLt | AMLt | meter (annotated) | downbeat F |")
+        print(f"Real music (whole recordings, no trimming; mir_eval ±70 ms; tempo level: ±{TEMPO_LEVEL_TOL:.0%} of "
+              "60 / the annotation's median interval)\n")
+        print("| file | annotated BPM | method | BPM (at the level?) | F | CMLt | AMLt | meter (annotated) "
+              "| downbeat F |")
         print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
         print("\n".join(rows) + "\n")
+        print(f"Summary over the {len(items)} pieces (meter and downbeats over those annotated with downbeats)\n")
+        print("| method | mean F | vs librosa | F >= librosa | tempo level | meter right | mean downbeat F |")
+        print("| --- | --- | --- | --- | --- | --- | --- |")
+        print("\n".join(real_summary(out["real"])) + "\n")
     else:
         print(f"skipped: no audio + .beats pairs in {args.data}\n")
-    folders = sorted(p for p in DANCE_DATA.glob("DANCE_*") if (p / "audio.mp3").is_file()) if DANCE_DATA.is_dir() else []
+    folders = (
+        sorted(p for p in DANCE_DATA.glob("DANCE_*") if (p / "audio.mp3").is_file()) if DANCE_DATA.is_dir() else []
+    )
     if folders and not args.no_dance:
         rows, out["dance"] = dance_table(folders)
         print("Dance-with-Melody music over the motion segment: tempo (in the style's range?)\n")
-        print("| take | style (BPM) | ours | librosa | meter | dancer's check | after the check | check on steps (moves) |")
+        print(
+            "| take | style (BPM) | ours | librosa | meter (style's) | dancer's check | after the check "
+            "| check on steps (moves) |"
+        )
         print("| --- | --- | --- | --- | --- | --- | --- | --- |")
         print("\n".join(rows))
     elif not args.no_dance:

@@ -2,9 +2,14 @@
 
 Usage::
 
-    .venv/bin/python tools/eval_moves.py [--seeds 5] [--json OUT] [--only synth|salsa] [--set NAME=VALUE ...]
+    PYTHONPATH=. .venv/bin/python tools/eval_moves.py [--seeds 5] [--json OUT] [--only synth|salsa|ballroom|pairs|dwm]
+        [--set NAME=VALUE ...]
 
-Synthetic: every style of :data:`dance_keypose.core.synth.flow.FLOW_STYLES` (seeds 0..n-1) in three
+Beyond the flowing dances and the salsa: ballroom-like figures, two dancers of one choreography sharing
+a move vocabulary (and compared bar by bar), and the Dance-with-Melody takes' plausibility
+(tools/eval_moves_sections.py); a markdown table of every row at the end.
+
+Synthetic: every style of :data:`dance_keypose_synth.flow.FLOW_STYLES` (seeds 0..n-1) in three
 conditions: ``meter`` (the true beats and ``beat_in_bar``), ``beats only`` (the true beats, no meter)
 and ``tracked`` (what a Blender run gets: the beats, meter and counts that
 :func:`dance_keypose.core.beats.track_beats` finds in the scenario's music with the default
@@ -42,12 +47,13 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
 
 from dance_keypose.core.labels import label_segments  # noqa: E402
 from dance_keypose.core.move_params import LabelParams, MoveParams  # noqa: E402
 from dance_keypose.core.moves import detect_moves  # noqa: E402
-from dance_keypose.core.synth import make_scenario  # noqa: E402
-from dance_keypose.core.synth.flow import FLOW_SCENARIOS  # noqa: E402
+from dance_keypose_synth import make_scenario  # noqa: E402
+from dance_keypose_synth.flow import FLOW_SCENARIOS  # noqa: E402
 
 SALSA = ROOT.parent / "shared" / "data" / "dance" / "salsa_3dlife_bertrand_c3_t1"
 SALSA_FPS = 24.0  # measured (README): not stored in the file
@@ -82,7 +88,9 @@ def load_salsa(folder: Path = SALSA) -> dict:
     positions["waist"] = 0.5 * (positions["hip_l"] + positions["hip_r"])
     text = (folder / "Bertrand_c3_t1_DanceAnnotationTool.svl").read_text()
     points = [(int(f), lab) for f, lab in re.findall(r'<point frame="(\d+)" label="([^"]*)"', text)]
-    rows = [line.split() for line in (folder / "bertrand_c3_t1_feetcam-beats.txt").read_text().splitlines() if line.strip()]
+    rows = [
+        line.split() for line in (folder / "bertrand_c3_t1_feetcam-beats.txt").read_text().splitlines() if line.strip()
+    ]
     beat_s = np.array([float(r[0]) for r in rows]) + SALSA_BEAT_OFFSET_S - first / SALSA_FPS  # take time
     down = np.array([r[1] == "DownBeat" for r in rows])
     beat_in_bar = np.zeros(beat_s.size, dtype=int)
@@ -131,9 +139,13 @@ def pair_scores(true_bounds_s, true_labels, spans, our_labels, fps) -> dict:
             same_true += st
             same_ours += so
             both += st and so
-    return {"pair_recall": both / same_true if same_true else float("nan"),
-            "pair_precision": both / same_ours if same_ours else float("nan"),
-            "true_pairs": same_true, "our_pairs": same_ours, "our_labels": "".join(o if len(o) == 1 else f"[{o}]" for o in ours)}
+    return {
+        "pair_recall": both / same_true if same_true else float("nan"),
+        "pair_precision": both / same_ours if same_ours else float("nan"),
+        "true_pairs": same_true,
+        "our_pairs": same_ours,
+        "our_labels": "".join(o if len(o) == 1 else f"[{o}]" for o in ours),
+    }
 
 
 def tracked_beats(sc) -> tuple[np.ndarray, np.ndarray | None, float]:
@@ -211,7 +223,7 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path)
     ap.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                     help="override a MoveParams field (or LabelParams with label.NAME), Python literal")
-    ap.add_argument("--only", choices=("synth", "salsa"), help="evaluate one side only")
+    ap.add_argument("--only", choices=SECTIONS, help="evaluate one section only")
     ap.add_argument("--figure", type=Path, help="also draw the salsa take's self-similarity and label ribbon (PNG)")
     args = ap.parse_args(argv)
     mp, lp = {}, {}
@@ -221,7 +233,7 @@ def main(argv=None) -> int:
     params, label_params = replace(MoveParams(), **mp), replace(LabelParams(), **lp)
     rng = np.random.default_rng(0)
     results: dict = {}
-    for tag in (("meter", "beats only", "tracked") if args.only != "salsa" else ()):
+    for tag in (("meter", "beats only", "tracked") if args.only in (None, "synth") else ()):
         print(f"== synthetic flowing dances ({tag}), seeds 0..{args.seeds - 1}: mean over seeds")
         for name in FLOW_SCENARIOS:
             rows = []
@@ -235,7 +247,7 @@ def main(argv=None) -> int:
             mean = {k: _mean([r[k] for r in rows]) for k in rows[0] if not isinstance(rows[0][k], str)}
             results[f"{name}/{tag}"] = mean
             print(_fmt(name, mean))
-    if args.only == "synth":
+    if args.only not in (None, "salsa"):
         pass
     elif SALSA.exists():
         take = load_salsa()
@@ -251,9 +263,78 @@ def main(argv=None) -> int:
             draw_figure(take, args.figure, params, label_params)
     else:
         print(f"real salsa take absent ({SALSA}): skipped")
+    more_sections(args, rng, params, label_params, results)
+    print_table(results)
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
     return 0
+
+
+SECTIONS = ("synth", "salsa", "ballroom", "pairs", "dwm")
+DWM = ROOT.parent / "shared" / "data" / "dance"
+
+
+def more_sections(args, rng, params, label_params, results: dict) -> None:
+    """The ballroom-like figures, two dancers sharing a vocabulary (and compared), the DWM takes
+    (tools/eval_moves_sections.py)."""
+    import eval_moves_sections as more
+
+    from dance_keypose_synth.ballroom import BALLROOM_SCENARIOS, make_ballroom_scenario
+
+    for tag in (("meter", "beats only") if args.only in (None, "ballroom") else ()):
+        print(f"== ballroom-like figures ({tag}), seeds 0..{args.seeds - 1}: mean over seeds")
+        for name in BALLROOM_SCENARIOS:
+            rows = []
+            for seed in range(args.seeds):
+                sc = make_ballroom_scenario(name, seed=seed)
+                pl = sc.plan
+                rows.append(run_take(sc.take.positions(), sc.take.fps, pl.beat_times_s,
+                                     pl.beat_in_bar if tag == "meter" else None, pl.boundary_times_s, pl.labels,
+                                     rng, params, label_params))
+            results[f"{name}/{tag}"] = {
+                k: _mean([r[k] for r in rows]) for k in rows[0] if not isinstance(rows[0][k], str)
+            }
+            print(_fmt(name, results[f"{name}/{tag}"]))
+    if args.only in (None, "pairs"):
+        print(f"== two dancers of one choreography, one shared vocabulary, seeds 0..{args.seeds - 1}")
+        for name in BALLROOM_SCENARIOS + tuple(FLOW_SCENARIOS):
+            rows, notes = [], []
+            for seed in range(args.seeds):
+                if name in BALLROOM_SCENARIOS:
+                    a, b, takes = more.ballroom_pairs(name, seed)
+                    notes.append(more.compare_notes(a, b))
+                else:
+                    takes = more.flow_pairs(name, seed)
+                rows.append(more.shared_vocabulary_pairs(takes))
+            r = {k: _mean([x[k] for x in rows]) for k in ("pair_recall", "pair_precision", "entries")}
+            if notes:
+                r.update({f"compare_{k}": _mean([float(n[k]) for n in notes]) for k in ("late", "larger", "different")})
+                r["compare_flagged_share"] = _mean([n["flagged"] / n["bars"] for n in notes])
+            results[f"{name}/pair"] = r
+            print(f"{name:28s} cross-take pairs R {r['pair_recall']:.2f} P {r['pair_precision']:.2f}"
+                  f"  ({r['entries']:.1f} entries)" + ("  compare: late/larger/different found "
+                  f"{r['compare_late']:.2f}/{r['compare_larger']:.2f}/{r['compare_different']:.2f}, "
+                  f"{r['compare_flagged_share']:.2f} of the bars flagged" if notes else ""))
+    if args.only in (None, "dwm"):
+        for folder in (DWM / "DANCE_W_14", DWM / "DANCE_C_8"):
+            if not folder.exists():
+                print(f"{folder.name} absent: skipped")
+                continue
+            r = more.dwm_plausibility(folder)
+            results[f"{folder.name}/dwm"] = r
+            print(f"== {folder.name} (no annotations; beats and meter from its music): {r}")
+
+
+def print_table(results: dict) -> None:
+    """One markdown table of every row that has boundary or pair figures."""
+    print(
+        "\n| take / condition | F@1/4 beat | F@±1 beat | chance F@±1 | pairs R | pairs P |\n|---|---|---|---|---|---|"
+    )
+    for key, r in results.items():
+        if "pair_recall" not in r:
+            continue
+        cells = [f"{r[k]:.2f}" if k in r else "" for k in ("f_quarter", "f_beat", "chance_f_beat")]
+        print(f"| {key} | " + " | ".join(cells) + f" | {r['pair_recall']:.2f} | {r['pair_precision']:.2f} |")
 
 
 if __name__ == "__main__":

@@ -240,13 +240,14 @@ def main(argv: list[str] | None = None) -> int:
         for take, rows in report.items():
             w = rows["paper"].get("why")
             if w:
-                print(f"\n{take} (paper): body speed / median by beat phase (tenths of a beat from half a beat before to half "
-                      "after: the 5th and 6th meet on the beat): "
+                poses = ", ".join(f"{r['beat_s']:.2f}: {r['at_beat']:.2f}, {r['stillest']:.2f} "
+                                  f"@ {r['offset_frames']:+d}, {r['at_pose']:.2f} @ {r['pose_offset_frames']:+d}"
+                                  for r in w["key_poses"])
+                print(f"\n{take} (paper): body speed / median by beat phase (tenths of a beat from half a beat before "
+                      "to half after: the 5th and 6th meet on the beat): "
                       + " ".join(f"{v:.2f}" for v in w["by_phase"])
                       + f"; {w['beats_below_0.6']} of {w['beats']} beats below 0.6; key poses (beat s: at the beat,"
-                      " stillest in the window @ offset frames, at the held pose @ offset frames): "
-                      + ", ".join(f"{r['beat_s']:.2f}: {r['at_beat']:.2f}, {r['stillest']:.2f} @ {r['offset_frames']:+d}"
-                                  f", {r['at_pose']:.2f} @ {r['pose_offset_frames']:+d}" for r in w["key_poses"]))
+                      " stillest in the window @ offset frames, at the held pose @ offset frames): " + poses)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(report, indent=2) + "\n")

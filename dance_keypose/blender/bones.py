@@ -25,7 +25,6 @@ import re
 from collections.abc import Iterable, Mapping
 
 from ..core.errors import BoneMappingError
-
 from ..core.params import CM_ROLES, REQUIRED_ROLES
 
 #: One line per role: which joint it is and which bone's head gives it.
@@ -48,6 +47,15 @@ ROLE_HELP: dict[str, str] = {
     "knee_r": "right knee: head of the right shin (lower leg) bone",
     "toe_l": "left toe base: head of the left toe bone",
     "toe_r": "right toe base: head of the right toe bone",
+}
+
+#: What the panel calls each role ("Left Hip", not ``hip_l``).
+ROLE_NAMES: dict[str, str] = {
+    "waist": "Waist", "hip_l": "Left Hip", "hip_r": "Right Hip", "hand_l": "Left Hand", "hand_r": "Right Hand",
+    "foot_l": "Left Foot", "foot_r": "Right Foot", "head": "Head", "neck": "Neck", "chest": "Chest",
+    "shoulder_l": "Left Shoulder", "shoulder_r": "Right Shoulder", "elbow_l": "Left Elbow",
+    "elbow_r": "Right Elbow", "knee_l": "Left Knee", "knee_r": "Right Knee", "toe_l": "Left Toe",
+    "toe_r": "Right Toe",
 }
 
 #: Core name (tokens joined, lower case, digits without leading zeros) -> score, per role kind.
@@ -264,6 +272,19 @@ def map_bone_names(names: Iterable[str], *, deform: Mapping[str, bool] | None = 
             raise BoneMappingError(
                 f"override {role}={bone!r}: armature {armature_name!r} has no bone {bone!r}"
                 + (f"; did you mean: {', '.join(close)}" if close else ""))
+    mapping = _mapped(names, deform, overrides)
+    for role in REQUIRED_ROLES:
+        if role not in mapping:
+            raise BoneMappingError(
+                f"cannot map role {role!r} ({ROLE_HELP[role]}) on armature {armature_name!r}; "
+                f"likely bones: {', '.join(likely_bones(role, names)) or '(the armature has no bones)'}; "
+                f"set an override {role}=<bone name>")
+    return mapping
+
+
+def _mapped(names: list[str], deform: Mapping[str, bool], overrides: Mapping[str, str]) -> dict[str, str]:
+    """Role -> bone for every role that an override or the synonyms give (in role order: a bone taken by
+    an earlier role is not offered to a later one)."""
     mapping: dict[str, str] = {}
     for role in tuple(REQUIRED_ROLES) + tuple(CM_ROLES):
         if role in overrides:
@@ -272,11 +293,6 @@ def map_bone_names(names: Iterable[str], *, deform: Mapping[str, bool] | None = 
         found = _candidates(role, names, deform, taken=mapping.values())
         if found:
             mapping[role] = found[0][1]
-        elif role in REQUIRED_ROLES:
-            raise BoneMappingError(
-                f"cannot map role {role!r} ({ROLE_HELP[role]}) on armature {armature_name!r}; "
-                f"likely bones: {', '.join(likely_bones(role, names)) or '(the armature has no bones)'}; "
-                f"set an override {role}=<bone name>")
     return mapping
 
 
@@ -298,3 +314,19 @@ def map_bones(armature_obj, overrides: Mapping[str, str] | None = None) -> dict[
     names = [b.name for b in bones]
     deform = {b.name: bool(b.use_deform) for b in bones}
     return map_bone_names(names, deform=deform, overrides=overrides, armature_name=armature_obj.name)
+
+
+def preview_bones(armature_obj, overrides: Mapping[str, str] | None = None) -> dict[str, str]:
+    """What :func:`map_bones` would map, for the panel before a run: never raises.
+
+    Returns
+    -------
+    dict role -> bone name
+        The roles that can be mapped (an override naming a missing bone is left out; a required
+        role that cannot be mapped is missing).
+    """
+    bones = armature_obj.data.bones
+    names = [b.name for b in bones]
+    present = set(names)
+    given = {r: b for r, b in (overrides or {}).items() if r in ROLE_KIND and b in present}
+    return _mapped(names, {b.name: bool(b.use_deform) for b in bones}, given)

@@ -1,6 +1,6 @@
-"""Build scenes: BVH import with unit detection, a music strip, a whole synthetic dancer scene.
+"""Build scenes: BVH import with unit detection, a music strip, the scene rate.
 
-Used by the tests, the sample scenes and the command line's ``--bvh/--audio`` path.
+Used by the command line's ``--bvh/--audio`` path, the tests and the synthetic scenes (``dance_keypose_synth.scene``).
 """
 
 from __future__ import annotations
@@ -11,7 +11,6 @@ import re
 from pathlib import Path
 
 import bpy
-import numpy as np
 
 from ..core.errors import InvalidInputError, SceneError
 from . import timing
@@ -233,10 +232,6 @@ def add_sound_strip(scene, audio_path, *, audio_offset_s: float = 0.0, frame: in
     return strip
 
 
-def _safe_name(name: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name) or "take"
-
-
 def set_scene_fps(scene, fps: float) -> None:
     """Set ``render.fps``/``fps_base`` so that :func:`timing.fps_eff` equals ``fps`` (frames/s)."""
     if not fps > 0:
@@ -244,54 +239,3 @@ def set_scene_fps(scene, fps: float) -> None:
     whole = max(1, int(round(fps)))
     scene.render.fps = whole
     scene.render.fps_base = whole / float(fps)
-
-
-def build_scene_from_scenario(scenario, *, workdir, scene=None, name: str = "Dancer"):
-    """Turn a synthetic scenario into a Blender scene: BVH dancer + FLAC music strip.
-
-    Take frame 0 and music time 0 both land on ``scene.frame_start`` (1 in a new file), so
-    scene frame ``f`` shows motion sample ``f - frame_start`` at ``(f - frame_start) / fps`` s.
-
-    Parameters
-    ----------
-    scenario : dance_keypose.core.synth.Scenario
-        Its ``take`` (SynthTake, metres), ``samples`` and ``sr``.
-    workdir : str or Path
-        Folder for ``<name>.bvh`` and ``<name>.flac`` (created when missing).
-    scene : bpy.types.Scene, optional
-        Default: the context scene.
-    name : str
-        Name of the armature object and the files.
-
-    Returns
-    -------
-    (bpy.types.Object, bpy.types.SoundStrip or None)
-        The strip is None when the scenario has no music (``with_music=False``).
-    """
-    import soundfile as sf
-
-    from ..core.synth.bvh import to_bvh
-
-    scene = scene or bpy.context.scene
-    workdir = Path(workdir)
-    workdir.mkdir(parents=True, exist_ok=True)
-    stem = _safe_name(name)
-    bvh_path = workdir / f"{stem}.bvh"
-    bvh_path.write_text(to_bvh(scenario.take))
-    scene.frame_start = 1
-    armature = import_bvh(bvh_path, scene=scene, scale=1.0)
-    armature.name = name
-    set_scene_fps(scene, float(scenario.take.fps))
-    n_frames = int(np.asarray(scenario.take.root_positions_m).shape[0])
-    scene.frame_start = 1
-    scene.frame_end = n_frames
-    samples = np.asarray(scenario.samples, dtype=np.float32)
-    if samples.size == 0:  # a motion-only scenario (with_music=False)
-        return armature, None
-    peak = float(np.max(np.abs(samples)))
-    if peak > 1.0:
-        samples = samples / peak
-    audio_path = workdir / f"{stem}.flac"
-    sf.write(str(audio_path), samples, int(scenario.sr), subtype="PCM_24")
-    strip = add_sound_strip(scene, audio_path, frame=scene.frame_start, name=f"{name} music")
-    return armature, strip

@@ -4,20 +4,24 @@ Each sub-command lives in its own module with ``add_parser(subparsers)`` and
 ``run(args) -> int``. Building the parser imports neither numpy, scipy nor bpy (a
 sub-command's help that needs them is built when printed); ``detect`` imports ``bpy``
 and the analysis when a take runs. Exit codes: 0 success, 1 a take/file failed,
-2 bad usage, 130/143 stopped by SIGINT/SIGTERM.
+2 bad usage, 129/130/143 stopped by SIGHUP/SIGINT/SIGTERM. The installed ``dance-keypose``
+command and ``python -m dance_keypose`` both end through :func:`console`.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 from collections.abc import Sequence
 
 from ..core.errors import DanceKeyposeError
+from .exits import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_OK, EXIT_OUTPUT_CLOSED, EXIT_USAGE
+from .stdout import say, stdout_gone
 
-EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
-#: Ctrl-C (SIGINT) outside a take: 128 + SIGINT, as shells report it.
-EXIT_INTERRUPTED = 130
+__all__ = ["EXIT_FAILED", "EXIT_INTERRUPTED", "EXIT_OK", "EXIT_OUTPUT_CLOSED", "EXIT_USAGE", "build_parser", "console",
+           "main", "program_name", "say"]
 
 
 class _Parser(argparse.ArgumentParser):
@@ -59,6 +63,15 @@ def program_name(argv0: str | None = None) -> str:
 
 def main(argv: Sequence[str] | None = None, *, prog: str | None = None) -> int:
     """The command line (``prog``: the name in help and errors; default :func:`program_name`)."""
+    code = _main(argv, prog=prog)
+    if argv is None and prog is None and program_name() == "dance-keypose":
+        # the installed command, through a console script written before [project.scripts] named
+        # console(): end as console() does (bpy 4.5's exit can hang)
+        _leave(code)
+    return code
+
+
+def _main(argv: Sequence[str] | None, *, prog: str | None) -> int:
     parser = build_parser(prog or program_name())
     try:
         args = parser.parse_args(argv)
@@ -72,3 +85,32 @@ def main(argv: Sequence[str] | None = None, *, prog: str | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED
+    except BrokenPipeError:  # the reader of stdout went away (`| head`): nothing more to tell it
+        stdout_gone()
+        return EXIT_OUTPUT_CLOSED
+
+
+def console() -> None:
+    """The entry of ``dance-keypose`` (``[project.scripts]``) and ``python -m dance_keypose``: run
+    :func:`main`, then exit with its status.
+
+    Late signals are ignored (the work is done and reported). On bpy 4.5 the process leaves with
+    ``os._exit``: after opening a file with a Python-expression driver its exit teardown can hang for
+    ever; the results and messages are written by then, as the batch workers do.
+    """
+    _leave(main())
+
+
+def _leave(code: int) -> None:
+    """Exit with ``code``: late signals ignored; ``os._exit`` on bpy < 5 (see :func:`console`)."""
+    for signum in (signal.SIGINT, signal.SIGTERM, *((signal.SIGHUP,) if hasattr(signal, "SIGHUP") else ())):
+        signal.signal(signum, signal.SIG_IGN)
+    bpy = sys.modules.get("bpy")
+    if bpy is not None and bpy.app.version < (5, 0, 0):
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except OSError:
+                pass
+        os._exit(code)
+    sys.exit(code)

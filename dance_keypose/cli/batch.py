@@ -5,11 +5,11 @@ fresh *spawned* process per take (``--jobs N`` at a time), so one take's crash o
 state never reaches another. A take that fails is reported and the others go on; a take
 whose result and report are complete and up to date is kept (:mod:`.resume`).
 
-SIGINT (Ctrl-C) or SIGTERM stops the batch: no new take starts, the running ones are
+SIGINT (Ctrl-C), SIGTERM or SIGHUP (the terminal closed) stops the batch: no new take starts, the running ones are
 stopped (a take that is writing its files finishes them first, :mod:`.interrupts`), and
 every take is returned with its status (``ok``, ``empty``, ``failed``, ``interrupted``,
-``not_started``) so the summary lists them all. Workers start with SIGINT blocked and
-stop on SIGTERM without a traceback.
+``not_started``) so the summary lists them all. Workers start with SIGINT blocked, ignore SIGINT
+and SIGHUP (the parent forwards what stops them) and stop on SIGTERM without a traceback.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from collections.abc import Callable, Sequence
 
 from ..core.errors import DanceKeyposeError
 from . import interrupts
+from .locks import remove_stale
 from .outputs import remove_leftovers
 from .summary import OUTCOME_KEYS, describe, outcome  # noqa: F401 - OUTCOME_KEYS: the rows' keys, read here
 
@@ -38,7 +39,9 @@ def _worker(run_one: Callable, job, conn, python_path: Sequence[str]) -> None:
     bpy module in a fresh process).
     """
     start = time.perf_counter()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides; it forwards SIGTERM
+    for signum in interrupts.SIGNALS:  # the parent decides; it forwards SIGTERM
+        if signum != signal.SIGTERM:
+            signal.signal(signum, signal.SIG_IGN)
     sys.path[:] = python_path
     try:
         with interrupts.catch((signal.SIGTERM,), exit_now=True):
@@ -62,7 +65,8 @@ def _worker(run_one: Callable, job, conn, python_path: Sequence[str]) -> None:
 
 
 def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable,
-              reuse: Callable | None = None, log=print) -> tuple[list[dict], int | None]:
+              reuse: Callable | None = None, log=print,
+              take_done: Callable | None = None) -> tuple[list[dict], int | None]:
     """Run every take, at most ``n_jobs`` at a time, each in a fresh spawned process.
 
     Parameters
@@ -79,6 +83,8 @@ def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable
         The outcome of an earlier complete and up-to-date run of the take, which is then kept.
     log : callable
         Gets one progress line per finished take.
+    take_done : callable ``(job, outcome dict) -> None``, optional
+        Called after each take's progress line (``--progress-lines``, :mod:`.progress_lines`).
 
     Returns
     -------
@@ -101,6 +107,8 @@ def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable
         done += 1
         rows[i] = row
         log(f"[{done}/{len(jobs)}] {jobs[i].label}: {describe(row)}", flush=True)
+        if take_done is not None:
+            take_done(jobs[i], row)
 
     stop = _Stop()
     old = {s: signal.signal(s, stop.on_signal) for s in interrupts.SIGNALS}
@@ -217,10 +225,12 @@ def _collect(job, proc, receive, start: float, *, stopped: bool) -> dict:
 
 
 def _clean(job) -> None:
-    """Remove what a stopped take may have left half-written (temporary files; never a finished file)."""
+    """Remove what a stopped take may have left half-written (temporary files, its lock file; never a
+    finished file)."""
     for _, path, _ in job.outputs():
         if path:
             remove_leftovers(path)
+    remove_stale(job.output or job.report)
 
 
 def _terminate(proc) -> None:

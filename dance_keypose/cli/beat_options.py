@@ -3,7 +3,7 @@
 ``--bands LO-HI,...``, ``--tempo-min``, ``--tempo-max``, ``--tempo-hint``, the
 tracker method, ``--meter`` and ``--first-downbeat``, with their defaults read from
 :class:`~dance_keypose.core.params.BeatParams` and the same validators everywhere
-(a tempo must lie inside :data:`dance_keypose.core.beats.TEMPO_LIMITS_BPM`). The core's
+(a tempo must lie inside :data:`dance_keypose.core.params.TEMPO_LIMITS_BPM`). The core's
 analysis modules are imported only when a value is checked, so building a parser (and
 ``--help``) imports neither numpy nor scipy. ``--bands`` text is parsed by
 :func:`dance_keypose.core.bands.parse_bands`.
@@ -18,13 +18,14 @@ import math
 from ..core.bands import describe_bands
 from ..core.bands import parse_bands as _parse_bands
 from ..core.errors import InvalidInputError
-from ..core.params import BeatParams
+from ..core.params import BEAT_METHODS as METHODS
+from ..core.params import TEMPO_LIMITS_BPM, BeatParams
+from .validators import FRAME
 
 _BEAT = BeatParams()
-#: :data:`dance_keypose.core.beats.TEMPO_LIMITS_BPM` and ``METHODS``, spelt here so that building the
-#: parser need not import the tracker (scipy.signal); a test checks they agree with the core.
-TEMPO_LIMITS_BPM = (20.0, 400.0)
-METHODS = ("paper", "robust")
+#: ``--first-downbeat Ns``: no music of a dance runs longer than a day; a larger time is a typo
+#: (``1e9s``), which would otherwise move the downbeat to the last beat and shift every count.
+MAX_DOWNBEAT_S = 86400.0
 
 
 def parse_bands(text: str) -> tuple[tuple[float, float], ...]:
@@ -36,7 +37,7 @@ def parse_bands(text: str) -> tuple[tuple[float, float], ...]:
 
 
 def tempo_bpm(text: str) -> float:
-    """A tempo in BPM inside :data:`dance_keypose.core.beats.TEMPO_LIMITS_BPM` (argparse ``type=``)."""
+    """A tempo in BPM inside :data:`dance_keypose.core.params.TEMPO_LIMITS_BPM` (argparse ``type=``)."""
     try:
         value = float(text)
     except ValueError:
@@ -53,9 +54,14 @@ def first_downbeat(text: str) -> str:
     from ..core.meter import parse_downbeat  # numpy only once a value is checked
 
     try:
-        parse_downbeat(text)
+        unit, value = parse_downbeat(text)
     except InvalidInputError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
+    if unit == "s" and value > MAX_DOWNBEAT_S:
+        raise argparse.ArgumentTypeError(f"{text!r} lies past any music: give a time of the music within "
+                                         f"{MAX_DOWNBEAT_S:g} s (seconds, e.g. 4.5s)")
+    if unit == "frame" and not FRAME.contains(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a scene frame ({FRAME.text()})")
     return text.strip()
 
 
@@ -69,10 +75,7 @@ def add_beat_options(parser_or_group, *, method_flag: str = "--method") -> None:
         Spelling of the method option (``detect`` says ``--beat-method``); its ``dest`` is
         always ``method``.
     """
-    import sys
-
-    core = sys.modules.get("dance_keypose.core.beats")  # the core's own tuple once it is loaded
-    methods = core.METHODS if core is not None else METHODS
+    methods = METHODS
     g = parser_or_group
     lo, hi = TEMPO_LIMITS_BPM
     g.add_argument("--bands", type=parse_bands, default=_BEAT.bands_hz, metavar="LO-HI,...",

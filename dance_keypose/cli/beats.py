@@ -7,9 +7,10 @@
 
 Reads WAV, FLAC, OGG and MP3 through soundfile and runs
 :func:`dance_keypose.core.beats.track_beats`. With ``--json`` prints one object
-``{"tempo_bpm", "interval_s", "start_s", "beats_s", "strength", "meter", "beat_in_bar", "warnings"}``
+``{"tempo_bpm", "interval_s", "start_s", "beats_s", "strength", "meter", "beat_in_bar", "warnings", "grid"}``
 (seconds of the audio file; ``meter`` beats per bar or null when unsure, ``beat_in_bar``
-1 on a downbeat .. meter, 0 when the meter is unknown; nulls and empty lists with a
+1 on a downbeat .. meter, 0 when the meter is unknown; ``grid``: ``{"why", "alternatives": [{"tempo_bpm",
+"meter", "phase", "score", "why"}, ...]}``, the grid decision's runner-ups; nulls and empty lists with a
 warning when no beat is found, exit 0). A missing or unreadable file exits 1 with a one-line error; bad
 options exit 2. Every default comes from :class:`~dance_keypose.core.params.BeatParams`;
 the beat options are defined once, in :mod:`dance_keypose.cli.beat_options`.
@@ -22,8 +23,8 @@ import json
 import sys
 
 from ..core.errors import AudioError, InvalidInputError
-from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from .beat_options import add_beat_options, beat_params_from_args
+from .exits import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 
 #: Digits kept for times and strengths in the output.
 DIGITS = 6
@@ -56,14 +57,32 @@ def result_dict(result) -> dict:
         "meter": None if result.meter is None else int(result.meter),
         "beat_in_bar": [int(c) for c in result.beat_in_bar],
         "warnings": [str(w) for w in result.warnings],
+        "grid": {"why": result.grid_why,
+                 "alternatives": [{"tempo_bpm": num(c.tempo_bpm), "meter": c.meter, "phase": int(c.phase),
+                                   "score": num(c.music_score), "why": c.why} for c in result.alternatives]},
     }
 
 
-def run(args) -> int:
-    from ..core.audio import load_audio
-    from ..core.beats import check_params, track_beats
+def with_first_downbeat(result, downbeat_s: float, *, meter: int | None):
+    """``result`` with its counts renumbered from the beat nearest ``downbeat_s`` (music time), as Blender's
+    ``--first-downbeat`` and Downbeat Here do (:func:`dance_keypose.core.beat_grid.with_downbeat`: ``meter``,
+    else the music's, else 4 per bar); no warning asks to mark the downbeat any more."""
+    import dataclasses
 
+    from ..core import beat_grid
+
+    grid = beat_grid.BeatGrid(times=result.beat_times_s, audio_s=result.beat_times_s, meter=result.meter,
+                              beat_in_bar=result.beat_in_bar, meter_confidence=result.meter_confidence)
+    grid = beat_grid.with_downbeat(grid, at=downbeat_s, on="audio", meter=meter)
+    return dataclasses.replace(result, beat_in_bar=grid.counts(), meter=grid.meter,
+                               meter_confidence=grid.meter_confidence,
+                               warnings=beat_grid.without_downbeat_hint(result.warnings))
+
+
+def run(args) -> int:
+    from ..core.beats import check_params
     from ..core.meter import parse_downbeat
+    from ..core.onset_blocks import track_file_beats
 
     params = beat_params_from_args(args)
     try:
@@ -75,13 +94,13 @@ def run(args) -> int:
     except InvalidInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    try:
-        samples, sr = load_audio(args.audio)
+    try:  # a long file in blocks: bounded memory (warnings come in result.warnings only)
+        result = track_file_beats(args.audio, params=params)
     except AudioError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_FAILED
-    result = track_beats(samples, sr=sr, params=params,  # warnings come in result.warnings only
-                         first_downbeat_s=None if down is None else down[1])
+    if down is not None:  # as Blender's --first-downbeat and Downbeat Here (core/beat_grid.py)
+        result = with_first_downbeat(result, down[1], meter=params.meter)
     if args.json:
         print(json.dumps(result_dict(result)))
         return EXIT_OK

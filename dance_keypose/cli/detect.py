@@ -30,10 +30,13 @@ import time
 from ..core.errors import DanceKeyposeError
 from ..core.params import CM_FRAMES, MODES, THRESHOLDS, KeyPoseParams
 from ..run_options import BEAT_CHECKS, BEAT_NAMES, RunOptions
-from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE, interrupts
+from . import interrupts
 from . import validators as v
 from .beat_options import add_beat_options
+from .exits import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from .jobs import RESULT_SUFFIX, jobs_from_args, options_from_args
+from .progress_lines import add_progress_option, progress_printer
+from .stdout import say
 from .summary import SUMMARY_NAME, check_summary_path, counts, describe, outcome, summary_path, write_summary
 from .truth import TRUTH_TOLERANCE_BEATS
 from .validators import UsageError
@@ -160,9 +163,16 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     out.add_argument("--report", metavar="REPORT.json",
                      help="write the JSON report (never over an input, the result, or a file we did not write)")
     out.add_argument("--figure", metavar="PNG", help="draw the run (needs matplotlib)")
+    out.add_argument("--csv", metavar="FILE.csv",
+                     help="write the structure as one CSV table for other tools: beats, bars, key poses and "
+                          "moves (never over an input or a file we did not write)")
     out.add_argument("--write-clips", action=argparse.BooleanOptionalAction, default=_RUN.write_clips,
                      help="also add the segments as clips: one NLA strip per segment, named with its label, "
                           "on a new muted NLA track of the armature (default: %(default)s)")
+    out.add_argument("--vocabulary", metavar="VOCAB.json", default=_RUN.vocabulary,
+                     help="a move vocabulary shared by takes: read (made when absent), the labels named after its "
+                          "entries, and written back with the figures it had not seen; a batch shares one file, so "
+                          "the same figure in two takes gets the same label")
     out.add_argument("--truth", metavar="TRUTH.json",
                      help="true key poses to score against: a JSON with key_poses.frames (scene frames) or "
                           "key_poses.take_s (s from take_frames[0], else from the first analysed frame), as "
@@ -172,9 +182,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                      dest="truth_tolerance_s",
                      help=v.ranged_help("with --truth: match window, s", v.POSITIVE_SECONDS,
                                         f"{TRUTH_TOLERANCE_BEATS:g} of the median beat interval"))
-    out.add_argument("--out-dir", metavar="DIR", help=f"batch: folder for results, reports and {SUMMARY_NAME} (default: "
+    out.add_argument("--out-dir", metavar="DIR",
+                     help=f"batch: folder for results, reports and {SUMMARY_NAME} (default: "
                           "beside each input; required when the inputs lie in several folders)")
     out.add_argument("--figures", action="store_true", help=f"batch: also draw <name>{RESULT_SUFFIX}.png per take")
+    out.add_argument("--csvs", action="store_true",
+                     help=f"batch: also write <name>{RESULT_SUFFIX}.csv (as --csv) beside each take's report")
     out.add_argument("--jobs", type=v.JOBS, default=1, metavar="N",
                      help=v.ranged_help("batch: worker processes", v.JOBS))
     out.add_argument("--debug", action="store_true", help="print the traceback of unexpected errors")
@@ -207,6 +220,7 @@ def _add_batch_options(p: argparse.ArgumentParser) -> None:
     farm.add_argument("--allow-failed-takes", action="store_true",
                       help="batch/manifest: exit 0 when some takes failed (they are listed in the summary), "
                            "so that a farm does not retry the task")
+    add_progress_option(farm)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -228,12 +242,20 @@ def run(args: argparse.Namespace) -> int:
             summary = summary_path(args.out_dir, [j.blend for j in jobs]) if batch else None
             if summary:
                 check_summary_path(summary, jobs)
+            if not batch and args.progress_lines:
+                raise UsageError("--progress-lines is for a batch (several inputs, a folder or --manifest)")
             if not batch and args.skip_existing and not jobs[0].report:
                 raise UsageError("--skip-existing for one take needs --report REPORT.json (it records what made "
                                  "the result)")
     except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    from .needs import missing
+
+    why = missing(figure=any(j.figure for j in jobs) or bool(getattr(args, "figures", False)))
+    if why:
+        print(f"error: {why}", file=sys.stderr)
+        return EXIT_FAILED
     from . import take
 
     if any(j.figure for j in jobs):
@@ -275,6 +297,8 @@ def _run_single(job, take, *, skip: bool) -> int:
         print(f"report: {job.report}")
     if job.figure and row["figure"]:
         print(f"figure: {job.figure}")
+    if job.csv and row["status"] == "ok":
+        print(f"csv: {job.csv}")
     return EXIT_OK
 
 
@@ -285,11 +309,26 @@ def _run_batch(args: argparse.Namespace, jobs, summary: str | None, options: Run
     from .take import check_files, run_job
 
     reuse = None if args.skip_existing is False else reused_row
+    take_done = progress_printer() if args.progress_lines else None
     try:
         return _batch_and_summary(args, jobs, summary, options, manifest,
-                                  run_batch(jobs, n_jobs=args.jobs, run_one=run_job, check=check_files, reuse=reuse))
+                                  run_batch(jobs, n_jobs=args.jobs, run_one=run_job, check=check_files, reuse=reuse,
+                                            take_done=take_done, log=say))
     finally:
         interrupts.release()
+
+
+def _write_summaries(rows, summary, manifest, settings, name) -> list:
+    """The batch's summary, or the shard's (and without --shard the merged one); their paths."""
+    if manifest is None:
+        return [write_summary(rows, summary, options=settings, interrupted_by=name)]
+    from .merge import write_merged, write_shard_summary
+
+    paths = [write_shard_summary(rows, manifest.out_dir, manifest=manifest.manifest,
+                                 shard=manifest.shard, options=settings, interrupted_by=name)]
+    if not manifest.sharded:
+        paths.append(write_merged(manifest.out_dir, manifest=manifest.manifest)[0])
+    return paths
 
 
 def _batch_and_summary(args, jobs, summary, options, manifest, ran) -> int:
@@ -302,15 +341,13 @@ def _batch_and_summary(args, jobs, summary, options, manifest, ran) -> int:
     # says what was done, so a late signal does not change the outcome
     with interrupts.catch(), interrupts.writing():
         interrupts.release()  # a signal since the takes ended is noted now, and the summary still written
-        if manifest is None:
-            paths = [write_summary(rows, summary, options=settings, interrupted_by=name)]
-        else:
-            from .merge import write_merged, write_shard_summary
-
-            paths = [write_shard_summary(rows, manifest.out_dir, manifest=manifest.manifest,
-                                         shard=manifest.shard, options=settings, interrupted_by=name)]
-            if not manifest.sharded:
-                paths.append(write_merged(manifest.out_dir, manifest=manifest.manifest.path)[0])
+        try:
+            paths = _write_summaries(rows, summary, manifest, settings, name)
+        except OSError as exc:  # a full disk, a folder gone: one line, the takes' own files are written
+            where = summary or manifest.out_dir
+            print(f"error: cannot write the summary in {where}: {exc.strerror or exc}; the takes' results and "
+                  "reports are written: run the same command again once there is room", file=sys.stderr)
+            return EXIT_FAILED
         n = counts(rows)
         line = f"{n['n_ok']} of {len(jobs)} takes done, {n['n_empty']} without beats, {n['n_failed']} failed"
         if manifest is not None and manifest.sharded:
@@ -320,7 +357,7 @@ def _batch_and_summary(args, jobs, summary, options, manifest, ran) -> int:
         if signum:
             line += f"; stopped by {name}: {n['n_interrupted']} interrupted, {n['n_not_started']} not started " \
                     "(run the same command again to finish)"
-        print(f"{line}; summary: {', '.join(map(str, paths))}", flush=True)
+        say(f"{line}; summary: {', '.join(map(str, paths))}", flush=True)
     if signum:
         return interrupts.exit_status(signum)
     return EXIT_FAILED if n["n_failed"] and not args.allow_failed_takes else EXIT_OK

@@ -1,9 +1,9 @@
-"""SIGINT/SIGTERM while a take runs: stop the analysis at once, never a write half done.
+"""SIGINT/SIGTERM/SIGHUP while a take runs: stop the analysis at once, never a write half done.
 
 :func:`catch` installs a handler that raises :class:`Interrupted` in the analysis and
 only notes the signal while the take writes its files (:func:`writing`); the take then
 finishes writing and ends normally. The exit status of an interrupted command is
-``128 + signal`` (130 for SIGINT / Ctrl-C, 143 for SIGTERM), as shells report it.
+``128 + signal`` (130 for SIGINT / Ctrl-C, 143 for SIGTERM, 129 for SIGHUP), as shells report it.
 """
 
 from __future__ import annotations
@@ -13,7 +13,11 @@ import os
 import signal
 from collections.abc import Iterator
 
-SIGNALS = (signal.SIGINT, signal.SIGTERM)
+from .locks import release_all
+
+#: The signals that stop a run: Ctrl-C, ``kill``, and a closed terminal or ssh session (SIGHUP,
+#: where the platform has it), each with its summary.
+SIGNALS = (signal.SIGINT, signal.SIGTERM, *((signal.SIGHUP,) if hasattr(signal, "SIGHUP") else ()))
 _state = {"writing": 0, "pending": None, "exit_now": False, "say": None, "stderr": None}
 
 
@@ -41,7 +45,8 @@ def _handler(signum, frame) -> None:
     if _state["exit_now"]:
         if _state["say"]:  # to the real stderr: Blender's output may be held back just now
             os.write(_state["stderr"], f"{_state['say']} (interrupted by {signal_name(signum)})\n".encode())
-        os._exit(exit_status(signum))  # nothing was written yet: nothing to tidy
+        release_all()  # nothing was written yet: only the take's lock file to tidy
+        os._exit(exit_status(signum))
     raise Interrupted(signum)
 
 
@@ -79,6 +84,6 @@ def pending() -> int | None:
 
 
 def release() -> None:
-    """Unblock SIGINT and SIGTERM (``run_batch`` returns with them blocked): a signal that came
+    """Unblock :data:`SIGNALS` (``run_batch`` returns with them blocked): a signal that came
     meanwhile is delivered now, to the handlers in place."""
     signal.pthread_sigmask(signal.SIG_UNBLOCK, set(SIGNALS))

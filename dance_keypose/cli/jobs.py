@@ -3,7 +3,8 @@
 :func:`options_from_args` turns the parsed options into :class:`RunOptions`;
 :func:`jobs_from_args` into one :class:`Job` per take (a single take, ``--bvh``, the file
 open in Blender, a batch of ``.blend`` files and folders, or the takes of one shard of a
-``--manifest``, :func:`manifest_jobs`), every path absolute and normalised, each take's outputs checked against every input and each other
+``--manifest``, :func:`manifest_jobs`), every path absolute and normalised, each take's outputs
+checked against every input and each other
 (:func:`dance_keypose.cli.outputs.check_outputs`) before anything runs.
 """
 
@@ -46,6 +47,7 @@ class Job:
     output: str | None = None  # .blend to save; None = do not save
     report: str | None = None  # JSON report to write
     figure: str | None = None  # PNG to draw
+    csv: str | None = None  # CSV of the structure (report_csv) to write
     truth: str | None = None  # JSON of the true key poses to score against (and draw)
     truth_tolerance_s: float | None = None  # None = TRUTH_TOLERANCE_BEATS of the beat interval
     debug: bool = False
@@ -64,7 +66,7 @@ class Job:
     def outputs(self) -> list[tuple[str, str | None, str]]:
         """Every file this take writes: ``(option, path, kind)`` for :func:`~.outputs.check_outputs`."""
         return [("--output", self.output, "blend"), ("--report", self.report, "json"),
-                ("--figure", self.figure, "png")]
+                ("--figure", self.figure, "png"), ("--csv", self.csv, "csv")]
 
 
 def options_from_args(args: argparse.Namespace) -> RunOptions:
@@ -123,6 +125,7 @@ def options_from_args(args: argparse.Namespace) -> RunOptions:
         frame_range=tuple(args.frame_range) if args.frame_range is not None else None,
         beat=beat, keypose=keypose, beat_names=args.beat_names, beat_check=args.beat_check,
         write_clips=args.write_clips, first_downbeat=args.first_downbeat,
+        vocabulary=os.path.abspath(args.vocabulary) if args.vocabulary else None,
     )
 
 
@@ -181,6 +184,8 @@ def jobs_from_args(args: argparse.Namespace, options: RunOptions) -> tuple[list[
     inputs = [item for job in jobs for item in job.inputs().items()]
     outputs = [item for job in jobs for item in job.outputs()]
     check_outputs(inputs, outputs, advice="rename the input or use --out-dir")
+    for job in jobs:
+        check_batch_results(job)
     return jobs, True
 
 
@@ -191,7 +196,7 @@ def _jobs(args: argparse.Namespace, options: RunOptions) -> tuple[list[Job], boo
     if args.truth_tolerance_s is not None and not args.truth:
         raise UsageError("--truth-tolerance goes with --truth TRUTH.json")
     common = dict(options=options, scene=args.scene, debug=args.debug)
-    single = dict(report=_abs(args.report), figure=_abs(args.figure), truth=_abs(args.truth),
+    single = dict(report=_abs(args.report), figure=_abs(args.figure), csv=_abs(args.csv), truth=_abs(args.truth),
                   truth_tolerance_s=args.truth_tolerance_s, **common)
     if args.bvh:
         if args.inputs:
@@ -228,29 +233,55 @@ def _jobs(args: argparse.Namespace, options: RunOptions) -> tuple[list[Job], boo
         return [Job(label=os.path.basename(paths[0]), blend=paths[0], output=output, **single)], False
 
     for flag, value in (("--output", args.output), ("--report", args.report), ("--figure", args.figure),
-                        ("--truth", args.truth)):
+                        ("--csv", args.csv), ("--truth", args.truth)):
         if value:
+            also = {"--figure": " and --figures", "--csv": " and --csvs"}.get(flag, "")
             raise UsageError(f"{flag} names one file: a batch writes <name>{RESULT_SUFFIX}.* per take "
-                             f"(use --out-dir{' and --figures' if flag == '--figure' else ''})")
-    jobs, taken = [], set()
-    for path in paths:
-        stem = Path(path).stem
-        out_dir = os.path.abspath(args.out_dir) if args.out_dir else os.path.dirname(path)
-        base, n = Path(out_dir) / stem, 2
-        while same_file_key(base) in taken:  # the same name from two folders into one --out-dir
-            base, n = Path(out_dir) / f"{stem}_{n}", n + 1
-        taken.add(same_file_key(base))
-        target = base.with_name(base.name + ".blend")
+                             f"(use --out-dir{also})")
+    jobs, taken = [], {}
+    for path in paths:  # a take's result names depend on the take alone (and --out-dir)
+        out_dir = os.path.abspath(args.out_dir) if args.out_dir else None
+        output = result_path(path, out_dir, ".blend")
+        if same_file_key(output) in taken:
+            raise UsageError(f"{taken[same_file_key(output)]} and {path} would both write {output}: give them "
+                             "separate --out-dir runs, or list them in a --manifest (its results mirror the "
+                             "folders)")
+        taken[same_file_key(output)] = path
         jobs.append(Job(
-            label=os.path.basename(path), blend=path,
-            output=result_path(target, None, ".blend"), report=result_path(target, None, ".json"),
-            figure=result_path(target, None, ".png") if args.figures else None, **common))
+            label=os.path.basename(path), blend=path, output=output, report=result_path(path, out_dir, ".json"),
+            figure=result_path(path, out_dir, ".png") if args.figures else None,
+            csv=result_path(path, out_dir, ".csv") if args.csvs else None, **common))
     return jobs, True
 
 
+def check_batch_results(job: Job) -> None:
+    """A batch replaces only its own results: an existing ``<name>_keyposes.blend`` only when a report of
+    ours beside it names it as this take's result, and a report only when it is this take's.
+
+    Raises
+    ------
+    UsageError
+    """
+    from .outputs import read_json
+
+    report = read_json(job.report) if job.report and os.path.isfile(job.report) else None
+    recorded = report.get("input") if isinstance(report, dict) else None
+    if recorded and job.source and same_file_key(recorded) != same_file_key(job.source):
+        raise UsageError(f"{job.report} holds the result of another take ({recorded}), not of {job.source}: "
+                         "use another --out-dir")
+    if not job.output or not os.path.lexists(job.output) or (os.path.isfile(job.output)
+                                                             and os.path.getsize(job.output) == 0):
+        return  # nothing there, or an empty file (nothing of the user's to lose)
+    run = report.get("run") if isinstance(report, dict) else None
+    named = (run.get("outputs") or {}).get("--output") if isinstance(run, dict) else None
+    if not named or same_file_key(named) != same_file_key(job.output):
+        raise UsageError(f"{job.output} exists and is not a result dance_keypose wrote (no report of ours "
+                         "names it): move it away or use --out-dir")
+
+
 def _no_batch_options(args: argparse.Namespace) -> None:
-    if args.out_dir or args.figures or args.jobs != 1:
-        raise UsageError("--out-dir, --figures and --jobs are for a batch (several inputs or a folder)")
+    if args.out_dir or args.figures or args.csvs or args.jobs != 1:
+        raise UsageError("--out-dir, --figures, --csvs and --jobs are for a batch (several inputs or a folder)")
 
 
 def _abs(path: str | None) -> str | None:
@@ -299,7 +330,7 @@ def manifest_jobs(args: argparse.Namespace, options: RunOptions) -> ManifestRun:
                                       ("--audio", args.audio), ("--bvh-scale", args.bvh_scale),
                                       ("--audio-offset", args.audio_offset_s), ("--output", args.output),
                                       ("--report", args.report), ("--figure", args.figure),
-                                      ("--truth", args.truth)) if value]
+                                      ("--csv", args.csv), ("--truth", args.truth)) if value]
     if given:
         raise UsageError(f"--manifest lists the takes and their files: {', '.join(given)} cannot go with it "
                          "(per-take options go on the manifest's JSON lines)")
@@ -319,8 +350,11 @@ def manifest_jobs(args: argparse.Namespace, options: RunOptions) -> ManifestRun:
             blend=None if bvh else take.input, bvh=take.input if bvh else None, audio=take.audio,
             audio_offset_s=take.audio_offset_s, bvh_scale=take.bvh_scale, scene=take.scene or args.scene,
             output=paths["output"], report=paths["report"], figure=paths["figure"] if args.figures else None,
+            csv=str(Path(paths["report"]).with_suffix(".csv")) if args.csvs else None,
             truth=take.truth, truth_tolerance_s=args.truth_tolerance_s, debug=args.debug))
     inputs = [item for job in jobs for item in job.inputs().items()]
     check_outputs(inputs, [item for job in jobs for item in job.outputs()],
                   advice="rename the input or use another --out-dir")
+    for job in jobs:
+        check_batch_results(job)
     return ManifestRun(manifest=manifest, shard=shard, jobs=jobs, out_dir=out_dir, sharded=bool(args.shard))

@@ -54,6 +54,11 @@ _PATH_OPTIONS = ("audio", "truth")
 SHARD_SUMMARY_PATTERN = "dance_keypose_summary.shard-K-of-N.json"
 _SHARD_NAME = re.compile(r"^dance_keypose_summary\.shard-(\d+)-of-(\d+)\.json$")
 _INPUT_SUFFIXES = (".blend", ".bvh")
+#: A manifest larger than this is not a list of takes (``/dev/zero``, a video named by mistake).
+MAX_MANIFEST_BYTES = 64 * 2**20
+#: ``--shard K/N``: N at most this (a farm of more machines than takes gains nothing; a typo such as
+#: ``1/100000000`` would have ``summary merge`` list a hundred million absent shards).
+MAX_SHARDS = 10_000
 
 
 class ManifestError(InvalidInputError):
@@ -131,10 +136,7 @@ def read_manifest(path: str | os.PathLike) -> Manifest:
         twice, two takes whose results would collide, or a manifest without takes.
     """
     path = os.path.abspath(path)
-    try:
-        data = Path(path).read_bytes()
-    except OSError as exc:
-        raise ManifestError(f"cannot read manifest {path}: {exc.strerror or exc}") from None
+    data = _read_once(path)
     try:
         text = data.decode("utf-8-sig")
     except UnicodeDecodeError:
@@ -161,6 +163,30 @@ def read_manifest(path: str | os.PathLike) -> Manifest:
     if not takes:
         raise ManifestError(f"manifest {path} lists no takes (one path or JSON object a line)")
     return Manifest(path=path, takes=tuple(takes), sha256=hashlib.sha256(data).hexdigest())
+
+
+def _read_once(path: str) -> bytes:
+    """The manifest's bytes, read once: a regular file or a pipe (``<(...)``) up to
+    :data:`MAX_MANIFEST_BYTES`; a FIFO without a writer, a device or a folder is refused at once."""
+    import stat
+
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:
+        raise ManifestError(f"cannot read manifest {path}: {exc.strerror or exc}") from None
+    piped = stat.S_ISFIFO(mode) and path.startswith(("/dev/fd/", "/proc/self/fd/"))  # process substitution
+    if not (stat.S_ISREG(mode) or piped):
+        raise ManifestError(f"manifest {path} is not a regular file (a folder, FIFO or device): name a text "
+                            "file of takes")
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_MANIFEST_BYTES + 1)
+    except OSError as exc:
+        raise ManifestError(f"cannot read manifest {path}: {exc.strerror or exc}") from None
+    if len(data) > MAX_MANIFEST_BYTES:
+        raise ManifestError(f"manifest {path} is larger than {MAX_MANIFEST_BYTES // 2**20} MB: it is not a list "
+                            "of takes")
+    return data
 
 
 def _parse_line(line: str, *, where: str, number: int, folder: str) -> Take:
@@ -233,6 +259,8 @@ def parse_shard(text: str) -> tuple[int, int]:
     k, n = int(match[1]), int(match[2])
     if n < 1 or not 1 <= k <= n:
         raise ManifestError(f"--shard {text}: K must be 1..N (shards are numbered from 1), got K={k}, N={n}")
+    if n > MAX_SHARDS:
+        raise ManifestError(f"--shard {text}: N must be at most {MAX_SHARDS} (one shard per machine), got {n}")
     return k, n
 
 
@@ -261,7 +289,10 @@ def shard_summary_name(k: int, n: int) -> str:
 def parse_shard_summary_name(name: str) -> tuple[int, int] | None:
     """``(K, N)`` of a shard summary's file name, None for any other name."""
     match = _SHARD_NAME.match(name)
-    return (int(match[1]), int(match[2])) if match else None
+    if not match:
+        return None
+    k, n = int(match[1]), int(match[2])
+    return (k, n) if 1 <= k <= n <= MAX_SHARDS else None
 
 
 # --------------------------------------------------------------------------------------------

@@ -25,10 +25,18 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 from ..core.errors import DanceKeyposeError
-from . import EXIT_FAILED, EXIT_OK, EXIT_USAGE
-from .manifest import (SHARD_SUMMARY_PATTERN, SUMMARY_NAME, Manifest, ManifestError, Take,
-                       parse_shard_summary_name, read_manifest, shard_summary_name)
-from .outputs import check_outputs, write_json
+from .exits import EXIT_FAILED, EXIT_OK, EXIT_USAGE
+from .manifest import (
+    SHARD_SUMMARY_PATTERN,
+    SUMMARY_NAME,
+    Manifest,
+    ManifestError,
+    Take,
+    parse_shard_summary_name,
+    read_manifest,
+    shard_summary_name,
+)
+from .outputs import GENERATOR, check_outputs, read_json, write_json
 from .summary import MERGED_STATUSES, OUTCOME_KEYS, summary_document
 from .validators import UsageError
 
@@ -78,15 +86,19 @@ def write_shard_summary(rows: Sequence[Mapping], out_dir: str | os.PathLike, *, 
     return write_json(document, Path(out_dir) / shard_summary_name(*shard))
 
 
-def write_merged(out_dir: str | os.PathLike, *, manifest: str | os.PathLike | None = None,
+def write_merged(out_dir: str | os.PathLike, *, manifest: str | os.PathLike | Manifest | None = None,
                  output: str | os.PathLike | None = None, n_slowest: int = 10) -> tuple[Path, dict]:
-    """:func:`merge_summaries` written to ``output`` (default ``OUT_DIR/dance_keypose_summary.json``)."""
+    """:func:`merge_summaries` written to ``output`` (default ``OUT_DIR/dance_keypose_summary.json``).
+
+    ``manifest``: a path, or the :class:`~.manifest.Manifest` already read (a manifest is read once
+    per run: ``<(...)`` cannot be read twice, and a manifest edited meanwhile is not merged against).
+    """
     merged = merge_summaries(out_dir, manifest=manifest, n_slowest=n_slowest)
     path = Path(output) if output else Path(out_dir) / SUMMARY_NAME
     return write_json(merged, path), merged
 
 
-def merge_summaries(out_dir: str | os.PathLike, *, manifest: str | os.PathLike | None = None,
+def merge_summaries(out_dir: str | os.PathLike, *, manifest: str | os.PathLike | Manifest | None = None,
                     n_slowest: int = 10) -> dict:
     """The merged summary of the shard summaries in ``out_dir`` (module docstring).
 
@@ -94,8 +106,8 @@ def merge_summaries(out_dir: str | os.PathLike, *, manifest: str | os.PathLike |
     ----------
     out_dir : path
         Folder holding ``dance_keypose_summary.shard-K-of-N.json`` files.
-    manifest : path, optional
-        The manifest; by default the one the shard summaries name (they must agree).
+    manifest : path or Manifest, optional
+        The manifest (or its takes as read); by default the one the shard summaries name (they must agree).
     n_slowest : int
         How many of the slowest takes to list.
 
@@ -104,48 +116,16 @@ def merge_summaries(out_dir: str | os.PathLike, *, manifest: str | os.PathLike |
     DanceKeyposeError
         When ``out_dir`` has no shard summary, one cannot be read, or the manifest is unknown.
     """
-    out_dir = Path(out_dir)
-    if not out_dir.is_dir():
-        raise DanceKeyposeError(f"{out_dir} is not a folder (give the --out-dir of the detect run)")
-    summaries = []
-    for path in sorted(out_dir.iterdir()):
-        if parse_shard_summary_name(path.name) is None:
-            continue
-        try:
-            document = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError) as exc:
-            raise DanceKeyposeError(f"cannot read shard summary {path}: {exc}") from None
-        if not isinstance(document, dict) or not isinstance(document.get("takes"), list):
-            raise DanceKeyposeError(f"{path} is not a dance_keypose shard summary (no 'takes' list)")
-        summaries.append((str(document.get("written_at") or ""), path.name, document))
-    if not summaries:
-        raise DanceKeyposeError(f"no shard summaries ({SHARD_SUMMARY_PATTERN}) "
-                                f"in {out_dir}: run detect --manifest ... --shard K/N --out-dir {out_dir} first")
-    summaries.sort(key=lambda s: (s[0], s[1]))  # oldest first: a newer row replaces an older one
-    m = read_manifest(manifest if manifest is not None else _recorded_manifest(summaries))
+    summaries = _shard_summaries(Path(out_dir))
+    m = manifest if isinstance(manifest, Manifest) else read_manifest(
+        manifest if manifest is not None else _recorded_manifest(summaries))
 
     warnings = []
     stale = sorted({name for _, name, d in summaries if d.get("manifest_sha256") not in (None, m.sha256)})
     if stale:
         warnings.append(f"the manifest changed after {len(stale)} shard(s) ran ({', '.join(stale)}): "
                         "their takes are matched by key")
-    by_key = {t.key: t for t in m.takes}
-    by_input = {_path_key(t.input): t.key for t in m.takes}
-    rows: dict[str, dict] = {}
-    extra: set[str] = set()
-    for _, name, document in summaries:
-        for row in document["takes"]:
-            key = row.get("key") or by_input.get(_path_key(row.get("input") or ""))
-            if key not in by_key:
-                extra.add(str(key or row.get("input")))
-                continue
-            if _status(row) not in STATUSES and key in rows and _status(rows[key]) in STATUSES:
-                continue  # a later run stopped before (or while) redoing a finished take: the take is done
-            earlier = rows.get(key)
-            row = {**row, "key": key, "shard": document.get("shard"), "summary": name}
-            if row.get("reused") and row.get("seconds") is None and earlier and earlier.get("seconds") is not None:
-                row["seconds"] = earlier["seconds"]  # kept from that run: its time stays the take's time
-            rows[key] = row
+    rows, extra = _latest_rows(summaries, m)
     if extra:
         warnings.append(f"{len(extra)} take(s) in the shard summaries are not in the manifest (ignored)")
 
@@ -167,6 +147,88 @@ def merge_summaries(out_dir: str | os.PathLike, *, manifest: str | os.PathLike |
                 for at, name, d in sorted(summaries, key=lambda s: s[1])],
         shards_absent=[f"{k}/{n}" for n in sorted(shard_ns) for k in range(1, n + 1) if (k, n) not in present],
         extra=sorted(extra), warnings=warnings)
+
+
+def _shard_summaries(out_dir: Path) -> list[tuple[str, str, dict]]:
+    """``(written_at, file name, document)`` of every shard summary in ``out_dir``, oldest first."""
+    if not out_dir.is_dir():
+        raise DanceKeyposeError(f"{out_dir} is not a folder (give the --out-dir of the detect run)")
+    summaries = []
+    for path in sorted(out_dir.iterdir()):
+        if parse_shard_summary_name(path.name) is None:
+            continue
+        try:
+            document = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise DanceKeyposeError(f"cannot read shard summary {path}: {exc}") from None
+        _check_shard_summary(path, document)
+        summaries.append((str(document.get("written_at") or ""), path.name, document))
+    if not summaries:
+        raise DanceKeyposeError(f"no shard summaries ({SHARD_SUMMARY_PATTERN}) "
+                                f"in {out_dir}: run detect --manifest ... --shard K/N --out-dir {out_dir} first")
+    summaries.sort(key=lambda s: (s[0], s[1]))  # oldest first: a newer row replaces an older one
+    return summaries
+
+
+def _latest_rows(summaries, m: Manifest) -> tuple[dict[str, dict], set[str]]:
+    """Each manifest take's latest row (by key, or by input path for rows without one), and the takes
+    the summaries hold that the manifest does not."""
+    by_key = {t.key: t for t in m.takes}
+    by_input = {_path_key(t.input): t.key for t in m.takes}
+    rows: dict[str, dict] = {}
+    extra: set[str] = set()
+    for _, name, document in summaries:
+        for row in document["takes"]:
+            key = row.get("key") or by_input.get(_path_key(row.get("input") or ""))
+            if key not in by_key:
+                extra.add(str(key or row.get("input")))
+                continue
+            if _status(row) not in STATUSES and key in rows and _status(rows[key]) in STATUSES:
+                continue  # a later run stopped before (or while) redoing a finished take: the take is done
+            earlier = rows.get(key)
+            row = {**row, "key": key, "shard": document.get("shard"), "summary": name}
+            if row.get("reused") and row.get("seconds") is None and earlier and earlier.get("seconds") is not None:
+                row["seconds"] = earlier["seconds"]  # kept from that run: its time stays the take's time
+            rows[key] = row
+    return rows, extra
+
+
+#: The summary schema this version writes and merges.
+SCHEMA = 1
+
+
+def _check_shard_summary(path: Path, document) -> None:
+    """A shard summary of ours, of this schema, whose rows are take objects.
+
+    Raises
+    ------
+    DanceKeyposeError
+        One line naming the file and what is wrong with it.
+    """
+    if not isinstance(document, dict) or not isinstance(document.get("takes"), list):
+        raise DanceKeyposeError(f"{path} is not a dance_keypose shard summary (no 'takes' list)")
+    if document.get("generator") != GENERATOR or document.get("kind") not in (None, "shard"):
+        raise DanceKeyposeError(f"{path} was not written by a dance_keypose shard (generator "
+                                f"{document.get('generator')!r}, kind {document.get('kind')!r}): move it away")
+    if document.get("schema") != SCHEMA:
+        raise DanceKeyposeError(f"{path} has summary schema {document.get('schema')!r}; this version merges schema "
+                                f"{SCHEMA}: run its shard again with this version")
+    for n, row in enumerate(document["takes"], 1):
+        bad = _bad_row(row)
+        if bad:
+            raise DanceKeyposeError(f"{path}: take {n} {bad}: the file is damaged or not ours")
+
+
+def _bad_row(row) -> str | None:
+    if not isinstance(row, dict):
+        return f"is a {type(row).__name__}, not an object"
+    for key in ("key", "input", "status", "error", "shard"):
+        if row.get(key) is not None and not isinstance(row[key], str):
+            return f"has a {key!r} that is not text ({row[key]!r})"
+    seconds = row.get("seconds")
+    if seconds is not None and (isinstance(seconds, bool) or not isinstance(seconds, (int, float))):
+        return f"has 'seconds' {seconds!r}, not a number"
+    return None
 
 
 def _row(row: Mapping) -> dict:
@@ -212,7 +274,7 @@ def _path_key(path: str) -> str:
 
 
 def _now() -> str:
-    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="microseconds")
+    return datetime.datetime.now(datetime.UTC).isoformat(timespec="microseconds")
 
 
 # --------------------------------------------------------------------------------------------
@@ -228,7 +290,8 @@ def add_parser(subparsers):
         "merge", help="merge OUT_DIR's shard summaries into one",
         description=f"Merge OUT_DIR/{SHARD_SUMMARY_PATTERN} into "
                     f"OUT_DIR/{SUMMARY_NAME}: every take of the manifest as ok / empty / failed / missing, the "
-                    "totals and the slowest takes. Exit status 0 when every take is ok or empty, else 1 (see --allow-failed).")
+                    "totals and the slowest takes. Exit status 0 when every take is ok or empty, else 1 "
+                    "(see --allow-failed).")
     m.add_argument("out_dir", metavar="OUT_DIR", help="the --out-dir of the detect --manifest --shard runs")
     m.add_argument("--manifest", metavar="FILE", help="the manifest (default: the one the summaries name)")
     m.add_argument("--output", metavar="FILE", help=f"merged summary (default: OUT_DIR/{SUMMARY_NAME})")
@@ -239,15 +302,33 @@ def add_parser(subparsers):
     return p
 
 
+def _not_a_shard_or_report(target: str) -> None:
+    """The merged summary replaces only a merged summary: never a shard's summary or a take's report.
+
+    Raises
+    ------
+    UsageError
+    """
+    if parse_shard_summary_name(os.path.basename(target)) is not None:
+        raise UsageError(f"--output {target} is a shard's summary (an input of the merge): give another file")
+    existing = read_json(target) if os.path.isfile(target) else None
+    if isinstance(existing, dict) and existing.get("kind") != "merged":
+        what = "a take's report" if "key_poses" in existing else f"a {existing.get('kind') or 'batch'} summary"
+        raise UsageError(f"--output {target} is {what}, not a merged summary: give another file")
+
+
 def run(args) -> int:
     """The ``summary merge`` sub-command."""
     target = os.path.abspath(args.output or os.path.join(args.out_dir, SUMMARY_NAME))
     try:
-        check_outputs([], [("the merged summary", target, "json")], advice="give --output FILE")
+        check_outputs([("manifest", args.manifest)], [("the merged summary", target, "json")],
+                      advice="give --output FILE")
+        _not_a_shard_or_report(target)
     except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    path, merged = write_merged(args.out_dir, manifest=args.manifest, output=target, n_slowest=max(0, args.slowest))
+    manifest = read_manifest(args.manifest) if args.manifest else None
+    path, merged = write_merged(args.out_dir, manifest=manifest, output=target, n_slowest=max(0, args.slowest))
     for warning in merged["warnings"]:
         print(f"warning: {warning}", file=sys.stderr)
     if merged["shards_absent"]:

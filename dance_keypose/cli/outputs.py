@@ -4,7 +4,7 @@ Before a take runs, :func:`check_outputs` refuses (as bad usage, exit 2, nothing
 an output that is one of the take's inputs (scene, BVH, music, beats file, truth file; also
 through a symlink or ``..``), two outputs that are one file, a result not named ``*.blend``,
 an output that is a folder or lies in a folder that cannot be written, and an existing
-report, figure or summary that is not ours. Reports, figures and summaries are then
+report, figure, CSV or summary that is not ours. Reports, figures and summaries are then
 written through a temporary file in the same folder and :func:`os.replace`, so a reader
 (or an interrupted run) only ever sees the old file or the whole new one.
 """
@@ -12,13 +12,16 @@ written through a temporary file in the same folder and :func:`os.replace`, so a
 from __future__ import annotations
 
 import contextlib
+import glob
 import json
 import math
 import os
+import secrets
 import tempfile
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
 
+from ..report_csv import COLUMNS
 from .validators import UsageError
 
 #: The ``"generator"`` of every JSON file we write: how a later run recognises them as ours.
@@ -26,8 +29,13 @@ GENERATOR = "dance_keypose"
 #: File magics of what may be replaced at ``--output`` (plain, gzip and zstd .blend) and ``--figure``.
 _BLEND_MAGICS = (b"BLENDER", b"\x1f\x8b", b"\x28\xb5\x2f\xfd")
 _PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-#: Temporary files of :func:`atomic_path`: ``.<final name>.<random>.part<suffix>``.
+#: The first line of every CSV we write (:mod:`dance_keypose.report_csv`): how a later run recognises it.
+_CSV_HEADER = (",".join(COLUMNS) + "\n").encode()
+#: Temporary files of :func:`atomic_path` and :func:`part_path`: ``.<final name>.<random>.part<suffix>``.
 _PART = ".part"
+#: At most this many characters of the final name go into a temporary name, so that a long final
+#: name (up to the file system's 255) still has a temporary name that fits.
+_NAME_KEPT = 120
 
 
 def same_file_key(path: str | os.PathLike) -> str:
@@ -45,7 +53,7 @@ def check_outputs(inputs: Iterable[tuple[str, str | None]], outputs: Iterable[tu
         E.g. ``("scene file", ...)``, ``("music", ...)``; never written.
     outputs : iterable of ``(name, path or None, kind)``
         ``name`` as the user knows it (``"--report"``, ``"the result"``); ``kind`` is
-        ``"blend"``, ``"json"`` or ``"png"``.
+        ``"blend"``, ``"json"``, ``"png"`` or ``"csv"``.
     advice : str
         What to do about a collision.
 
@@ -88,8 +96,14 @@ def _unwritable(path: str) -> str | None:
         fd, probe = tempfile.mkstemp(dir=folder, prefix=".dance_keypose-probe-")
     except OSError as exc:
         return f"cannot write into {folder} ({exc.strerror or exc})"
-    os.close(fd)
-    os.unlink(probe)
+    try:
+        os.write(fd, b"\0")  # an empty file needs no room: a full disk refuses only a byte (ext4, tmpfs
+        # reserve the block at write time)
+    except OSError as exc:
+        return f"cannot write into {folder} ({exc.strerror or exc})"
+    finally:
+        os.close(fd)
+        os.unlink(probe)
     if target.exists() and not os.access(target, os.W_OK):
         return "the existing file is read-only"
     return None
@@ -102,6 +116,9 @@ def _not_ours(kind: str, path: str) -> str | None:
         return None
     if kind == "json":
         return None if is_our_json(target) else "exists and is not a file dance_keypose wrote; name another file"
+    if kind == "csv":
+        return None if _head(target, len(_CSV_HEADER)) == _CSV_HEADER else \
+            "exists and is not a CSV dance_keypose wrote; name another file"
     head = _head(target, 8)
     if kind == "blend" and not head.startswith(_BLEND_MAGICS):
         return "exists and is not a .blend file; name another file"
@@ -147,7 +164,7 @@ def atomic_path(path: str | os.PathLike) -> Iterator[str]:
     """
     final = Path(path)
     final.parent.mkdir(parents=True, exist_ok=True)
-    fd, temp = tempfile.mkstemp(dir=final.parent, prefix=f".{final.name}.", suffix=_PART + final.suffix)
+    fd, temp = tempfile.mkstemp(dir=final.parent, prefix=_part_prefix(final), suffix=_PART + final.suffix)
     os.close(fd)
     try:
         yield temp
@@ -157,6 +174,20 @@ def atomic_path(path: str | os.PathLike) -> Iterator[str]:
         with contextlib.suppress(OSError):
             os.unlink(temp)
         raise
+
+
+def _part_prefix(final: Path) -> str:
+    return f".{final.name[:_NAME_KEPT]}."
+
+
+def part_path(path: str | os.PathLike) -> str:
+    """A new temporary name beside ``path`` (not created): ``.<name>.<random>.part<suffix>``, for a
+    writer that makes the file itself (Blender's save); :func:`remove_leftovers` knows it."""
+    final = Path(path)
+    while True:
+        temp = final.parent / f"{_part_prefix(final)}{secrets.token_hex(6)}{_PART}{final.suffix}"
+        if not os.path.lexists(temp):
+            return str(temp)
 
 
 def _mode_for(final: Path) -> int:
@@ -170,9 +201,12 @@ def _mode_for(final: Path) -> int:
 
 
 def remove_leftovers(path: str | os.PathLike) -> None:
-    """Remove what a killed writer of ``path`` may have left: our temporary files, Blender's ``path@``."""
+    """Remove what a killed writer of ``path`` may have left: our temporary files (and Blender's ``@``
+    temporary of one), Blender's ``path@``."""
     final = Path(path)
-    for leftover in [*final.parent.glob(f".{final.name}.*{_PART}{final.suffix}"), Path(f"{final}@")]:
+    pattern = f"{glob.escape(_part_prefix(final))}*{_PART}{final.suffix}"
+    parts = [*final.parent.glob(pattern), *final.parent.glob(pattern + "@")]
+    for leftover in [*parts, Path(f"{final}@")]:
         with contextlib.suppress(OSError):
             leftover.unlink()
 

@@ -2,9 +2,13 @@
 
 Each report written by the command line carries a ``"run"`` block (:func:`fingerprint`):
 the program version, every input's path, size and modification time, the run's options
-and its output paths. A take is kept instead of run again (:func:`reused_row`) when its
-report is ours, complete (written last, atomically), records the same fingerprint, and its
-result file (and figure, when asked for) is on disk; every other take runs again.
+and its output paths, and every file the opened scene used (its sound files, linked
+libraries, images: ``"used"``, known only once the scene is open, so a later run re-checks the
+files the report lists). A take is kept instead of run again (:func:`reused_row`) when its
+report is ours, complete (written last, atomically), records the same fingerprint (each
+used file still of the same size and modification time), and its result file (and figure,
+when asked for) is on disk; every other take runs again: replacing a take's music or its
+linked rig redoes it.
 
 This is ``detect``'s only skip mechanism: a batch and a ``--manifest`` run use it by default
 (the same command finishes a stopped run, a retried farm task redoes only what is not done),
@@ -40,30 +44,48 @@ def version() -> str:
     return "unknown"
 
 
-def fingerprint(job) -> dict:
-    """What makes a run the same run: version, inputs (size, mtime), options and outputs.
+def _stat(path: str) -> dict:
+    try:
+        st = os.stat(path)
+        return {"path": path, "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+    except OSError:
+        return {"path": path, "size": None, "mtime_ns": None}
+
+
+def fingerprint(job, used=()) -> dict:
+    """What makes a run the same run: version, inputs and used files (size, mtime), options, outputs.
 
     Parameters
     ----------
     job : :class:`dance_keypose.cli.jobs.Job`
+    used : iterable of ``(what, name, path)``
+        The files the opened scene reads (:func:`dance_keypose.blender.scene_files.used_files`).
 
     Returns
     -------
     dict (JSON-ready)
     """
-    inputs = {}
-    for what, path in job.inputs().items():
-        if path:
-            try:
-                st = os.stat(path)
-                inputs[what] = {"path": path, "size": st.st_size, "mtime_ns": st.st_mtime_ns}
-            except OSError:
-                inputs[what] = {"path": path, "size": None, "mtime_ns": None}
+    inputs = {what: _stat(path) for what, path in job.inputs().items() if path}
+    files = [{"what": what, "name": name, **_stat(path)} for what, name, path in used]
     settings = {"options": dataclasses.asdict(job.options), "scene": job.scene,
                 "audio_offset_s": job.audio_offset_s, "bvh_scale": job.bvh_scale,
                 "truth_tolerance_s": job.truth_tolerance_s}
     outputs = {flag: path for flag, path, _ in job.outputs()}
-    return jsonable({"version": version(), "inputs": inputs, "settings": settings, "outputs": outputs})
+    return jsonable({"version": version(), "inputs": inputs, "used": files, "settings": settings,
+                     "outputs": outputs})
+
+
+def _recorded_used(run) -> list[tuple[str, str, str]] | None:
+    """The used files a report's run block lists, or None when it lists them badly (or not at all)."""
+    entries = run.get("used") if isinstance(run, dict) else None
+    if not isinstance(entries, list):
+        return None
+    found = []
+    for entry in entries:
+        if not isinstance(entry, dict) or not all(isinstance(entry.get(k), str) for k in ("what", "name", "path")):
+            return None
+        found.append((entry["what"], entry["name"], entry["path"]))
+    return found
 
 
 def _same(a, b) -> bool:
@@ -75,11 +97,12 @@ def reused_row(job) -> dict | None:
     if not job.report or not os.path.isfile(job.report) or not is_our_json(job.report):
         return None
     report = read_json(job.report)
-    if not isinstance(report, dict) or not _same(report.get("run"), fingerprint(job)):
-        return None
+    used = _recorded_used(report.get("run")) if isinstance(report, dict) else None
+    if used is None or not _same(report.get("run"), fingerprint(job, used)):
+        return None  # something changed, or a report of an older version (which did not list its files)
     status = report.get("status")
     if status == "ok":
-        wanted = [job.output, job.figure]
+        wanted = [job.output, job.figure, job.csv]
         if not all(p is None or (os.path.isfile(p) and os.path.getsize(p) > 0) for p in wanted):
             return None
     elif status != "empty":

@@ -7,7 +7,9 @@ imported, the truth file readable), opens the scene with scripts disabled, check
 :func:`_run`), refuses a tempo out of range from markers or a beats file, and only then
 writes: figure, result ``.blend``, report last (atomically; never cut short by a signal,
 :mod:`.interrupts`). Blender's own chatter and Python warnings are held back while the take
-runs: every warning reaches the report and the user as one line.
+runs and while it saves: every warning reaches the report and the user as one line. The Blender
+file work (open, the files a scene uses, the atomic save) is :mod:`dance_keypose.blender.scene_files`.
+A take holds its result's lock while it runs (:mod:`.locks`): a second writer is refused.
 """
 
 from __future__ import annotations
@@ -19,14 +21,15 @@ import sys
 import tempfile
 import time
 import warnings
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator
 from pathlib import Path
 
-from ..core.errors import AudioError, DanceKeyposeError, InvalidInputError, SceneError
+from ..core.errors import AudioError, DanceKeyposeError, InvalidInputError
 from ..run_options import RunOptions
 from . import interrupts
 from .beat_options import TEMPO_LIMITS_BPM
-from .outputs import GENERATOR, atomic_path, write_json
+from .locks import result_lock
+from .outputs import GENERATOR, atomic_path, part_path, write_json
 from .resume import fingerprint, row_from_report
 from .truth import accuracy, load_truth, truth_times_s
 
@@ -43,7 +46,37 @@ def check_files(job) -> None:
     """
     for what, path in job.inputs().items():
         if path and not os.path.isfile(path):
-            raise InvalidInputError(f"{what} not found: {path}")
+            problem = "is not a regular file" if os.path.exists(path) else "not found"
+            raise InvalidInputError(f"{what} {problem}: {path}")
+    if job.bvh:
+        check_bvh_frame_time(job.bvh)
+
+
+def check_bvh_frame_time(path: str) -> None:
+    """Refuse a BVH whose ``Frame Time:`` is not a positive number of seconds (Blender's importer would
+    keep the scene's own frame rate, and the dance would run at the wrong speed against the music).
+
+    Raises
+    ------
+    InvalidInputError
+    """
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            for n, line in enumerate(f, 1):
+                if line.strip().lower().startswith("frame time:"):
+                    text = line.split(":", 1)[1].strip()
+                    try:
+                        value = float(text)
+                    except ValueError:
+                        value = float("nan")
+                    if not (value > 0 and value < float("inf")):
+                        raise InvalidInputError(f"BVH file {path}, line {n}: 'Frame Time: {text}' is not a "
+                                                "positive number of seconds per frame; fix the header")
+                    return
+                if n > 100_000:  # the header is far shorter: no Frame Time line at all
+                    break
+    except OSError as exc:
+        raise InvalidInputError(f"cannot read the BVH file {path}: {exc.strerror or exc}") from None
 
 
 def check_audio(path: str) -> None:
@@ -90,40 +123,42 @@ def run_job(job) -> dict:
         figure_module()
     if job.bvh and job.audio:
         check_audio(job.audio)
-    import bpy
+    from ..blender.properties import properties_registered
 
-    from ..registration import properties_registered
-
-    with properties_registered():  # left as found: bpy 4.5 hangs at exit with our properties registered
-        with _held_output(show=job.debug) as held, warnings.catch_warnings(record=True) as caught:
+    with result_lock(job.output or job.report), properties_registered():
+        # properties left as found: bpy 4.5 hangs at exit with our properties registered
+        with _held_output(show=job.debug), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             warnings.simplefilter("ignore", ResourceWarning)  # e.g. Blender's BVH importer's open file
-            report, result = _analyse(job)
+            report, result, used = _analyse(job)
         known = [str(w) for w in report.get("warnings", ())]
         report["warnings"] = known + [w for w in _warning_lines(caught) if w not in known]
-        return _finish(job, report, result, truth, start)
+        return _finish(job, report, result, truth, start, used)
 
 
-def _analyse(job) -> tuple[dict, object]:
-    import bpy
+def _analyse(job) -> tuple[dict, object, list]:
+    from ..blender import scene_files
+    from ..blender.run.frame_range import checked_frame_range
 
     if job.blend:
-        try:
-            bpy.ops.wm.open_mainfile(filepath=job.blend, load_ui=False, use_scripts=False)
-        except RuntimeError as exc:  # Blender's report: its first line, once
-            raise InvalidInputError(f"cannot open {job.blend}: {_blender_error(exc)}") from None
-    options = _build_bvh_scene(job) if job.bvh else job.options
-    _check_used_files(job)
-    scene = _pick_scene(job.scene)
-    options, notes = _checked_frame_range(scene, options)
+        scene_files.open_scene(job.blend)
+    options = job.options
+    if job.bvh:
+        name = scene_files.build_bvh_scene(job.bvh, audio=job.audio, audio_offset_s=job.audio_offset_s,
+                                           scale=job.bvh_scale)
+        options = options if options.armature is not None else dataclasses.replace(options, armature=name)
+    used = scene_files.used_files()
+    _check_used_files(job, used)
+    scene = scene_files.pick_scene(job.scene)
+    options, notes = checked_frame_range(scene, options, name="--frame-range {start} {end}")
     report, result = _run(scene, options)
     report["warnings"] = [*notes, *report.get("warnings", ())]
-    blocked = getattr(bpy.app, "autoexec_fail_message", "") if getattr(bpy.app, "autoexec_fail", False) else ""
+    blocked = scene_files.scripts_blocked()
     report["scripts"] = {"auto_run": False if (job.blend or job.bvh) else None, "blocked": blocked or None}
     if blocked:
         report["warnings"].append(f"scripts are disabled and Blender blocked {blocked}: the motion read may "
                                   "differ from what the animator sees with the file trusted")
-    return report, result
+    return report, result, used
 
 
 def _run(scene, options: RunOptions) -> tuple[dict, object]:
@@ -135,7 +170,7 @@ def _run(scene, options: RunOptions) -> tuple[dict, object]:
     return report_dict(result), result
 
 
-def _finish(job, report: dict, result, truth, start: float) -> dict:
+def _finish(job, report: dict, result, truth, start: float, used) -> dict:
     import bpy
 
     status = "ok" if result.written is not None else EMPTY
@@ -150,78 +185,81 @@ def _finish(job, report: dict, result, truth, start: float) -> dict:
         true_s = truth_times_s(truth, frame0=float(result.clock.frame0), fps=result.clock.fps, path=job.truth)
         report["accuracy"] = accuracy(result, true_s, tolerance_s=job.truth_tolerance_s)
     report.update(generator=GENERATOR, status=status, input=job.source or bpy.data.filepath or None,
-                  run=fingerprint(job))
-    saved = job.output if status == "ok" else None
+                  run=fingerprint(job, used))
     with interrupts.writing():  # the files are written whole or not at all
-        if job.figure and status == "ok":
-            with atomic_path(job.figure) as temp:
-                figure_module().write_figure(result, temp, title=job.label, truth_key_pose_times_s=true_s)
-        if saved:
-            Path(saved).parent.mkdir(parents=True, exist_ok=True)
-            try:
-                bpy.ops.wm.save_as_mainfile(filepath=saved, check_existing=False, copy=True)
-            except RuntimeError as exc:
-                raise SceneError(f"cannot save {saved}: {_blender_error(exc)}") from None
-        if job.report:
-            write_json(report, job.report)
+        _write_files(job, report, result, true_s, saved=job.output if status == "ok" else None)
     return row_from_report(job, report, start=start, status=status)
 
 
-def _check_used_files(job) -> None:
+def _write_files(job, report: dict, result, true_s, *, saved: str | None) -> None:
+    """Figure, result and report, or none of them: the figure is drawn to a temporary file first, the
+    report names the result (status ``saving``) before it is saved, so that a run killed between
+    the save and the report leaves a result a later run knows as ours; on a failed save the
+    figure is dropped and the earlier report put back."""
+    from ..blender import scene_files
+
+    with contextlib.ExitStack() as stack:
+        figure = None
+        if job.figure and saved:
+            figure = stack.enter_context(atomic_path(job.figure))  # replaces job.figure when all went well
+            figure_module().write_figure(result, figure, title=job.label, truth_key_pose_times_s=true_s)
+        if job.csv and saved:
+            _write_csv(report, stack.enter_context(atomic_path(job.csv)))  # replaced when all went well
+        if saved:
+            Path(saved).parent.mkdir(parents=True, exist_ok=True)
+            earlier = _read_bytes(job.report)
+            if job.report:
+                write_json({**report, "status": "saving"}, job.report)
+            try:
+                notes = scene_files.save_copy(saved, temp_path=part_path(saved),
+                                              held=lambda: _held_output(show=job.debug))
+            except BaseException:
+                _put_back(job.report, earlier)
+                raise
+            report["warnings"] = [*report.get("warnings", ()), *notes]
+        if job.report:
+            write_json(report, job.report)
+
+
+def _write_csv(report: dict, path: str) -> None:
+    from ..report_csv import csv_text
+
+    with open(path, "w", encoding="utf-8", newline="") as f:
+        f.write(csv_text(report))
+
+
+def _read_bytes(path: str | None) -> bytes | None:
+    try:
+        return Path(path).read_bytes() if path else None
+    except OSError:
+        return None
+
+
+def _put_back(path: str | None, earlier: bytes | None) -> None:
+    if not path:
+        return
+    with contextlib.suppress(OSError):
+        if earlier is None:
+            os.unlink(path)
+        else:
+            with atomic_path(path) as temp:
+                Path(temp).write_bytes(earlier)
+
+
+def _check_used_files(job, used) -> None:
     """No output may be a file the open scene uses (its music, images, linked libraries).
 
     Raises
     ------
     InvalidInputError
     """
-    import bpy
-
     from .outputs import same_file_key
 
-    used = {}
-    for datablocks in (bpy.data.sounds, bpy.data.images, bpy.data.libraries, bpy.data.movieclips):
-        for block in datablocks:
-            path = getattr(block, "filepath", "")
-            if path and not getattr(block, "packed_file", None):
-                used[same_file_key(bpy.path.abspath(path, library=getattr(block, "library", None)))] = block.name
+    names = {same_file_key(path): name for _, name, path in used}
     for flag, path, _ in job.outputs():
-        if path and same_file_key(path) in used:
-            raise InvalidInputError(f"{flag} {path} is a file the scene uses ({used[same_file_key(path)]!r}): "
+        if path and same_file_key(path) in names:
+            raise InvalidInputError(f"{flag} {path} is a file the scene uses ({names[same_file_key(path)]!r}): "
                                     "it is never written; name another file")
-
-
-def _checked_frame_range(scene, options: RunOptions) -> tuple[RunOptions, list[str]]:
-    """``--frame-range`` against the take: wholly outside it is an error, a partial overlap is clipped.
-
-    Raises
-    ------
-    InvalidInputError
-    """
-    if options.frame_range is None:
-        return options, []
-    from ..blender import read
-
-    armature = read.get_armature(scene, options.armature)
-    first, last = (int(v) for v in read.take_frame_range(armature, scene=scene))
-    start, end = (int(v) for v in options.frame_range)
-    if end < first or start > last:
-        raise InvalidInputError(f"--frame-range {start} {end} lies outside the take of {armature.name!r} "
-                                f"(frames {first}-{last}); give frames inside it")
-    clipped = (max(start, first), min(end, last))
-    if clipped == (start, end):
-        return options, []
-    note = (f"--frame-range {start} {end} reaches beyond the take of {armature.name!r} (frames {first}-{last}): "
-            f"analysed frames {clipped[0]}-{clipped[1]}")
-    return dataclasses.replace(options, frame_range=clipped), [note]
-
-
-def _blender_error(exc: BaseException) -> str:
-    """A Blender operator error as one line, without Blender's ``Error:`` prefixes."""
-    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
-    text = lines[0] if lines else type(exc).__name__
-    while text.lower().startswith(("error:", "error ")):
-        text = text[6:].strip()
-    return text
 
 
 def _warning_lines(caught) -> list[str]:
@@ -253,37 +291,6 @@ def _held_output(*, show: bool) -> Iterator[dict]:
                 os.close(fd)
             sink.seek(0)
             held["text"] = sink.read().decode("utf-8", "replace")
-
-
-def _build_bvh_scene(job) -> RunOptions:
-    """An empty file, the BVH imported, the music placed at the take's first frame; return the options."""
-    import bpy
-
-    from ..blender import build, read
-
-    bpy.ops.wm.read_homefile(use_empty=True, use_factory_startup=True)
-    scene = bpy.context.scene
-    armature = build.import_bvh(job.bvh, scene=scene, scale=job.bvh_scale)
-    if job.audio:
-        first = int(read.take_frame_range(armature)[0])
-        build.add_sound_strip(scene, job.audio, audio_offset_s=job.audio_offset_s, frame=first)
-    if job.options.armature is None:
-        return dataclasses.replace(job.options, armature=armature.name)
-    return job.options
-
-
-def _pick_scene(name: str | None):
-    import bpy
-
-    if name is None:
-        return bpy.context.scene
-    scene = bpy.data.scenes.get(name)
-    if scene is None:
-        raise SceneError(f"no scene named {name!r}; scenes: {', '.join(s.name for s in bpy.data.scenes)}")
-    window = getattr(bpy.context, "window", None)
-    if window is not None:
-        window.scene = scene
-    return scene
 
 
 def figure_module():

@@ -51,15 +51,18 @@ def truth_times_s(truth: Mapping, *, frame0: float, fps: float, path=None):
     """
     import numpy as np
 
+    from ..run_result import TakeClock
+
+    clock = TakeClock(fps=float(fps), frame0=frame0)
     kp = truth["key_poses"]
     try:
         if "frames" in kp:
             frames = np.asarray(kp["frames"], dtype=float).reshape(-1)
         else:
             first = float(truth["take_frames"][0]) if truth.get("take_frames") else frame0
-            frames = first + np.asarray(kp["take_s"], dtype=float).reshape(-1) * fps  # s * frames/s
+            frames = TakeClock(fps=float(fps), frame0=first).frames(np.asarray(kp["take_s"], dtype=float).reshape(-1))
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(f"truth file {path}: key poses are not numbers ({exc})") from None
     if not np.all(np.isfinite(frames)):
         raise InvalidInputError(f"truth file {path}: key poses are not finite")
-    return np.sort(frames - frame0) / fps  # frames / (frames/s) = s
+    return np.sort(clock.seconds(frames))

@@ -1,11 +1,15 @@
-"""Audio in: read a file through soundfile, mix to mono.
+"""Audio in: read a file through soundfile (whole, or in blocks of bounded size), mix to mono.
 
-Pure numpy + soundfile; no Blender. Times are seconds, rates in Hz.
+Pure numpy + soundfile; no Blender. Times are seconds, rates in Hz. A file is checked before
+it is decoded (:func:`audio_info`): a rate below :data:`MIN_FILE_SR_HZ` is no music (a 21 kB
+WAV at 1 Hz would decode to hours of noise at the internal 32 kHz).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import os
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -13,6 +17,82 @@ from .errors import AudioError, InvalidInputError
 
 #: More channels than this means the array was probably passed as (channels, n).
 MAX_CHANNELS = 64
+#: Lowest sample rate of an audio file (Hz): telephone speech; music is recorded far above it.
+MIN_FILE_SR_HZ = 8000
+
+
+@dataclasses.dataclass(frozen=True)
+class AudioInfo:
+    """What a file holds before it is decoded: ``n_frames`` samples per channel at ``sr`` Hz."""
+
+    path: str
+    sr: int
+    n_frames: int
+    channels: int
+
+    @property
+    def duration_s(self) -> float:
+        return self.n_frames / self.sr
+
+
+def _soundfile(path: str):
+    try:
+        import soundfile
+    except ImportError as exc:  # pragma: no cover - soundfile ships with the extension
+        raise AudioError(f"cannot read {path!r}: the soundfile package is missing ({exc})") from exc
+    return soundfile
+
+
+def _first_line(exc: BaseException) -> str:
+    return str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+
+
+def audio_info(path) -> AudioInfo:
+    """Check an audio file and say what it holds, without decoding it.
+
+    Raises
+    ------
+    AudioError
+        Missing, not a regular file, not decodable by libsndfile, or a rate below :data:`MIN_FILE_SR_HZ`.
+    """
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise AudioError(f"audio file not found: {path!r}")
+    if not os.path.isfile(path):
+        raise AudioError(f"audio path is not a file: {path!r}")
+    soundfile = _soundfile(path)
+    try:
+        info = soundfile.info(path)
+    except Exception as exc:  # soundfile raises LibsndfileError / RuntimeError / TypeError
+        raise AudioError(f"cannot read audio file {path!r}: {_first_line(exc)}") from exc
+    if info.samplerate < MIN_FILE_SR_HZ:
+        raise AudioError(f"audio file {path!r} has a sample rate of {info.samplerate} Hz, below "
+                         f"{MIN_FILE_SR_HZ} Hz: it is no music recording (check the file's header)")
+    return AudioInfo(path=path, sr=int(info.samplerate), n_frames=int(info.frames), channels=int(info.channels))
+
+
+def mono_blocks(info: AudioInfo, *, block_frames: int) -> Iterator[np.ndarray]:
+    """The file's samples mixed to mono (:func:`to_mono`), ``block_frames`` at a time, in order.
+
+    Their concatenation equals ``to_mono(load_audio(path)[0])``: the same decoder, the same mix.
+
+    Raises
+    ------
+    AudioError
+        The file cannot be decoded (also part-way).
+    """
+    soundfile = _soundfile(info.path)
+    try:
+        with soundfile.SoundFile(info.path) as f:
+            while True:
+                block = f.read(block_frames, dtype="float32", always_2d=False)
+                if block.shape[0] == 0:
+                    return
+                yield to_mono(block)
+    except AudioError:
+        raise
+    except Exception as exc:
+        raise AudioError(f"cannot read audio file {info.path!r}: {_first_line(exc)}") from exc
 
 
 def load_audio(path) -> tuple[np.ndarray, int]:
@@ -32,22 +112,15 @@ def load_audio(path) -> tuple[np.ndarray, int]:
     Raises
     ------
     AudioError
-        The file is missing, is not a file, or libsndfile cannot decode it.
+        The file is missing, is not a file, libsndfile cannot decode it, or its rate is below
+        :data:`MIN_FILE_SR_HZ` (:func:`audio_info`).
     """
-    path = os.fspath(path)
-    if not os.path.exists(path):
-        raise AudioError(f"audio file not found: {path!r}")
-    if not os.path.isfile(path):
-        raise AudioError(f"audio path is not a file: {path!r}")
-    try:
-        import soundfile
-    except ImportError as exc:  # pragma: no cover - soundfile ships with the extension
-        raise AudioError(f"cannot read {path!r}: the soundfile package is missing ({exc})") from exc
+    path = audio_info(path).path
+    soundfile = _soundfile(path)
     try:
         samples, sr = soundfile.read(path, dtype="float32", always_2d=False)
     except Exception as exc:  # soundfile raises LibsndfileError / RuntimeError / TypeError
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise AudioError(f"cannot read audio file {path!r}: {msg}") from exc
+        raise AudioError(f"cannot read audio file {path!r}: {_first_line(exc)}") from exc
     if samples.size == 0:
         raise AudioError(f"audio file {path!r} holds no samples")
     return np.ascontiguousarray(samples, dtype=np.float32), int(sr)

@@ -11,7 +11,8 @@ log(Δ / P)^2]`` for ``P / 2 <= Δ <= 2 P`` is evaluated in blocks of ``P / 2`` 
 predecessor of a block lies before it), so it costs a few numpy operations per half interval. The
 last beat is the last local maximum of C* above half the median of its local maxima; leading and
 trailing beats whose L is at most half the RMS of L on the beats are dropped (silence, an intro
-without a pulse), and a beat moves one frame later where the raw D is higher there. Unlike the §2.4 walk, no early decision is ever kept: a wrong phase in the
+without a pulse), and a beat moves one frame later where the raw D is higher there. Unlike the §2.4 walk, no early
+decision is ever kept: a wrong phase in the
 first bars is repaired by the evidence of the whole piece.
 """
 

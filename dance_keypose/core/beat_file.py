@@ -14,7 +14,8 @@ Formats (told apart by the text itself):
   ``{"time_s": t}`` objects.
 
 The times-only behaviour is that of the adapter's former ``parse_beat_file`` (the adapter,
-``blender/run/beats.py``, now reads beats files only through this reader); the positions are the extension. Pure: no Blender, no path expansion
+``blender/run/beats.py``, now reads beats files only through this reader); the positions are the extension.
+Pure: no Blender, no path expansion
 (the caller resolves ``//`` paths).
 """
 
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +34,10 @@ from .errors import InvalidInputError
 TIME_KEYS = ("beats_s", "beat_times_s", "beats", "times_s")
 #: Second-column labels of annotation tools and their position in bar (1 = downbeat, 0 = unknown).
 LABELS = {"downbeat": 1, "beat": 0}
+#: A beats file larger than this (characters) is not a list of beat times.
+MAX_BYTES = 64 * 2**20
+#: A first column ``0,6000``: digits, one comma, digits (a decimal comma, or ``time,position``).
+_COMMA_PAIR = re.compile(r"^[-+]?\d+,\d+$")
 
 
 @dataclass(frozen=True)
@@ -67,8 +73,11 @@ def read_beat_file(path) -> BeatFile:
     if not os.path.isfile(path):
         raise InvalidInputError(f"beats file not found: {path}")
     try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
+        with open(path, encoding="utf-8-sig") as fh:  # a UTF-8 byte-order mark (Windows editors) is fine
+            text = fh.read(MAX_BYTES + 1)
+        if len(text) > MAX_BYTES:
+            raise InvalidInputError(f"beats file {path} is larger than {MAX_BYTES // 2**20} MB: it is not a "
+                                    "list of beat times")
     except (OSError, UnicodeDecodeError) as err:
         raise InvalidInputError(f"cannot read the beats file {path}: {err}") from None
     return parse_beat_text(text, name=path)
@@ -95,9 +104,27 @@ def parse_beat_text(text: str, *, name: str = "<text>") -> BeatFile:
     pos = pos[first]
     if np.any(pos == 1) and not np.any(pos > 1):  # Beat/DownBeat labels: count on from each downbeat
         pos = _count_from_downbeats(pos)
+    _check_counting(pos, times, name)
     numbered = pos[pos > 0]
     meter = int(numbered.max()) if numbered.size and numbered.max() >= 2 else None
     return BeatFile(times_s=times, positions=pos, meter=meter)
+
+
+def _check_counting(pos: np.ndarray, times: np.ndarray, name: str) -> None:
+    """Positions must count bars: after position p comes p + 1 or a new bar's 1 (0 = unknown breaks the count).
+
+    Raises
+    ------
+    InvalidInputError
+        For a jump (1, 2, 3, 4, 7): the meter would be read as the largest position.
+    """
+    prev, cur = pos[:-1], pos[1:]
+    bad = np.flatnonzero((prev > 0) & (cur > 0) & (cur != prev + 1) & (cur != 1))
+    if bad.size:
+        i = int(bad[0]) + 1
+        raise InvalidInputError(f"beats file {name}: the positions in bar do not count (position {int(pos[i])} "
+                                f"after {int(pos[i - 1])} at {times[i]:.3f} s; a bar counts 1, 2, ... and starts "
+                                "again at 1): fix them or drop the second column")
 
 
 def _count_from_downbeats(pos: np.ndarray) -> np.ndarray:
@@ -139,6 +166,7 @@ def _parse_json(text: str, name: str) -> tuple[np.ndarray, np.ndarray | None]:
 
 
 def _parse_lines(text: str, name: str) -> tuple[np.ndarray, np.ndarray | None]:
+    _refuse_decimal_commas(text, name)
     values, positions = [], []
     for n, line in enumerate(text.splitlines(), 1):
         line = line.split("#", 1)[0].strip()
@@ -155,6 +183,27 @@ def _parse_lines(text: str, name: str) -> tuple[np.ndarray, np.ndarray | None]:
     if not positions or any(p is None for p in positions):
         return times, None  # a column of positions counts only when every line has one
     return times, np.asarray(positions, dtype=int)
+
+
+def _refuse_decimal_commas(text: str, name: str) -> None:
+    """Refuse times written with a decimal comma (``0,6000``), which would read as time 0, position 6000.
+
+    A first column ``digits,digits`` is a decimal comma when the digits after the comma are no
+    position in bar (a leading zero, or more than :func:`_position` accepts); one such line makes the
+    whole file one of decimal commas. (``3,1`` alone could be ``time,position`` and is read so.)
+
+    Raises
+    ------
+    InvalidInputError
+    """
+    for n, line in enumerate(text.splitlines(), 1):
+        first = line.split("#", 1)[0].replace(";", " ").split()
+        if not first or not _COMMA_PAIR.match(first[0]):
+            continue
+        after = first[0].split(",", 1)[1]
+        if after.startswith("0") or _position(after) is None:
+            raise InvalidInputError(f"beats file {name}, line {n}: {first[0]!r} has a decimal comma; write the "
+                                    f"times with a decimal point ({first[0].replace(',', '.')})")
 
 
 def _position(col: str) -> int | None:

@@ -7,7 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 
 
-def _frozen(a, dtype=np.float64) -> np.ndarray:
+def frozen_array(a, dtype=np.float64) -> np.ndarray:
+    """``a`` as a read-only array of ``dtype`` (a copy)."""
     arr = np.array(a, dtype=dtype)
     arr.setflags(write=False)
     return arr
@@ -52,6 +53,14 @@ class BeatResult:
         Beats per bar (2, 3, 4; 6/8 felt in 2), None when unsure.
     meter_confidence : float
         0..1 (1 for a meter and downbeat the user gave).
+    alternatives : tuple of :class:`.grid_choice.GridCandidate`
+        The runner-up grids of the grid decision (``robust``), best first: each with its beats, tempo,
+        meter, phase, score (log-evidence) and a one-line why; empty for ``paper``.
+    grid_why : str
+        One line: why the grid was chosen over the next alternative ("" for ``paper``).
+    candidates : tuple of :class:`.grid_choice.GridCandidate`
+        Every candidate grid the music's decision weighed, the chosen one included (empty for ``paper``):
+        the grid decision with the dancer (:mod:`.grid_decision`) chooses among them again.
     """
 
     beat_times_s: np.ndarray
@@ -69,16 +78,21 @@ class BeatResult:
     beat_in_bar: np.ndarray | None = None
     meter: int | None = None
     meter_confidence: float = 0.0
+    alternatives: tuple = ()
+    grid_why: str = ""
+    candidates: tuple = ()
 
     def __post_init__(self):
         for name in ("beat_times_s", "strength", "onset", "band_onsets"):
-            object.__setattr__(self, name, _frozen(getattr(self, name),
+            object.__setattr__(self, name, frozen_array(getattr(self, name),
                                                    np.float32 if "onset" in name else np.float64))
         counts = np.zeros(self.beat_times_s.size, int) if self.beat_in_bar is None else self.beat_in_bar
-        object.__setattr__(self, "beat_in_bar", _frozen(counts, np.int64))
+        object.__setattr__(self, "beat_in_bar", frozen_array(counts, np.int64))
         if self.beat_in_bar.shape != self.beat_times_s.shape:
             raise ValueError(f"beat_in_bar has shape {self.beat_in_bar.shape}, the beats {self.beat_times_s.shape}")
         object.__setattr__(self, "warnings", tuple(self.warnings))
+        object.__setattr__(self, "alternatives", tuple(self.alternatives))
+        object.__setattr__(self, "candidates", tuple(self.candidates))
 
     @property
     def bar(self) -> np.ndarray:
@@ -93,7 +107,7 @@ class BeatResult:
 
     @classmethod
     def empty(cls, *, warnings=(), onset=None, onset_fps: float = 0.0, band_onsets=None,
-              bands_hz=(), method: str = "robust") -> "BeatResult":
+              bands_hz=(), method: str = "robust") -> BeatResult:
         """A result with no beat (degenerate input); ``warnings`` says why."""
         onset = np.zeros(0, np.float32) if onset is None else onset
         if band_onsets is None:

@@ -55,7 +55,7 @@ def _parabolic(y: np.ndarray, i: int) -> float:
     return float(i)
 
 
-def _interval_paper(d: np.ndarray, lag_lo: int, lag_hi: int) -> float:
+def interval_paper(d: np.ndarray, lag_lo: int, lag_hi: int) -> float:
     """Eq. (4) as printed: the highest peak of R_DD inside the lag range (integer frames)."""
     r = autocorrelation(d, lag_hi + 1)
     peaks, _ = scipy.signal.find_peaks(r[:lag_hi + 2])
@@ -70,7 +70,7 @@ def _prior(lags: np.ndarray, fps: float, center_bpm: float, std_oct: float) -> n
     return np.exp(-0.5 * (np.log2(bpm / center_bpm) / std_oct) ** 2)
 
 
-def _interval_robust(d: np.ndarray, lag_lo: int, lag_hi: int, fps: float,
+def interval_robust(d: np.ndarray, lag_lo: int, lag_hi: int, fps: float,
                      hint_bpm: float | None) -> float:
     """Eq. (4) with a mean-removed, unbiased R_DD weighted by a log-normal tempo prior (octave choice)."""
     n = d.size
@@ -107,7 +107,7 @@ def pulse_correlation(d: np.ndarray, interval: float, *, start: int = 0, stop: i
 
 # ----------------------------------------------------------------------------- §2.4
 
-def _track_paper(d: np.ndarray, start: int, interval: float, half: int) -> list[int]:
+def track_paper(d: np.ndarray, start: int, interval: float, half: int) -> list[int]:
     """§2.4 as printed: each next beat is the local maximum of D around previous + interval."""
     beats = [start]
     n = d.size
@@ -121,7 +121,7 @@ def _track_paper(d: np.ndarray, start: int, interval: float, half: int) -> list[
     return beats
 
 
-def _walk(d: np.ndarray, t0: int, direction: int, interval: float, half: int, floor: float,
+def walk(d: np.ndarray, t0: int, direction: int, interval: float, half: int, floor: float,
           first: int, last: int) -> tuple[list[int], int]:
     """§2.4 from beat frame ``t0``, forward (``direction=+1``) to the music's end or backward (-1)
     to its start: each next beat is the maximum of D, mildly weighted towards the predicted time,
@@ -152,7 +152,7 @@ def _walk(d: np.ndarray, t0: int, direction: int, interval: float, half: int, fl
     return out, coasted
 
 
-def _track_robust(d: np.ndarray, start: int, interval: float, half: int, floor: float,
+def track_robust(d: np.ndarray, start: int, interval: float, half: int, floor: float,
                   first: int, last: int) -> tuple[list[int], int, int]:
     """§2.4 forward from the beat start ``start`` to the music's end, then backward from it to
     the music's start for beats the start missed.
@@ -160,17 +160,17 @@ def _track_robust(d: np.ndarray, start: int, interval: float, half: int, floor: 
     Returns the beat frames (increasing), how many of them come from the backward
     tracking (they precede ``start``) and how many were coasted.
     """
-    fwd, c_fwd = _walk(d, start, +1, interval, half, floor, first, last)
-    bwd, c_bwd = _walk(d, start, -1, interval, half, floor, first, last)
+    fwd, c_fwd = walk(d, start, +1, interval, half, floor, first, last)
+    bwd, c_bwd = walk(d, start, -1, interval, half, floor, first, last)
     return bwd[::-1] + [start] + fwd, len(bwd), c_fwd + c_bwd
 
 
-def _active_range(d: np.ndarray, level: float) -> tuple[int, int]:
+def active_range(d: np.ndarray, level: float) -> tuple[int, int]:
     on = np.flatnonzero(d >= ACTIVE_FRACTION * level)
     return (int(on[0]), int(on[-1])) if on.size else (0, d.size - 1)
 
 
-def _robust_phase(dt: np.ndarray, interval: float, half: int, floor: float,
+def robust_phase(dt: np.ndarray, interval: float, half: int, floor: float,
                   first: int, last: int) -> tuple[int, list[int], int, int]:
     """Beat start (eq. 5) and the tracked path (§2.4) with the best score.
 
@@ -184,7 +184,7 @@ def _robust_phase(dt: np.ndarray, interval: float, half: int, floor: float,
     Returns ``(start, frames, n_before_start, coasted)``.
     """
     seg = int(PHASE_INTERVALS * interval) + 1
-    smooth = _smooth(dt, max(half / 3.0, 1.0))
+    smooth = gaussian_smooth(dt, max(half / 3.0, 1.0))
     span = max(last - first - seg, 0)
     starts = sorted({first + int(round(j * span / max(PHASE_SEGMENTS - 1, 1))) for j in range(PHASE_SEGMENTS)})
     best, tracked = None, {}
@@ -200,17 +200,17 @@ def _robust_phase(dt: np.ndarray, interval: float, half: int, floor: float,
             lo, hi = max(anchor - half, 0), min(anchor + half + 1, dt.size)
             start = lo + int(np.argmax(dt[lo:hi]))  # snap the phase onto its onset
             if s0 != first:  # carry a later phase back to the music's start
-                back, _ = _walk(dt, start, -1, interval, half, floor, first, last)
+                back, _ = walk(dt, start, -1, interval, half, floor, first, last)
                 start = back[-1] if back else start
             if start not in tracked:  # phases that meet at one start share one path
-                path, n_back, coasted = _track_robust(dt, start, interval, half, floor, first, last)
+                path, n_back, coasted = track_robust(dt, start, interval, half, floor, first, last)
                 tracked[start] = (float(dt[path].mean()), start, path, n_back, coasted)
             if best is None or tracked[start][0] > best[0]:
                 best = tracked[start]
     return best[1], best[2], best[3], best[4]
 
 
-def _smooth(d: np.ndarray, sigma: float) -> np.ndarray:
+def gaussian_smooth(d: np.ndarray, sigma: float) -> np.ndarray:
     radius = int(np.ceil(3 * sigma))
     k = np.exp(-0.5 * (np.arange(-radius, radius + 1) / sigma) ** 2)
     return np.convolve(d, k / k.sum(), mode="same")

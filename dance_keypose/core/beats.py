@@ -25,12 +25,14 @@ Two methods share that structure (``BeatParams.method``):
     over pauses on the predicted grid, a slowly adapting interval, stopping
     where the music stops), then weak leading and trailing beats dropped (an
     intro without a pulse). When the programme finds nothing, the previous
-    phase search (:func:`.beat_steps._robust_phase`) is used.
+    phase search (:func:`.beat_steps.robust_phase`) is used.
 
-Then the meter and the count of each beat (:mod:`.meter`). Before it, ``robust`` without a tempo hint
-checks the octave against the beats' accents (:mod:`.beat_octave`): beats that alternate strong-weak
-and form no clear bar while the grid at half the tempo does are halved (not with a forced meter);
-beats whose midpoints are as strong as they are, with no alternation, are doubled. A warning says so.
+Then the grid decision and the count of each beat. ``robust`` scores the tracker's grid, the grids at
+twice and half its tempo (not with a tempo hint: the user chose the level) and the grid shifted by half
+a beat, each without a meter and in bars of 2, 3 and 4 at every phase, on the music's evidence (onset
+accents, the low band, the harmonic change, a tempo prior: :mod:`.grid_choice`), and keeps the best;
+the runner-ups are in ``BeatResult.alternatives``, a warning says when the grid is not the tracker's.
+``paper`` counts the beats with :func:`.meter.estimate_meter` as before.
 
 ``start_s`` is the first beat of the global sequence (``"paper"``: eq. 5's t_st);
 ``n_before_start`` beats were added before it by backward tracking.
@@ -45,22 +47,39 @@ import scipy.ndimage
 import scipy.signal
 
 from .audio import to_mono
-from .beat_result import BeatResult
-from .beat_steps import (ONSET_FLOOR_FRACTION, TEMPO_SMOOTH_FRAMES, _active_range, _interval_paper,  # noqa: F401
-                         _interval_robust, _robust_phase, _smooth, _track_paper, _track_robust, autocorrelation,
-                         pulse_correlation)
 from .beat_dp import TRIM_FRACTION, dp_beats, local_score
-from .beat_steps import _walk
+from .beat_result import BeatResult
+from .beat_steps import (
+    ONSET_FLOOR_FRACTION,
+    TEMPO_SMOOTH_FRAMES,
+    active_range,
+    gaussian_smooth,
+    interval_paper,
+    interval_robust,
+    pulse_correlation,
+    robust_phase,
+    track_paper,
+    walk,
+)
 from .errors import InvalidInputError
-from .beat_octave import double, halve
+from .grid_choice import MusicEvidence
+from .harmony import chroma_weights
 from .meter import check_meter, estimate_meter, renumber_from_downbeat
-from .onsets import (INTERNAL_SR, band_bins, bin_frequencies, internal_rate, is_real, onset_bands, stft_sizes,
-                     to_internal_rate)
-from .params import BeatParams
+from .music_grid import decide_music_grid
+from .onsets import (
+    CHROMA_STEP,
+    INTERNAL_SR,
+    band_bins,
+    bin_frequencies,
+    internal_rate,
+    is_real,
+    onset_bands,
+    stft_sizes,
+    to_internal_rate,
+)
+from .params import BEAT_METHODS as METHODS
+from .params import TEMPO_LIMITS_BPM, BeatParams
 
-METHODS = ("paper", "robust")
-#: Tempo range any user setting must stay inside (BPM).
-TEMPO_LIMITS_BPM = (20.0, 400.0)
 #: Sample rates accepted (Hz): below 1 Hz there is no sound to speak of (and no resampler); above
 #: 100 MHz the resampler's filter (6 taps per unit of the rate factor) would take gigabytes.
 MIN_SR_HZ = 1.0
@@ -195,12 +214,13 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     x = to_internal_rate(x, sr=sr)  # rebinding frees the mono mix early (memory)
     sub = None if progress is None else (lambda f: progress(0.8 * f))
     # x is at internal_rate(sr) already: onset_bands does not resample it again
+    n_window, _ = stft_sizes(window_s=params.window_s, hop_s=params.hop_s)
     ob = onset_bands(x, sr=internal_rate(sr), window_s=params.window_s, hop_s=params.hop_s,
                      bands_hz=user_bands_req + extra, compression=ROBUST_COMPRESSION if robust else None,
-                     progress=sub)
+                     progress=sub, chroma_weights=chroma_weights(bin_frequencies(n_window)) if robust else None)
     low = ob.band_onsets[n_user] if extra else None
     result = _track(ob.band_onsets[:n_user], ob.fps, params, warns, low_onset=low, bands_hz=ob.bands_hz[:n_user],
-                    first_downbeat_s=first_downbeat_s)
+                    first_downbeat_s=first_downbeat_s, chroma=ob.chroma)
     if progress is not None:
         progress(1.0)
     return result
@@ -255,9 +275,9 @@ def _dp_path(dt: np.ndarray, interval: float, half: int, floor: float, first: in
     after its last beat, then weak leading/trailing beats trimmed. Returns ``(start, frames, n_back, coasted)``."""
     core = dp_beats(dt, interval)
     if core.size == 0:
-        return _robust_phase(dt, interval, half, floor, first, last)
-    bwd, c_bwd = _walk(dt, int(core[0]), -1, interval, half, floor, first, last)
-    fwd, c_fwd = _walk(dt, int(core[-1]), +1, interval, half, floor, first, last)
+        return robust_phase(dt, interval, half, floor, first, last)
+    bwd, c_bwd = walk(dt, int(core[0]), -1, interval, half, floor, first, last)
+    fwd, c_fwd = walk(dt, int(core[-1]), +1, interval, half, floor, first, last)
     frames = np.array(bwd[::-1] + core.tolist() + fwd, dtype=int)
     frames = frames[(frames >= 0) & (frames < dt.size)]
     score = local_score(dt, interval)
@@ -272,7 +292,7 @@ def _dp_path(dt: np.ndarray, interval: float, half: int, floor: float, first: in
 
 
 def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[str], *, low_onset, bands_hz,
-           first_downbeat_s) -> BeatResult:
+           first_downbeat_s, chroma=None) -> BeatResult:
     """Eqs. (4), (5), §2.4 and the meter on per-band onsets ``(n_bands, n_frames)`` at ``fps``."""
     robust = params.method == "robust"
     d = band_onsets.sum(axis=0)  # eq. (3), bands summed
@@ -299,50 +319,53 @@ def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[
         if low_onset is not None and low_onset.mean() > 0:
             dt = dt + low_onset / low_onset.mean()
         # tempo from the whole-spectrum D, lightly smoothed (timing jitter blurs R_DD's peaks)
-        interval = _interval_robust(_smooth(d / d.mean(), TEMPO_SMOOTH_FRAMES), lag_lo, lag_hi, fps,
+        interval = interval_robust(gaussian_smooth(d / d.mean(), TEMPO_SMOOTH_FRAMES), lag_lo, lag_hi, fps,
                                     params.tempo_hint_bpm)
     else:
         dt = d
-        interval = _interval_paper(d, lag_lo, lag_hi)
+        interval = interval_paper(d, lag_lo, lag_hi)
     half = max(int(round(params.search_fraction * interval)), 1)
     if robust:
         dlevel = float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
-        first, last = _active_range(dt, dlevel)
+        first, last = active_range(dt, dlevel)
 
         def grid(iv):
             h = max(int(round(params.search_fraction * iv)), 1)
             return (iv, h) + _dp_path(dt, iv, h, ONSET_FLOOR_FRACTION * dlevel, first, last)
 
         interval, half, start, frames, n_back, coasted = grid(interval)
-        if params.tempo_hint_bpm is None:  # the octave the beats' accents mark (:mod:`.beat_octave`)
-            for rule in ((halve, double) if params.meter is None else (double,)):
-                alt = rule(grid, frames, interval, lag_lo, lag_hi, fps, d, low_onset)
-                if alt is not None:
-                    (interval, half, start, frames, n_back, coasted), note = alt
-                    warns.append(note)
-                    break
         if coasted:
             warns.append(f"{coasted} beat(s) fell where the music has no onset (a pause?): "
                          "kept on the predicted grid")
     else:
         r = pulse_correlation(d, interval)  # eq. (5)
         start = int(np.argmax(r))
-        frames, n_back = _track_paper(d, start, interval, half), 0  # forward only, as printed
+        frames, n_back = track_paper(d, start, interval, half), 0  # forward only, as printed
     frames_arr = np.asarray(frames, dtype=int)
     inside = (frames_arr >= 0) & (frames_arr < n)
     n_back = int(np.count_nonzero(inside[:n_back]))
     frames_arr = frames_arr[inside]
     if frames_arr.size < 2:
         return empty("fewer than two beats could be tracked")
-    strength = d[frames_arr] / level  # D(t) at the beat / the piece's maximum (issue 2)
     interval_s = interval / fps
+    start_s = (start + ONSET_OFFSET_FRAMES) / fps
+    times = (frames_arr + ONSET_OFFSET_FRAMES) / fps
+    grid = {"alternatives": (), "grid_why": "", "candidates": ()}
+    if robust:
+        ev = MusicEvidence(onset=d, fps=fps, low=low_onset, chroma=chroma, offset_frames=ONSET_OFFSET_FRAMES,
+                          chroma_step=CHROMA_STEP)
+        times, counts, meter, conf, interval_s, grid = decide_music_grid(ev, frames_arr, interval_s, params, warns)
+        frames_arr = np.clip(np.round(times * fps - ONSET_OFFSET_FRAMES).astype(int), 0, n - 1)
+        n_back = int(np.count_nonzero(times < start_s - 1e-9))
+        start_s = float(times[min(n_back, times.size - 1)])
+    else:
+        m = estimate_meter(frames_arr, onset=d, low_onset=low_onset, meter=params.meter)
+        counts, meter, conf = m.beat_in_bar, m.meter, m.confidence
     tempo = 60.0 / interval_s
     if tempo <= params.tempo_min_bpm * 1.02 or tempo >= params.tempo_max_bpm * 0.98:
         warns.append(f"tempo {tempo:.1f} BPM is at the edge of the range "
                      f"{params.tempo_min_bpm:g}-{params.tempo_max_bpm:g} BPM: widen it or give a hint")
-    times = (frames_arr + ONSET_OFFSET_FRAMES) / fps
-    m = estimate_meter(frames_arr, onset=d, low_onset=low_onset, meter=params.meter)
-    counts, meter, conf = m.beat_in_bar, m.meter, m.confidence
+    strength = d[frames_arr] / level  # D(t) at the beat / the piece's maximum (issue 2)
     if first_downbeat_s is not None:
         if meter is None:
             warns.append("first_downbeat_s needs a meter: the music's is unclear, give one (meter=3, --meter 3)")
@@ -352,7 +375,7 @@ def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[
         warns.append(f"the music does not mark the bars of {meter}: counted from the first beat; mark the first "
                      "downbeat by hand (Adjust Beats: Downbeat Here, or --first-downbeat)")
     return BeatResult(beat_times_s=times, interval_s=float(interval_s), tempo_bpm=float(tempo),
-                      start_s=(start + ONSET_OFFSET_FRAMES) / fps, strength=np.clip(strength, 0.0, 1.0),
+                      start_s=start_s, strength=np.clip(strength, 0.0, 1.0),
                       onset=d, onset_fps=fps, band_onsets=band_onsets, bands_hz=bands_hz, warnings=tuple(warns),
                       method=params.method, n_before_start=n_back, beat_in_bar=counts, meter=meter,
-                      meter_confidence=conf)
+                      meter_confidence=conf, **grid)

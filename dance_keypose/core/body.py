@@ -7,11 +7,11 @@ y perpendicular to both, paper Fig. 4), feet and the centre of mass (CM) in worl
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 from numpy.lib.stride_tricks import sliding_window_view
+from scipy.interpolate import CubicSpline
 from scipy.ndimage import gaussian_filter1d, median_filter
 
 from .errors import InvalidInputError
@@ -99,7 +99,9 @@ def validate_positions(positions: Mapping[str, np.ndarray], *, fps: float) -> tu
     if fps_f < MIN_FPS:
         raise InvalidInputError(f"fps must be >= {MIN_FPS:g} frame per second, got {fps!r}")
     if not isinstance(positions, Mapping):
-        raise InvalidInputError(f"positions must be a mapping role -> (n_frames, 3) array, got {type(positions).__name__}")
+        raise InvalidInputError(
+            f"positions must be a mapping role -> (n_frames, 3) array, got {type(positions).__name__}"
+        )
     missing = [r for r in REQUIRED_ROLES if r not in positions]
     if missing:
         raise InvalidInputError(f"positions lack the required role(s) {missing}; required: {list(REQUIRED_ROLES)}")
@@ -252,34 +254,17 @@ def analysis_grid(n_frames: int, *, fps: float, rate_hz: float = ANALYSIS_RATE_H
     return np.arange(n_grid) / rate_hz
 
 
-def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
-                rate_hz: float = ANALYSIS_RATE_HZ, path_s: float | None = None
-                ) -> tuple[dict, np.ndarray, str]:
-    """Smoothed speeds of the parts of :data:`dance_keypose.core.params.PARTS` (§3.2.1).
+def part_velocities(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
+                    rate_hz: float = ANALYSIS_RATE_HZ) -> tuple[dict, np.ndarray, str]:
+    """Smoothed velocities of the parts of :data:`dance_keypose.core.params.PARTS` on the analysis grid.
 
-    The positions (and the centre of mass) are interpolated onto the fixed grid of
-    :func:`analysis_grid` (cubic spline through the frames; a take whose frames are the grid is
-    used as it is), Gaussian-smoothed there (sigma ``sigma_s`` seconds, per role when a mapping;
-    the CM with the largest sigma of the roles) and differentiated (central differences). Hands are measured
-    in the body-local frame, feet and the CM in world space; with ``path_s``, the speed of the CM
-    is the lower of its world speed and its speed relative to the dancer's path (the velocity
-    minus :func:`path_drift` over ``path_s`` seconds), so a dancer travelling across the floor who
-    holds a pose stops there, and so is each foot's, relative to the drift beyond
-    :data:`FOOT_DRIFT_MPS` (a planted foot gliding with the travel or a turn is planted). Every step after the interpolation is the same at any frame rate.
-
-    Parameters
-    ----------
-    arrays : mapping role -> np.ndarray [shape=(n_frames, 3)], metres, finite
-    fps : float >= :data:`MIN_FPS`
-    sigma_s : float >= 0 or mapping role -> float, seconds
-    rate_hz : float > 0, rate of the analysis grid
-    path_s : float > 0, optional, seconds; None measures the CM in world space only (the paper)
+    The tracks of :func:`part_speeds` (hands in the body-local frame, feet and the CM in the world),
+    interpolated, smoothed and differentiated as it says; ``part_speeds`` is their norm.
 
     Returns
     -------
-    speeds : dict part -> np.ndarray [shape=(n_grid,)], m/s on the grid
-    grid_s : np.ndarray [shape=(n_grid,)], the grid's times (s); ``1 / (grid_s[1] - grid_s[0])``
-        is the rate actually used
+    velocities : dict part -> np.ndarray [shape=(n_grid, 3)], m/s on the grid
+    grid_s : np.ndarray [shape=(n_grid,)], the grid's times (s)
     cm_method : str
     """
     cm, method = centre_of_mass(arrays)  # linear in the positions: interpolation and smoothing commute with it
@@ -308,15 +293,50 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
     rows = np.ascontiguousarray(rows)
     sm = {r: rows[3 * i:3 * i + 3].T for i, r in enumerate(roles)}
     cm = rows[-3:].T
-    if path_s is not None:
-        method += f"; also relative to the dancer's path (drift over {path_s:.2f} s)"
     rot = body_frame(sm["waist"], sm["hip_l"], sm["hip_r"])
     tracks = {
         "hand_l": to_local(sm["hand_l"], sm["waist"], rot),
         "hand_r": to_local(sm["hand_r"], sm["waist"], rot),
         "foot_l": sm["foot_l"], "foot_r": sm["foot_r"], "cm": cm,
     }
-    vel = {p: velocity(tracks[p], fps=rate) for p in PARTS}
+    return {p: velocity(tracks[p], fps=rate) for p in PARTS}, grid_s, method
+
+
+def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
+                rate_hz: float = ANALYSIS_RATE_HZ, path_s: float | None = None
+                ) -> tuple[dict, np.ndarray, str]:
+    """Smoothed speeds of the parts of :data:`dance_keypose.core.params.PARTS` (§3.2.1).
+
+    The positions (and the centre of mass) are interpolated onto the fixed grid of
+    :func:`analysis_grid` (cubic spline through the frames; a take whose frames are the grid is
+    used as it is), Gaussian-smoothed there (sigma ``sigma_s`` seconds, per role when a mapping;
+    the CM with the largest sigma of the roles) and differentiated (central differences). Hands are measured
+    in the body-local frame, feet and the CM in world space; with ``path_s``, the speed of the CM
+    is the lower of its world speed and its speed relative to the dancer's path (the velocity
+    minus :func:`path_drift` over ``path_s`` seconds), so a dancer travelling across the floor who
+    holds a pose stops there, and so is each foot's, relative to the drift beyond
+    :data:`FOOT_DRIFT_MPS` (a planted foot gliding with the travel or a turn is planted). Every step after the
+    interpolation is the same at any frame rate.
+
+    Parameters
+    ----------
+    arrays : mapping role -> np.ndarray [shape=(n_frames, 3)], metres, finite
+    fps : float >= :data:`MIN_FPS`
+    sigma_s : float >= 0 or mapping role -> float, seconds
+    rate_hz : float > 0, rate of the analysis grid
+    path_s : float > 0, optional, seconds; None measures the CM in world space only (the paper)
+
+    Returns
+    -------
+    speeds : dict part -> np.ndarray [shape=(n_grid,)], m/s on the grid
+    grid_s : np.ndarray [shape=(n_grid,)], the grid's times (s); ``1 / (grid_s[1] - grid_s[0])``
+        is the rate actually used
+    cm_method : str
+    """
+    vel, grid_s, method = part_velocities(arrays, fps=fps, sigma_s=sigma_s, rate_hz=rate_hz)
+    rate = 1.0 / (grid_s[1] - grid_s[0])  # samples per second of the grid
+    if path_s is not None:
+        method += f"; also relative to the dancer's path (drift over {path_s:.2f} s)"
     speeds = {p: np.linalg.norm(v, axis=1) for p, v in vel.items()}
     if path_s is not None:  # still in the world, or still relative to the path while travelling
         hands = [speeds[p] for p in ("hand_l", "hand_r")]

@@ -17,7 +17,8 @@ merged into an earlier stop is NOT a stop. With take thresholds a stop lasts: a 
 is stopped at a beat also when one of its stops (the run below ``min_speed_mps`` holding a
 candidate, :func:`held_runs`) reaches into the window of the beat nearest to its candidate
 (:func:`stops_reaching`: a stop that lasts is stopped on its own beat, never on the next -- a
-movement starting slowly after a hold is no new stop); and the body must be at rest as a whole at one instant of the window
+movement starting slowly after a hold is no new stop); and the body must be at rest as a whole at one instant of the
+window
 (:func:`body_stopped`): the CM and the components at rest at the same sample, not each at its
 own moment of the window (a hand stopping a quarter beat before the beat while the feet stop a
 quarter beat after it is no key pose).
@@ -276,16 +277,16 @@ def stopped_components(stopped: dict) -> dict:
             "feet": stopped["foot_l"] & stopped["foot_r"]}
 
 
-def coincidences(candidates, planted, grid_s, mode, min_components, window_s):
+def coincidences(candidates, planted, grid_s, uses_cm, min_components, window_s):
     """Without music: key poses where candidates coincide within ``window_s``, at their median.
 
     Clusters start at the earliest unused candidate of any part the mode uses (hands, the feet's
-    rise/decay points, and the CM in ``no_music``) and take every such candidate up to
+    rise/decay points, and the CM when ``uses_cm``: mode ``no_music``) and take every such candidate up to
     ``window_s`` later. Hands and CM count when one of their candidates is in the cluster; the
     feet when both are stopped at the cluster's median time (planted there, or a rise/decay point
     within ``window_s``).
     """
-    parts = ("hand_l", "hand_r") + FEET + (("cm",) if mode == "no_music" else ())
+    parts = ("hand_l", "hand_r") + FEET + (("cm",) if uses_cm else ())
     times = np.concatenate([candidates[p] for p in parts])
     labels = np.concatenate([np.full(candidates[p].size, i) for i, p in enumerate(parts)])
     order = np.argsort(times, kind="stable")
@@ -299,6 +300,6 @@ def coincidences(candidates, planted, grid_s, mode, min_components, window_s):
         i = j
     medians = np.asarray(medians, dtype=float)
     feet = stopped_components(stopped_at(medians, window_s, candidates, planted, grid_s))["feet"]
-    keep = [("hand_l" in m) + ("hand_r" in m) + bool(f) >= min_components and (mode != "no_music" or "cm" in m)
+    keep = [("hand_l" in m) + ("hand_r" in m) + bool(f) >= min_components and (not uses_cm or "cm" in m)
             for m, f in zip(members, feet)]
     return medians[np.asarray(keep, dtype=bool)] if medians.size else medians

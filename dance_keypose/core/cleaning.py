@@ -21,9 +21,9 @@ where the skeleton is not tracked) are cleaned before the speeds are taken (:mod
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Mapping
 
 import numpy as np
 from scipy.ndimage import median_filter

@@ -10,7 +10,7 @@ clusters of the largest mean silhouette (Rousseeuw 1987; the bars: many items of
 from __future__ import annotations
 
 import numpy as np
-from scipy.cluster.hierarchy import cut_tree, fcluster, linkage
+from scipy.cluster.hierarchy import fcluster, linkage
 from scipy.spatial.distance import squareform
 
 from .move_params import LabelParams
@@ -60,13 +60,28 @@ def silhouette(dist: np.ndarray, clusters: np.ndarray) -> float:
     return float(s.mean())
 
 
+def partitions_after_merges(z: np.ndarray, ks: list) -> np.ndarray:
+    """Cluster ids of the items after merges ``0 .. k`` of the linkage ``z``, for each ``k`` of ``ks``: the
+    clusters ``cut_tree(z, n_clusters=n - k - 1)`` gives, replayed merge by merge (``cut_tree`` walks the
+    whole tree for every cut: 0.17 s for the 80 bars of a 3-minute take against a few milliseconds)."""
+    n = z.shape[0] + 1
+    cid = np.arange(n)
+    want = {int(k): i for i, k in enumerate(ks)}
+    out = np.zeros((n, len(ks)), dtype=int)
+    for k, (a, b) in enumerate(z[:, :2].astype(int)):
+        cid[(cid == a) | (cid == b)] = n + k
+        if k in want:
+            out[:, want[k]] = cid
+    return out
+
+
 def silhouette_cut(z: np.ndarray, dist: np.ndarray, max_height: float = np.inf) -> float:
     """The linkage height to cut at: the middle between successive merge heights whose clusters
     (2 .. n - 1 of them) have the largest mean :func:`silhouette` (the fewest clusters on a tie),
     among the cuts at most ``max_height`` (without one: ``max_height``).
 
     ``z`` must be monotonic (``single``, ``complete``, ``average``, ``weighted`` linkage): cutting
-    between merge ``k`` and ``k + 1`` leaves ``n - k - 1`` clusters, all taken by one ``cut_tree``.
+    between merge ``k`` and ``k + 1`` leaves ``n - k - 1`` clusters (:func:`partitions_after_merges`).
     ``max_height`` keeps items as far apart as the take's typical pair out of one cluster: on a
     dance that never repeats, the silhouette alone takes two clusters, one odd bar against all the
     others (all "the same move")."""
@@ -76,7 +91,7 @@ def silhouette_cut(z: np.ndarray, dist: np.ndarray, max_height: float = np.inf) 
           and 0.5 * (h[k] + h[k + 1]) <= max_height]
     if not ks:
         return float(h[-1]) + 1.0 if np.isinf(max_height) else float(max_height)
-    assignments = cut_tree(z, n_clusters=[n - k - 1 for k in ks])  # (n, len(ks))
+    assignments = partitions_after_merges(z, ks)  # (n, len(ks))
     scores = [silhouette(dist, assignments[:, i]) for i in range(len(ks))]
     top = max(scores)
     best = min((i for i in range(len(ks)) if scores[i] >= top - 1e-12), key=lambda i: n - ks[i] - 1)
@@ -92,7 +107,9 @@ def _reference_distance(dist: np.ndarray, log_ratio: np.ndarray) -> float:
     return float(np.median(pairs[similar] if similar.any() else pairs))
 
 
-def cluster(dist: np.ndarray, log_ratio: np.ndarray, params: LabelParams, *, bars: bool = False) -> tuple[np.ndarray, float]:
+def cluster(
+    dist: np.ndarray, log_ratio: np.ndarray, params: LabelParams, *, bars: bool = False
+) -> tuple[np.ndarray, float]:
     """Cluster ids of the items of a distance matrix, and the cut (nan with < 3 items)."""
     n = dist.shape[0]
     if n < 3:
@@ -105,4 +122,4 @@ def cluster(dist: np.ndarray, log_ratio: np.ndarray, params: LabelParams, *, bar
     return fcluster(z, t=cut, criterion="distance"), cut
 
 
-__all__ = ["choose_cut", "silhouette", "silhouette_cut", "cluster"]
+__all__ = ["choose_cut", "silhouette", "silhouette_cut", "cluster", "partitions_after_merges"]

@@ -11,20 +11,29 @@ from collections.abc import Callable, Mapping
 
 import numpy as np
 
-from .keyposes import MUSIC_MODES, KeyPoseResult, detect_key_poses
+from .keyposes import KeyPoseResult, detect_key_poses
 from .move_params import MoveParams
-from .moves import MODE as MOVES_MODE
-from .moves import detect_moves
-from .params import KeyPoseParams
+from .moves import MoveAnalysis, detect_moves_analysed
+from .params import MODE_TRAITS, KeyPoseParams
 
 #: Modes that need beats: the paper's music modes (§3.2.3) and the moves, which cut at beats.
-BEAT_MODES = (*MUSIC_MODES, MOVES_MODE)
+BEAT_MODES = tuple(m for m, t in MODE_TRAITS.items() if t.uses_music)
 
 
 def detect(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s=None, beat_in_bar=None,
-           meter_confidence: float = 1.0, params: KeyPoseParams = KeyPoseParams(), move_params: MoveParams = MoveParams(),
-           progress: Callable[[float], None] | None = None) -> KeyPoseResult:
-    """Key poses of a take in ``params.mode``.
+           meter_confidence: float = 1.0, params: KeyPoseParams = KeyPoseParams(),
+           move_params: MoveParams = MoveParams(), progress: Callable[[float], None] | None = None) -> KeyPoseResult:
+    """Key poses of a take in ``params.mode`` (:func:`detect_analysed` without the moves' analysis)."""
+    return detect_analysed(positions, fps=fps, beat_times_s=beat_times_s, beat_in_bar=beat_in_bar,
+                           meter_confidence=meter_confidence, params=params, move_params=move_params,
+                           progress=progress)[0]
+
+
+def detect_analysed(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s=None, beat_in_bar=None,
+                    meter_confidence: float = 1.0, params: KeyPoseParams = KeyPoseParams(),
+                    move_params: MoveParams = MoveParams(),
+                    progress: Callable[[float], None] | None = None) -> tuple[KeyPoseResult, MoveAnalysis | None]:
+    """Key poses of a take in ``params.mode``, and the moves' analysis when the mode made one.
 
     Parameters
     ----------
@@ -40,15 +49,18 @@ def detect(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s=None
 
     Returns
     -------
-    KeyPoseResult
+    (KeyPoseResult, MoveAnalysis or None)
+        The analysis of mode ``moves`` (:func:`.moves.detect_moves_analysed`), for the labels' bars;
+        None in the stop modes.
     """
-    if params.mode != MOVES_MODE:
-        return detect_key_poses(positions, fps=fps, beat_times_s=beat_times_s, params=params, progress=progress)
-    result = detect_moves(positions, fps=fps, beat_times_s=beat_times_s, beat_in_bar=beat_in_bar,
-                          meter_confidence=meter_confidence, params=move_params)
+    traits = MODE_TRAITS.get(params.mode)
+    if traits is None or traits.uses_stops:  # an unknown mode is refused by detect_key_poses, naming it
+        return detect_key_poses(positions, fps=fps, beat_times_s=beat_times_s, params=params, progress=progress), None
+    result, analysis = detect_moves_analysed(positions, fps=fps, beat_times_s=beat_times_s, beat_in_bar=beat_in_bar,
+                                             meter_confidence=meter_confidence, params=move_params)
     if progress:
         progress(1.0)
-    return result
+    return result, analysis
 
 
-__all__ = ["detect", "BEAT_MODES"]
+__all__ = ["detect", "detect_analysed", "BEAT_MODES"]

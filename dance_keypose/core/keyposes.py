@@ -51,112 +51,42 @@ speeds are reported at the take's frames.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from types import MappingProxyType
-from typing import Callable, Mapping
+from collections.abc import Callable, Mapping
+from dataclasses import replace
 
 import numpy as np
 from scipy.ndimage import binary_dilation
 
 from . import body, cleaning
-from .candidates import (COMPONENTS, FEET, body_stopped, coincidences, foot_events, held_runs, held_within,
-                         stop_candidates, stopped_at, stopped_components, stops_reaching)
+from .candidates import (
+    COMPONENTS,
+    FEET,
+    body_stopped,
+    coincidences,
+    foot_events,
+    held_runs,
+    held_within,
+    stop_candidates,
+    stopped_at,
+    stopped_components,
+    stops_reaching,
+)
 from .cleaning import Cleaning
 from .errors import InvalidInputError
-from .params import PARTS, KeyPoseParams
+from .keypose_result import BeatDecision, KeyPoseResult
+from .params import MODE_TRAITS, PARTS, STOP_MODES, KeyPoseParams
 from .pose_times import body_stillness, held_pose_times
 from .thresholds import part_thresholds
+from .timebase import frame_index
 from .validate import check_beats, check_params
 
 MOVING_PARTS = ("hand_l", "hand_r", "foot_l", "foot_r")
 _HAND_LIKE = ("hand_l", "hand_r", "cm")
-MUSIC_MODES = ("paper", "no_cm")
+MUSIC_MODES = tuple(m for m in STOP_MODES if MODE_TRAITS[m].uses_music)
 #: ``cm_frame="path"``: window of the dancer's drift (:func:`.body.path_drift`), in beat
 #: intervals (two 4-beat bars), and in seconds in the modes without music (or without beats).
 PATH_BEATS = 8.0
 PATH_S = 4.0
-
-
-def _frozen(arr, dtype) -> np.ndarray:
-    out = np.array(arr, dtype=dtype)
-    out.setflags(write=False)
-    return out
-
-
-@dataclass(frozen=True)
-class BeatDecision:
-    """The refinement's verdict at one beat (§3.2.3).
-
-    ``stopped`` / ``not_stopped`` list the parts tested (:data:`~.params.PARTS`); ``components``
-    the moving components (:data:`COMPONENTS`) found stopped.
-    """
-
-    time_s: float
-    key_pose: bool
-    stopped: tuple
-    not_stopped: tuple
-    reason: str
-    components: tuple = ()
-
-
-@dataclass(frozen=True)
-class KeyPoseResult:
-    """Key poses, segments and the evidence behind them (see ``docs/ARCHITECTURE.md``).
-
-    Every array is read-only, and ``speeds``, ``candidates`` and ``thresholds`` are read-only
-    mappings.
-
-    Attributes
-    ----------
-    key_pose_times_s : np.ndarray [shape=(n_key,)], seconds from frame 0
-    key_pose_indices : np.ndarray [shape=(n_key,), int], nearest sample index (halves up, as
-        the Blender side's ``TakeClock``)
-    segments : tuple of (start, end) inclusive sample ranges covering the take, each ending at a
-        key pose except the last, which ends at the last sample
-    beats : tuple[BeatDecision, ...], one per beat given (empty without beats)
-    speeds : mapping part -> np.ndarray [shape=(n_frames,)], smoothed speed in m/s at the frames
-    candidates : mapping part -> np.ndarray, candidate times in s (feet: rise and decay points)
-    thresholds : mapping name -> float, the thresholds used: ``min_speed_mps/<part>``,
-        ``max_speed_mps/<part>`` (m/s), ``foot_length_m``, ``peak_mps/<part>`` (take thresholds),
-        ``sigma_s/<role>`` (smoothing used), ``path_s`` (CM path frame), ``gap_frames``,
-        ``outliers``, ``window_s``, ``analysis_rate_hz`` (see :func:`detect_key_poses`)
-    fps : float
-    mode : str
-    cm_method : str
-    warnings : tuple[str, ...]
-    cleaning : :class:`~.cleaning.Cleaning` or None, what was done to the capture (gaps, outliers,
-        smoothing)
-    pose_times_s : np.ndarray [shape=(n_key,)], s, per key pose the instant of the pose held
-        (:func:`.pose_times.held_pose_times`: the stillest of its window); None (the default) means
-        ``key_pose_times_s``
-    """
-
-    key_pose_times_s: np.ndarray
-    key_pose_indices: np.ndarray
-    segments: tuple
-    beats: tuple
-    speeds: Mapping[str, np.ndarray]
-    candidates: Mapping[str, np.ndarray]
-    thresholds: Mapping[str, float]
-    fps: float
-    mode: str
-    cm_method: str
-    warnings: tuple = field(default_factory=tuple)
-    cleaning: Cleaning | None = None
-    pose_times_s: np.ndarray | None = None
-
-    def __post_init__(self):
-        object.__setattr__(self, "key_pose_times_s", _frozen(self.key_pose_times_s, np.float64))
-        pose = self.key_pose_times_s if self.pose_times_s is None else self.pose_times_s
-        object.__setattr__(self, "pose_times_s", _frozen(pose, np.float64))
-        if self.pose_times_s.shape != self.key_pose_times_s.shape:
-            raise ValueError(f"pose_times_s {self.pose_times_s.shape} and key_pose_times_s "
-                             f"{self.key_pose_times_s.shape} differ in shape")
-        object.__setattr__(self, "key_pose_indices", _frozen(self.key_pose_indices, np.int64))
-        for name in ("speeds", "candidates"):
-            frozen = {k: _frozen(v, np.float64) for k, v in getattr(self, name).items()}
-            object.__setattr__(self, name, MappingProxyType(frozen))
-        object.__setattr__(self, "thresholds", MappingProxyType(dict(self.thresholds)))
 
 
 # ----------------------------------------------------------------------------------- the API
@@ -276,7 +206,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     still = body_stillness(analysed, hi)  # the held pose: the stillest instant of the window (.pose_times)
     if mode in MUSIC_MODES:
         beat_idx = np.clip(np.rint(beats * rate).astype(int), 0, valid.size - 1)
-        rest = (body_stopped(held, planted, min_components=params.min_components, with_cm=mode == "paper")
+        rest = (body_stopped(held, planted, min_components=params.min_components, with_cm=MODE_TRAITS[mode].uses_cm)
                 & valid if take else valid)
         key_times, decisions = _refine_with_beats(beats, stopped_at_beat, mode, params.min_components,
                                                   (n_frames - 1) / fps, ~valid[beat_idx],
@@ -284,7 +214,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         on_beat = np.array([d.key_pose for d in decisions], dtype=bool)
         pose_times = held_pose_times(key_times, half_s[on_beat], still, grid_s, rest)
     else:
-        key_times = coincidences(candidates, planted, grid_s, mode, params.min_components,
+        key_times = coincidences(candidates, planted, grid_s, MODE_TRAITS[mode].uses_cm, params.min_components,
                                  params.coincidence_window_s)
         decisions = _report_beats(beats, half_s, stopped_at_beat, key_times, mode)
         pose_times = held_pose_times(key_times, params.coincidence_window_s, still, grid_s, valid)
@@ -302,7 +232,7 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     elif key_times.size == 0:
         warnings.append("no key poses: the body never stops as a whole"
                         + (" on a beat" if mode in MUSIC_MODES else ""))
-    key_idx = np.clip(np.floor(key_times * fps + 0.5).astype(int), 0, n_frames - 1)  # halves up, as TakeClock
+    key_idx = frame_index(key_times, fps=fps, n_frames=n_frames)  # the one rounding rule (core/timebase.py)
     key_idx, first = np.unique(key_idx, return_index=True)
     key_times, pose_times = key_times[first], pose_times[first]
     if progress:
@@ -328,7 +258,7 @@ def _refine_with_beats(beats, stopped_at_beat, mode, min_components, last_s, unt
     (given ``at_rest``, ``(n_beats,)`` bool, take thresholds: and they rest at one instant of the window)."""
     decisions = []
     keys = []
-    use_cm = mode == "paper"
+    use_cm = MODE_TRAITS[mode].uses_cm
     tested = MOVING_PARTS + (("cm",) if use_cm else ())
     comp = stopped_components(stopped_at_beat)
     for i, t in enumerate(beats):

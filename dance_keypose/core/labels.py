@@ -2,14 +2,9 @@
 
 The paper cuts a dance into primitive motions at its key poses (§3) to find which of them repeat.
 Every segment (an inclusive ``(start, end)`` sample range, as ``KeyPoseResult.segments``) is
-resampled to ``n_samples`` points -- in beat time when beats are given, so a move danced slower or
-faster, or at a drifting tempo, is the same move -- of the body-local pose tracks of
-:func:`.moves.pose_tracks` (every role relative to the waist in the body frame, and the waist's
-velocity in that frame), each dimension standardised over the take, the hips left out, the lower
-body and the upper body each weighted to ``lower_body_share`` and the rest of the squared distance
-(:func:`_standard_tracks`). Two segments' distance is the
-root-mean-square difference of their resampled tracks plus ``duration_weight * |log(d_i / d_j)|``
-for their durations (beats, or seconds without beats). ``scipy.cluster.hierarchy`` clusters the
+compared with every other as :mod:`.segment_features` says: resampled in beat time (tempo), in the
+body frame (travel, facing), the smaller of the plain and the mirrored distance (a figure danced
+left-right swapped), plus a term for their durations. ``scipy.cluster.hierarchy`` clusters the
 segments (``linkage``); the cut is chosen from the take: the widest gap between successive merge
 heights whose middle lies inside ``cut_range`` times the median distance between segments of
 comparable length (within 25 %). Labels are ``"A"``, ``"B"``, ...
@@ -38,12 +33,11 @@ readers handle both.
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Mapping, Sequence
 
 import numpy as np
-from scipy.spatial.distance import pdist, squareform
 
 from . import body
 from .bar_units import bar_spans, read_segments
@@ -51,7 +45,8 @@ from .clusters import choose_cut, cluster, silhouette
 from .errors import InvalidInputError
 from .motion_meter import MOTION_METERS
 from .move_params import LabelParams
-from .moves import _sample, analyse_moves, pose_tracks
+from .moves import MoveAnalysis, analyse_moves
+from .segment_features import check_segments, pair_distances, standard_tracks
 
 #: Version of the report's ``segments[]`` with labels.
 SEGMENTS_SCHEMA = 2
@@ -70,6 +65,10 @@ class LabelledSegment:
     distance : float or None, distance to it (standardised units, see the module docstring)
     parts : tuple of ((start, end), label), the moves of a compound in order, inclusive samples
         covering ``frames``; empty for a single move
+    entry : str or None, the move vocabulary's entry (:mod:`.vocabulary`; None without one, or a compound)
+    entry_distance : float or None, the segment's distance to the nearest other example of that entry (an
+        earlier take's, or another segment of this take; None: the only one; the mirror's when nearer)
+    entry_mirrored : bool, the segment is the entry's figure danced mirrored
     """
 
     frames: tuple
@@ -77,6 +76,9 @@ class LabelledSegment:
     similar_to: int | None
     distance: float | None
     parts: tuple = ()
+    entry: str | None = None
+    entry_distance: float | None = None
+    entry_mirrored: bool = False
 
     def as_dict(self) -> dict:
         """Schema-2 report object ``{frames, label, similar_to, distance}``, and ``parts``
@@ -85,7 +87,15 @@ class LabelledSegment:
                "similar_to": self.similar_to, "distance": self.distance}
         if self.parts:
             out["parts"] = [{"frames": [int(a), int(b)], "label": lab} for (a, b), lab in self.parts]
+        if self.entry is not None:
+            out["vocabulary"] = self.vocabulary_dict()
         return out
+
+    def vocabulary_dict(self) -> dict | None:
+        """``{entry, distance, mirrored}`` of the move vocabulary, or None without one."""
+        if self.entry is None:
+            return None
+        return {"entry": self.entry, "distance": self.entry_distance, "mirrored": bool(self.entry_mirrored)}
 
     def spans(self) -> tuple:
         """``((start, end), label)`` of every move in the segment: its parts, or itself."""
@@ -134,91 +144,19 @@ def label_name(k: int) -> str:
     return name
 
 
-def _check_segments(segments, n_frames: int) -> list:
-    out = []
-    for s in segments:
-        try:
-            a, b = (int(v) for v in s)
-        except (TypeError, ValueError):
-            raise InvalidInputError(f"each segment must be a (start, end) pair of sample indices, got {s!r}") from None
-        if not 0 <= a <= b < n_frames:
-            raise InvalidInputError(f"segment {s!r} is outside the take's samples 0..{n_frames - 1} or reversed")
-        out.append((a, b))
-    return out
-
-
-def _resample_times(a: int, b: int, *, fps: float, beats: np.ndarray | None, n: int) -> tuple[np.ndarray, float]:
-    """Sample times (s) of a segment, uniform in beat time when beats are given; its duration."""
-    t0, t1 = a / fps, (b + 1) / fps
-    if beats is None or beats.size < 2:
-        return np.linspace(t0, t1, n, endpoint=False), t1 - t0
-    idx = np.arange(beats.size, dtype=float)
-    slope0, slope1 = 1 / (beats[1] - beats[0]), 1 / (beats[-1] - beats[-2])
-
-    def to_beat(t):  # linear beyond the beats
-        return np.where(t < beats[0], (t - beats[0]) * slope0,
-                        np.where(t > beats[-1], idx[-1] + (t - beats[-1]) * slope1, np.interp(t, beats, idx)))
-
-    def to_time(u):
-        return np.where(u < 0, beats[0] + u / slope0,
-                        np.where(u > idx[-1], beats[-1] + (u - idx[-1]) / slope1, np.interp(u, idx, beats)))
-
-    u0, u1 = float(to_beat(t0)), float(to_beat(t1))
-    return to_time(np.linspace(u0, u1, n, endpoint=False)), u1 - u0
+def _distances(positions, *, fps, segments, beat_times_s, params, tracks=None) -> tuple[np.ndarray, np.ndarray]:
+    """Pairwise distances and the pairwise ``|log(d_i / d_j)|`` of the durations (``tracks``:
+    :func:`.segment_features.standard_tracks`, computed when not given)."""
+    arrays, n_frames = body.validate_positions(positions, fps=fps)
+    segs = check_segments(segments, n_frames)
+    tracks = standard_tracks(arrays, fps=fps, params=params) if tracks is None else tracks
+    return pair_distances(tracks, segs, fps=float(fps), n_frames=n_frames, beat_times_s=beat_times_s, params=params)
 
 
 def segment_distances(positions: Mapping[str, np.ndarray], *, fps: float, segments: Sequence,
                       beat_times_s=None, params: LabelParams = LabelParams()) -> np.ndarray:
     """Pairwise distances ``(n, n)`` of the segments (see the module docstring)."""
     return _distances(positions, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params)[0]
-
-
-#: Roles of the lower body (with the waist's travel); every other role but the hips and the waist is
-#: of the upper body.
-LOWER_ROLES = ("knee_l", "knee_r", "foot_l", "foot_r", "toe_l", "toe_r")
-
-
-def _standard_tracks(arrays, *, fps, params) -> tuple[np.ndarray, float]:
-    """:func:`.moves.pose_tracks`, standardised and weighted by body half, and their rate.
-
-    Every dimension is standardised over the take; the hips are left out (they define the body
-    frame, so their local positions are constant: standardised they would be noise); the lower
-    body's dimensions (:data:`LOWER_ROLES` and the waist's velocity) share ``lower_body_share`` of
-    the squared distance, the upper body's the rest, so that neither half weighs by how many joints
-    the skeleton gives it (the Kinect has nine above the hips and four below). The total variance
-    stays the number of dimensions kept, as with plain standardisation."""
-    tracks, rate = pose_tracks(arrays, fps=float(fps), sigma_s=params.sigma_s)
-    roles = [r for r in body.ALL_ROLES if r in arrays and r != "waist"]  # pose_tracks' column order
-    role_of = [r for r in roles for _ in range(3)] + ["waist"] * 3
-    if len(role_of) != tracks.shape[1]:
-        raise AssertionError("pose_tracks' columns are not three per role and the waist's velocity")
-    lower = np.array([r in LOWER_ROLES or r == "waist" for r in role_of])
-    keep = np.array([not r.startswith("hip_") for r in role_of])
-    sd = tracks.std(axis=0)
-    z = (tracks - tracks.mean(axis=0)) / np.where(sd > 1e-9, sd, 1.0)
-    share = float(params.lower_body_share)
-    n_low, n_up = int((keep & lower).sum()), int((keep & ~lower).sum())
-    weight = np.where(lower, share / max(n_low, 1), (1.0 - share) / max(n_up, 1)) * (n_low + n_up)
-    return (z * np.sqrt(weight))[:, keep], rate
-
-
-def _distances(positions, *, fps, segments, beat_times_s, params, tracks=None) -> tuple[np.ndarray, np.ndarray]:
-    """Pairwise distances and the pairwise ``|log(d_i / d_j)|`` of the durations (``tracks``:
-    :func:`_standard_tracks`, computed when not given)."""
-    arrays, n_frames = body.validate_positions(positions, fps=fps)
-    segs = _check_segments(segments, n_frames)
-    beats = None if beat_times_s is None else np.asarray(beat_times_s, dtype=float)
-    tracks, rate = _standard_tracks(arrays, fps=fps, params=params) if tracks is None else tracks
-    vecs, durs = [], []
-    for a, b in segs:
-        times, dur = _resample_times(a, b, fps=float(fps), beats=beats, n=int(params.n_samples))
-        vecs.append(_sample(tracks, np.clip(times, 0, (n_frames - 1) / fps), rate).ravel())
-        durs.append(max(dur, 1e-6))
-    if len(segs) < 2:
-        return np.zeros((len(segs), len(segs))), np.zeros((len(segs), len(segs)))
-    vecs = np.asarray(vecs) / np.sqrt(len(vecs[0]))
-    log_ratio = squareform(pdist(np.log(np.asarray(durs))[:, None], "cityblock"))
-    return squareform(pdist(vecs)) + params.duration_weight * log_ratio, log_ratio
 
 
 def _bar_classes(arrays, *, fps, bars, beats, params, tracks) -> tuple[np.ndarray, float]:
@@ -238,14 +176,15 @@ def _bar_classes(arrays, *, fps, bars, beats, params, tracks) -> tuple[np.ndarra
     return classes, cut
 
 
-def _bars(arrays, *, fps, n_frames, segs, beats, beat_in_bar, meter_confidence, params) -> tuple:
+def _bars(arrays, *, fps, n_frames, segs, beats, beat_in_bar, meter_confidence, params, moves=None) -> tuple:
     """The bars to label on, ``(spans, source)``, or ``(None, "none")`` (see the module docstring)."""
     if not params.bar_units or beats is None or beats.size < 8 or len(segs) < 2:
         return None, "none"
     beat_s = float(np.median(np.diff(beats)))
     if np.median([(b + 1 - a) / fps for a, b in segs]) < params.min_segment_bars * min(MOTION_METERS) * beat_s:
         return None, "none"  # shorter than any bar could make them: no need to look for the bars
-    an = analyse_moves(arrays, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar, meter_confidence=meter_confidence)
+    an = moves if moves is not None else analyse_moves(arrays, fps=fps, beat_times_s=beats, beat_in_bar=beat_in_bar,
+                                                        meter_confidence=meter_confidence)
     downs = an.beat_times_s[an.bar_position == 1]
     if an.bar_source == "none" or an.bar_confidence < params.min_bar_confidence or downs.size < 3:
         return None, "none"
@@ -257,7 +196,8 @@ def _bars(arrays, *, fps, n_frames, segs, beats, beat_in_bar, meter_confidence, 
 
 
 def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments: Sequence, beat_times_s=None,
-                   beat_in_bar=None, meter_confidence: float = 1.0, params: LabelParams = LabelParams()) -> SegmentLabels:
+                   beat_in_bar=None, meter_confidence: float = 1.0, params: LabelParams = LabelParams(),
+                   moves: MoveAnalysis | None = None) -> SegmentLabels:
     """Label the segments of a take so that repeated primitive motions share a label.
 
     Parameters
@@ -270,6 +210,8 @@ def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments:
     beat_in_bar : array-like [shape=(n_beats,), int], optional, the music's counts (1 = downbeat)
     meter_confidence : float, 0..1, how sure the music is of them (1: the user's, a file's)
     params : LabelParams
+    moves : MoveAnalysis, optional, :func:`.moves.analyse_moves` of these beats and counts when the caller has
+        it (mode ``moves``: :func:`.moves.detect_moves_analysed`'s), so that it is not computed again
 
     Returns
     -------
@@ -281,11 +223,13 @@ def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments:
         A segment outside the take or reversed, or the errors of :func:`.body.validate_positions`.
     """
     if params.linkage not in ("single", "complete", "average", "weighted"):
-        raise InvalidInputError(f"LabelParams.linkage must be single, complete, average or weighted, got {params.linkage!r}")
+        raise InvalidInputError(
+            f"LabelParams.linkage must be single, complete, average or weighted, got {params.linkage!r}"
+        )
     if params.cut not in ("auto", "gap", "silhouette"):
         raise InvalidInputError(f"LabelParams.cut must be auto, gap or silhouette, got {params.cut!r}")
     arrays, n_frames = body.validate_positions(positions, fps=fps)
-    tracks = _standard_tracks(arrays, fps=fps, params=params)
+    tracks = standard_tracks(arrays, fps=fps, params=params)
     dist, log_ratio = _distances(arrays, fps=fps, segments=segments, beat_times_s=beat_times_s, params=params,
                                  tracks=tracks)
     segs = [(int(a), int(b)) for a, b in segments]  # checked by _distances
@@ -294,7 +238,7 @@ def label_segments(positions: Mapping[str, np.ndarray], *, fps: float, segments:
         return SegmentLabels((), {}, float("nan"), np.zeros((0, 0)))
     beats = None if beat_times_s is None else np.asarray(beat_times_s, dtype=float)
     bars, source = _bars(arrays, fps=float(fps), n_frames=n_frames, segs=segs, beats=beats, beat_in_bar=beat_in_bar,
-                         meter_confidence=meter_confidence, params=params)
+                         meter_confidence=meter_confidence, params=params, moves=moves)
     names: dict = {}
     if bars is None:
         clusters, cut = cluster(dist, log_ratio, params)

@@ -23,6 +23,7 @@ import numpy as np
 import scipy.stats
 
 from .errors import InvalidInputError
+from .params import METER_LIMITS
 
 #: Meters considered (beats per bar).
 METERS = (2, 3, 4)
@@ -48,8 +49,10 @@ STEADY_FRAMES = 0.75
 #: over the whole piece (clicks at 85 BPM, 88.22 frames a beat, drift 0.68 frames over 24 beats: no period).
 #: Over more places the beats of one bar position spread across the frame and the sampling averages out
 #: (the Dance-with-Melody cha-cha, a steady studio grid at 60.58 frames a beat, repeats every 12 beats:
-#: taking those 12 places out took its bar of 4 with them).
-MAX_PHASE_PERIOD = 4
+#: taking those 12 places out took its bar of 4 with them). Up to 8 places (two bars of 4) the places and the
+#: bar positions are one and the same and the sampling is taken out (clicks at 160 BPM, 46.875 frames a beat,
+#: showed a false bar of 4 on 8 places).
+MAX_PHASE_PERIOD = 8
 PHASE_TOLERANCE_FRAMES = 0.25
 #: Largest ratio of accents that where a beat falls between frames makes (measured: 1.65 on clicks).
 MAX_SAMPLING_SPREAD = 2.0
@@ -109,7 +112,7 @@ def _frame_phase_period(frames: np.ndarray) -> int | None:
     return None
 
 
-def _without_frame_phase(acc: np.ndarray, frames: np.ndarray) -> np.ndarray:
+def without_frame_phase(acc: np.ndarray, frames: np.ndarray) -> np.ndarray:
     """Accents divided by the mean of the beats at the same place between frames (:func:`_frame_phase_period`):
     what is left is the music's accent (a bar of 4 on a grid whose beats alternate between two places keeps
     its beat 1 against beat 3). A feature whose means at those places differ by more than the frame sampling
@@ -125,6 +128,23 @@ def _without_frame_phase(acc: np.ndarray, frames: np.ndarray) -> np.ndarray:
         if means.max() < MAX_SAMPLING_SPREAD * means.min():
             out[i] = a / means[k]
     return out
+
+
+def beat_accents(beat_frames, features) -> np.ndarray:
+    """(n_features, n_beats): the accent of each beat in each onset feature (its sum within
+    +-:data:`ACCENT_HALF_FRAMES` frames, over its median), with what the place of a steady grid's beats
+    between onset frames makes taken out (:func:`_frame_phase_period`); features with no onset are dropped.
+
+    Parameters
+    ----------
+    beat_frames : array_like of int [shape=(n_beats,)], increasing
+    features : sequence of np.ndarray [shape=(n_frames,)], e.g. D(t) and the low band's D(t)
+    """
+    frames = np.asarray(beat_frames, dtype=int).ravel()
+    feats = [np.asarray(f, dtype=float) for f in features if f is not None and np.any(f)]
+    if frames.size == 0 or not feats:
+        return np.zeros((len(feats), frames.size))
+    return without_frame_phase(_accents(frames, feats), frames)
 
 
 def _welch(a: np.ndarray, b: np.ndarray) -> float:
@@ -192,7 +212,7 @@ def estimate_meter(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | No
         if meter is None:
             return MeterResult(None, np.zeros(n, dtype=int), 0.0, {})
         return MeterResult(meter, counts_from_downbeat(n, meter, 0), 0.0, {})
-    acc = _without_frame_phase(_accents(frames, features), frames)
+    acc = without_frame_phase(_accents(frames, features), frames)
     down = acc[-1]  # the downbeat is read from the low band (kick, bass on the one) when there is one
     if meter is not None:
         if sum(_periodicity(a, meter) for a in acc) < MIN_PHASE_EVIDENCE:
@@ -220,65 +240,11 @@ def _conf(stat: float) -> float:
     return float(1.0 - np.exp(-max(stat, 0.0) / T_SCALE))
 
 
-def duple_evidence(beat_frames, *, onset: np.ndarray) -> float:
-    """Evidence (-log10 p) that the beats alternate strong-weak (their accents in ``onset`` repeat every 2
-    beats): 0 for equal beats. A grid at twice the music's beat shows it (each beat, then its "and")."""
-    frames = np.asarray(beat_frames, dtype=int).ravel()
-    if frames.size < 2 * MIN_BARS:
-        return 0.0
-    return _periodicity(_accents(frames, [np.asarray(onset, dtype=float)])[0], 2)
-
-
-def _with_midpoints(beat_frames) -> np.ndarray:
-    """The beats and the frames halfway between them, interleaved (beat, "and", beat, ...)."""
-    frames = np.asarray(beat_frames, dtype=int).ravel()
-    both = np.empty(2 * frames.size - 1, dtype=int)
-    both[0::2] = frames
-    both[1::2] = np.round((frames[:-1] + frames[1:]) / 2.0).astype(int)
-    return both
-
-
-def offbeat_ratio(beat_frames, *, onset: np.ndarray) -> float:
-    """Mean accent at the beats' midpoints (each beat's "and") over the mean accent at the beats, in D(t) of
-    the whole spectrum (the accents of :func:`estimate_meter`): about 1 on a grid at half the music's beat
-    (a click track at 180 BPM tracked at 90), well below 1 on a right grid. 0 for fewer than 2 *
-    :data:`MIN_BARS` beats.
-
-    Parameters
-    ----------
-    beat_frames : array_like of int [shape=(n_beats,)], onset frames of the beats, increasing
-    onset : np.ndarray [shape=(n_frames,)], D(t) of the whole spectrum
-    """
-    if np.size(beat_frames) < 2 * MIN_BARS:
-        return 0.0
-    acc = _accents(_with_midpoints(beat_frames), [np.asarray(onset, dtype=float)])[0]
-    return float(acc[1::2].mean() / max(acc[0::2].mean(), 1e-12))
-
-
-def offbeat_alternation(beat_frames, *, onset: np.ndarray, low_onset: np.ndarray | None = None) -> float:
-    """Evidence (-log10 p, summed over the whole spectrum and the low band) that the grid of the beats and
-    their midpoints alternates strong-weak: 0 when the "and"s are the beats' equals (a grid at half the
-    music's beat); measured >= 5 on the annotated waltz, the Hainsworth piece and both Dance-with-Melody
-    pieces. inf for fewer than 2 * :data:`MIN_BARS` beats.
-
-    Parameters
-    ----------
-    beat_frames : array_like of int [shape=(n_beats,)], onset frames of the beats, increasing
-    onset : np.ndarray [shape=(n_frames,)], D(t) of the whole spectrum
-    low_onset : np.ndarray [shape=(n_frames,)], optional, D(t) of the low band
-    """
-    if np.size(beat_frames) < 2 * MIN_BARS:
-        return float("inf")
-    features = [np.asarray(onset, dtype=float)]
-    if low_onset is not None and np.any(low_onset):
-        features.append(np.asarray(low_onset, dtype=float))
-    return float(sum(_periodicity(a, 2) for a in _accents(_with_midpoints(beat_frames), features)))
-
-
 def check_meter(meter) -> int:
-    """``meter`` as an int in 2..12, or :class:`InvalidInputError` naming it."""
-    if isinstance(meter, (bool, np.bool_)) or not isinstance(meter, (int, np.integer)) or not 2 <= meter <= 12:
-        raise InvalidInputError(f"meter={meter!r} must be a whole number of beats per bar, 2 to 12")
+    """``meter`` as an int in :data:`~.params.METER_LIMITS`, or :class:`InvalidInputError` naming it."""
+    lo, hi = METER_LIMITS
+    if isinstance(meter, (bool, np.bool_)) or not isinstance(meter, (int, np.integer)) or not lo <= meter <= hi:
+        raise InvalidInputError(f"meter={meter!r} must be a whole number of beats per bar, {lo} to {hi}")
     return int(meter)
 
 

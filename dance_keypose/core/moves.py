@@ -12,7 +12,9 @@ novelty"):
    dimension is standardised over the beats.
 2. A self-similarity matrix of the beats, ``S = exp(-d^2 / (2 median(d)^2))``, and Foote's novelty:
    a Gaussian-tapered checkerboard kernel slid along its diagonal, at several half-widths
-   (``kernel_beats``), each curve in robust z-units (median 0, 1.4826 MAD 1), averaged.
+   (``kernel_beats``), each curve in robust z-units (median 0, 1.4826 MAD 1), averaged
+   (:mod:`.novelty`); with ``structure_weight`` > 0, mixed with the structure-feature novelty (where the
+   figures' repeats change: figures of distinct steps, which leave no block for Foote's kernel).
 3. The dip of the whole-body speed at each beat relative to the beats around it
    (``dip_context_beats``), in robust z-units, weighted by ``dip_weight``.
 4. A preference for bar lines: ``bar_weight`` times the bars' confidence is added at downbeats.
@@ -22,14 +24,15 @@ novelty"):
    phase modulo the bar length; ``MoveParams.motion_bars``).
 
 Boundaries are the peaks of the score (``scipy.signal.find_peaks``: height ``min_score``, at
-least ``min_move_beats`` apart). Each boundary is a key pose of a :class:`~.keyposes.KeyPoseResult`
+least ``min_move_beats`` apart); a move longer than ``max_move_bars`` bars is cut at its best-scoring
+beat (:func:`split_long_moves`). Each boundary is a key pose of a :class:`~.keyposes.KeyPoseResult`
 with the reason per beat (novelty, dip, bar position). The analysis runs on beats, not frames.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Mapping
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d, uniform_filter1d
@@ -39,9 +42,11 @@ from scipy.spatial.distance import cdist
 from . import body
 from .errors import InvalidInputError
 from .keyposes import BeatDecision, KeyPoseResult, segments_from_keys
-from .motion_meter import BarEstimate, choose_bars
+from .motion_meter import MOTION_METERS, BarEstimate, choose_bars
 from .move_params import MoveParams
+from .novelty import foote_novelty, robust_z, sample_track, structure_novelty
 from .params import PARTS
+from .timebase import frame_index
 
 MODE = "moves"
 
@@ -82,66 +87,11 @@ class MoveAnalysis:
         return self.beat_times_s[self.boundaries]
 
 
-def _robust_z(x: np.ndarray) -> np.ndarray:
-    """``(x - median) / (1.4826 MAD)``; zeros when ``x`` does not vary."""
-    med = np.median(x)
-    mad = 1.4826 * np.median(np.abs(x - med))
-    if not np.isfinite(mad) or mad < 1e-12:
-        sd = np.std(x)
-        return np.zeros_like(x) if sd < 1e-12 else (x - med) / sd
-    return (x - med) / mad
-
-
-def foote_novelty(ssm: np.ndarray, half_width: int) -> np.ndarray:
-    """Foote's checkerboard novelty at every position of a self-similarity matrix.
-
-    The novelty at ``b`` compares the ``half_width`` beats before ``b`` with the ``half_width``
-    beats from ``b`` on (a boundary at ``b`` means a move starts at ``b``): Gaussian-weighted mean
-    similarity within the past and within the future, minus twice the mean across. Entries past
-    the matrix's edges are left out (weights renormalised); with no past or no future it is 0.
-
-    Parameters
-    ----------
-    ssm : np.ndarray [shape=(n, n)], similarities
-    half_width : int >= 1, beats
-
-    Returns
-    -------
-    np.ndarray [shape=(n,)]
-    """
-    n = ssm.shape[0]
-    offsets = np.arange(-half_width, half_width)
-    g = np.exp(-0.5 * ((offsets + 0.5) / max(half_width / 2.0, 0.5)) ** 2)
-    past = offsets < 0
-    idx = np.arange(n)[:, None] + offsets[None, :]  # (n, 2h): the beats around each beat
-    ok = (idx >= 0) & (idx < n)
-    safe = np.clip(idx, 0, n - 1)
-    blocks = ssm[safe[:, :, None], safe[:, None, :]]  # (n, 2h, 2h)
-    wp = np.where(ok & past[None, :], g[None, :], 0.0)  # weights of the past, 0 past the edges
-    wf = np.where(ok & ~past[None, :], g[None, :], 0.0)
-    sp, sf = wp.sum(axis=1), wf.sum(axis=1)
-    has = (sp > 0) & (sf > 0)
-    sp, sf = np.where(has, sp, 1.0), np.where(has, sf, 1.0)
-    within_p = np.einsum("bi,bij,bj->b", wp, blocks, wp) / sp ** 2
-    within_f = np.einsum("bi,bij,bj->b", wf, blocks, wf) / sf ** 2
-    across = np.einsum("bi,bij,bj->b", wp, blocks, wf) / (sp * sf)
-    return np.where(has, within_p + within_f - 2.0 * across, 0.0)
-
-
 def _phase_times(beats: np.ndarray, samples_per_beat: int) -> np.ndarray:
     """Times ``(n_beats, samples_per_beat)`` at the phases ``0, 1/s, ...`` of each beat (s)."""
     iv = np.diff(beats)
     iv = np.concatenate([iv, iv[-1:]]) if iv.size else np.ones(1)
     return beats[:, None] + iv[:, None] * (np.arange(samples_per_beat) / samples_per_beat)[None, :]
-
-
-def _sample(track: np.ndarray, times_s: np.ndarray, rate_hz: float) -> np.ndarray:
-    """Linear interpolation of ``track`` ``(T, k)`` (sample ``i`` at ``i / rate_hz``) at ``times_s``."""
-    x = np.clip(np.asarray(times_s, dtype=float).ravel() * rate_hz, 0, track.shape[0] - 1)
-    i0 = np.minimum(np.floor(x).astype(int), track.shape[0] - 2)
-    w = (x - i0)[:, None]
-    out = track[i0] * (1 - w) + track[i0 + 1] * w
-    return out.reshape(np.shape(times_s) + track.shape[1:])
 
 
 #: Rate (Hz) the pose tracks are analysed at (at most): the features are taken at beats, and the
@@ -199,13 +149,13 @@ def beat_features(tracks: np.ndarray, speeds: Mapping[str, np.ndarray], *, track
         averaged over the quarter beat around each beat
     """
     times = _phase_times(beats, params.samples_per_beat)
-    pose = _sample(tracks, times, track_rate_hz).reshape(beats.size, -1)
+    pose = sample_track(tracks, times, track_rate_hz).reshape(beats.size, -1)
     sp = np.stack([speeds[p] / max(float(np.median(speeds[p])), 1e-6) for p in PARTS], axis=1)
-    spd = _sample(sp, times, grid_rate_hz).reshape(beats.size, -1)
+    spd = sample_track(sp, times, grid_rate_hz).reshape(beats.size, -1)
     iv = np.diff(beats)
     iv = np.concatenate([iv, iv[-1:]])
     around = beats[:, None] + iv[:, None] * np.linspace(-0.125, 0.125, 5)[None, :]
-    body_speed = _sample(sp, around, grid_rate_hz).mean(axis=(1, 2))
+    body_speed = sample_track(sp, around, grid_rate_hz).mean(axis=(1, 2))
 
     def standardise(x):
         sd = x.std(axis=0)
@@ -227,6 +177,20 @@ def speed_dip(body_speed: np.ndarray, context_beats: int) -> np.ndarray:
     return out
 
 
+def split_long_moves(score: np.ndarray, peaks: np.ndarray, *, longest: int, shortest: int) -> np.ndarray:
+    """Boundaries with every move between two of them at most ``longest`` beats: a longer one is cut at
+    its best-scoring beat at least ``shortest`` beats from either end, again until none is longer (the
+    take's start and end are not boundaries: the lead-in and the rest are left whole)."""
+    out = sorted(int(p) for p in peaks)
+    while True:
+        gaps = [(b - a, a, b) for a, b in zip(out[:-1], out[1:]) if b - a > longest]
+        if not gaps:
+            return np.asarray(out, dtype=int)
+        _, a, b = max(gaps)
+        inner = np.arange(a + shortest, b - shortest + 1)
+        out = sorted(out + [int(inner[np.argmax(score[inner])])])
+
+
 def _check(params: MoveParams, beats, beat_in_bar, meter_confidence=1.0):
     if beats is None:
         raise InvalidInputError("mode 'moves' cuts the dance at beats and needs beat_times_s")
@@ -236,7 +200,9 @@ def _check(params: MoveParams, beats, beat_in_bar, meter_confidence=1.0):
     if beat_in_bar is not None:
         beat_in_bar = np.asarray(beat_in_bar)
         if beat_in_bar.shape != beats.shape:
-            raise InvalidInputError(f"beat_in_bar must have one entry per beat ({beats.size}), got shape {beat_in_bar.shape}")
+            raise InvalidInputError(
+                f"beat_in_bar must have one entry per beat ({beats.size}), got shape {beat_in_bar.shape}"
+            )
         if not np.all(np.isfinite(beat_in_bar.astype(float))) or np.any(beat_in_bar < 1):
             raise InvalidInputError("beat_in_bar must hold positions in the bar >= 1 (1 = downbeat)")
     if not (np.isfinite(float(meter_confidence)) and 0.0 <= float(meter_confidence) <= 1.0):
@@ -281,15 +247,32 @@ def analyse_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times
         return MoveAnalysis(inside, beats, np.zeros((beats.size, 0)), np.ones((beats.size, beats.size)),
                             z, z, z, bar, z, np.zeros(0, dtype=int))
     tracks, track_rate = pose_tracks(arrays, fps=fps, sigma_s=params.sigma_s)
-    feats, _pose_dims, body_speed = beat_features(tracks, speeds, track_rate_hz=track_rate, grid_rate_hz=1.0 / (grid_s[1] - grid_s[0]),
-                                                  beats=beats, params=params)
+    feats, _pose_dims, body_speed = beat_features(
+        tracks, speeds, track_rate_hz=track_rate, grid_rate_hz=1.0 / (grid_s[1] - grid_s[0]), beats=beats, params=params
+    )
     d = cdist(feats, feats)
     scale = float(np.median(d[np.triu_indices(beats.size, 1)]))
     ssm = np.exp(-0.5 * (d / max(scale, 1e-12)) ** 2)
-    novelty = np.mean([_robust_z(foote_novelty(ssm, int(k))) for k in params.kernel_beats], axis=0)
+    meter = int(music_bar.max()) if music_bar is not None and music_bar.size and params.kernel_bars else 0
+    kernels = [int(b) * meter for b in params.kernel_bars] if meter >= 2 else [int(k) for k in params.kernel_beats]
+    curves = [robust_z(foote_novelty(ssm, k)) for k in kernels]
+    if params.structure_weight > 0:
+        k = max(2, int(round(params.structure_neighbours * beats.size)))
+        st = np.mean(
+            [
+                robust_z(
+                    structure_novelty(ssm, neighbours=k, half_width=int(h), min_lag=params.structure_min_lag_beats)
+                )
+                for h in params.structure_beats
+            ],
+            axis=0,
+        )
+        novelty = robust_z((1 - params.structure_weight) * np.mean(curves, axis=0) + params.structure_weight * st)
+    else:
+        novelty = np.mean(curves, axis=0)
     novelty[0] = min(novelty[0], 0.0)
     dip = speed_dip(body_speed, int(params.dip_context_beats))
-    dip_z = _robust_z(dip)
+    dip_z = robust_z(dip)
     if params.motion_bars:
         bars = choose_bars(novelty, music_bar, meter_confidence=meter_confidence)
     else:
@@ -298,13 +281,25 @@ def analyse_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times
         bar = bars.beat_in_bar
     score = novelty + params.dip_weight * dip_z + params.bar_weight * bars.confidence * (bar == 1)
     peaks, _ = find_peaks(score, height=params.min_score, distance=int(params.min_move_beats))
+    longest = int(params.max_move_bars) * (int(bars.meter) if bars.meter else max(MOTION_METERS))
+    if params.max_move_bars > 0:
+        peaks = split_long_moves(score, peaks, longest=longest, shortest=int(params.min_move_beats))
     return MoveAnalysis(inside, beats, feats, ssm, novelty, dip, dip_z, bar, score, peaks.astype(int),
                         bars.source, float(bars.confidence))
 
 
 def detect_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s, beat_in_bar=None,
                  meter_confidence: float = 1.0, params: MoveParams = MoveParams()) -> KeyPoseResult:
-    """Move boundaries as key poses (mode ``"moves"``), with the reason at every beat.
+    """Move boundaries as key poses (mode ``"moves"``): :func:`detect_moves_analysed` without its analysis."""
+    return detect_moves_analysed(positions, fps=fps, beat_times_s=beat_times_s, beat_in_bar=beat_in_bar,
+                                 meter_confidence=meter_confidence, params=params)[0]
+
+
+def detect_moves_analysed(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_s, beat_in_bar=None,
+                          meter_confidence: float = 1.0,
+                          params: MoveParams = MoveParams()) -> tuple[KeyPoseResult, MoveAnalysis]:
+    """Move boundaries as key poses (mode ``"moves"``), with the reason at every beat, and the
+    :class:`MoveAnalysis` they came from (the labels' bars: :func:`.labels.label_segments` ``moves=``).
 
     Parameters are those of :func:`analyse_moves`. The result's ``speeds`` are the smoothed part
     speeds at the frames (as every mode's), ``candidates`` the boundary times under
@@ -344,16 +339,32 @@ def detect_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times_
                   + (" -> move boundary" if k in boundary_set else f" (boundary needs a peak >= {params.min_score:g})"))
         decisions.append(BeatDecision(time_s=float(t), key_pose=k in boundary_set, stopped=(), not_stopped=(),
                                       reason=reason))
-    key_idx = np.clip(np.rint(key_times * fps).astype(int), 0, n_frames - 1)
+    key_idx = frame_index(key_times, fps=fps, n_frames=n_frames)  # the one rounding rule (core/timebase.py)
     key_idx, first = np.unique(key_idx, return_index=True)
     thresholds = {"analysis_rate_hz": float(1.0 / (grid_s[1] - grid_s[0])), "min_score": float(params.min_score),
                   "min_move_beats": float(params.min_move_beats), "dip_weight": float(params.dip_weight),
                   "bar_weight": float(params.bar_weight), "bar_confidence": float(an.bar_confidence)}
     return KeyPoseResult(
-        key_pose_times_s=key_times[first], key_pose_indices=key_idx, segments=segments_from_keys(key_idx, n_frames),
-        beats=tuple(decisions), speeds={p: body.at_frames(grid_speeds[p], grid_s, n_frames=n_frames, fps=fps) for p in PARTS},
-        candidates={"moves": key_times}, thresholds=thresholds, fps=fps, mode=MODE, cm_method=cm_method,
-        warnings=tuple(warnings))
+        key_pose_times_s=key_times[first],
+        key_pose_indices=key_idx,
+        segments=segments_from_keys(key_idx, n_frames),
+        beats=tuple(decisions),
+        speeds={p: body.at_frames(grid_speeds[p], grid_s, n_frames=n_frames, fps=fps) for p in PARTS},
+        candidates={"moves": key_times},
+        thresholds=thresholds,
+        fps=fps,
+        mode=MODE,
+        cm_method=cm_method,
+        warnings=tuple(warnings),
+    ), an
 
 
-__all__ = ["detect_moves", "analyse_moves", "MoveAnalysis", "foote_novelty", "speed_dip", "MODE"]
+__all__ = [
+    "detect_moves",
+    "detect_moves_analysed",
+    "analyse_moves",
+    "MoveAnalysis",
+    "foote_novelty",
+    "speed_dip",
+    "MODE",
+]

@@ -36,6 +36,9 @@ RESAMPLE_HALF_PERIODS = 3
 #: Largest up/down factor of the polyphase resampler (filter of 6 * factor + 1 taps); an odd rate
 #: whose exact ratio needs more is resampled by the closest fraction with smaller terms.
 MAX_RESAMPLE_FACTOR = 1000
+#: The chroma is averaged over this many frames (it is averaged over beats anyway; measured: 4 frames put
+#: where a click falls between the groups into its shape, a false bar on a click track at 100 BPM).
+CHROMA_STEP = 1
 #: Input rates within this relative distance of :data:`INTERNAL_SR` are analysed as they are; the
 #: STFT keeps its sample counts, so the window and hop differ from their seconds by less than this.
 RATE_TOLERANCE = 1.0e-3
@@ -55,6 +58,10 @@ class OnsetBands:
         The bands as used, Hz, ``[lo, hi)``.
     n_window, n_hop : int
         Window and hop in internal samples.
+    chroma : np.ndarray [shape=(12, ceil(n_frames / CHROMA_STEP)), dtype=float32] or None
+        The log-compressed power averaged over groups of :data:`CHROMA_STEP` frames (column j: frames
+        ``j * CHROMA_STEP`` onwards) folded onto pitch classes by the ``chroma_weights`` given to
+        :func:`onset_bands` (:mod:`.harmony`); None when none were given.
     """
 
     band_onsets: np.ndarray
@@ -62,6 +69,7 @@ class OnsetBands:
     bands_hz: tuple[tuple[float, float], ...]
     n_window: int
     n_hop: int
+    chroma: np.ndarray | None = None
 
 
 def is_real(value) -> bool:
@@ -287,7 +295,8 @@ def _rise(p: np.ndarray) -> np.ndarray:
 
 
 def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float, bands_hz=(),
-                compression: float | None = None, progress=None) -> OnsetBands:
+                compression: float | None = None, progress=None, peak: float | None = None,
+                chroma_weights=None) -> OnsetBands:
     """Per-band onset components D(t) (eq. 3) of a mono signal, streamed in blocks.
 
     Parameters
@@ -306,6 +315,12 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
         of the peak-normalised signal (robust variant: quiet notes count too).
     progress : callable(float) or None
         Called with the fraction done (0..1) after each block.
+    peak : float >= 0 or None
+        With ``compression``: the peak |sample| (at the internal rate) to normalise by; None = this
+        signal's own (a block of a longer piece passes the whole piece's, :mod:`.onset_blocks`).
+    chroma_weights : np.ndarray [shape=(n_bins, k)] or None
+        Also fold each frame's ``log(1 + c * p)`` (``c = compression``, 1 without) onto k classes
+        with this matrix (:func:`.harmony.chroma_weights`), block by block: :attr:`OnsetBands.chroma`.
 
     Returns
     -------
@@ -317,7 +332,8 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
     x = to_internal_rate(np.asarray(samples, np.float32), sr=sr)
     scale = 1.0
     if compression is not None:
-        peak = max(float(x.max(initial=0.0)), -float(x.min(initial=0.0)))
+        if peak is None:
+            peak = max(float(x.max(initial=0.0)), -float(x.min(initial=0.0)))
         scale = 1.0 / peak if peak > 0 else 1.0
     frames = _frames(x, n_window, n_hop, scale)
     del x
@@ -326,18 +342,53 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
     out = np.zeros((len(slices), n_frames), np.float32)
     lo_bin = min(s.start for s in slices)
     hi_bin = max(s.stop for s in slices)
+    chroma, c_rows = None, None
+    if chroma_weights is not None:
+        cw = np.asarray(chroma_weights, np.float32)
+        c_rows = np.flatnonzero(cw.any(axis=1))
+        c_rows = slice(int(c_rows[0]), int(c_rows[-1]) + 1) if c_rows.size else slice(0, 0)
+        cw = cw[c_rows]
+        chroma = np.zeros((cw.shape[1], -(-n_frames // CHROMA_STEP)), np.float32)
     for b0 in range(1, n_frames - 1, BLOCK_FRAMES):
         b1 = min(b0 + BLOCK_FRAMES, n_frames - 1)  # d for frames b0 .. b1-1 needs p at b0-1 .. b1
         p = _power_block(frames[b0 - 1:b1 + 1], window)
         # only the bins the bands use, plus one on each side for PrevPow's f +- 1 (eq. 2)
         e0, e1 = max(lo_bin - 1, 0), min(hi_bin + 1, p.shape[1])
+        shared = chroma is not None and compression is not None and e0 <= c_rows.start and c_rows.stop <= e1
+        if chroma is not None and not shared:  # the chroma's bins outside the bands' (or no compression)
+            pc = p[1:-1, c_rows] * np.float32(compression or 1.0)
+            _fold_chroma(chroma, np.log1p(pc, out=pc), cw, b0)
         p = p[:, e0:e1]
         if compression is not None:
             p *= np.float32(compression)
             np.log1p(p, out=p)
+        if shared:  # the same log-compressed power as the bands'
+            _fold_chroma(chroma, p[1:-1, c_rows.start - e0:c_rows.stop - e0], cw, b0)
         d = _rise(p)
         for k, sl in enumerate(slices):  # eq. (3): D(t) = sum over the band's bins
             out[k, b0:b1] = d[:, sl.start - e0:sl.stop - e0].sum(axis=1)
         if progress is not None:
             progress(b1 / n_frames)
-    return OnsetBands(out, internal_rate(sr) / n_hop, bands_used, n_window, n_hop)
+    if chroma is not None:  # sums of up to CHROMA_STEP frames (1 .. n_frames - 2) -> means
+        chroma /= np.maximum(np.bincount(np.arange(1, n_frames - 1) // CHROMA_STEP, minlength=chroma.shape[1]), 1)
+    return OnsetBands(out, internal_rate(sr) / n_hop, bands_used, n_window, n_hop, chroma)
+
+
+def _fold_chroma(chroma: np.ndarray, logp: np.ndarray, weights: np.ndarray, t0: int) -> None:
+    """Add the rows of ``logp`` (frames t0, t0 + 1, ...), summed by groups of :data:`CHROMA_STEP` frames and folded
+    by ``weights``, to the columns ``t // CHROMA_STEP`` of ``chroma`` (a sum of frames, not a sample: a short
+    sound counts wherever it falls between the sampled frames)."""
+    n = logp.shape[0]
+    if CHROMA_STEP == 1:
+        chroma[:, t0:t0 + n] += (np.ascontiguousarray(logp) @ weights).T
+        return
+    head = min((-t0) % CHROMA_STEP, n)  # rows before the first whole group: the end of the previous column
+    if head:
+        chroma[:, t0 // CHROMA_STEP] += logp[:head].sum(axis=0) @ weights
+    m = (n - head) // CHROMA_STEP
+    c0 = -(-t0 // CHROMA_STEP)
+    if m:
+        groups = logp[head:head + m * CHROMA_STEP].reshape(m, CHROMA_STEP, -1).sum(axis=1)
+        chroma[:, c0:c0 + m] += (groups @ weights).T
+    if head + m * CHROMA_STEP < n:
+        chroma[:, c0 + m] += logp[head + m * CHROMA_STEP:].sum(axis=0) @ weights

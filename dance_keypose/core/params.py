@@ -15,6 +15,50 @@ from dataclasses import dataclass
 STOP_MODES = ("paper", "speed_only", "no_cm", "no_music")
 MODES = (*STOP_MODES, "moves")
 
+
+@dataclass(frozen=True)
+class ModeTraits:
+    """What a mode means, so that no layer tests the mode's name (``mode == "moves"``).
+
+    uses_music : the mode needs beats (it cannot run without them)
+    uses_stops : key poses are beats where the body stops (the stop modes), not move boundaries
+    uses_cm : the centre of mass is one of the parts tested
+    writes_moves : segments are moves that *start* at each boundary (mode ``moves``), not primitive
+        motions that *end* at a key pose
+    """
+
+    uses_music: bool
+    uses_stops: bool
+    uses_cm: bool
+    writes_moves: bool
+
+
+#: The one table of mode traits (paper §4.2: speed only, no CM, no music; ``moves`` for dances that never stop).
+MODE_TRAITS: dict[str, ModeTraits] = {
+    "paper": ModeTraits(uses_music=True, uses_stops=True, uses_cm=True, writes_moves=False),
+    "speed_only": ModeTraits(uses_music=False, uses_stops=True, uses_cm=False, writes_moves=False),
+    "no_cm": ModeTraits(uses_music=True, uses_stops=True, uses_cm=False, writes_moves=False),
+    "no_music": ModeTraits(uses_music=False, uses_stops=True, uses_cm=True, writes_moves=False),
+    "moves": ModeTraits(uses_music=True, uses_stops=False, uses_cm=True, writes_moves=True),
+}
+assert tuple(MODE_TRAITS) == MODES
+
+
+def mode_traits(mode: str) -> ModeTraits:
+    """The :class:`ModeTraits` of ``mode``; :class:`KeyError` naming the modes for an unknown one."""
+    try:
+        return MODE_TRAITS[mode]
+    except KeyError:
+        raise KeyError(f"mode must be one of {MODES}, got {mode!r}") from None
+
+
+#: Beat-tracker methods (:mod:`dance_keypose.core.beats`): the paper's as printed, or the robust default.
+BEAT_METHODS = ("paper", "robust")
+#: Tempo range any user setting must stay inside (BPM): the panel's fields, the CLI and the core.
+TEMPO_LIMITS_BPM = (20.0, 400.0)
+#: Beats per bar a user may force (the panel's field, ``--meter``, the core).
+METER_LIMITS = (2, 12)
+
 #: Where the stop thresholds come from (``KeyPoseParams.thresholds``): the take's own speed peaks,
 #: or the paper's absolute m/s.
 THRESHOLDS = ("take", "absolute")

@@ -24,7 +24,7 @@ other speed levels and other capture systems:
 
 from __future__ import annotations
 
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 from scipy.signal import find_peaks

@@ -6,13 +6,12 @@ import numpy as np
 
 from .candidates import COMPONENTS
 from .errors import InvalidInputError
-from .params import CM_FRAMES, STOP_MODES, THRESHOLDS, KeyPoseParams
-
+from .params import CM_FRAMES, MODE_TRAITS, STOP_MODES, THRESHOLDS, KeyPoseParams
 
 
 def check_params(params: KeyPoseParams) -> None:
     """Raise :class:`InvalidInputError` naming the first out-of-range or mistyped field."""
-    if params.mode == "moves":
+    if params.mode in MODE_TRAITS and not MODE_TRAITS[params.mode].uses_stops:
         raise InvalidInputError("mode 'moves' cuts at changes of movement, not at stops: call "
                                 "dance_keypose.core.detect.detect (or core.moves.detect_moves), not detect_key_poses")
     if params.mode not in STOP_MODES:

@@ -12,7 +12,7 @@ def mono_samples(audio):
     """``(mono float samples (n,), sr)`` from ``audio``, or None.
 
     Accepts None, a ``(samples, sr)`` pair or an object with ``.samples`` and ``.sr``
-    (``blender.read.StripAudio``, ``synth.Scenario``).
+    (``blender.read.StripAudio``, ``dance_keypose_synth.Scenario``).
     """
     if audio is None:
         return None

@@ -9,7 +9,7 @@ the functions, so importing this module costs nothing (the add-on never draws).
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import numpy as np
 

@@ -9,6 +9,7 @@ labels (:mod:`.segments`) when the run has a take and at least four beats in it.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -17,13 +18,28 @@ import numpy as np
 from ..core.errors import InvalidInputError
 from ..run_result import RunResult
 from .audio import audio_t0_s, mono_samples, spectrogram
-from .style import (BEAT_COLOR, FALSE_COLOR, FIGURE_WIDTH_IN, KEY_COLOR, MISS_COLOR, PANEL_PARTS, PART_STYLE,
-                    TRUE_COLOR, WAVEFORM_COLUMNS, canvas, key_spans, save, vlines)
 from .segments import draw_ribbon, draw_self_similarity, move_analysis
+from .style import (
+    BEAT_COLOR,
+    FALSE_COLOR,
+    FIGURE_WIDTH_IN,
+    KEY_COLOR,
+    MISS_COLOR,
+    PANEL_PARTS,
+    PART_STYLE,
+    TRUE_COLOR,
+    WAVEFORM_COLUMNS,
+    canvas,
+    key_spans,
+    save,
+    vlines,
+)
 from .truth import match_truth
 
 #: Height (inches) of the self-similarity panel under the time axis.
 SSM_HEIGHT_IN = 6.0
+#: How the beats cross the audio and speed panels.
+BEAT_STYLE = dict(color=BEAT_COLOR, linewidth=0.7, alpha=0.55)
 
 
 
@@ -57,6 +73,40 @@ def write_figure(result: RunResult, path, *, truth_key_pose_times_s=None, title:
 def figure_of(result: RunResult, *, truth_key_pose_times_s=None, title: str | None = None, audio=None):
     """The ``matplotlib.figure.Figure`` :func:`write_figure` saves (same parameters but the path);
     its axes carry the labels ``keys``, ``moves`` (the label ribbon) and ``ssm`` (Axes.get_label)."""
+    run = _facts(result, truth_key_pose_times_s, audio)
+    fig, axes, rows = _layout(result, run)
+    if run.snd is not None:
+        _draw_audio(axes, result, run)
+    if "onset" in axes:
+        _draw_onsets(axes["onset"], run)
+    _draw_speeds(axes, run)
+    _draw_keys(axes["keys"], run)
+    _finish(fig, axes, rows, run, title)
+    return fig
+
+
+@dataclass(frozen=True)
+class _Facts:
+    """What the panels draw, on the take's clock (seconds from ``frame0``)."""
+
+    keyposes: object  # KeyPoseResult, or a stand-in without speeds when the run stopped before the key poses
+    beats: object  # BeatResult or None
+    snd: tuple | None  # (mono samples, sr)
+    motion_note: str | None
+    fps: float
+    frame0: float
+    t0: float  # the audio time at frame0
+    speeds: dict
+    n_frames: int
+    t_end: float
+    beat_take_s: np.ndarray
+    beat_is_key: np.ndarray
+    key_s: np.ndarray  # where the markers are (the clock's frames), as the --truth accuracy scores them
+    truth: np.ndarray | None
+    audio_beats_take: np.ndarray | None  # the tracked beats on the take's clock
+
+
+def _facts(result: RunResult, truth_key_pose_times_s, audio) -> _Facts:
     keyposes = result.keyposes
     beats = result.beat_result
     audio = result.audio if audio is None else audio
@@ -70,30 +120,32 @@ def figure_of(result: RunResult, *, truth_key_pose_times_s=None, title: str | No
         keyposes = SimpleNamespace(speeds={}, beats=(), key_pose_times_s=np.zeros(0), candidates={},
                                    thresholds={}, fps=float(result.clock.fps), mode=result.mode)
         motion_note = "no key-pose analysis in this run (see the report's warnings)"
-    fps = float(result.clock.fps)
-    frame0 = float(result.clock.frame0)
-    snd = mono_samples(audio)
     t0 = audio_t0_s(result.audio_t0_s, beats, keyposes)
-
     speeds = {k: np.asarray(v, dtype=float) for k, v in keyposes.speeds.items()}
     n_frames = max((v.size for v in speeds.values()), default=0)
-    t_end = n_frames / float(keyposes.fps) if n_frames else 0.0
     beat_take_s = np.asarray([b.time_s for b in keyposes.beats], dtype=float)
     if beats is not None and beat_take_s.size == 0:
         beat_take_s = np.asarray(beats.beat_times_s, dtype=float) - t0
-    beat_is_key = np.asarray([bool(b.key_pose) for b in keyposes.beats], dtype=bool)
-    # where the markers are (the clock's frames), as the --truth accuracy scores them
-    key_s = result.key_pose_times_s() if result.keyposes is not None else np.zeros(0)
-    truth = None if truth_key_pose_times_s is None else np.asarray(truth_key_pose_times_s, dtype=float)
+    return _Facts(
+        keyposes=keyposes, beats=beats, snd=mono_samples(audio), motion_note=motion_note,
+        fps=float(result.clock.fps), frame0=float(result.clock.frame0), t0=t0, speeds=speeds, n_frames=n_frames,
+        t_end=n_frames / float(keyposes.fps) if n_frames else 0.0, beat_take_s=beat_take_s,
+        beat_is_key=np.asarray([bool(b.key_pose) for b in keyposes.beats], dtype=bool),
+        key_s=result.key_pose_times_s() if result.keyposes is not None else np.zeros(0),
+        truth=None if truth_key_pose_times_s is None else np.asarray(truth_key_pose_times_s, dtype=float),
+        audio_beats_take=None if beats is None else np.asarray(beats.beat_times_s, dtype=float) - t0)
 
+
+def _layout(result: RunResult, run: _Facts):
+    """The figure, its axes by row name (plus ``ssm``, drawn here) and the rows top to bottom."""
     audio_rows = []
-    if snd is not None:
+    if run.snd is not None:
         audio_rows += ["wave", "spec"]
-    if beats is not None and np.asarray(beats.band_onsets).size:
+    if run.beats is not None and np.asarray(run.beats.band_onsets).size:
         audio_rows.append("onset")
     motion_rows = ["moves"] if result.keyposes is not None else []
     rows = audio_rows + [name for name, _ in PANEL_PARTS] + motion_rows + ["keys"]
-    n_bands = np.atleast_2d(np.asarray(beats.band_onsets)).shape[0] if "onset" in audio_rows else 0
+    n_bands = np.atleast_2d(np.asarray(run.beats.band_onsets)).shape[0] if "onset" in audio_rows else 0
     heights = {"wave": 0.9, "spec": 1.9, "onset": 0.7 + 0.4 * n_bands, "hands": 1.5, "feet": 1.5, "CM": 1.3,
                "moves": 0.4, "keys": 0.9}
     ratios = [heights[r] for r in rows]
@@ -112,61 +164,62 @@ def figure_of(result: RunResult, *, truth_key_pose_times_s=None, title: str | No
         draw_self_similarity(axes["ssm"], result, analysis)
     if "moves" in axes:
         draw_ribbon(axes["moves"], result)
-        vlines(axes["moves"], key_s, color=KEY_COLOR, linewidth=1.2)
+        vlines(axes["moves"], run.key_s, color=KEY_COLOR, linewidth=1.2)
+    return fig, axes, rows
 
-    audio_beats_take = None if beats is None else np.asarray(beats.beat_times_s, dtype=float) - t0
-    beat_style = dict(color=BEAT_COLOR, linewidth=0.7, alpha=0.55)
 
-    # -- waveform (Fig. 8 top)
-    if snd is not None:
-        x, sr = snd
-        ax = axes["wave"]
-        cols = max(1, min(WAVEFORM_COLUMNS, x.size))
-        edges = np.linspace(0, x.size, cols + 1).astype(int)
-        lo = np.minimum.reduceat(x, edges[:-1]) if x.size else np.zeros(1)
-        hi = np.maximum.reduceat(x, edges[:-1]) if x.size else np.zeros(1)
-        tt = edges[:-1] / sr - t0
-        ax.fill_between(tt, lo, hi, color="#555555", linewidth=0)
-        peak = max(float(np.max(np.abs(x))) if x.size else 1.0, 1e-9)
-        ax.set_ylim(-1.05 * peak, 1.05 * peak)
-        ax.set_yticks([])
-        ax.set_ylabel("amplitude")
-        if audio_beats_take is not None:
-            vlines(ax, audio_beats_take, **beat_style)
+def _draw_audio(axes, result: RunResult, run: _Facts) -> None:
+    """The waveform (Fig. 8 top) and the spectrogram with the tracked beats (Fig. 8 middle)."""
+    x, sr = run.snd
+    ax = axes["wave"]
+    cols = max(1, min(WAVEFORM_COLUMNS, x.size))
+    edges = np.linspace(0, x.size, cols + 1).astype(int)
+    lo = np.minimum.reduceat(x, edges[:-1]) if x.size else np.zeros(1)
+    hi = np.maximum.reduceat(x, edges[:-1]) if x.size else np.zeros(1)
+    ax.fill_between(edges[:-1] / sr - run.t0, lo, hi, color="#555555", linewidth=0)
+    peak = max(float(np.max(np.abs(x))) if x.size else 1.0, 1e-9)
+    ax.set_ylim(-1.05 * peak, 1.05 * peak)
+    ax.set_yticks([])
+    ax.set_ylabel("amplitude")
+    if run.audio_beats_take is not None:
+        vlines(ax, run.audio_beats_take, **BEAT_STYLE)
 
-        # -- spectrogram with the tracked beats (Fig. 8 middle)
-        ax = axes["spec"]
-        params = result.options.beat  # the tracker's own spectrogram
-        st, sf, sdb = spectrogram(x, sr=sr, window_s=params.window_s, hop_s=params.hop_s)
-        ax.imshow(sdb, origin="lower", aspect="auto", cmap="Greys",
-                  extent=(st[0] - t0 if st.size else -t0, (st[-1] if st.size else 0) - t0,
-                          sf[0] / 1000.0, sf[-1] / 1000.0), interpolation="nearest")
-        ax.set_ylabel("kHz")
-        if audio_beats_take is not None:
-            vlines(ax, audio_beats_take, color="#1f77b4", linewidth=1.0, alpha=0.9)
-            ax.text(0.002, 0.96, "tracked beats", color="#1f77b4", transform=ax.transAxes,
-                    va="top", fontsize=9, bbox=dict(fc="white", ec="none", alpha=0.7, pad=1))
+    ax = axes["spec"]
+    params = result.options.beat  # the tracker's own spectrogram
+    st, sf, sdb = spectrogram(x, sr=sr, window_s=params.window_s, hop_s=params.hop_s)
+    ax.imshow(sdb, origin="lower", aspect="auto", cmap="Greys",
+              extent=(st[0] - run.t0 if st.size else -run.t0, (st[-1] if st.size else 0) - run.t0,
+                      sf[0] / 1000.0, sf[-1] / 1000.0), interpolation="nearest")
+    ax.set_ylabel("kHz")
+    if run.audio_beats_take is not None:
+        vlines(ax, run.audio_beats_take, color="#1f77b4", linewidth=1.0, alpha=0.9)
+        ax.text(0.002, 0.96, "tracked beats", color="#1f77b4", transform=ax.transAxes,
+                va="top", fontsize=9, bbox=dict(fc="white", ec="none", alpha=0.7, pad=1))
 
-    # -- D(t) per band (Fig. 8 bottom, eq. 3)
-    if "onset" in axes:
-        ax = axes["onset"]
-        bands = np.atleast_2d(np.asarray(beats.band_onsets, dtype=float))
-        ot = np.arange(bands.shape[1]) / float(beats.onset_fps) - t0
-        labels = [f"{lo:.0f}-{hi:.0f} Hz" for lo, hi in beats.bands_hz] or ["all bands"]
-        if len(labels) != bands.shape[0]:
-            labels = [f"band {i + 1}" for i in range(bands.shape[0])]
-        for i, band in enumerate(bands):
-            top = float(band.max()) if band.size else 0.0
-            y = band / top if top > 0 else band
-            ax.plot(ot, 0.9 * y + (bands.shape[0] - 1 - i), color="#444444", linewidth=0.6)
-        ax.set_yticks(np.arange(bands.shape[0])[::-1] + 0.3)
-        ax.set_yticklabels(labels, fontsize=7)
-        ax.set_ylim(-0.1, bands.shape[0])
-        ax.set_ylabel("D(t)")
-        vlines(ax, audio_beats_take, **beat_style)
 
-    # -- speeds with candidates, beats, key poses (Fig. 10 top)
-    ts = np.arange(n_frames) / float(keyposes.fps)
+def _draw_onsets(ax, run: _Facts) -> None:
+    """D(t) per band (Fig. 8 bottom, eq. 3), each band scaled to its own peak."""
+    beats = run.beats
+    bands = np.atleast_2d(np.asarray(beats.band_onsets, dtype=float))
+    ot = np.arange(bands.shape[1]) / float(beats.onset_fps) - run.t0
+    labels = [f"{lo:.0f}-{hi:.0f} Hz" for lo, hi in beats.bands_hz] or ["all bands"]
+    if len(labels) != bands.shape[0]:
+        labels = [f"band {i + 1}" for i in range(bands.shape[0])]
+    for i, band in enumerate(bands):
+        top = float(band.max()) if band.size else 0.0
+        y = band / top if top > 0 else band
+        ax.plot(ot, 0.9 * y + (bands.shape[0] - 1 - i), color="#444444", linewidth=0.6)
+    ax.set_yticks(np.arange(bands.shape[0])[::-1] + 0.3)
+    ax.set_yticklabels(labels, fontsize=7)
+    ax.set_ylim(-0.1, bands.shape[0])
+    ax.set_ylabel("D(t)")
+    vlines(ax, run.audio_beats_take, **BEAT_STYLE)
+
+
+def _draw_speeds(axes, run: _Facts) -> None:
+    """The smoothed speeds with their candidates, thresholds, beats and key poses (Fig. 10 top)."""
+    keyposes, speeds = run.keyposes, run.speeds
+    ts = np.arange(run.n_frames) / float(keyposes.fps)
     thresholds = dict(getattr(keyposes, "thresholds", {}) or {})
     for name, parts in PANEL_PARTS:
         ax = axes[name]
@@ -191,22 +244,24 @@ def figure_of(result: RunResult, *, truth_key_pose_times_s=None, title: str | No
                 ax.axhline(float(value), color="#999999", linestyle=ls, linewidth=0.8)
         ax.set_ylim(0, 1.08 * top if top > 0 else 1.0)
         ax.set_ylabel(f"{name}\nspeed (m/s)")
-        if motion_note:
-            ax.text(0.5, 0.5, motion_note, transform=ax.transAxes, ha="center", va="center", color="#777777")
-        vlines(ax, beat_take_s, **beat_style)
-        key_spans(ax, key_s)
+        if run.motion_note:
+            ax.text(0.5, 0.5, run.motion_note, transform=ax.transAxes, ha="center", va="center", color="#777777")
+        vlines(ax, run.beat_take_s, **BEAT_STYLE)
+        key_spans(ax, run.key_s)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(loc="upper right", fontsize=8, ncol=len(parts), framealpha=0.8)
 
-    # -- key poses: detected vs true (Fig. 10 middle and bottom)
-    ax = axes["keys"]
+
+def _draw_keys(ax, run: _Facts) -> None:
+    """The beats, the detected key poses and, when known, the true ones as scored (Fig. 10 middle, bottom)."""
+    beat_take_s, key_s, truth = run.beat_take_s, run.key_s, run.truth
     rows_shown = (["true"] if truth is not None else []) + ["detected", "beats"]
     ax.set_ylim(2.6 - 1.0 * len(rows_shown) - 0.2, 2.6)
     ax.set_yticks([0, 1, 2][3 - len(rows_shown):])
     ax.set_yticklabels(rows_shown, fontsize=8)
     if beat_take_s.size:
-        colors = [KEY_COLOR if k else BEAT_COLOR for k in
-                  (beat_is_key if beat_is_key.size == beat_take_s.size else np.zeros(beat_take_s.size, bool))]
+        is_key = run.beat_is_key if run.beat_is_key.size == beat_take_s.size else np.zeros(beat_take_s.size, bool)
+        colors = [KEY_COLOR if k else BEAT_COLOR for k in is_key]
         ax.scatter(beat_take_s, np.full(beat_take_s.size, 2.0), s=14, c=colors, marker="|", linewidths=1.5)
     if truth is not None:
         match = match_truth(truth, key_s, beat_take_s)  # the scoring's own matching
@@ -222,32 +277,41 @@ def figure_of(result: RunResult, *, truth_key_pose_times_s=None, title: str | No
     else:
         ax.scatter(key_s, np.ones(key_s.size), marker="D", s=30, c=KEY_COLOR, zorder=3)
     key_spans(ax, key_s)
-    ax.set_xlabel(f"time (s) from the take's first frame (scene frame {frame0:g} at {fps:g} fps)")
+    ax.set_xlabel(f"time (s) from the take's first frame (scene frame {run.frame0:g} at {run.fps:g} fps)")
 
-    lo_x = min(0.0, float(audio_beats_take.min()) if audio_beats_take is not None and audio_beats_take.size
-               else 0.0)
-    ax.set_xlim(max(lo_x, -0.5), t_end if t_end > 0 else (audio_beats_take.max() + 1.0
-                                                         if audio_beats_take is not None
-                                                         and audio_beats_take.size else 1.0))
+
+def _finish(fig, axes, rows, run: _Facts, title: str | None) -> None:
+    """The shared time range, scene frames along the top, the title with the run's facts, one legend."""
+    beats_take = run.audio_beats_take
+    lo_x = min(0.0, float(beats_take.min()) if beats_take is not None and beats_take.size else 0.0)
+    if run.t_end > 0:
+        hi_x = run.t_end
+    else:
+        hi_x = beats_take.max() + 1.0 if beats_take is not None and beats_take.size else 1.0
+    axes["keys"].set_xlim(max(lo_x, -0.5), hi_x)
     for row in rows[:-1]:
         axes[row].tick_params(labelbottom=False)
     if "moves" in axes:
         axes["moves"].set_xlabel("")
-    # scene frames along the top, for finding a moment in Blender's timeline
-    top_ax = axes[rows[0]]
-    sec = top_ax.secondary_xaxis("top", functions=(lambda s: s * fps + frame0, lambda f: (f - frame0) / fps))
+    fps, frame0 = run.fps, run.frame0  # scene frames along the top, for finding a moment in Blender's timeline
+    sec = axes[rows[0]].secondary_xaxis("top", functions=(lambda s: s * fps + frame0, lambda f: (f - frame0) / fps))
     sec.set_xlabel("scene frame", fontsize=8)
     sec.tick_params(labelsize=8)
 
-    tempo = getattr(beats, "tempo_bpm", None) if beats is not None else None
-    head = title or "Dance key poses"
-    facts = [f"mode {keyposes.mode}", f"{beat_take_s.size} beats"]
+    tempo = getattr(run.beats, "tempo_bpm", None) if run.beats is not None else None
+    facts = [f"mode {run.keyposes.mode}", f"{run.beat_take_s.size} beats"]
     if tempo:
         facts.append(f"{tempo:.1f} BPM")
-    facts.append(f"{key_s.size} key poses")
-    fig.suptitle(f"{head}  —  " + ", ".join(facts), fontsize=12, x=0.075, ha="left",
+    facts.append(f"{run.key_s.size} key poses")
+    fig.suptitle(f"{title or 'Dance key poses'}  —  " + ", ".join(facts), fontsize=12, x=0.075, ha="left",
                  y=1 - 0.12 / fig.get_figheight())
-    # one legend for the line kinds
+    handles = _legend_handles(run.truth is not None)
+    fig.legend(handles=handles, loc="upper left", ncol=len(handles), fontsize=9, frameon=False,
+               bbox_to_anchor=(0.07, 1 - 0.38 / fig.get_figheight()))
+
+
+def _legend_handles(with_truth: bool) -> list:
+    """One legend for the line kinds (and the truth's marks when the true key poses are shown)."""
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
@@ -257,12 +321,9 @@ def figure_of(result: RunResult, *, truth_key_pose_times_s=None, title: str | No
                Patch(color=KEY_COLOR, alpha=0.4, label="detected key pose"),
                Line2D([], [], color="#999999", linestyle=":", label="min speed"),
                Line2D([], [], color="#999999", linestyle="--", label="max speed")]
-    if truth is not None:
+    if with_truth:
         handles += [Line2D([], [], color=TRUE_COLOR, marker="D", linestyle="none", label="true key pose"),
                     Line2D([], [], color=MISS_COLOR, marker="D", markerfacecolor="white",
                            linestyle="none", label="undetected"),
                     Line2D([], [], color=FALSE_COLOR, marker="X", linestyle="none", label="mis-detected")]
-    fig.legend(handles=handles, loc="upper left", ncol=len(handles), fontsize=9, frameon=False,
-               bbox_to_anchor=(0.07, 1 - 0.38 / fig.get_figheight()))
-    return fig
-
+    return handles

@@ -9,8 +9,7 @@ positions at the run's beats (a few tens of milliseconds; the run itself does no
 
 from __future__ import annotations
 
-import numpy as np
-
+from ..core.params import mode_traits
 from ..run_result import RunResult
 from .moves import plot_label_ribbon, plot_self_similarity, segment_times
 
@@ -61,5 +60,5 @@ def draw_self_similarity(ax, result: RunResult, analysis) -> None:
     spans, labels = found if found is not None else (None, None)
     plot_self_similarity(ax, analysis.ssm, analysis.beat_times_s, boundary_times_s=result.key_pose_times_s(),
                          segment_times_s=spans, labels=labels)
-    what = "move boundaries" if result.mode == "moves" else "key poses"
+    what = "move boundaries" if mode_traits(result.mode).writes_moves else "key poses"
     ax.set_title(f"self-similarity of the beats, {what} and segment labels", pad=14, fontsize=10)

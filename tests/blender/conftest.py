@@ -3,7 +3,7 @@
 * ``fresh_blend``: a factory-startup file; returns its scene. Every Blender test starts here so
   no state leaks between tests.
 * ``synth_dancer_scene``: a factory-startup file with a synthetic dancer (BVH armature) and its
-  music strip, built through :func:`dance_keypose.blender.build.build_scene_from_scenario`.
+  music strip, built through :func:`dance_keypose_synth.scene.build_scene_from_scenario`.
   Parametrise it indirectly to choose the scenario::
 
       @pytest.mark.parametrize("synth_dancer_scene", [{"name": "misstep", "fps": 60.0}], indirect=True)
@@ -19,10 +19,12 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import bpy  # noqa: E402  (both venvs ship the bpy module)
 import numpy as np
 import pytest
 
-import bpy  # noqa: E402  (both venvs ship the bpy module)
+from dance_keypose_synth import make_scenario
+from dance_keypose_synth.scene import build_scene_from_scenario
 
 #: Scenario used by ``synth_dancer_scene`` unless parametrised: short, so building is quick.
 DEFAULT_SCENARIO = {"name": "clean", "seed": 0, "fps": 60.0, "sr": 16000, "n_beats": 12}
@@ -49,15 +51,11 @@ class SynthScene:
 @pytest.fixture
 def synth_dancer_scene(request, fresh_blend, tmp_path):
     """A scene holding a synthetic dancer armature and its music strip (see module docstring)."""
-    synth = pytest.importorskip("dance_keypose.core.synth", reason="synthetic generator not available")
-    pytest.importorskip("dance_keypose.core.synth.bvh", reason="synth.bvh (BVH writer) not available yet")
-    from dance_keypose.blender import build
-
     spec = dict(DEFAULT_SCENARIO)
     spec.update(getattr(request, "param", None) or {})
     name = spec.pop("name")
-    scenario = synth.make_scenario(name, **spec)
-    armature, strip = build.build_scene_from_scenario(scenario, workdir=tmp_path, scene=fresh_blend)
+    scenario = make_scenario(name, **spec)
+    armature, strip = build_scene_from_scenario(scenario, workdir=tmp_path, scene=fresh_blend)
     return SynthScene(scene=fresh_blend, armature=armature, strip=strip, scenario=scenario,
                       workdir=tmp_path)
 

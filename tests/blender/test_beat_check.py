@@ -1,5 +1,6 @@
 """The dancer checks the beat grid in a real scene (issue 11): music whose strongest pulse is twice the
-dance's (``double_time``), a 180 BPM click tracked at 90 under a wrong tempo hint (``click_180``), loud off-beats (``offbeat``).
+dance's (``double_time``), a 180 BPM click tracked at 90 under a wrong tempo hint (``click_180``), loud off-beats
+(``offbeat``).
 With ``beat_check="motion"`` (the default) the corrected run's beats and key poses match the truth; with
 ``"none"`` the music's own grid is kept, as a beats-only run finds it; a sample scene is left unchanged."""
 
@@ -7,17 +8,17 @@ from __future__ import annotations
 
 import dataclasses
 
+import bpy
 import numpy as np
 import pytest
 
-import bpy
 from dance_keypose.core import evaluate
 from dance_keypose.core.params import BeatParams
 from dance_keypose.report import MATCH_TOLERANCE_BEATS, report_dict
 from dance_keypose.run_options import RunOptions
 
-from .test_operators import registered  # noqa: F401  (fixture)
 from ..conftest import ROOT
+from .test_operators import registered  # noqa: F401  (fixture)
 
 #: Beat match window (s), as the beat evaluations.
 BEAT_TOLERANCE_S = 0.07
@@ -118,7 +119,7 @@ def test_a_180_click_track_needs_no_correction(registered, synth_dancer_scene):
     assert _beat_f(result.clock.seconds(result.beats.frames), np.asarray(ss.scenario.beat_times_s)) >= MIN_BEAT_F
 
 
-#: A flowing salsa (core/synth/flow.py) that never stops, at 176 BPM.
+#: A flowing salsa (dance_keypose_synth/flow.py) that never stops, at 176 BPM.
 FLOW_SALSA = {"name": "flow_salsa", "seed": 0, "fps": 60.0, "sr": 16000, "n_beats": None}
 
 

@@ -6,17 +6,17 @@ from __future__ import annotations
 
 import dataclasses
 
+import bpy
 import numpy as np
 import pytest
 
-import bpy
 from dance_keypose.core.params import BeatParams
 from dance_keypose.report import report_dict
 from dance_keypose.run_options import RunOptions
 
 from .test_operators import registered, run_op, ui_context  # noqa: F401  (fixture)
 
-#: The synthetic folk music: 4 beats per bar, its first beat a downbeat (core.synth.music).
+#: The synthetic folk music: 4 beats per bar, its first beat a downbeat (dance_keypose_synth.music).
 SCENE = {"name": "clean", "seed": 0, "fps": 60.0, "sr": 16000, "n_beats": 24}
 #: A beat is the true beat within ±70 ms.
 BEAT_TOLERANCE_S = 0.07
@@ -66,7 +66,7 @@ def test_old_plain_markers_are_replaced_and_clear_removes_counts(registered, syn
     assert {b["marker"] for b in new["beats"]} <= {m.name for m in scene.timeline_markers}
     assert len(new["beats"]) == len(old["beats"])
     with ui_context(ss.armature):
-        assert bpy.ops.dance.clear_results() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.clear_results() == {"FINISHED"}
     assert [(m.name, m.frame) for m in scene.timeline_markers] == [("dkp 1.1", 3)] and user.name == "dkp 1.1"
 
 
@@ -141,13 +141,13 @@ def test_downbeat_here_renumbers_the_counts_in_one_undo_step(registered, synth_d
     from dance_keypose.blender import run
 
     with ui_context(ss.armature):
-        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.detect_key_poses() == {"FINISHED"}
         before = sorted(_markers(scene))
         keys_before = [k.frame for k in scene.dance_keypose.key_poses]
         beats = run.stored_beats(scene)
         scene.frame_current = int(np.floor(beats.frames[2] + 0.5)) + 1  # a frame near the third beat
         bpy.ops.ed.undo_push(message="before Downbeat Here")
-        assert bpy.ops.dance.adjust_beats(downbeat_here=True) == {"FINISHED"}
+        assert bpy.ops.dance_keypose.adjust_beats(downbeat_here=True) == {"FINISHED"}
         bpy.ops.ed.undo_push(message="Downbeat Here")  # background mode: operators push no undo step
         scene = bpy.context.scene
         after = run.stored_beats(scene)
@@ -207,3 +207,44 @@ def test_first_downbeat_option_renumbers_from_a_frame_or_a_music_time(registered
     result = run.detect_key_poses_in_scene(ss.scene, opts)
     assert any("have no music times; give a scene frame" in w for w in result.warnings)
     assert report_dict(result)["beats"][0]["beat_in_bar"] == 1  # counted from the first beat, as before
+
+
+@pytest.mark.parametrize("synth_dancer_scene", [SCENE], indirect=True)
+def test_a_marked_downbeat_leaves_no_warning_asking_to_mark_it(registered, synth_dancer_scene):
+    """Markers with a forced meter are counted from the first beat and the warning says how to mark the real
+    downbeat; once marked (--first-downbeat) the counts start there, 4 per bar without a meter, and no warning
+    asks for it."""
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+
+    found = report_dict(run.detect_beats_in_scene(ss.scene, RunOptions(armature=ss.armature.name)))
+    for b in found["beats"]:
+        ss.scene.timeline_markers.new(f"beat{b['frame']}", frame=int(np.floor(b["frame"] + 0.5)))
+    base = RunOptions(armature=ss.armature.name, beat_source="markers", beat_marker_glob="beat*", beat_check="none")
+    forced = run.detect_key_poses_in_scene(ss.scene, dataclasses.replace(base, beat=BeatParams(meter=3)))
+    assert [w for w in forced.warnings if "--first-downbeat" in w]
+    third = report_dict(forced)["beats"][2]["frame"]
+    for beat, meter in ((BeatParams(meter=3), 3), (BeatParams(), 4)):
+        opts = dataclasses.replace(base, beat=beat, first_downbeat=str(third))
+        result = run.detect_key_poses_in_scene(ss.scene, opts)
+        counts = [b["beat_in_bar"] for b in report_dict(result)["beats"]]
+        assert counts[:5] == [meter - 1, meter, 1, 2, 3] and result.beats.meter == meter
+        assert not [w for w in result.warnings if "downbeat" in w.lower()], result.warnings
+
+
+@pytest.mark.parametrize("synth_dancer_scene", [SCENE], indirect=True)
+def test_halving_stops_at_the_tempo_floor_and_changes_nothing(registered, synth_dancer_scene):
+    """Three Halve clicks gave 10.8 BPM: from ~85 BPM, 42.5 and 21.2 BPM, then a clear error and nothing changes."""
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+    from dance_keypose.core.errors import InvalidInputError
+    from dance_keypose.core.params import TEMPO_LIMITS_BPM
+
+    base = RunOptions(armature=ss.armature.name)
+    first = run.detect_key_poses_in_scene(ss.scene, base)
+    tempi = [run.adjust_beats_in_scene(ss.scene, base, tempo="halve").beats.tempo_bpm for _ in range(2)]
+    assert tempi == pytest.approx([first.beats.tempo_bpm / 2, first.beats.tempo_bpm / 4])
+    before = (ss.scene.dance_keypose.beats_json, _markers(ss.scene))
+    with pytest.raises(InvalidInputError, match=f"outside {TEMPO_LIMITS_BPM[0]:g}-{TEMPO_LIMITS_BPM[1]:g} BPM"):
+        run.adjust_beats_in_scene(ss.scene, base, tempo="halve")
+    assert (ss.scene.dance_keypose.beats_json, _markers(ss.scene)) == before

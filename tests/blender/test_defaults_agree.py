@@ -5,16 +5,16 @@ from __future__ import annotations
 
 import dataclasses
 
+import bpy
 import numpy as np
 import pytest
 
-import bpy
 from dance_keypose.core.params import MODES, BeatParams, KeyPoseParams
 from dance_keypose.run_options import BEAT_CHECKS, BEAT_NAMES, BEAT_SOURCES, RunOptions
 
 #: dataclass field -> (property on Scene.dance_keypose, how the property stores the default)
 RUN_FIELDS = {
-    "armature": ("armature", lambda v: v or ""),
+    "armature": (None, None),  # a pointer to an armature object (no default: empty = the active object), below
     "sound_strip": ("sound_strip", lambda v: v or ""),
     "beat_source": ("beat_source", lambda v: v),
     "beat_file": ("beat_file", lambda v: v or ""),
@@ -27,6 +27,7 @@ RUN_FIELDS = {
     "beat_names": ("beat_names", lambda v: v),
     "beat_check": ("beat_check", lambda v: v),
     "first_downbeat": (None, None),  # command line only: the panel marks a downbeat with Adjust Beats' Downbeat Here
+    "vocabulary": (None, None),  # command line only so far (issue 20: the panel's vocabulary file is still to do)
 }
 BEAT_FIELDS = {
     "window_s": ("window_s", lambda v: v),
@@ -37,14 +38,14 @@ BEAT_FIELDS = {
     "tempo_hint_bpm": ("use_tempo_hint", lambda v: v is not None),
     "search_fraction": ("search_fraction", lambda v: v),
     "method": ("beat_method", lambda v: v),
-    "meter": ("meter", lambda v: v or 0),
+    "meter": ("meter", lambda v: str(v or 0)),  # an enum: "0" = from the music, "2" .. "12"
 }
 KEY_FIELDS = {f.name: (f.name, lambda v: v) for f in dataclasses.fields(KeyPoseParams)}
 
 
 @pytest.fixture(scope="module")
 def rna():
-    from dance_keypose import properties
+    from dance_keypose.blender import properties
 
     properties.register()
     yield properties.DanceKeyposeSettings.bl_rna.properties
@@ -68,6 +69,34 @@ def test_every_field_has_a_property_with_its_default(cls, table, rna):
             assert got == want, name
 
 
+def test_the_armature_field_offers_armatures_only(rna, fresh_blend):
+    from dance_keypose.blender.properties import is_armature, to_run_options
+
+    prop = rna["armature"]
+    assert prop.type == "POINTER" and prop.fixed_type.identifier == "Object"
+    s = fresh_blend.dance_keypose
+    assert s.armature is None and to_run_options(s).armature is None
+    arm = bpy.data.objects.new("Dancer", bpy.data.armatures.new("Dancer"))
+    fresh_blend.collection.objects.link(arm)
+    s.armature = arm
+    assert to_run_options(s).armature == "Dancer"
+    assert is_armature(s, arm) and not is_armature(s, fresh_blend.camera)  # the field's search: armatures only
+    arm.name = "Renamed"
+    assert to_run_options(s).armature == "Renamed"  # a pointer follows a rename, a name would not
+
+
+def test_the_tempo_and_meter_fields_hold_only_what_the_run_accepts(rna):
+    from dance_keypose.blender.properties import N_COMPONENTS
+    from dance_keypose.core.candidates import COMPONENTS
+    from dance_keypose.core.params import METER_LIMITS, TEMPO_LIMITS_BPM
+
+    for name in ("tempo_min_bpm", "tempo_max_bpm", "tempo_hint_bpm"):
+        assert (rna[name].hard_min, rna[name].hard_max) == pytest.approx(TEMPO_LIMITS_BPM), name
+    meters = [i.identifier for i in rna["meter"].enum_items]
+    assert meters == ["0"] + [str(n) for n in range(METER_LIMITS[0], METER_LIMITS[1] + 1)]  # no "1"
+    assert rna["min_components"].hard_max == N_COMPONENTS == len(COMPONENTS)
+
+
 def test_enums_list_the_same_choices(rna):
     assert [i.identifier for i in rna["mode"].enum_items] == list(MODES)
     assert [i.identifier for i in rna["beat_source"].enum_items] == list(BEAT_SOURCES)
@@ -79,7 +108,7 @@ def test_enums_list_the_same_choices(rna):
 
 
 def test_bone_overrides_cover_every_role_and_default_to_automatic(rna):
-    from dance_keypose import properties
+    from dance_keypose.blender import properties
     from dance_keypose.core.body import ALL_ROLES
 
     props = properties.DanceKeyposeBones.bl_rna.properties
@@ -89,13 +118,13 @@ def test_bone_overrides_cover_every_role_and_default_to_automatic(rna):
 
 
 def test_untouched_panel_gives_back_the_default_options(rna, fresh_blend):
-    from dance_keypose.properties import to_run_options
+    from dance_keypose.blender.properties import to_run_options
 
     assert to_run_options(fresh_blend.dance_keypose) == RunOptions()
 
 
 def test_edited_panel_values_come_back_as_typed(rna, fresh_blend):
-    from dance_keypose.properties import to_run_options
+    from dance_keypose.blender.properties import to_run_options
 
     s = fresh_blend.dance_keypose
     s.min_speed_mps, s.sigma_s, s.bands, s.use_tempo_hint, s.tempo_hint_bpm = 0.3, 0.07, "0-200,200-8000", True, 96.5
@@ -110,16 +139,16 @@ def test_edited_panel_values_come_back_as_typed(rna, fresh_blend):
 
 def test_the_beat_grid_corrections_are_the_runs():
     import dance_keypose
-    from dance_keypose import properties
+    from dance_keypose.blender import properties
     from dance_keypose.blender.run import TEMPO_ADJUSTMENTS
 
     had_properties = hasattr(bpy.types.Scene, "dance_keypose")  # the module's fixture
     dance_keypose.register()
     try:
-        panel = bpy.types.Scene.bl_rna.properties["dance_keypose"].fixed_type.properties["adjust_tempo"]
-        operator = bpy.ops.dance.adjust_beats.get_rna_type().properties["tempo"]
-        for prop in (panel, operator):
-            assert [i.identifier for i in prop.enum_items] == list(TEMPO_ADJUSTMENTS)
+        settings = bpy.types.Scene.bl_rna.properties["dance_keypose"].fixed_type.properties
+        assert "adjust_tempo" not in settings and "adjust_shift_ms" not in settings  # one-shot, not sticky
+        operator = bpy.ops.dance_keypose.adjust_beats.get_rna_type().properties["tempo"]
+        assert [i.identifier for i in operator.enum_items] == list(TEMPO_ADJUSTMENTS)
     finally:
         dance_keypose.unregister()
         if had_properties:

@@ -15,19 +15,19 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import bpy  # noqa: E402  (both venvs ship the bpy module)
 import numpy as np
 import pytest
 
-import bpy  # noqa: E402  (both venvs ship the bpy module)
-
-from dance_keypose.blender import build, run
+from dance_keypose.blender import run
 from dance_keypose.core.evaluate import score_key_poses
 from dance_keypose.core.keyposes import detect_key_poses
-from dance_keypose.core.synth import make_scenario
-from dance_keypose.core.synth.bvh import matrix_to_euler_zxy
-from dance_keypose.core.synth.dancer import euler_zxy_to_matrix
 from dance_keypose.registration import properties_registered
 from dance_keypose.run_options import RunOptions
+from dance_keypose_synth import make_scenario
+from dance_keypose_synth.bvh import matrix_to_euler_zxy
+from dance_keypose_synth.dancer import euler_zxy_to_matrix
+from dance_keypose_synth.scene import build_scene_from_scenario
 
 POSITION_TOLERANCE_M = 1e-4
 #: ``other``, seed 0, 1x, true beats: measured 0.96 (tests/core/test_takes_from_elsewhere.py -s
@@ -63,7 +63,7 @@ def test_a_mixamo_rig_in_centimetres_under_an_object_transform(scene_left_fresh,
     fresh_blend = scene_left_fresh
     sc = make_scenario("other", seed=0, fps=FPS, with_music=False)
     arrived = dataclasses.replace(sc, take=_as_arrived(sc.take, rotated=rotated))
-    armature, _strip = build.build_scene_from_scenario(arrived, workdir=tmp_path, scene=fresh_blend)
+    armature, _strip = build_scene_from_scenario(arrived, workdir=tmp_path, scene=fresh_blend)
     armature.scale = (0.01, 0.01, 0.01)
     armature.rotation_euler = (math.pi / 2 if rotated else 0.0, 0.0, 0.0)
     beat_file = tmp_path / "beats.txt"

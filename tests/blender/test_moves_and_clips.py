@@ -5,16 +5,17 @@ from __future__ import annotations
 
 import json
 
+import bpy
 import numpy as np
 import pytest
 
-import bpy
 from dance_keypose.core.params import KeyPoseParams
 from dance_keypose.report import report_dict
 from dance_keypose.run_options import RunOptions
 
 from .test_operators import registered, snapshot, ui_context  # noqa: F401  (fixture)
 from .test_write import _take_keys
+
 
 @pytest.fixture(autouse=True)
 def _fresh_file_after():
@@ -38,7 +39,7 @@ def _take_state(armature) -> tuple:
 def test_moves_mode_labels_markers_assets_and_the_panel(registered, synth_dancer_scene):
     ss = synth_dancer_scene
     from dance_keypose.blender import run
-    from dance_keypose.panels import label_counts_text
+    from dance_keypose.panels import label_counts
 
     result = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name, keypose=MOVES))
     report = report_dict(result)
@@ -67,8 +68,8 @@ def test_moves_mode_labels_markers_assets_and_the_panel(registered, synth_dancer
     s = ss.scene.dance_keypose
     assert [k.label for k in s.key_poses] == [k["label"] for k in keys]
     assert json.loads(s.label_counts) == report["label_counts"]
-    text = label_counts_text(s)
-    assert text.startswith("A x") and all(f"{lab} x{n}" in text for lab, n in report["label_counts"].items())
+    counts = label_counts(s)  # the Results' moves, one label each with its count
+    assert counts[0][0] == "A" and dict(counts) == report["label_counts"]
 
 
 def test_stop_mode_key_poses_carry_the_segment_they_end(registered, synth_dancer_scene):
@@ -154,7 +155,7 @@ def test_clips_are_undone_with_the_run(registered, synth_dancer_scene):
     with ui_context(ss.armature):
         bpy.ops.ed.undo_push(message="before the run")
         before = snapshot(scene)
-        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.detect_key_poses() == {"FINISHED"}
         bpy.ops.ed.undo_push(message="Detect Key Poses")
         assert [t.name for t in bpy.data.objects[name].animation_data.nla_tracks] == ["dkp_clips"]
         bpy.ops.ed.undo()

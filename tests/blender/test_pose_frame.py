@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
+import bpy
 import numpy as np
 
-import bpy
 from dance_keypose.blender import write
 from dance_keypose.report import report_dict
 from dance_keypose.run_options import RunOptions

@@ -5,17 +5,18 @@ from __future__ import annotations
 import dataclasses
 import json
 
+import bpy
 import numpy as np
 import pytest
 
-import bpy
 from dance_keypose.report import report_dict
 from dance_keypose.run_options import RunOptions
 
 from .test_operators import registered, ui_context  # noqa: F401  (fixture)
 
 REPORT_KEYS = {"schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
-               "key_poses", "segments", "label_counts", "warnings", "meter", "meter_confidence", "beat_check"}
+               "key_poses", "segments", "label_counts", "warnings", "meter", "meter_confidence", "beat_check",
+               "beats_reused"}
 BEAT_KEYS = {"frame", "audio_s", "strength", "marker", "key_pose", "stopped", "bar", "beat_in_bar"}
 
 
@@ -45,7 +46,7 @@ def test_operator_api_and_core_agree_on_the_same_arrays(registered, synth_dancer
 
     frames, key_frames, kp = _core_by_hand(scene, arm, RunOptions())
     with ui_context(arm):
-        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.detect_key_poses() == {"FINISHED"}
     s = scene.dance_keypose
     op_report = json.loads(s.report_json)
     np.testing.assert_array_equal(json.loads(s.beats_json)["frames"], frames)
@@ -171,21 +172,21 @@ def test_detect_beats_only(registered, synth_dancer_scene):
     from dance_keypose.blender import run
 
     report = report_dict(run.detect_beats_in_scene(ss.scene, RunOptions()))
-    assert report["armature"] is None and report["key_poses"] == [] and len(report["beats"]) >= 10
+    assert report["armature"] is None and report["key_poses"] == []
     assert abs(report["tempo_bpm"] - ss.scenario.tempo_bpm) / ss.scenario.tempo_bpm < 0.02
     ours = [m for m in ss.scene.timeline_markers if m.name.startswith(("dkp_beat_", "dkp "))]
     assert len(ours) == len(report["beats"])
     truth = ss.scene.frame_start + np.asarray(ss.scenario.beat_times_s) * report["fps"]
     got = np.array([b["frame"] for b in report["beats"]])
-    near = np.min(np.abs(got[:, None] - truth[None, :]), axis=1) / report["fps"]
-    assert np.all(near <= 0.07)  # ±70 ms
+    # every true beat found once and nothing else: one reported beat per true beat, each within ±70 ms
+    assert got.size == truth.size, (got, truth)
+    assert np.abs(np.sort(got) - truth).max() / report["fps"] <= 0.07
 
 
 def test_real_bvh_end_to_end_with_a_beat_file(registered, fresh_blend, tmp_path):
     """The Bandai Namco take, imported by Blender's importer, with a steady 120 BPM grid from a file."""
-    from tests.conftest import shared_data
-
     from dance_keypose.blender import build, run
+    from tests.conftest import shared_data
 
     path = shared_data("mocap", "dataset-1_dance-short_normal_001.bvh")
     arm = build.import_bvh(path, scene=fresh_blend)

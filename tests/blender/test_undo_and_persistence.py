@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
-
 import bpy
+import numpy as np
 
 from .test_operators import registered, snapshot, ui_context  # noqa: F401  (fixture)
 
@@ -15,9 +14,14 @@ from .test_operators import registered, snapshot, ui_context  # noqa: F401  (fix
 def _our_state(scene) -> dict:
     s = scene.dance_keypose
     return {
-        "markers": sorted((m.name, m.frame, m.select) for m in scene.timeline_markers if m.name.startswith(("dkp_", "dkp "))),
-        "assets": sorted((a.name, tuple(a["dance_keypose_segment"]), a["dance_keypose_frame"])
-                         for a in bpy.data.actions if a.get("dance_keypose_owned") and a.asset_data),
+        "markers": sorted(
+            (m.name, m.frame, m.select) for m in scene.timeline_markers if m.name.startswith(("dkp_", "dkp "))
+        ),
+        "assets": sorted(
+            (a.name, tuple(a["dance_keypose_segment"]), a["dance_keypose_frame"])
+            for a in bpy.data.actions
+            if a.get("dance_keypose_owned") and a.asset_data
+        ),
         "key_poses": [(k.frame, k.segment_start, k.segment_end, k.asset) for k in s.key_poses],
         "objects": sorted(o.name for o in bpy.data.objects),
         "n_actions": len(bpy.data.actions),
@@ -31,7 +35,7 @@ def test_one_undo_removes_everything_a_run_wrote(registered, synth_dancer_scene)
     with ui_context(ss.armature):
         before = snapshot(scene)
         bpy.ops.ed.undo_push(message="before the run")
-        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.detect_key_poses() == {"FINISHED"}
         # the bpy module runs in background mode, where operators do not push undo steps themselves
         bpy.ops.ed.undo_push(message="Detect Key Poses")
         scene = bpy.context.scene
@@ -55,12 +59,12 @@ def test_rerun_is_idempotent_and_spares_the_users_things(registered, synth_dance
     own_asset.asset_mark()
     own_asset.asset_data.description = "mine"
     with ui_context(ss.armature):
-        bpy.ops.dance.detect_key_poses()
+        bpy.ops.dance_keypose.detect_key_poses()
         first = _our_state(scene)
-        bpy.ops.dance.detect_key_poses()
+        bpy.ops.dance_keypose.detect_key_poses()
         second = _our_state(scene)
         scene.dance_keypose.reuse_beats = False  # track the audio again: the same answer
-        bpy.ops.dance.detect_key_poses()
+        bpy.ops.dance_keypose.detect_key_poses()
         third = _our_state(scene)
     assert first == second == third
     assert not any(name.endswith(".001") for name, *_ in first["assets"])
@@ -74,7 +78,7 @@ def test_save_and_reopen_keeps_markers_assets_ranges_and_beats(registered, synth
     path = tmp_path / "dance.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(path))  # saved first: the catalog file goes beside it
     with ui_context(ss.armature):
-        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.detect_key_poses() == {"FINISHED"}
     scene = ss.scene
     state = _our_state(scene)
     beats = json.loads(scene.dance_keypose.beats_json)
@@ -97,7 +101,7 @@ def test_save_and_reopen_keeps_markers_assets_ranges_and_beats(registered, synth
     assert all(cid in cats for cid in catalogs.values())
     # the reopened results can still be cleared, exactly
     with ui_context():
-        assert bpy.ops.dance.clear_results() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.clear_results() == {"FINISHED"}
     assert not [m for m in bpy.context.scene.timeline_markers if m.name.startswith("dkp_")]
     assert not any(a.get("dance_keypose_owned") for a in bpy.data.actions)
 
@@ -110,7 +114,7 @@ def test_catalogs_are_written_beside_the_saved_file_only(registered, synth_dance
     target.mkdir()
     assert bpy.data.filepath == ""
     with ui_context(ss.armature):
-        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.detect_key_poses() == {"FINISHED"}
     bpy.ops.wm.save_as_mainfile(filepath=str(source / "take.blend"))  # an unsaved run, saved later
     ours = [a for a in bpy.data.actions if a.get("dance_keypose_owned") and a.asset_data]
     ids = {a.asset_data.catalog_id for a in ours}
@@ -138,10 +142,10 @@ def test_a_renamed_scene_still_replaces_and_clears_its_results(registered, synth
     ss = synth_dancer_scene
     scene = ss.scene
     with ui_context(ss.armature):
-        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.detect_key_poses() == {"FINISHED"}
         first = _our_state(scene)
         scene.name = "Take 3"
-        assert bpy.ops.dance.detect_key_poses() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.detect_key_poses() == {"FINISHED"}
     assert _our_state(scene) == first
     assert not any(a.name.endswith(".001") for a in bpy.data.actions)
     from dance_keypose.blender import run
@@ -152,5 +156,5 @@ def test_a_renamed_scene_still_replaces_and_clears_its_results(registered, synth
         scene.dance_keypose.key_poses) > 0
     bpy.data.scenes.remove(copy)
     with ui_context(ss.armature):
-        assert bpy.ops.dance.clear_results() == {"FINISHED"}
+        assert bpy.ops.dance_keypose.clear_results() == {"FINISHED"}
     assert not any(a.get("dance_keypose_owned") for a in bpy.data.actions)

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import uuid
 
+import bpy
 import numpy as np
 import pytest
 
-import bpy
 from dance_keypose.blender import write
 
 #: Pose channels are float32 in Blender.

@@ -22,11 +22,6 @@ SCENARIO = {"name": "clean", "seed": 0, "fps": 30.0, "sr": 16000, "n_beats": 12}
 TEMPO_TOL = 0.02
 
 
-def _needs_blender_side():
-    pytest.importorskip("dance_keypose.blender.run", reason="blender/run.py (detect_key_poses_in_scene) not landed")
-    pytest.importorskip("dance_keypose.core.synth.bvh", reason="core/synth/bvh.py (BVH writer) not landed")
-
-
 def _sha(path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
@@ -44,16 +39,15 @@ def _cli(*args, cwd=None, timeout=300) -> subprocess.CompletedProcess:
 
 def build_takes(folder: Path, scenario: dict | None = None) -> dict:
     """take.blend (a synthetic dancer with music), its BVH + FLAC, and a scene without an armature."""
-    _needs_blender_side()
-    import bpy
+    bpy = pytest.importorskip("bpy", reason="the bpy module is not installed (the test takes are built with it)")
 
-    from dance_keypose.blender import build
-    from dance_keypose.core.synth import make_scenario
+    from dance_keypose_synth import make_scenario
+    from dance_keypose_synth.scene import build_scene_from_scenario
 
     spec = dict(scenario or SCENARIO)
     made = make_scenario(spec.pop("name"), **spec)
     bpy.ops.wm.read_homefile(use_factory_startup=True)
-    build.build_scene_from_scenario(made, workdir=folder / "media", name="Dancer")
+    build_scene_from_scenario(made, workdir=folder / "media", name="Dancer")
     take = folder / "take.blend"
     bpy.ops.wm.save_as_mainfile(filepath=str(take))
     bpy.ops.wm.read_homefile(use_factory_startup=True)
@@ -61,3 +55,17 @@ def build_takes(folder: Path, scenario: dict | None = None) -> dict:
     bpy.ops.wm.save_as_mainfile(filepath=str(empty))
     return {"folder": folder, "take": take, "empty": empty, "scenario": made,
             "bvh": folder / "media" / "Dancer.bvh", "audio": folder / "media" / "Dancer.flac"}
+
+
+def save_driver_copy(take: Path, out: Path) -> Path:
+    """A copy of ``take`` with a Python-expression driver (the 4.5 exit hang; ``use_scripts=False`` blocks it)."""
+    import bpy
+
+    bpy.ops.wm.open_mainfile(filepath=str(take))
+    empty = bpy.data.objects.new("Driven", None)
+    bpy.context.scene.collection.objects.link(empty)
+    fcurve = empty.driver_add("location", 0)
+    fcurve.driver.type = "SCRIPTED"
+    fcurve.driver.expression = "__import__('os').getpid() * 0 + 1"
+    bpy.ops.wm.save_as_mainfile(filepath=str(out), copy=True)
+    return out

@@ -12,17 +12,18 @@ import numpy as np
 import pytest
 import soundfile
 
-from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, beats as beats_cli
+from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from dance_keypose.cli import beat_options as options
+from dance_keypose.cli import beats as beats_cli
 from dance_keypose.core import beats as beats_core
 from dance_keypose.core.params import BeatParams
-from dance_keypose.core.synth.grid import beat_grid
-from dance_keypose.core.synth.music import render_music
+from dance_keypose_synth.grid import beat_grid
+from dance_keypose_synth.music import render_music
 from tests.conftest import ROOT
 
 SR = 32000
 TRUTH = beat_grid(tempo_bpm=100, n_beats=24)
-KEYS = ["tempo_bpm", "interval_s", "start_s", "beats_s", "strength", "meter", "beat_in_bar", "warnings"]
+KEYS = ["tempo_bpm", "interval_s", "start_s", "beats_s", "strength", "meter", "beat_in_bar", "warnings", "grid"]
 
 
 def parser() -> argparse.ArgumentParser:
@@ -188,10 +189,11 @@ def test_json_meter_and_counts_and_a_forced_meter(tmp_path, capsys, music):
     soundfile.write(path, music, SR)
     code, out, _ = run(["beats", "--json", str(path)], capsys)
     data = json.loads(out)
-    # the folk style accents beat 1 of 4; over 6 bars its beat 3 is not told from beat 1: bars of 2 or 4
-    assert code == EXIT_OK and data["meter"] in (2, 4)
-    assert len(data["beat_in_bar"]) == len(data["beats_s"])
-    assert set(data["beat_in_bar"]) == set(range(1, data["meter"] + 1)) and data["beat_in_bar"][0] == 1
+    # the folk style accents beat 1 of 4 over the whole spectrum; over 6 bars the low band (the downbeat cue) and
+    # the harmonic change do not mark it ten times more likely than any other bar: no meter, plain counts
+    assert code == EXIT_OK and data["meter"] is None
+    assert data["beat_in_bar"] == [0] * len(data["beats_s"])
+    assert data["grid"]["alternatives"] and data["grid"]["why"].startswith("100 BPM meter unknown")
     code, out, _ = run(["beats", "--json", "--meter", "3", str(path)], capsys)
     forced = json.loads(out)
     assert forced["meter"] == 3 and set(forced["beat_in_bar"]) == {1, 2, 3}
@@ -219,3 +221,35 @@ def test_first_downbeat_in_seconds_renumbers_the_counts(tmp_path, capsys, music)
     assert code == EXIT_USAGE and "seconds (4.5s)" in err
     code, _, err = run(["beats", "--first-downbeat", "soon", str(path)], capsys)
     assert code == EXIT_USAGE and "--first-downbeat" in err and "'soon'" in err
+
+
+def _clicks(tempo_bpm: float = 100.0, n: int = 24) -> np.ndarray:
+    """Equal clicks: music that marks no bar (the tracker finds no meter)."""
+    x = np.zeros(int(SR * (n * 60.0 / tempo_bpm + 1.0)), dtype=np.float32)
+    for t in beat_grid(tempo_bpm=tempo_bpm, n_beats=n):
+        i = int(t * SR)
+        x[i:i + 200] = np.hanning(200) * 0.8
+    return x
+
+
+def test_first_downbeat_without_a_meter_counts_4_per_bar_as_everywhere(tmp_path, capsys):
+    """The shared help promises 4 per bar when neither --meter nor the music gives one (as in Blender);
+    a marked downbeat leaves no warning asking to mark it."""
+    path = tmp_path / "clicks.wav"
+    soundfile.write(path, _clicks(), SR)
+    code, out, _ = run(["beats", "--json", str(path)], capsys)
+    plain = json.loads(out)
+    assert code == EXIT_OK and plain["meter"] is None  # the clicks mark no bar
+    code, out, _ = run(["beats", "--json", "--first-downbeat", "3.0s", str(path)], capsys)
+    data = json.loads(out)
+    beats = np.asarray(data["beats_s"])
+    i = int(np.argmin(np.abs(beats - 3.0)))
+    want = ((np.arange(beats.size) - i) % 4 + 1).tolist()
+    assert data["meter"] == 4 and data["beat_in_bar"] == want
+    assert not [w for w in data["warnings"] if "downbeat" in w]
+    code, out, _ = run(["beats", "--json", "--meter", "3", str(path)], capsys)
+    assert [w for w in json.loads(out)["warnings"] if "--first-downbeat" in w]  # forced and unmarked: say how
+    code, out, _ = run(["beats", "--json", "--meter", "3", "--first-downbeat", "3.0s", str(path)], capsys)
+    data = json.loads(out)
+    assert data["meter"] == 3 and data["beat_in_bar"] == ((np.arange(beats.size) - i) % 3 + 1).tolist()
+    assert not [w for w in data["warnings"] if "downbeat" in w]

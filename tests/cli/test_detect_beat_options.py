@@ -1,5 +1,6 @@
-"""``detect --beat-names``, ``--beat-check``, ``--meter`` and ``--first-downbeat`` (issue 11): parsed into RunOptions, refused when
-misspelt, and reaching the markers and the report of a real run (in-process, the bpy module)."""
+"""``detect --beat-names``, ``--beat-check``, ``--meter`` and ``--first-downbeat`` (issue 11): parsed into
+RunOptions, refused when misspelt, and reaching the markers and the report of a real run (in-process, the bpy
+module)."""
 
 from __future__ import annotations
 
@@ -10,10 +11,9 @@ import pytest
 
 bpy = pytest.importorskip("bpy", reason="the bpy module is not installed")
 
-from dance_keypose.cli import EXIT_OK, EXIT_USAGE, main  # noqa: E402
-from dance_keypose.cli import detect, jobs as jobs_module  # noqa: E402
+from dance_keypose.cli import EXIT_OK, EXIT_USAGE, detect, main  # noqa: E402  # noqa: E402
+from dance_keypose.cli import jobs as jobs_module
 from dance_keypose.run_options import BEAT_CHECKS, BEAT_NAMES, RunOptions  # noqa: E402
-
 from tests.cli.takes import build_takes  # noqa: E402
 
 #: Long enough for a meter and a beat check (more than 8 beats over the motion).

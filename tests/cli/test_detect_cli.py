@@ -19,11 +19,11 @@ from tests.conftest import ROOT
 
 bpy = pytest.importorskip("bpy", reason="the bpy module is not installed")
 
-from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main  # noqa: E402
-from dance_keypose.cli import batch, detect, jobs as jobs_module, summary as summary_module, take  # noqa: E402
+from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, batch, detect, main, take  # noqa: E402  # noqa: E402
+from dance_keypose.cli import jobs as jobs_module
+from dance_keypose.cli import summary as summary_module
 from dance_keypose.core.body import ALL_ROLES, CM_ROLES, REQUIRED_ROLES  # noqa: E402
 from dance_keypose.run_options import RunOptions  # noqa: E402
-
 from tests.cli.takes import SCENARIO, TEMPO_TOL, _cli, _sha, build_takes  # noqa: E402
 
 REPORT_KEYS = {"schema", "scene", "armature", "fps", "mode", "params", "bones", "tempo_bpm", "beats",
@@ -235,7 +235,9 @@ def test_in_process_and_current_file_and_blender_command_agree(takes, subprocess
     from dance_keypose.cli import blender_command
 
     bpy.ops.wm.open_mainfile(filepath=str(takes["take"]))
-    code = blender_command.command(["detect", "--report", str(tmp_path / "b.json"), "--output", str(tmp_path / "b.blend")])
+    code = blender_command.command(
+        ["detect", "--report", str(tmp_path / "b.json"), "--output", str(tmp_path / "b.blend")]
+    )
     assert code == EXIT_OK
     assert same_run(json.loads((tmp_path / "b.json").read_text())) == same_run(reference)
     assert (tmp_path / "b.blend").exists()
@@ -282,11 +284,31 @@ def test_bvh_and_audio_build_the_same_scene(takes, subprocess_report, tmp_path):
         assert frame == pytest.approx(ref_frame - 0.5 * SCENARIO["fps"], abs=1e-3)
 
 
-def test_figure_is_written(takes, tmp_path):
-    pytest.importorskip("matplotlib", reason="matplotlib is needed for --figure")
-    png = tmp_path / "run.png"
-    assert main(["detect", str(takes["take"]), "--output", str(tmp_path / "o.blend"), "--figure", str(png)]) == 0
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+def test_figure_is_written(takes, tmp_path, monkeypatch):
+    """--figure saves the run's figure: every panel, the report's key poses on the key-pose row, the
+    report's tempo in the title, and the PNG is that figure (its pixel size)."""
+    import numpy as np
+    from matplotlib.image import imread
+
+    from dance_keypose.figures import run as figure_run
+
+    drawn = []
+    figure_of = figure_run.figure_of
+    monkeypatch.setattr(figure_run, "figure_of", lambda *a, **k: drawn.append(figure_of(*a, **k)) or drawn[-1])
+    png, rep = tmp_path / "run.png", tmp_path / "run.json"
+    assert main(["detect", str(takes["take"]), "--output", str(tmp_path / "o.blend"), "--figure", str(png),
+                 "--report", str(rep)]) == 0
+    report = json.loads(rep.read_text())
+    (fig,) = drawn
+    axes = {ax.get_label(): ax for ax in fig.axes}
+    assert {"wave", "spec", "onset", "hands", "feet", "CM", "moves", "keys", "ssm"} <= set(axes)
+    keys_s = sorted((k["frame"] - 1.0) / report["fps"] for k in report["key_poses"])  # the take starts at frame 1
+    (detected,) = [c for c in axes["keys"].collections if np.allclose(c.get_offsets()[:, 1], 1.0)]
+    assert len(keys_s) > 0 and np.asarray(detected.get_offsets())[:, 0] == pytest.approx(keys_s, abs=1e-9)
+    title = fig.get_suptitle()
+    assert f"{len(keys_s)} key poses" in title and f"{report['tempo_bpm']:.1f} BPM" in title
+    width, height = fig.get_size_inches() * fig.dpi
+    assert imread(png).shape[:2] == (int(height), int(width))  # Agg truncates the pixel size
 
 
 # ----------------------------------------------------------------------------------- batch
@@ -437,8 +459,9 @@ def test_truth_scores_the_run_and_reaches_the_figure(takes, subprocess_report, t
     reference = json.loads(subprocess_report["report_path"].read_text())
     fps = SCENARIO["fps"]
     found = [k["frame"] for k in reference["key_poses"]]
-    assert len(found) >= 3
     first = 1.0  # the take's first frame (build_scene_from_scenario starts at 1)
+    known = [first + t * fps for t in takes["scenario"].key_pose_times_s]  # the dancer's true key poses
+    assert len(found) == len(known) and max(abs(f - k) for f, k in zip(found, known)) <= 1.0  # ±1 frame
     drawn = {}
 
     class FakeFigures:

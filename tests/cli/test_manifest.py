@@ -2,15 +2,14 @@
 
 from __future__ import annotations
 
-import json
-import os
 import random
 from collections import Counter
 from pathlib import Path
 
 import pytest
 
-from dance_keypose.cli import detect, manifest as mf
+from dance_keypose.cli import detect
+from dance_keypose.cli import manifest as mf
 from dance_keypose.core.errors import InvalidInputError
 
 
@@ -146,8 +145,17 @@ def test_shard_summary_names_round_trip():
 
 def test_outputs_mirror_the_inputs_and_never_collide(tmp_path):
     (tmp_path / "lib").mkdir()
-    m = mf.read_manifest(_write(tmp_path / "lib", ["a/take.blend", "b/take.blend", '{"input": "c/d/take.bvh", "audio": "m.flac"}',
-                                 str(tmp_path / "elsewhere" / "take.blend")]))
+    m = mf.read_manifest(
+        _write(
+            tmp_path / "lib",
+            [
+                "a/take.blend",
+                "b/take.blend",
+                '{"input": "c/d/take.bvh", "audio": "m.flac"}',
+                str(tmp_path / "elsewhere" / "take.blend"),
+            ],
+        )
+    )
     out = tmp_path / "out dir"
     paths = [mf.outputs_for(t, out) for t in m.takes]
     assert paths[0] == {"output": str(out / "a" / "take_keyposes.blend"),

@@ -13,9 +13,8 @@ import random
 
 import pytest
 
-from dance_keypose.cli import EXIT_FAILED, EXIT_OK, main
+from dance_keypose.cli import EXIT_FAILED, EXIT_OK, main, merge
 from dance_keypose.cli import manifest as mf
-from dance_keypose.cli import merge
 from dance_keypose.core.errors import DanceKeyposeError
 
 N_TAKES = 20

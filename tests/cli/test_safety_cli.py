@@ -19,10 +19,10 @@ import pytest
 
 bpy = pytest.importorskip("bpy", reason="the bpy module is not installed")
 
-from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main  # noqa: E402
-from dance_keypose.cli import outputs, summary as summary_module, take as take_module  # noqa: E402
+from dance_keypose.cli import EXIT_FAILED, EXIT_OK, EXIT_USAGE, main, outputs  # noqa: E402  # noqa: E402
+from dance_keypose.cli import summary as summary_module
 from dance_keypose.cli.beat_options import METHODS, TEMPO_LIMITS_BPM  # noqa: E402
-from tests.cli.takes import SCENARIO, _cli, _env, _sha, build_takes  # noqa: E402
+from tests.cli.takes import SCENARIO, _cli, _env, _sha, build_takes, save_driver_copy  # noqa: E402
 from tests.conftest import ROOT  # noqa: E402
 
 
@@ -37,14 +37,7 @@ def takes(tmp_path_factory):
     soundfile.write(str(silent), np.zeros(16000 * 6, dtype="float32"), 16000)
     made["silent_wav"] = silent
 
-    bpy.ops.wm.open_mainfile(filepath=str(made["take"]))
-    empty = bpy.data.objects.new("Driven", None)
-    bpy.context.scene.collection.objects.link(empty)
-    fcurve = empty.driver_add("location", 0)
-    fcurve.driver.type = "SCRIPTED"
-    fcurve.driver.expression = "__import__('os').getpid() * 0 + 1"
-    made["driver"] = folder / "driver.blend"
-    bpy.ops.wm.save_as_mainfile(filepath=str(made["driver"]), copy=True)
+    made["driver"] = save_driver_copy(made["take"], folder / "driver.blend")
 
     bpy.ops.wm.open_mainfile(filepath=str(made["take"]))
     for sound in bpy.data.sounds:
@@ -185,9 +178,8 @@ def test_help_states_every_range(capsys):
 
 
 def test_the_clis_copies_of_core_constants_agree_with_the_core():
-    from dance_keypose.core import beats, keyposes
-
     from dance_keypose.cli import validators
+    from dance_keypose.core import beats, keyposes
 
     assert (TEMPO_LIMITS_BPM, METHODS) == (beats.TEMPO_LIMITS_BPM, beats.METHODS)
     assert (validators.MIN_COMPONENTS.lo, validators.MIN_COMPONENTS.hi) == (1, len(keyposes.COMPONENTS))
@@ -204,7 +196,9 @@ def test_blender_errors_and_file_errors_are_one_line(takes, tmp_path):
     line = _one_error(proc.stderr)
     assert line.startswith("error: bad.blend: cannot open") and "Error:" not in line, line
     assert not (tmp_path / "bad_keyposes.blend").exists()
-    assert take_module._blender_error(RuntimeError("Error: Loading x failed\nError: more")) == "Loading x failed"
+    from dance_keypose.blender.scene_files import blender_error
+
+    assert blender_error(RuntimeError("Error: Loading x failed\nError: more")) == "Loading x failed"
     assert summary_module.error_text(PermissionError(13, "Permission denied", "/x/r.json")) \
         == "Permission denied: /x/r.json"
 

@@ -12,9 +12,8 @@ from dance_keypose.core.beat_check import check_beats
 from dance_keypose.core.beats import track_beats
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.params import BeatParams
-from dance_keypose.core.synth.flow import FLOW_SCENARIOS
-from dance_keypose.core.synth.scenarios import make_scenario
-
+from dance_keypose_synth.flow import FLOW_SCENARIOS
+from dance_keypose_synth.scenarios import make_scenario
 
 #: The music alone misleads the tracker; ``click_180`` (equal clicks: since the octave check of
 #: core/beat_octave.py the tracker finds 180 by itself) misleads it through a user's wrong tempo hint.
@@ -107,10 +106,12 @@ def test_a_flowing_dancers_steps_check_the_grid(flows, name):
     assert off.verdict == "half_beat_off" and mir_eval.beat.f_measure(truth, off.corrected_beats_s) > 0.98
 
 
-def test_a_flowing_dance_has_no_stillness_to_check_with(flows):
-    """The stops' evidence says nothing on a dance that never stops (why moves mode uses the steps)."""
+def test_the_stops_of_a_flowing_dance_also_mark_its_beats(flows):
+    """A flowing dance never stops, but its parts' slowest instants (the turns of a hand, a foot, the CM) are on
+    its beats: the stillness evidence doubles a grid at half its tempo too."""
     sc = flows["flow_salsa"]
-    check = check_beats(np.asarray(sc.beat_times_s)[::2], sc.take.positions(), fps=sc.take.fps)
-    assert check.verdict == "unsure"
+    truth = np.asarray(sc.beat_times_s)
+    check = check_beats(truth[::2], sc.take.positions(), fps=sc.take.fps, corrected=True)
+    assert check.verdict == "double" and mir_eval.beat.f_measure(truth, check.corrected_beats_s) > 0.98
     with pytest.raises(InvalidInputError, match="evidence must be one of"):
         check_beats(sc.beat_times_s, sc.take.positions(), fps=sc.take.fps, evidence="bounce")

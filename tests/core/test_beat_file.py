@@ -83,3 +83,43 @@ def test_missing_and_unreadable_files(tmp_path):
     bad.write_bytes(b"\xff\xfe\x00")
     with pytest.raises(InvalidInputError, match="cannot read"):
         read_beat_file(bad)
+
+
+# ---------------------------------------------------------------- issue 22 (M2, L9): misread files
+
+
+def test_decimal_commas_are_refused_with_the_line_and_the_fix(tmp_path):
+    f = tmp_path / "comma.txt"
+    f.write_text("0,6000\n1,3059\n2,0118\n2,7176\n")  # was read as times 0, 1, 2 s with positions 6000, ...
+    with pytest.raises(InvalidInputError, match=r"line 1: '0,6000' has a decimal comma.*\(0\.6000\)"):
+        read_beat_file(f)
+    with pytest.raises(InvalidInputError, match=r"line 2: '1,05' has a decimal comma"):
+        parse_beat_text("0.5\n1,05\n")  # a leading zero is no position in bar
+
+
+def test_time_comma_position_is_still_read_as_time_and_position():
+    out = parse_beat_text("1,1\n2,2\n3,3\n4,1\n")
+    np.testing.assert_array_equal(out.times_s, [1.0, 2.0, 3.0, 4.0])
+    np.testing.assert_array_equal(out.positions, [1, 2, 3, 1])
+    assert out.meter == 3
+
+
+def test_a_utf8_byte_order_mark_is_read(tmp_path):
+    f = tmp_path / "bom.txt"
+    f.write_bytes("\ufeff0.6000\n1.3059\n2.0118\n".encode("utf-8"))
+    np.testing.assert_array_equal(read_beat_file(f).times_s, [0.6, 1.3059, 2.0118])
+
+
+def test_positions_that_do_not_count_bars_are_refused():
+    with pytest.raises(InvalidInputError, match=r"position 7 after 4 at 2\.500 s"):
+        parse_beat_text("0.5\t1\n1.0\t2\n1.5\t3\n2.0\t4\n2.5\t7\n3.0\t1\n")  # was meter 7 at confidence 1
+
+
+def test_a_huge_beats_file_is_refused(tmp_path, monkeypatch):
+    import dance_keypose.core.beat_file as beat_file
+
+    monkeypatch.setattr(beat_file, "MAX_BYTES", 100)
+    f = tmp_path / "big.txt"
+    f.write_text("0.5\n" * 30)
+    with pytest.raises(InvalidInputError, match="larger than"):
+        read_beat_file(f)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import dataclasses
 import warnings
 
@@ -13,11 +12,12 @@ import scipy.fft
 import scipy.signal
 
 from dance_keypose.core import beats as beats_mod
+from dance_keypose.core.beat_steps import track_robust
 from dance_keypose.core.beats import BeatResult, track_beats
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.onsets import internal_rate
 from dance_keypose.core.params import BeatParams
-from dance_keypose.core.synth.music import TRACKS, render_track
+from dance_keypose_synth.music import TRACKS, render_track
 
 F_MIN = 0.98  # mir_eval F-measure, ±70 ms (issue 2)
 TEMPO_TOL = 0.02  # ±2 % tempo
@@ -71,7 +71,7 @@ def test_start_is_the_first_beat_not_added_backwards(name, n_before):
 def test_backward_tracking_adds_the_beats_before_the_start():
     d = np.zeros(1000)
     d[50::100] = 1.0  # onsets at frames 50, 150, ..., 950
-    frames, n_back, coasted = beats_mod._track_robust(d, 350, 100.0, 15, 0.05, 50, 950)
+    frames, n_back, coasted = track_robust(d, 350, 100.0, 15, 0.05, 50, 950)
     assert frames == list(range(50, 1000, 100))
     assert n_back == 3 and frames[n_back] == 350 and coasted == 0
 
@@ -196,9 +196,9 @@ def test_tempo_hint_picks_the_octave():
 
 
 def test_tempo_range_is_respected():
-    y, sr, _ = synth(bpm=160, n_beats=60)
+    y, sr, _ = synth(bpm=160, n_beats=60)  # 160 lies outside 50-100; its half, 80, is the answer
     res = track_beats(y, sr=sr, params=BeatParams(tempo_min_bpm=50.0, tempo_max_bpm=100.0))
-    assert 50.0 <= res.tempo_bpm <= 100.0
+    assert res.tempo_bpm == pytest.approx(80.0, rel=TEMPO_TOL)
 
 
 BAD = [
@@ -263,11 +263,18 @@ def _single_hit():
     return y
 
 
-@pytest.mark.parametrize("name, samples, match", [
-    ("silence", np.zeros(5 * 32000, np.float32), "silent"),
-    ("single hit", _single_hit(), "onset"),
-    ("shorter than two intervals", synth(bpm=100, n_beats=3)[0][int(0.45 * 32000):int(0.9 * 32000)], "shorter than two"),
-])
+@pytest.mark.parametrize(
+    "name, samples, match",
+    [
+        ("silence", np.zeros(5 * 32000, np.float32), "silent"),
+        ("single hit", _single_hit(), "onset"),
+        (
+            "shorter than two intervals",
+            synth(bpm=100, n_beats=3)[0][int(0.45 * 32000) : int(0.9 * 32000)],
+            "shorter than two",
+        ),
+    ],
+)
 @pytest.mark.parametrize("method", ["robust", "paper"])
 def test_degenerate_input_gives_an_empty_result_with_a_warning(name, samples, match, method):
     with warnings.catch_warnings():
@@ -309,9 +316,8 @@ def _librosa_f(samples, sr, truth, folder) -> float:
     ("hainsworth_001", "hains001.flac", "hainsworth_001.beats"),
 ])
 def test_real_music_with_human_annotations(folder, audio, annotation):
-    from tests.conftest import shared_data
-
     from dance_keypose.core.audio import load_audio
+    from tests.conftest import shared_data
 
     path = shared_data("music", folder)
     samples, sr = load_audio(path / audio)

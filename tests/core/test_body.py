@@ -7,7 +7,7 @@ import pytest
 
 from dance_keypose.core import body
 from dance_keypose.core.errors import InvalidInputError
-from dance_keypose.core.synth import make_scenario
+from dance_keypose_synth import make_scenario
 
 FPS = 60.0
 

@@ -40,3 +40,18 @@ def test_repeated_moves_still_cluster_under_the_cap():
     same_true = truth[:, None] == truth[None]
     same_ours = ids[:, None] == ids[None]
     assert np.array_equal(same_true, same_ours)
+
+
+def test_the_merges_replayed_give_the_cut_tree_clusters():
+    from scipy.cluster.hierarchy import cut_tree, linkage
+    from scipy.spatial.distance import pdist
+
+    from dance_keypose.core.clusters import partitions_after_merges
+
+    x = np.random.default_rng(3).normal(size=(30, 4))
+    z = linkage(pdist(x), method="average")
+    ks = list(range(29))
+    ours, theirs = partitions_after_merges(z, ks), cut_tree(z, n_clusters=[30 - k - 1 for k in ks])
+    for i in range(len(ks)):  # the same partition (ids may differ)
+        pairs = {(a, b) for a, b in zip(ours[:, i], theirs[:, i])}
+        assert len(pairs) == len(set(ours[:, i])) == len(set(theirs[:, i]))

@@ -1,17 +1,16 @@
-"""The flowing synthetic dances (core/synth/flow.py): known moves, no whole-body stops, seeded."""
+"""The flowing synthetic dances (dance_keypose_synth/flow.py): known moves, no whole-body stops, seeded."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from dance_keypose.core.params import KeyPoseParams
-
 from dance_keypose.core import body
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.keyposes import detect_key_poses
-from dance_keypose.core.synth import SCENARIOS, make_scenario
-from dance_keypose.core.synth.flow import FLOW_SCENARIOS, FLOW_STYLES, FlowScenario, flow_plan
+from dance_keypose.core.params import KeyPoseParams
+from dance_keypose_synth import SCENARIOS, make_scenario
+from dance_keypose_synth.flow import FLOW_SCENARIOS, FLOW_STYLES, FlowScenario, flow_plan
 
 
 @pytest.mark.parametrize("name", FLOW_SCENARIOS)
@@ -31,7 +30,7 @@ def test_truth_is_a_vocabulary_in_a_known_order(name):
     assert set((lengths // bar).tolist()) <= set(style.bars_per_move)
     # a move keeps its length every time it is danced
     for lab in set(labels):
-        assert len({int(n) for n, l in zip(lengths, labels) if l == lab}) == 1
+        assert len({int(n) for n, other in zip(lengths, labels) if other == lab}) == 1
     assert np.all(plan.beat_in_bar[starts] == 1)  # moves start on downbeats
     np.testing.assert_allclose(sc.key_pose_times_s, plan.beat_times_s[starts])
     assert plan.beat_times_s[-1] < sc.take.duration_s

@@ -8,12 +8,19 @@ import numpy as np
 import pytest
 from scipy.signal import find_peaks
 
+from dance_keypose.core.beats import track_beats
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.evaluate import score_key_poses
-from dance_keypose.core.keyposes import (BeatDecision, KeyPoseResult, detect_key_poses, foot_events,
-                                         segments_from_keys, stop_candidates)
+from dance_keypose.core.keyposes import (
+    BeatDecision,
+    KeyPoseResult,
+    detect_key_poses,
+    foot_events,
+    segments_from_keys,
+    stop_candidates,
+)
 from dance_keypose.core.params import PARTS, STOP_MODES, KeyPoseParams
-from dance_keypose.core.synth import make_scenario
+from dance_keypose_synth import make_scenario
 
 #: Frame rates of the invariance tests, friendly and not (NTSC, PAL, odd multiples of the grid).
 FPS_LIST = (24.0, 25.0, 29.97, 30.0, 48.0, 50.0, 59.94, 60.0, 90.0, 100.0, 119.88, 200.0, 240.0)
@@ -173,13 +180,11 @@ def test_take_thresholds_follow_the_scale_of_the_take(scenarios):
 
 
 def test_tracked_beats_drive_the_full_method():
-    beats_mod = pytest.importorskip("dance_keypose.core.beats", reason="beat tracker not written yet")
-    pytest.importorskip("dance_keypose.core.synth.music", reason="synthetic music not written yet")
     sc = make_scenario("clean", seed=0, fps=60.0, sr=16000)
-    tracked = beats_mod.track_beats(sc.samples, sr=sc.sr).beat_times_s
+    tracked = track_beats(sc.samples, sr=sc.sr).beat_times_s
     res = detect_key_poses(sc.take.positions(), fps=sc.take.fps, beat_times_s=tracked)
     score = score_key_poses(sc.key_pose_times_s, res.key_pose_times_s, tolerance_s=_tolerance(sc))
-    assert score.f_measure >= 0.9, score
+    assert (score.correct, score.undetected, score.mis_detected) == (sc.key_pose_times_s.size, 0, 0), score
 
 
 # ---------------------------------------------------------------------------- failure cases
@@ -228,26 +233,38 @@ def test_never_moving_take_gives_an_empty_result_with_a_warning():
     assert not any(d.key_pose for d in res.beats)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    (dict(params=KeyPoseParams(mode="tango")), r"mode must be one of .*got 'tango'"),
-    (dict(params=KeyPoseParams(min_speed_mps=0.7, max_speed_mps=0.6)), r"max_speed_mps \(0.6\) must exceed min_speed_mps \(0.7\)"),
-    (dict(params=KeyPoseParams(min_speed_mps=-1.0)), r"min_speed_mps is out of range: -1.0"),
-    (dict(params=KeyPoseParams(window_fraction=0.0)), r"window_fraction is out of range: 0.0"),
-    (dict(params=KeyPoseParams(min_components=4)), r"min_components is out of range: 4 \(moving components: hand_l, hand_r, feet\)"),
-    (dict(params=KeyPoseParams(min_components=0)), r"min_components is out of range: 0"),
-    (dict(params=KeyPoseParams(min_components=2.5)), r"min_components must be a whole number .*got 2.5"),
-    (dict(params=KeyPoseParams(thresholds="auto")), r"thresholds must be one of \('take', 'absolute'\), got 'auto'"),
-    (dict(params=KeyPoseParams(cm_frame="pelvis")), r"cm_frame must be one of \('path', 'world'\), got 'pelvis'"),
-    (dict(params=KeyPoseParams(sigma_s="a")), r"KeyPoseParams.sigma_s must be a number, got 'a'"),
-    (dict(params=KeyPoseParams(max_speed_mps=None)), r"KeyPoseParams.max_speed_mps must be a number, got None"),
-    (dict(beat_times_s=np.ones((3, 2))), r"beat_times_s must be 1-D \(n_beats,\), got shape \(3, 2\)"),
-    (dict(fps=1e-3), r"fps must be >= 1 frame per second"),
-    (dict(params=KeyPoseParams(sigma_s=float("nan"))), r"sigma_s is out of range: nan"),
-    (dict(beat_times_s=None), r"mode 'paper' refines with the music and needs beat_times_s"),
-    (dict(beat_times_s=[1.0, 0.5]), r"beat_times_s must be strictly increasing"),
-    (dict(beat_times_s=[0.5, np.nan]), r"beat_times_s contains NaN or inf"),
-    (dict(fps=-30.0), r"fps must be a finite number > 0, got -30.0"),
-])
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(params=KeyPoseParams(mode="tango")), r"mode must be one of .*got 'tango'"),
+        (
+            dict(params=KeyPoseParams(min_speed_mps=0.7, max_speed_mps=0.6)),
+            r"max_speed_mps \(0.6\) must exceed min_speed_mps \(0.7\)",
+        ),
+        (dict(params=KeyPoseParams(min_speed_mps=-1.0)), r"min_speed_mps is out of range: -1.0"),
+        (dict(params=KeyPoseParams(window_fraction=0.0)), r"window_fraction is out of range: 0.0"),
+        (
+            dict(params=KeyPoseParams(min_components=4)),
+            r"min_components is out of range: 4 \(moving components: hand_l, hand_r, feet\)",
+        ),
+        (dict(params=KeyPoseParams(min_components=0)), r"min_components is out of range: 0"),
+        (dict(params=KeyPoseParams(min_components=2.5)), r"min_components must be a whole number .*got 2.5"),
+        (
+            dict(params=KeyPoseParams(thresholds="auto")),
+            r"thresholds must be one of \('take', 'absolute'\), got 'auto'",
+        ),
+        (dict(params=KeyPoseParams(cm_frame="pelvis")), r"cm_frame must be one of \('path', 'world'\), got 'pelvis'"),
+        (dict(params=KeyPoseParams(sigma_s="a")), r"KeyPoseParams.sigma_s must be a number, got 'a'"),
+        (dict(params=KeyPoseParams(max_speed_mps=None)), r"KeyPoseParams.max_speed_mps must be a number, got None"),
+        (dict(beat_times_s=np.ones((3, 2))), r"beat_times_s must be 1-D \(n_beats,\), got shape \(3, 2\)"),
+        (dict(fps=1e-3), r"fps must be >= 1 frame per second"),
+        (dict(params=KeyPoseParams(sigma_s=float("nan"))), r"sigma_s is out of range: nan"),
+        (dict(beat_times_s=None), r"mode 'paper' refines with the music and needs beat_times_s"),
+        (dict(beat_times_s=[1.0, 0.5]), r"beat_times_s must be strictly increasing"),
+        (dict(beat_times_s=[0.5, np.nan]), r"beat_times_s contains NaN or inf"),
+        (dict(fps=-30.0), r"fps must be a finite number > 0, got -30.0"),
+    ],
+)
 def test_invalid_input_raises_naming_the_problem(kwargs, match):
     args = dict(fps=50.0, beat_times_s=[0.5, 1.0, 1.5], params=KeyPoseParams())
     args.update(kwargs)
@@ -313,7 +330,6 @@ def test_real_takes_are_stiller_at_key_poses_than_at_random_times(take):
     from tests.conftest import ROOT, shared_data
 
     folder = shared_data("dance", take)
-    pytest.importorskip("dance_keypose.core.beats", reason="beat tracker not written yet")
     spec = importlib.util.spec_from_file_location("eval_real", ROOT / "tools" / "eval_real.py")
     tool = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tool)
@@ -357,8 +373,8 @@ def test_a_dip_merged_by_criterion_two_is_no_candidate():
 
 
 def _plan_take(seed=0, **plan_kw):
-    from dance_keypose.core.synth.dancer import DancePlan, dance
-    from dance_keypose.core.synth.grid import beat_grid
+    from dance_keypose_synth.dancer import DancePlan, dance
+    from dance_keypose_synth.grid import beat_grid
     beats = beat_grid(tempo_bpm=85.0, n_beats=16, start_s=0.6)
     plan = DancePlan(beat_times_s=beats, key_beats=np.array([2, 5, 9, 12]), hold_s=0.42,
                      duration_s=float(beats[-1] + 0.7), **plan_kw)
@@ -418,9 +434,9 @@ def test_speed_only_finds_a_stop_of_both_feet_with_one_hand():
     planted = {p: (grid_s > 1.9) & (grid_s < 2.6) for p in ("foot_l", "foot_r")}
     cands = {"hand_l": np.array([2.05]), "hand_r": np.zeros(0), "cm": np.zeros(0),
              "foot_l": np.array([1.9, 2.6]), "foot_r": np.array([1.95, 2.6])}
-    keys = coincidences(cands, planted, grid_s, "speed_only", 2, 0.15)
+    keys = coincidences(cands, planted, grid_s, False, 2, 0.15)
     assert keys.size == 1 and abs(keys[0] - 1.95) < 0.1
-    assert coincidences(cands, planted, grid_s, "speed_only", 3, 0.15).size == 0
+    assert coincidences(cands, planted, grid_s, False, 3, 0.15).size == 0
 
 
 @pytest.mark.parametrize("n", [2, 3, 5])

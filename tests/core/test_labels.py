@@ -8,10 +8,9 @@ import numpy as np
 import pytest
 
 from dance_keypose.core.errors import InvalidInputError
-from dance_keypose.core.labels import (SEGMENTS_SCHEMA, choose_cut, label_name, label_segments,
-                                       schema2_segments)
+from dance_keypose.core.labels import SEGMENTS_SCHEMA, choose_cut, label_name, label_segments, schema2_segments
 from dance_keypose.core.move_params import LabelParams
-from dance_keypose.core.synth import make_scenario
+from dance_keypose_synth import make_scenario
 
 
 def _true_segments(sc):
@@ -168,14 +167,14 @@ def test_a_waltz_move_cut_at_its_inner_bar_line_keeps_its_label_on_both_halves()
 def test_the_lower_and_upper_body_share_the_distance_whatever_joints_they_have(share, skeleton):
     """The lower body (knees, feet, toes, the waist's travel) carries ``lower_body_share`` of the
     tracks' variance, the upper body the rest, however many joints each has; the hips are left out."""
-    from dance_keypose.core.labels import LOWER_ROLES, _standard_tracks
     from dance_keypose.core.params import ALL_ROLES, REQUIRED_ROLES
+    from dance_keypose.core.segment_features import LOWER_ROLES, standard_tracks
 
     sc = make_scenario("flow", seed=0, with_music=False)
     pos = sc.take.positions()
     if skeleton != "full":
         pos = {r: pos[r] for r in REQUIRED_ROLES}
-    tracks, _ = _standard_tracks(pos, fps=sc.take.fps, params=replace(LabelParams(), lower_body_share=share))
+    tracks = standard_tracks(pos, fps=sc.take.fps, params=replace(LabelParams(), lower_body_share=share)).values
     kept = [r for r in ALL_ROLES if r in pos and r not in ("waist", "hip_l", "hip_r")]
     lower = np.array([r in LOWER_ROLES for r in kept for _ in range(3)] + [True] * 3)
     assert tracks.shape[1] == lower.size  # three columns per role but the waist and hips, and the waist's velocity

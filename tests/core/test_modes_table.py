@@ -21,7 +21,7 @@ from dance_keypose.core.evaluate import match_times, score_key_poses
 from dance_keypose.core.keyposes import detect_key_poses
 from dance_keypose.core.params import STOP_MODES as MODES  # the paper's §4.2 comparisons
 from dance_keypose.core.params import KeyPoseParams
-from dance_keypose.core.synth import make_scenario
+from dance_keypose_synth import make_scenario
 from tests.conftest import make_scenes_module
 
 mir_eval = pytest.importorskip("mir_eval")
@@ -135,3 +135,19 @@ def test_matching_agrees_with_mir_eval(seed):
     if truth.size and det.size:
         p, r = len(ref) / det.size, len(ref) / truth.size
         assert s.precision == pytest.approx(p) and s.recall == pytest.approx(r)
+
+
+def test_mode_traits_are_the_one_table_of_what_a_mode_means():
+    """Every mode has its traits; the beat modes, the music modes and the stop modes all derive from it."""
+    from dance_keypose.core.detect import BEAT_MODES
+    from dance_keypose.core.keyposes import MUSIC_MODES
+    from dance_keypose.core.params import MODE_TRAITS, MODES, STOP_MODES, mode_traits
+
+    assert tuple(MODE_TRAITS) == MODES
+    assert BEAT_MODES == ("paper", "no_cm", "moves")
+    assert MUSIC_MODES == ("paper", "no_cm")
+    assert tuple(m for m in MODES if mode_traits(m).uses_stops) == STOP_MODES
+    assert [m for m in MODES if mode_traits(m).writes_moves] == ["moves"]
+    assert [m for m in MODES if mode_traits(m).uses_cm] == ["paper", "no_music", "moves"]
+    with pytest.raises(KeyError, match="mode must be one of"):
+        mode_traits("dance")

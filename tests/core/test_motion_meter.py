@@ -22,7 +22,9 @@ def test_peaks_on_one_phase_give_the_bar(meter, phase):
     # moves of 1..3 bars: every start on the phase, not every bar line a start
     starts = [phase]
     while True:
-        nxt = starts[-1] + meter * int(rng.integers(1, 4 if meter > 2 else 2))  # meter 2: every bar (else 4 fits as well)
+        nxt = starts[-1] + meter * int(
+            rng.integers(1, 4 if meter > 2 else 2)
+        )  # meter 2: every bar (else 4 fits as well)
         if nxt >= n:
             break
         starts.append(nxt)

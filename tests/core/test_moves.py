@@ -10,7 +10,7 @@ import pytest
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.move_params import MoveParams
 from dance_keypose.core.moves import analyse_moves, detect_moves, foote_novelty, speed_dip
-from dance_keypose.core.synth import make_scenario
+from dance_keypose_synth import make_scenario
 
 
 def _hits(est, ref, tol):
@@ -82,9 +82,11 @@ def test_bar_lines_add_their_weight_to_the_score():
                             params=replace(MoveParams(), motion_bars=False))
     assert with_bar.bar_source == "music" and with_bar.bar_confidence == 1.0
     assert without.bar_source == "none"
-    np.testing.assert_allclose(with_bar.score - without.score,
-                               MoveParams().bar_weight * (plan.beat_in_bar == 1))
-    res = detect_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s, params=replace(MoveParams(), motion_bars=False))
+    np.testing.assert_allclose(with_bar.score - with_bar.novelty, MoveParams().bar_weight * (plan.beat_in_bar == 1))
+    np.testing.assert_allclose(without.score, without.novelty)
+    res = detect_moves(
+        pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s, params=replace(MoveParams(), motion_bars=False)
+    )
     assert "meter unknown" in res.beats[3].reason
 
 
@@ -96,10 +98,14 @@ def test_without_the_meter_the_bars_come_from_the_motion():
     an = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s)
     assert an.bar_source == "motion" and an.bar_confidence > 0.5
     np.testing.assert_array_equal(an.bar_position, plan.beat_in_bar)  # meter 3, the true downbeats
-    np.testing.assert_allclose(an.score - an.novelty, MoveParams().bar_weight * an.bar_confidence * (plan.beat_in_bar == 1))
+    np.testing.assert_allclose(
+        an.score - an.novelty, MoveParams().bar_weight * an.bar_confidence * (plan.beat_in_bar == 1)
+    )
     # a music meter less sure than the motion gives way to it; a sure one is kept
     wrong = (plan.beat_in_bar % 3) + 1  # downbeats one beat early
-    unsure = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s, beat_in_bar=wrong, meter_confidence=0.2)
+    unsure = analyse_moves(
+        pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s, beat_in_bar=wrong, meter_confidence=0.2
+    )
     assert unsure.bar_source == "motion"
     np.testing.assert_array_equal(unsure.bar_position, plan.beat_in_bar)
     sure = analyse_moves(pos, fps=sc.take.fps, beat_times_s=plan.beat_times_s, beat_in_bar=wrong)
@@ -133,3 +139,25 @@ def test_bad_input_is_refused():
         detect_moves(pos, fps=fps, beat_times_s=beats, beat_in_bar=sc.plan.beat_in_bar, meter_confidence=float("nan"))
     few = detect_moves(pos, fps=fps, beat_times_s=beats[:3])
     assert few.key_pose_times_s.size == 0 and "only 3 beat" in few.warnings[0]
+
+
+def test_a_move_longer_than_four_bars_is_cut_at_its_best_beat():
+    from dance_keypose.core.moves import split_long_moves
+
+    score = np.zeros(40)
+    score[[13, 22]] = (2.0, 1.5)
+    # boundaries at 2 and 38: 36 beats apart; at most 16 -> cut at 13 (best), then 13..38 (25) at 22
+    assert split_long_moves(score, np.array([2, 38]), longest=16, shortest=2).tolist() == [2, 13, 22, 38]
+    assert split_long_moves(score, np.array([2, 10]), longest=16, shortest=2).tolist() == [2, 10]
+
+
+def test_with_the_meter_the_kernels_are_a_bar_and_two():
+    from dance_keypose.core.novelty import robust_z
+
+    sc = make_scenario("flow_waltz", seed=0, with_music=False)
+    plan = sc.plan
+    an = analyse_moves(sc.take.positions(), fps=sc.take.fps, beat_times_s=plan.beat_times_s,
+                       beat_in_bar=plan.beat_in_bar)
+    want = np.mean([robust_z(foote_novelty(an.ssm, k)) for k in (3, 6)], axis=0)  # 3/4: one bar, two bars
+    want[0] = min(want[0], 0.0)
+    np.testing.assert_allclose(an.novelty, want)

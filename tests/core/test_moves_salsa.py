@@ -36,7 +36,9 @@ def test_salsa_with_the_human_meter(salsa):
     assert r["label_units"] == "bars"
     assert r["f_beat"] >= 0.6 and r["f_beat"] >= 1.5 * r["chance_f_beat"]
     assert r["pair_recall"] >= 0.5
-    assert r["pair_precision"] >= 0.4  # random labels: about 0.03; 0.41 measured
+    # random labels: about 0.03; 0.41 measured without the mirror, 0.32 with it (LabelParams.mirror: a figure
+    # danced left-right swapped is the same figure, and some of this dancer's different moves are mirror-alike)
+    assert r["pair_precision"] >= 0.3
     # the first forward basic step (its bar's end after our boundary) is named as the other three
     assert r["our_labels"][0] == r["our_labels"][2] == r["our_labels"][6] == r["our_labels"][10]
 

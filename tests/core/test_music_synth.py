@@ -7,8 +7,8 @@ import pytest
 import scipy.signal
 
 from dance_keypose.core.errors import InvalidInputError
-from dance_keypose.core.synth.grid import beat_grid
-from dance_keypose.core.synth.music import PEAK, STYLES, render_music
+from dance_keypose_synth.grid import beat_grid
+from dance_keypose_synth.music import PEAK, STYLES, render_music
 
 SR = 32000
 BEATS = beat_grid(tempo_bpm=100, n_beats=16, rubato=0.02, seed=4)

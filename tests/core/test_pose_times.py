@@ -9,7 +9,7 @@ import pytest
 from dance_keypose.core.keyposes import KeyPoseResult, detect_key_poses
 from dance_keypose.core.params import KeyPoseParams
 from dance_keypose.core.pose_times import TIE_TOLERANCE, body_stillness, held_pose_times
-from dance_keypose.core.synth import make_scenario
+from dance_keypose_synth import make_scenario
 from tests.conftest import make_scenes_module
 
 RATE = 120.0  # the analysis grid (body.ANALYSIS_RATE_HZ)
@@ -104,7 +104,7 @@ def test_a_result_built_without_pose_times_holds_its_key_times():
                       candidates={}, thresholds={}, fps=120.0, mode="paper", cm_method="", pose_times_s=[1.0, 2.0])
 
 
-#: The generator's holds (core/synth/scenarios.py): duration (s) and how far each joint group's
+#: The generator's holds (dance_keypose_synth/scenarios.py): duration (s) and how far each joint group's
 #: stop is shifted at random (``stagger_s``) per scenario of the sample scenes.
 HOLD_S = {"clean": 0.42, "misstep": 0.42, "fast": 0.16}
 STAGGER_S = {"clean": 0.0, "misstep": 0.0, "fast": 0.09}

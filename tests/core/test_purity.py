@@ -24,6 +24,7 @@ def _run(code: str) -> subprocess.CompletedProcess:
 
 def test_core_imports_without_blender():
     import pkgutil
+
     import dance_keypose.core as core
 
     names = [m.name for m in pkgutil.walk_packages(core.__path__, "dance_keypose.core.")]
@@ -40,8 +41,9 @@ def test_package_root_imports_without_blender():
 # --------------------------------------------------------------------------- layering (static)
 
 PACKAGE = ROOT / "dance_keypose"
-#: The one edge from the add-on into cli/: registration offers ``blender --command dance_keypose``.
-ALLOWED_CLI_IMPORTS = {("registration.py", "dance_keypose.cli.blender_command")}
+#: The one edge from the add-on into cli/: the package's register() offers ``blender --command dance_keypose``
+#: (the UI's registration never imports the command line).
+ALLOWED_CLI_IMPORTS = {("__init__.py", "dance_keypose.cli.blender_command")}
 
 
 def _imports(path):
@@ -79,8 +81,8 @@ def test_nothing_outside_cli_imports_cli():
 
 def test_the_resolver_sees_relative_imports():
     """The check above would pass vacuously if relative imports were misread."""
-    found = dict(_imports(PACKAGE / "registration.py"))
-    assert "dance_keypose.cli.blender_command" in found and "dance_keypose.properties" in found
+    assert "dance_keypose.cli.blender_command" in dict(_imports(PACKAGE / "__init__.py"))
+    assert "dance_keypose.blender.properties" in dict(_imports(PACKAGE / "registration.py"))
     assert "dance_keypose.core.bands.parse_bands" in dict(_imports(PACKAGE / "cli" / "beat_options.py"))
 
 

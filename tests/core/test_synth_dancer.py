@@ -11,10 +11,10 @@ from scipy.spatial.transform import Rotation
 
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.params import KeyPoseParams
-from dance_keypose.core.synth import DEFAULT_DRIFT, SCENARIOS, Scenario, SynthTake, beat_grid, make_scenario
-from dance_keypose.core.synth.bvh import Z_UP_TO_Y_UP, matrix_to_euler_zxy, to_bvh
-from dance_keypose.core.synth.dancer import SKELETON, euler_zxy_to_matrix, forward_kinematics
-from dance_keypose.core.synth.scenarios import STANDING_S
+from dance_keypose_synth import DEFAULT_DRIFT, SCENARIOS, Scenario, SynthTake, beat_grid, make_scenario
+from dance_keypose_synth.bvh import Z_UP_TO_Y_UP, matrix_to_euler_zxy, to_bvh
+from dance_keypose_synth.dancer import SKELETON, euler_zxy_to_matrix, forward_kinematics
+from dance_keypose_synth.scenarios import STANDING_S
 
 SMALL = dict(with_music=False, n_beats=16)
 POS_TOL_M = 1e-4  # BVH text keeps 5-6 decimals
@@ -51,7 +51,7 @@ def test_rest_pose_fk_is_the_sum_of_offsets():
 def test_take_shape_roles_and_constant_bone_lengths(clean):
     take = clean.take
     assert isinstance(take, SynthTake) and isinstance(clean, Scenario)
-    assert 20 <= len(take.joint_names) <= 25 and take.joint_names[0] == "Hips"
+    assert list(take.joint_names) == [name for name, _parent, _offset in SKELETON] and len(SKELETON) == 25
     assert take.rotation_order == "ZXY"
     assert take.rotations_euler_deg.shape == (take.n_frames, len(take.joint_names), 3)
     pos = take.joint_positions()
@@ -121,7 +121,7 @@ def test_motion_between_successive_stops_peaks_above_max_speed(name):
     faster than ``max_speed_mps`` (hands in the body frame, CM ~ root in the world)."""
     sc = make_scenario(name, seed=1, fps=120.0, with_music=False)
     from dance_keypose.core.body import body_frame, centre_of_mass, to_local
-    from dance_keypose.core.synth.scenarios import _plan
+    from dance_keypose_synth.scenarios import _plan
 
     plan, _ = _plan(name, 1, None)
     pos = sc.take.positions()
@@ -140,7 +140,7 @@ def test_motion_between_successive_stops_peaks_above_max_speed(name):
 
 def test_feet_stops_hold_feet_and_cm_while_the_hands_move():
     from dance_keypose.core.body import body_frame, centre_of_mass, to_local
-    from dance_keypose.core.synth.dancer import DancePlan, dance
+    from dance_keypose_synth.dancer import DancePlan, dance
 
     beats = beat_grid(tempo_bpm=85.0, n_beats=12, start_s=0.6)
     plan = DancePlan(beat_times_s=beats, key_beats=np.array([2, 8]), hold_s=0.42,
@@ -244,7 +244,6 @@ def test_unknown_scenario_and_bad_fps_raise():
 
 
 def test_scenario_with_music_renders_the_whole_take():
-    pytest.importorskip("dance_keypose.core.synth.music", reason="synth.music not written yet")
     sc = make_scenario("fast", seed=0, fps=30.0, sr=8000, n_beats=8)
     assert sc.sr == 8000
     assert abs(sc.samples.shape[0] / sc.sr - sc.take.duration_s) < 0.05
@@ -300,7 +299,7 @@ def test_bvh_text_round_trips_to_the_same_positions(clean):
 def test_minimum_jerk_dancer_holds_still_on_its_key_beats_and_moves_between():
     """``minjerk`` (synth/minjerk.py): every joint still during each hold around a key beat, one
     minimum-jerk movement between holds (zero velocity at its ends, moving in the middle)."""
-    from dance_keypose.core.synth.minjerk import minimum_jerk
+    from dance_keypose_synth.minjerk import minimum_jerk
 
     tau = np.linspace(0, 1, 101)
     s = minimum_jerk(tau)

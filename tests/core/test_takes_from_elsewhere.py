@@ -18,8 +18,8 @@ from dance_keypose.core import cleaning
 from dance_keypose.core.evaluate import score_key_poses
 from dance_keypose.core.keyposes import detect_key_poses
 from dance_keypose.core.params import KeyPoseParams
-from dance_keypose.core.synth import make_scenario
-from dance_keypose.core.synth.variants import kinect_capture
+from dance_keypose_synth import make_scenario
+from dance_keypose_synth.variants import kinect_capture
 
 SEEDS = (0, 1, 2)
 SPEEDS = (0.5, 1.0, 2.0)

@@ -39,11 +39,11 @@ def test_dependencies_entry_point_and_extras():
     assert names == {"numpy", "scipy", "soundfile"}  # bpy comes with Blender, or the `blender` extra
     extras = project["optional-dependencies"]
     assert [d.split(">")[0] for d in extras["blender"]] == ["bpy"]
-    assert {re.split(r"[<>=]", d)[0] for d in extras["dev"]} == {"pytest", "mir_eval", "matplotlib", "librosa"}
-    assert project["scripts"] == {"dance-keypose": "dance_keypose.cli:main"}
-    from dance_keypose.cli import main
+    assert {re.split(r"[<>=]", d)[0] for d in extras["dev"]} == {"pytest", "mir_eval", "matplotlib", "librosa", "ruff"}
+    assert project["scripts"] == {"dance-keypose": "dance_keypose.cli:console"}  # main(), then exit
+    from dance_keypose.cli import console, main
 
-    assert main(["--help"]) == 0
+    assert callable(console) and main(["--help"]) == 0
 
 
 @pytest.fixture(scope="module")
@@ -86,7 +86,8 @@ def test_the_installed_command_runs_from_any_folder(wheel, tmp_path):
     assert bad.returncode == 2 and bad.stderr.startswith("dance-keypose detect: error: argument --window")
     assert "(see dance-keypose detect --help)" in bad.stderr
 
-    from dance_keypose.cli import manifest as mf, merge
+    from dance_keypose.cli import manifest as mf
+    from dance_keypose.cli import merge
 
     (elsewhere / "takes.txt").write_text("a/t1.blend\nb/t1.blend\n", encoding="utf-8")
     m = mf.read_manifest(elsewhere / "takes.txt")

@@ -105,7 +105,30 @@ def _bezier_segments(x, y, hl, hr, seg, frames):
     return np.where(flat, y1.astype(float), values)
 
 
-def evaluate_fcurve(fc, frames: np.ndarray) -> np.ndarray:
+class _Keys:
+    """An F-curve's key arrays, read once (:func:`evaluate_fcurve` on blocks of frames reuses them)."""
+
+    def __init__(self, fc):
+        kps = fc.keyframe_points
+        self.kps, self.n = kps, len(kps)
+        co = _key_array(kps, "co", self.n, 2) if self.n else np.zeros((0, 2))
+        self.x, self.y = co[:, 0], co[:, 1]
+        self.increasing = bool(np.all(np.diff(self.x) > 0))
+        self.interp = np.empty(self.n, dtype=np.int32)
+        if self.n:
+            kps.foreach_get("interpolation", self.interp)
+            items = kps[0].bl_rna.properties["interpolation"].enum_items
+            self.kinds = tuple(items[k].value for k in ("LINEAR", "CONSTANT", "BEZIER"))
+        self._handles = None
+
+    def handles(self) -> tuple[np.ndarray, np.ndarray]:
+        if self._handles is None:
+            self._handles = (_key_array(self.kps, "handle_left", self.n, 2),
+                             _key_array(self.kps, "handle_right", self.n, 2))
+        return self._handles
+
+
+def evaluate_fcurve(fc, frames: np.ndarray, *, keys: _Keys | None = None) -> np.ndarray:
     """Values of one F-curve at ``frames`` (shape (T,)), exactly as Blender evaluates it.
 
     Constant, linear and Bezier segments are computed from the key and handle arrays in numpy
@@ -113,23 +136,19 @@ def evaluate_fcurve(fc, frames: np.ndarray) -> np.ndarray:
     (sine, elastic, ...), linear extrapolation and odd handles go through ``FCurve.evaluate``.
     """
     frames = np.asarray(frames, dtype=float)
-    kps = fc.keyframe_points
-    n = len(kps)
+    keys = _Keys(fc) if keys is None else keys
+    n = keys.n
     evaluate = fc.evaluate
 
     def slow(at: np.ndarray) -> np.ndarray:
         return np.fromiter((evaluate(f) for f in at.tolist()), dtype=float, count=at.size)
 
     if n < 2:
-        return slow(frames) if n == 0 or fc.extrapolation != "CONSTANT" else np.full(frames.shape, float(kps[0].co[1]))
-    co = _key_array(kps, "co", n, 2)
-    x, y = co[:, 0], co[:, 1]
-    if not np.all(np.diff(x) > 0):
+        return slow(frames) if n == 0 or fc.extrapolation != "CONSTANT" else np.full(frames.shape, keys.y[0])
+    x, y, interp = keys.x, keys.y, keys.interp
+    if not keys.increasing:
         return slow(frames)
-    interp = np.empty(n, dtype=np.int32)
-    kps.foreach_get("interpolation", interp)
-    items = kps[0].bl_rna.properties["interpolation"].enum_items
-    lin, const, bez = (items[k].value for k in ("LINEAR", "CONSTANT", "BEZIER"))
+    lin, const, bez = keys.kinds
     whole = np.all(frames == np.round(frames))
     if np.all(interp[:-1] == lin) and whole and x[0] == round(x[0]) and np.all(np.diff(x) == 1.0) \
             and (fc.extrapolation == "CONSTANT" or (frames.min() >= x[0] and frames.max() <= x[-1])):
@@ -141,8 +160,7 @@ def evaluate_fcurve(fc, frames: np.ndarray) -> np.ndarray:
     values = np.where(kind == const, y[seg], y[seg] + u * (y[seg + 1] - y[seg]))
     is_bez = kind == bez
     if np.count_nonzero(is_bez) >= NUMPY_BEZIER_MIN_FRAMES:
-        hl = _key_array(kps, "handle_left", n, 2)
-        hr = _key_array(kps, "handle_right", n, 2)
+        hl, hr = keys.handles()
         values[is_bez] = _bezier_segments(x, y, hl, hr, seg[is_bez], frames[is_bez])
     else:
         values[is_bez] = np.nan  # few frames: FCurve.evaluate is cheaper than the set-up
@@ -181,11 +199,19 @@ def bone_channels(armature) -> dict[tuple[str, str], dict[int, object]]:
 
 
 def channel(curves: Mapping[tuple[str, str], Mapping[int, object]], bone: str, prop: str,
-             default, frames: np.ndarray) -> np.ndarray:
-    """(T, len(default)) values of one pose-bone property, unanimated indices from ``default``."""
+            default, frames: np.ndarray, *, cache: dict | None = None) -> np.ndarray:
+    """(T, len(default)) values of one pose-bone property, unanimated indices from ``default``.
+
+    ``cache``: a dict kept across calls on blocks of frames, so that each curve's keys are read once.
+    """
     default = np.asarray(default, dtype=float)
     values = np.tile(default, (frames.size, 1))
     for index, fc in curves.get((bone, prop), {}).items():
         if index < default.size:
-            values[:, index] = evaluate_fcurve(fc, frames)
+            keys = None
+            if cache is not None:
+                keys = cache.get((bone, prop, index))
+                if keys is None:
+                    keys = cache[(bone, prop, index)] = _Keys(fc)
+            values[:, index] = evaluate_fcurve(fc, frames, keys=keys)
     return values

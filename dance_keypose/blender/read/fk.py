@@ -16,18 +16,22 @@ def _basis_matrices(curves, pb, frames: np.ndarray) -> np.ndarray:
     """(T, 4, 4) local ``T(loc) @ R(rot) @ S(scale)`` of one pose bone."""
     name = pb.name
     t = frames.size
+
+    def values(prop: str) -> np.ndarray:
+        return channel(curves, name, prop, getattr(pb, prop), frames)
+
     basis = np.zeros((t, 4, 4))
     mode = pb.rotation_mode
     if mode == "QUATERNION":
-        rot = quaternion_to_matrix(channel(curves, name, "rotation_quaternion", pb.rotation_quaternion, frames))
+        rot = quaternion_to_matrix(values("rotation_quaternion"))
     elif mode == "AXIS_ANGLE":
-        rot = axis_angle_to_matrix(channel(curves, name, "rotation_axis_angle", pb.rotation_axis_angle, frames))
+        rot = axis_angle_to_matrix(values("rotation_axis_angle"))
     else:
-        rot = euler_to_matrix(channel(curves, name, "rotation_euler", pb.rotation_euler, frames), mode)
-    scale = channel(curves, name, "scale", pb.scale, frames)
+        rot = euler_to_matrix(values("rotation_euler"), mode)
+    scale = values("scale")
     basis[:, :3, :3] = rot * scale[:, None, :]
     if not pb.bone.use_connect:  # connected bones ignore their location channels
-        basis[:, :3, 3] = channel(curves, name, "location", pb.location, frames)
+        basis[:, :3, 3] = values("location")
     basis[:, 3, 3] = 1.0
     return basis
 
@@ -49,22 +53,36 @@ def object_world_matrix(obj) -> np.ndarray:
     return mat
 
 
+#: Frames evaluated at a time. The basis, local and global 4x4 matrices of every path bone take
+#: about 400 bytes per bone and frame (a whole hour at 120 fps: over 3 GB for 20 bones); a block of
+#: this many frames holds about 260 MB for 20 bones, whatever the take's length. Each block reads
+#: the curves' keys again (no copy of them is kept): a take up to this many frames (4.5 min at 120 fps)
+#: reads them once. At 16384 frames a 3-minute take at 120 fps read its keys twice: the fast read took
+#: 0.50-0.56 s instead of 0.36 s (tools/bench_blender.py, 2026-12-22).
+BLOCK_FRAMES = 32768
+
+
 def read_fast(armature, names: Collection[str], frames: np.ndarray, progress) -> dict[str, np.ndarray]:
-    """World heads ``{bone: (T, 3)}`` of ``names`` at ``frames`` (animation frames), by numpy FK."""
+    """World heads ``{bone: (T, 3)}`` of ``names`` at ``frames`` (animation frames), by numpy FK,
+    :data:`BLOCK_FRAMES` frames at a time (no frame's result depends on the others)."""
     path = path_bones(armature, names)
     index = {bone.name: i for i, bone in enumerate(path)}
+    parents = [-1 if b.parent is None else index[b.parent.name] for b in path]
     curves = bone_channels(armature)
     world = object_world_matrix(armature)
-    local = []
-    for i, bone in enumerate(path):
+    offsets = []
+    for bone in path:
         rest = as_matrix(bone.matrix_local)  # armature space
-        offset = rest if bone.parent is None else np.linalg.inv(as_matrix(bone.parent.matrix_local)) @ rest
-        local.append(offset @ _basis_matrices(curves, armature.pose.bones[bone.name], frames))
+        offsets.append(rest if bone.parent is None else np.linalg.inv(as_matrix(bone.parent.matrix_local)) @ rest)
+    heads = {name: np.empty((frames.size, 3)) for name in names}
+    for start in range(0, frames.size, BLOCK_FRAMES):
+        block = frames[start:start + BLOCK_FRAMES]
+        local = [offset @ _basis_matrices(curves, armature.pose.bones[bone.name], block)
+                 for offset, bone in zip(offsets, path)]
+        pose = forward_kinematics(local, parents)
+        for name in names:
+            head_obj = pose[index[name]][:, :, 3]  # (T, 4) homogeneous head in armature space
+            heads[name][start:start + block.size] = (head_obj @ world.T)[:, :3]
         if progress is not None:
-            progress(0.95 * (i + 1) / len(path))
-    pose = forward_kinematics(local, [-1 if b.parent is None else index[b.parent.name] for b in path])
-    heads = {}
-    for name in names:
-        head_obj = pose[index[name]][:, :, 3]  # (T, 4) homogeneous head in armature space
-        heads[name] = (head_obj @ world.T)[:, :3]
+            progress(0.95 * min(start + BLOCK_FRAMES, frames.size) / max(frames.size, 1))
     return heads

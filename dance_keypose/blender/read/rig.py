@@ -57,32 +57,9 @@ def _object_exact_reasons(obj, *, own: bool) -> list[str]:
     return reasons
 
 
-def exact_reasons(armature, bone_names: Collection[str]) -> list[str]:
-    """Everything about the rig that the fast path cannot reproduce (empty list = fast is exact).
-
-    Parameters
-    ----------
-    armature : bpy.types.Object
-    bone_names : collection of str
-        The bones whose heads are needed; only their ancestors matter (plus IK anywhere).
-    """
-    reasons = _object_exact_reasons(armature, own=True)
-    ad = armature.animation_data
-    if ad is None:
-        return reasons
-    if ad.use_nla and nla_strips(armature):
-        reasons.append("the armature has NLA strips")
-    if ad.use_tweak_mode:
-        reasons.append("the NLA is in tweak mode")
-    if ad.action is not None and (ad.action_influence < 1.0 or ad.action_blend_type != "REPLACE"):
-        reasons.append("the action is blended (influence or blend type)")
-    if ad.action is not None and ad.action_extrapolation != "HOLD":
-        reasons.append(f"action extrapolation is {ad.action_extrapolation}")
-    if ad.action is not None and ad.action.use_frame_range and ad.action.use_cyclic:
-        reasons.append("the action is cyclic")
-    data_ad = armature.data.animation_data
-    if data_ad is not None and (len(data_ad.drivers) or data_ad.action is not None):
-        reasons.append("the armature data is animated or driven")
+def _bone_exact_reasons(armature, bone_names: Collection[str]) -> list[str]:
+    """Constraints on the path bones (or IK anywhere) and inheritance the fast path does not reproduce."""
+    reasons = []
     path = path_bones(armature, bone_names)
     path_names = {b.name for b in path}
     for pb in armature.pose.bones:
@@ -96,6 +73,36 @@ def exact_reasons(armature, bone_names: Collection[str]) -> list[str]:
             reasons.append(f"bone {bone.name!r} inherits scale as {bone.inherit_scale}")
         if not bone.use_local_location:
             reasons.append(f"bone {bone.name!r} does not use local location")
+    return reasons
+
+
+def exact_reasons(armature, bone_names: Collection[str]) -> list[str]:
+    """Everything about the rig that the fast path cannot reproduce (empty list = fast is exact).
+
+    Parameters
+    ----------
+    armature : bpy.types.Object
+    bone_names : collection of str
+        The bones whose heads are needed; only their ancestors matter (plus IK anywhere).
+    """
+    reasons = _object_exact_reasons(armature, own=True)
+    ad = armature.animation_data
+    if ad is None:  # no animation of its own: only constraints (a retarget rig) can move it
+        return reasons + _bone_exact_reasons(armature, bone_names)
+    if ad.use_nla and nla_strips(armature):
+        reasons.append("the armature has NLA strips")
+    if ad.use_tweak_mode:
+        reasons.append("the NLA is in tweak mode")
+    if ad.action is not None and (ad.action_influence < 1.0 or ad.action_blend_type != "REPLACE"):
+        reasons.append("the action is blended (influence or blend type)")
+    if ad.action is not None and ad.action_extrapolation != "HOLD":
+        reasons.append(f"action extrapolation is {ad.action_extrapolation}")
+    if ad.action is not None and ad.action.use_frame_range and ad.action.use_cyclic:
+        reasons.append("the action is cyclic")
+    data_ad = armature.data.animation_data
+    if data_ad is not None and (len(data_ad.drivers) or data_ad.action is not None):
+        reasons.append("the armature data is animated or driven")
+    reasons += _bone_exact_reasons(armature, bone_names)
     if len(ad.drivers):
         reasons.append("the armature has drivers")
     bag = channelbag(armature)

@@ -1,4 +1,9 @@
-"""Sound strip -> the music: which strip holds it, and its samples (read as Blender plays them)."""
+"""Sound strip -> the music: which scene and strip hold it, and its samples (read as Blender plays them).
+
+Blender 5.x keeps the edit in a separate Sequencer Scene (``context.sequencer_scene``): when the
+armature's scene has no sound strip, the music is looked for there; the panel's *Music Scene*
+(``Scene.dance_keypose.sound_scene``) names the scene when several hold music.
+"""
 
 from __future__ import annotations
 
@@ -14,12 +19,40 @@ from ...core.errors import AudioError, SceneError
 from .. import timing
 
 
+def music_scene(scene):
+    """The scene whose sequencer holds the music of ``scene``'s take.
+
+    The panel's *Music Scene* when set; else ``scene`` itself when it has a sound strip; else Blender
+    5.x's Sequencer Scene (``context.sequencer_scene``) when that one has; else ``scene``.
+    """
+    chosen = getattr(getattr(scene, "dance_keypose", None), "sound_scene", None)
+    if chosen is not None:
+        return chosen
+    if timing.sound_strips(scene):
+        return scene
+    other = getattr(bpy.context, "sequencer_scene", None)
+    if other is not None and other != scene and timing.sound_strips(other):
+        return other
+    return scene
+
+
+def music_strips(scene) -> list:
+    """Every sound strip of :func:`music_scene` (inside meta strips too)."""
+    return timing.sound_strips(music_scene(scene))
+
+
+def scenes_with_music() -> list:
+    """The scenes that hold a sound strip (the panel offers a *Music Scene* picker when several do)."""
+    return [s for s in bpy.data.scenes if timing.sound_strips(s)]
+
+
 def find_sound_strip(scene, name: str | None = None):
     """The sound strip holding the music.
 
     Parameters
     ----------
     scene : bpy.types.Scene
+        The take's scene; the strips are those of :func:`music_scene`.
     name : str, optional
         Strip name. None = the only unmuted sound strip; unmuted Split pieces of one music
         (same sound and timing, :func:`timing.same_music`) count as one, the earliest returned.
@@ -30,6 +63,7 @@ def find_sound_strip(scene, name: str | None = None):
     SceneError
         None, several, or only muted sound strips; the message names them.
     """
+    scene = music_scene(scene)
     strips = timing.sound_strips(scene)
     listed = ", ".join(f"{s.name!r}{' (muted)' if timing.strip_muted(s) else ''}" for s in strips)
     if name:

@@ -11,14 +11,18 @@ import dataclasses
 import hashlib
 import json
 import math
+from dataclasses import dataclass
 
 import bpy
 import numpy as np
 
+from ...core import beat_grid
+from ...core.analyse import Music
+from ...core.beat_grid import MARK_DOWNBEAT_HINT, counted_from_first, file_counts
 from ...core.errors import InvalidInputError, SceneError
 from ...core.meter import bar_numbers
 from ...run_options import BEAT_SOURCES, RunOptions
-from ...run_result import Beats, TakeClock
+from ...run_result import HALF_FRAME_SLACK, Beats, TakeClock
 from .. import read, timing
 from .state import settings
 
@@ -89,6 +93,54 @@ def current_beat_key(scene, options: RunOptions) -> str | None:
     return beat_key(options, scene, strip, state=_source_state(scene, options))
 
 
+def run_identity(options: RunOptions, positions=None) -> str:
+    """What decides a run's grid beyond its source (:func:`beat_key`): the frame range, the grid's options
+    (the check, the mode's evidence, the first downbeat) and the take's joint tracks (their SHA-1; None for a
+    beats-only run)."""
+    from ...core.params import mode_traits
+
+    take = None
+    if positions is not None:
+        sha = hashlib.sha1()
+        for role in sorted(positions):
+            sha.update(role.encode())
+            sha.update(np.ascontiguousarray(positions[role], dtype=float).tobytes())
+        take = sha.hexdigest()
+    traits = mode_traits(options.keypose.mode)
+    cut = None if options.frame_range is None or positions is None else list(options.frame_range)  # beats only: uncut
+    return json.dumps({"frame_range": cut,
+                       "check": options.beat_check if traits.uses_music else None, "stops": traits.uses_stops,
+                       "first_downbeat": options.first_downbeat, "take": take}, sort_keys=True)
+
+
+def reusable(stored: Beats | None, source_key: str | None, identity: str) -> tuple[Beats | None, str]:
+    """The kept beats when they are the beats this run would use, else None, and why not (empty when there
+    were none to reuse). Beats the user adjusted by hand are theirs: reused from the same source and frame
+    range (the dancer does not check them); others only when the whole grid would be decided the same."""
+    if stored is None or stored.frames.size == 0 or not stored.run:
+        return None, ""
+    if stored.key != source_key:
+        return None, "the kept beats came from other music or options: found again"
+    kept, now = json.loads(stored.run), json.loads(identity)
+    if stored.adjusted:  # the user's grid: any take, any check; only not cut to other frames than this run's
+        cut = kept.get("frame_range")
+        if cut is not None and cut != now.get("frame_range"):
+            return None, f"the kept beats were cut to frames {cut[0]}..{cut[1]}: found again"
+        return stored, ""
+    if kept.get("take") is None:  # a beats-only run's: the dancer has not decided that grid yet
+        return None, ""
+    changed = [f for f in _WORDS if kept.get(f) != now.get(f)]
+    changed = [_WORDS[f] for f in changed if not (f == "take" and "frame_range" in changed)]  # (other frames)
+    if changed:
+        return None, f"the kept beats were found with another {', '.join(changed)}: found again"
+    return stored, ""
+
+
+#: What :func:`run_identity` holds, in the words of the messages.
+_WORDS = {"frame_range": "frame range", "check": "beat check", "stops": "mode", "first_downbeat": "first downbeat",
+          "take": "take (its animation or bones)"}
+
+
 def _tempo_from_frames(frames: np.ndarray, fps: float) -> float | None:
     if frames.size < 2:
         return None
@@ -106,22 +158,78 @@ def _audible(scene, strip, frames: np.ndarray) -> tuple[np.ndarray, list[str]]:
     return keep, warnings
 
 
-def _beats_from_audio(scene, options: RunOptions, progress) -> Beats:
-    from ...core.beats import track_beats
+@dataclass(frozen=True)
+class BeatSource:
+    """Where a run's beats come from, read from the scene: the music to track (``music``, the sound strip's
+    audio) or beats (``beats``: markers, a file) on the scene's clock, with the request's ``key``."""
 
+    key: str
+    music: Music | None = None
+    beats: Beats | None = None
+    strip: object = None
+    audio: object = None
+
+
+def _audio_source(scene, options: RunOptions, clock: TakeClock, progress) -> BeatSource:
+    """The sound strip's audio as :class:`~dance_keypose.core.analyse.Music` on ``clock``: where its time 0
+    plays and where it is heard."""
+    from ...core.beats import check_params
+
+    check_params(options.beat)  # before reading the audio
     strip = read.find_sound_strip(scene, options.sound_strip)
     audio = read.read_strip_audio(scene, strip)
     if progress:
-        progress(0.1)
-    result = track_beats(audio.samples, sr=audio.sr, params=options.beat, progress=scaled_progress(progress, 0.1, 1.0))
-    times = np.asarray(result.beat_times_s, dtype=float)
-    frames = np.asarray(timing.audio_time_to_frame(scene, strip, times), dtype=float).reshape(-1)
-    keep, warnings = _audible(scene, strip, frames)
-    return Beats(frames=frames[keep], audio_s=times[keep], strength=np.asarray(result.strength, float)[keep],
-                 tempo_bpm=result.tempo_bpm, source="audio", key=beat_key(options, scene, strip), strip=strip.name,
-                 result=result, audio=audio, warnings=tuple(result.warnings) + tuple(warnings),
-                 beat_in_bar=np.asarray(result.beat_in_bar)[keep], meter=result.meter,
-                 meter_confidence=float(result.meter_confidence), bar=np.asarray(result.bar)[keep])
+        progress(1.0)
+    first, end = timing.audible_frames(strip)
+    zero_s = float(clock.seconds(timing.audio_time_to_frame(scene, strip, 0.0)))  # take time of audio time 0
+    music = Music(samples=audio.samples, sr=audio.sr, offset_s=zero_s,
+                  audible_s=(float(clock.seconds(first)), float(clock.seconds(end))),
+                  where=f"strip {strip.name!r} (frames {first}..{end - 1})")
+    return BeatSource(key=beat_key(options, scene, strip), music=music, strip=strip, audio=audio)
+
+
+def read_source(scene, options: RunOptions, clock: TakeClock, progress=None) -> BeatSource:
+    """The beats' source ``options.beat_source`` names, read (nothing is tracked nor written)."""
+    if options.beat_source not in BEAT_SOURCES:
+        raise InvalidInputError(f"beat source must be one of {BEAT_SOURCES}, got {options.beat_source!r}")
+    if options.beat_source == "audio":
+        return _audio_source(scene, options, clock, progress)
+    markers = options.beat_source == "markers"
+    beats = _beats_from_markers(scene, options) if markers else _beats_from_file(scene, options)
+    return BeatSource(key=beats.key, beats=_forced_meter(beats, options))
+
+
+def scene_beats(source: BeatSource, grid, clock: TakeClock, scene, *, like: Beats | None = None, tracked=None,
+                check=None) -> Beats:
+    """The final ``grid`` (take seconds, :class:`~dance_keypose.core.beat_grid.BeatGrid`) as :class:`Beats` on
+    the scene's clock: frames from the music's times through the strip when the audio was tracked here
+    (as Blender plays it), else from the take's seconds; ``like`` (the beats handed in) gives the rest."""
+    if source is not None and source.strip is not None and grid.audio_s is not None:
+        frames = np.asarray(timing.audio_time_to_frame(scene, source.strip, grid.audio_s), dtype=float).reshape(-1)
+    else:
+        frames = clock.frames(grid.times) if like is None else _snapped(clock.frames(grid.times), like.frames)
+    base = like if like is not None else Beats(frames=frames, audio_s=None, strength=None, tempo_bpm=None,
+                                               source="audio", key=source.key, strip=source.strip.name)
+    out = base.with_grid(dataclasses.replace(grid, times=frames, rate=clock.fps))
+    return dataclasses.replace(out, result=tracked if tracked is not None else out.result,
+                               audio=source.audio if source is not None and source.audio is not None else out.audio,
+                               check=check if check is not None else out.check, warnings=())
+
+
+def _snapped(frames: np.ndarray, given: np.ndarray) -> np.ndarray:
+    """``frames`` (from the take's seconds) back on the ``given`` frames they came from, where within a
+    millionth of a frame: the seconds' round trip must not move a marker the user placed on frame 249."""
+    given = np.sort(np.asarray(given, dtype=float))
+    if given.size == 0 or frames.size == 0:
+        return frames
+    i = np.clip(np.searchsorted(given, frames), 1, given.size - 1) if given.size > 1 else np.zeros(frames.size, int)
+    near = np.where(np.abs(given[i - 1] - frames) < np.abs(given[i] - frames), i - 1, i) if given.size > 1 else i
+    return np.where(np.abs(given[near] - frames) < HALF_FRAME_SLACK, given[near], frames)
+
+
+def take_grid(beats: Beats, clock: TakeClock):
+    """``beats`` as a :class:`~dance_keypose.core.beat_grid.BeatGrid` in seconds on the take's clock."""
+    return dataclasses.replace(beats.grid(clock.fps), times=clock.seconds(beats.frames), rate=1.0)
 
 
 def _beats_from_markers(scene, options: RunOptions) -> Beats:
@@ -145,7 +253,7 @@ def _beats_from_file(scene, options: RunOptions) -> Beats:
     path = bpy.path.abspath(options.beat_file) if options.beat_file else ""
     beat_file = read_beat_file(path)
     times = beat_file.times_s
-    counts, meter = _file_counts(beat_file)
+    counts, meter = file_counts(beat_file.positions, beat_file.meter)
     bars = None if counts is None else bar_numbers(counts)
     fps = timing.fps_eff(scene)
     strip = _strip_for_beats(scene, options)
@@ -164,44 +272,30 @@ def _beats_from_file(scene, options: RunOptions) -> Beats:
                  bar=bars)
 
 
-def _file_counts(beat_file) -> tuple[np.ndarray | None, int | None]:
-    """The positions in bar of a beats file as the run's counts, with its meter (None, None without).
-    A file whose every beat has a position (the TSV of the neural trackers, ``beats --json``) gives
-    them all; positions missing before the first downbeat count back from it."""
-    pos, meter = beat_file.positions, beat_file.meter
-    if pos is None or meter is None or not np.any(pos == 1):
-        return None, None
-    pos = np.asarray(pos, dtype=int)
-    first = int(np.flatnonzero(pos == 1)[0])
-    pos = pos.copy()
-    pos[:first] = np.where(pos[:first] > 0, pos[:first], (np.arange(first) - first) % meter + 1)
-    return pos, meter
-
-
 def get_beats(scene, options: RunOptions, progress=None) -> Beats:
-    """Beats from the source ``options.beat_source`` names (nothing is written)."""
-    if options.beat_source not in BEAT_SOURCES:
-        raise InvalidInputError(f"beat source must be one of {BEAT_SOURCES}, got {options.beat_source!r}")
-    if options.beat_source == "audio":
-        return _beats_from_audio(scene, options, progress)
-    if options.beat_source == "markers":
-        return _forced_meter(_beats_from_markers(scene, options), options)
-    return _forced_meter(_beats_from_file(scene, options), options)
+    """Beats from the source ``options.beat_source`` names, tracked when it is the audio (nothing is written;
+    the music's stages of :func:`dance_keypose.core.analyse.analyse`, on the scene's clock)."""
+    from ...core.analyse import AnalysisOptions, analyse
+
+    clock = TakeClock(fps=float(timing.fps_eff(scene)), frame0=int(scene.frame_start))
+    source = read_source(scene, options, clock, scaled_progress(progress, 0.0, 0.1))
+    given = None if source.beats is None else take_grid(source.beats, clock)
+    an = analyse(None, fps=clock.fps, music=source.music, beats=given, options=AnalysisOptions(beat=options.beat),
+                 progress=scaled_progress(progress, 0.1, 1.0))
+    beats = scene_beats(source, an.grid, clock, scene, like=source.beats, tracked=an.tracked)
+    return dataclasses.replace(beats, warnings=tuple(source.beats.warnings if source.beats else ()) + an.warnings)
 
 
 def _forced_meter(beats: Beats, options: RunOptions) -> Beats:
     """Markers or a file without counts, and a meter the user forces (``--meter``): counted from the first
     beat (a warning says how to mark the real downbeat)."""
-    from ...core.meter import counts_from_downbeat
-
     meter = options.beat.meter
     if meter is None or beats.meter is not None or beats.frames.size == 0:
         return beats
-    counts = counts_from_downbeat(beats.frames.size, meter, 0)
-    note = (f"the {beats.source} beats have no downbeats: counted in {meter} from the first beat (Adjust "
-            "Beats: Downbeat here marks the real one)")
-    return dataclasses.replace(beats, beat_in_bar=counts, meter=int(meter), meter_confidence=0.0,
-                               bar=bar_numbers(counts), warnings=(*beats.warnings, note))
+    note = (f"the {beats.source} beats have no downbeats: counted in {meter} from the first beat; mark the real "
+            f"one (Adjust Beats: Downbeat Here, or {MARK_DOWNBEAT_HINT})")
+    return dataclasses.replace(beats.with_grid(counted_from_first(beats.grid(), meter)),
+                               warnings=(*beats.warnings, note))
 
 
 def stored_beats(scene) -> Beats | None:
@@ -217,112 +311,38 @@ def stored_beats(scene) -> Beats | None:
 
 def adjusted_beats(beats: Beats, *, tempo: str = "keep", keep_odd: bool = False, shift_ms: float = 0.0,
                    fps: float) -> Beats:
-    """Correct a beat grid by hand: halve or double the tempo, shift every beat by ``shift_ms``.
+    """Correct a beat grid by hand (:mod:`dance_keypose.core.beat_grid`): halve or double the tempo, shift
+    every beat by ``shift_ms``.
 
     ``halve`` keeps every other beat (the even ones, 0, 2, ..., or the odd ones with
     ``keep_odd``); ``double`` adds a beat half-way between each pair. Audio times follow.
+
+    Raises
+    ------
+    InvalidInputError
+        An unknown adjustment, a shift that is not finite, or a tempo the adjustment would take outside
+        :data:`dance_keypose.core.params.TEMPO_LIMITS_BPM` (three Halve clicks); nothing is changed.
     """
     if tempo not in TEMPO_ADJUSTMENTS:
         raise InvalidInputError(f"tempo adjustment must be one of {TEMPO_ADJUSTMENTS}, got {tempo!r}")
     if not math.isfinite(shift_ms):
         raise InvalidInputError(f"beat shift must be a finite number of ms, got {shift_ms!r}")
-    cols = {"frames": beats.frames, "audio_s": beats.audio_s, "strength": beats.strength}
-    cols = {k: None if v is None else np.asarray(v, dtype=float) for k, v in cols.items()}
-    tempo_bpm = beats.tempo_bpm
-    notes = [beats.adjusted] if beats.adjusted else []
+    grid = beats.grid(fps)
     if tempo == "halve":
-        cols = {k: None if v is None else v[int(keep_odd)::2] for k, v in cols.items()}
-        tempo_bpm = None if tempo_bpm is None else tempo_bpm / 2.0
-        notes.append("halved" + (" (odd beats)" if keep_odd else ""))
-    elif tempo == "double" and cols["frames"].size >= 2:
-        def interleave(v, mid):
-            out = np.empty(2 * v.size - 1)
-            out[0::2], out[1::2] = v, mid
-            return out
-
-        f = cols["frames"]
-        a = cols["audio_s"]
-        cols = {"frames": interleave(f, 0.5 * (f[:-1] + f[1:])),
-                "audio_s": None if a is None else interleave(a, 0.5 * (a[:-1] + a[1:])),
-                "strength": None if cols["strength"] is None
-                else interleave(cols["strength"], np.full(f.size - 1, np.nan))}
-        tempo_bpm = None if tempo_bpm is None else tempo_bpm * 2.0
-        notes.append("doubled")
-    if shift_ms:
-        shift_s = shift_ms / 1000.0
-        cols["frames"] = cols["frames"] + shift_s * fps  # s * frames/s = frames
-        if cols["audio_s"] is not None:
-            cols["audio_s"] = cols["audio_s"] + shift_s
-        notes.append(f"shifted {shift_ms:+g} ms")
-    counts = {} if tempo == "keep" else {"beat_in_bar": None, "meter": None, "meter_confidence": 0.0, "bar": None}
-    return dataclasses.replace(beats, frames=cols["frames"], audio_s=cols["audio_s"], strength=cols["strength"],
-                               tempo_bpm=tempo_bpm, adjusted=", ".join(notes), result=None, audio=None,
-                               warnings=(), **counts)  # a new tempo leaves the counts unknown
-
-
-#: Beats per bar assumed when the user marks a downbeat and neither they nor the music gave a meter.
-DEFAULT_METER = 4
+        grid = beat_grid.halve(grid, keep_odd=keep_odd)
+    elif tempo == "double":
+        grid = beat_grid.double(grid)
+    grid = beat_grid.shift(grid, seconds=shift_ms / 1000.0)  # ms / (ms/s) = s
+    return dataclasses.replace(beats.with_grid(grid), result=None, audio=None, warnings=())
 
 
 def with_downbeat(beats: Beats, *, downbeat_frame: float, meter: int | None = None) -> Beats:
     """The counts renumbered with the beat nearest ``downbeat_frame`` (scene frame) a downbeat
-    (:func:`dance_keypose.core.meter.renumber_from_downbeat`): "Downbeat here" of Adjust Beats.
+    (:func:`dance_keypose.core.beat_grid.with_downbeat`): "Downbeat Here" of Adjust Beats.
 
     ``meter``: the user's (``--meter``, the panel's Beats per bar), else the beats' own, else
-    :data:`DEFAULT_METER`.
+    :data:`~dance_keypose.core.beat_grid.DEFAULT_METER`.
     """
-    from ...core.meter import renumber_from_downbeat
-
-    meter = meter or beats.meter or DEFAULT_METER
-    # nearest beat in frames: the same beat as in seconds (the frame <-> time map is increasing)
-    counts = renumber_from_downbeat(beats.frames, meter=meter, downbeat_s=float(downbeat_frame))
-    note = f"downbeat at frame {float(downbeat_frame):g} ({meter} per bar)"
-    return dataclasses.replace(beats, beat_in_bar=counts, meter=int(meter), meter_confidence=1.0,
-                               bar=bar_numbers(counts), adjusted=", ".join(filter(None, [beats.adjusted, note])),
-                               result=None, audio=None, warnings=())
-
-
-
-def with_first_downbeat(beats: Beats, options: RunOptions) -> tuple[Beats, list[str]]:
-    """The counts renumbered from the downbeat ``options.first_downbeat`` marks (``--first-downbeat``): the
-    beat nearest that scene frame, or nearest that time of the music (``"4.5s"``, on the beats' audio
-    times), is a downbeat, as :func:`with_downbeat` (Downbeat Here) does; the grid and the rest are kept.
-    Returns the beats and the warnings to add (why nothing was renumbered)."""
-    from ...core.meter import parse_downbeat, renumber_from_downbeat
-
-    if options.first_downbeat is None or beats.frames.size == 0:
-        return beats, []
-    unit, value = parse_downbeat(options.first_downbeat)
-    if unit == "s" and beats.audio_s is None:
-        return beats, [f"--first-downbeat {options.first_downbeat}: the {beats.source} beats have no music "
-                       "times; give a scene frame instead (counts left as they were)"]
-    meter = options.beat.meter or beats.meter or DEFAULT_METER
-    on = np.asarray(beats.frames if unit == "frame" else beats.audio_s, dtype=float)
-    counts = renumber_from_downbeat(on, meter=meter, downbeat_s=value)  # nearest beat on that clock
-    return dataclasses.replace(beats, beat_in_bar=counts, meter=int(meter), meter_confidence=1.0,
-                               bar=bar_numbers(counts)), []
-
-
-def select_beats(beats: Beats, index) -> Beats:
-    """The beats at ``index`` (an index array or a boolean mask), every per-beat column with them; the bars
-    keep their numbers (a frame range keeps bar 12 as bar 12)."""
-    def pick(v):
-        return None if v is None else np.asarray(v)[index]
-
-    bars = beats.bars() if beats.meter is not None else None
-    return dataclasses.replace(beats, frames=np.asarray(beats.frames, dtype=float)[index], audio_s=pick(beats.audio_s),
-                               strength=pick(beats.strength), beat_in_bar=pick(beats.beat_in_bar), bar=pick(bars))
-
-
-def in_frame_range(beats: Beats, clock: TakeClock, frame_range) -> tuple[Beats, list[str]]:
-    """With a frame range, only the beats whose marker frame (nearest, halves up) lies in the analysed
-    frames ``clock.frame0 .. clock.last_frame``: the others are neither written nor reported (a warning
-    says how many were dropped). Without one, the beats as they are."""
-    if frame_range is None or beats.frames.size == 0:
-        return beats, []
-    marker = TakeClock.nearest(beats.frames)
-    keep = (marker >= clock.frame0) & (marker <= clock.last_frame)
-    if keep.all():
-        return beats, []
-    return select_beats(beats, keep), [f"{int((~keep).sum())} beat(s) outside the analysed frames "
-                                       f"{clock.frame0}..{clock.last_frame} were dropped (no marker, not reported)"]
+    grid = beat_grid.with_downbeat(beats.grid(), at=float(downbeat_frame), meter=meter,
+                                   note=f"downbeat at frame {float(downbeat_frame):g}")
+    return dataclasses.replace(beats.with_grid(grid), result=None, audio=None, warnings=())

@@ -1,4 +1,5 @@
-"""What a run keeps on ``Scene.dance_keypose``: storing a result, rolling back, clearing ours.
+"""What a run keeps on ``Scene.dance_keypose``: storing a result (and where its music played), rolling back,
+clearing ours.
 
 Everything written is listed here (markers, pose assets, the analysis object and action, the
 clips' NLA track), so
@@ -14,7 +15,7 @@ import bpy
 from ...core.errors import SceneError
 from ...report import report_dict
 from ...run_result import RunResult
-from .. import write
+from .. import read, timing, write
 
 
 def settings(scene):
@@ -39,7 +40,7 @@ class Rollback:
     def __init__(self, scene):
         self.scene, self.markers, self.assets, self.analysis, self.clips = scene, [], [], ("", ""), ("", "")
 
-    def __enter__(self) -> "Rollback":
+    def __enter__(self) -> Rollback:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
@@ -66,6 +67,7 @@ def clear_results(scene) -> int:
     s.analysis_action = ""
     s.clips_object = s.clips_track = ""
     s.label_counts = ""
+    s.music_at = ""
     s.beats_json = ""
     s.report_json = ""
     s.tempo_bpm = 0.0
@@ -95,3 +97,22 @@ def store(scene, result: RunResult) -> None:
     s.tempo_bpm = float(beats.tempo_bpm) if beats is not None and beats.tempo_bpm else 0.0
     s.n_beats = int(beats.frames.size) if beats is not None else 0
     s.report_json = json.dumps(report_dict(result))
+    try:
+        s.music_at = music_position(scene, beats.strip if beats is not None and beats.frames.size else None)
+    except SceneError:  # the strip that mapped the beats is gone: they cannot follow it
+        s.music_at = ""
+
+
+def music_position(scene, strip_name: str | None) -> str:
+    """The JSON ``{"strip", "zero_frame"}`` of where ``strip_name`` plays its sound's first sample now (scene
+    frame); empty without a strip (beats from markers, or a file on a scene without music).
+
+    Raises
+    ------
+    SceneError
+        No such strip.
+    """
+    if not strip_name:
+        return ""
+    strip = read.find_sound_strip(scene, strip_name)
+    return json.dumps({"strip": strip.name, "zero_frame": float(timing.audio_time_to_frame(scene, strip, 0.0))})

@@ -20,23 +20,77 @@ in bulk and the analysis curves), :mod:`.clips` (the segments as NLA strips).
 
 from ..pose_state import keep_pose
 from .beat_markers import COUNT_PREFIX, bars_per_phrase, beat_marker_names
-from .catalogs import (CATALOG_FILE, CATALOG_ROOT, NO_CATALOG, catalog_for, ensure_catalog, ensure_save_handler,
-                       remove_save_handler, write_catalogs)
+from .catalogs import (
+                       CATALOG_FILE,
+                       CATALOG_ROOT,
+                       NO_CATALOG,
+                       catalog_for,
+                       ensure_catalog,
+                       ensure_save_handler,
+                       remove_save_handler,
+                       write_catalogs,
+)
 from .clips import STRIP_PREFIX, TRACK_PREFIX, clip_name, remove_clips, write_clips
 from .curves import ANALYSIS_NAME, analysis_curve_at, write_analysis_curves
 from .markers import BEAT_PREFIX, KEY_PREFIX, key_marker_names, marker_names, remove_markers, write_markers
 from .owned import OWNED_KEY, SCENE_KEY, is_owned, remove_owned
-from .pose_assets import (FRAME_KEY, LABEL_KEY, MAX_NAME_LEN, POSE_FRAME_KEY, SEGMENT_KEY, TAG, TAKE_KEY, KeyPoseSpec,
-                          label_tag, pose_asset_name, write_pose_assets)
+from .pose_assets import (
+                       FRAME_KEY,
+                       LABEL_KEY,
+                       MAX_NAME_LEN,
+                       POSE_FRAME_KEY,
+                       SEGMENT_KEY,
+                       TAG,
+                       TAKE_KEY,
+                       KeyPoseSpec,
+                       label_tag,
+                       pose_asset_name,
+                       write_pose_assets,
+)
 from .poses import sample_poses
 from .preview import PREVIEW_SIZE_PX, stick_figure_rgba
 
-__all__ = ["ANALYSIS_NAME", "BEAT_PREFIX", "CATALOG_FILE", "CATALOG_ROOT", "FRAME_KEY", "KEY_PREFIX", "LABEL_KEY",
-           "MAX_NAME_LEN", "NO_CATALOG", "OWNED_KEY", "PREVIEW_SIZE_PX", "SCENE_KEY", "SEGMENT_KEY", "STRIP_PREFIX",
-           "TAG", "TAKE_KEY", "TRACK_PREFIX", "KeyPoseSpec", "analysis_curve_at", "catalog_for", "clip_name",
-           "label_tag", "remove_clips", "write_clips", "ensure_catalog", "ensure_save_handler", "is_owned",
-           "keep_pose", "key_marker_names", "marker_names", "pose_asset_name", "remove_markers", "remove_owned", "remove_save_handler",
-           "sample_poses", "stick_figure_rgba", "write_analysis_curves", "write_catalogs", "write_markers",
-           "write_pose_assets"]
+__all__ = [
+    "ANALYSIS_NAME",
+    "BEAT_PREFIX",
+    "CATALOG_FILE",
+    "CATALOG_ROOT",
+    "FRAME_KEY",
+    "KEY_PREFIX",
+    "LABEL_KEY",
+    "MAX_NAME_LEN",
+    "NO_CATALOG",
+    "OWNED_KEY",
+    "PREVIEW_SIZE_PX",
+    "SCENE_KEY",
+    "SEGMENT_KEY",
+    "STRIP_PREFIX",
+    "TAG",
+    "TAKE_KEY",
+    "TRACK_PREFIX",
+    "KeyPoseSpec",
+    "analysis_curve_at",
+    "catalog_for",
+    "clip_name",
+    "label_tag",
+    "remove_clips",
+    "write_clips",
+    "ensure_catalog",
+    "ensure_save_handler",
+    "is_owned",
+    "keep_pose",
+    "key_marker_names",
+    "marker_names",
+    "pose_asset_name",
+    "remove_markers",
+    "remove_owned",
+    "remove_save_handler",
+    "sample_poses",
+    "stick_figure_rgba",
+    "write_analysis_curves",
+    "write_catalogs",
+    "write_markers",
+    "write_pose_assets",
+]
 __all__ += ["COUNT_PREFIX", "bars_per_phrase", "beat_marker_names"]
 __all__ += ["POSE_FRAME_KEY"]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import uuid
 from pathlib import Path
@@ -16,6 +17,9 @@ CATALOG_ROOT = "Dance Key Poses"
 #: ID property of a pose asset: the take whose catalog it belongs in.
 TAKE_KEY = "dance_keypose_take"
 _CATALOG_NAMESPACE = uuid.UUID("6d1b7f5e-2b0a-4c57-9a4e-0d4e1b3c9a11")
+#: Why the catalogs of the last saves were not written (a file that cannot be written, a symlink):
+#: read and cleared by :func:`take_problems`, so a failure is one warning, never a traceback.
+_PROBLEMS: list[str] = []
 _CATALOG_HEADER = (
     "# This is an Asset Catalog Definition file for Blender.\n"
     "#\n"
@@ -30,6 +34,19 @@ _CATALOG_HEADER = (
 
 def _clean(text: str) -> str:
     return re.sub(r"[:/\\\n\r]+", "-", text).strip() or "take"
+
+
+def _beside(blend_path: str) -> Path:
+    """The catalog file in the folder of ``blend_path`` as given (a symlinked .blend: the link's folder,
+    never the folder the link points to, which may be a user's asset library)."""
+    return Path(os.path.abspath(blend_path)).parent / CATALOG_FILE
+
+
+def take_problems() -> list[str]:
+    """Why catalogs were not written since the last call (one line each), and forget them."""
+    found = list(_PROBLEMS)
+    _PROBLEMS.clear()
+    return found
 
 
 def _catalog_path(take_name: str) -> str:
@@ -58,7 +75,10 @@ def catalog_for(take_name: str, *, blend_path: str = "") -> str:
     """
     path = _catalog_path(take_name)
     if blend_path:
-        _, by_path = _read_catalogs(Path(blend_path).resolve().parent / CATALOG_FILE)
+        try:
+            _, by_path = _read_catalogs(_beside(blend_path))
+        except (OSError, UnicodeDecodeError):
+            by_path = {}
         if path in by_path:
             return by_path[path]
     return str(uuid.uuid5(_CATALOG_NAMESPACE, path))
@@ -69,11 +89,19 @@ def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
 
     Returns None without a path. The file's existing bytes (the user's catalogs, their line
     endings) are kept as they are: missing lines are appended; a catalog already defined for the
-    take's path is reused.
+    take's path is reused. A catalog file that is a symlink (to another library's catalogs) is never
+    written through.
+
+    Raises
+    ------
+    OSError
+        The catalog file cannot be read or written (:func:`write_catalogs` keeps the reason).
     """
     if not blend_path:
         return None
-    cats = Path(blend_path).resolve().parent / CATALOG_FILE
+    cats = _beside(blend_path)
+    if cats.is_symlink():
+        raise OSError(f"{cats} is a symlink (to {os.readlink(cats)}): catalogs are never written through it")
     _, by_path = _read_catalogs(cats)
     wanted = [CATALOG_ROOT, _catalog_path(take_name)]
     additions = []
@@ -106,7 +134,14 @@ def write_catalogs(blend_path: str) -> int:
         take = action.get(TAKE_KEY)
         if data is None or not action.get(OWNED_KEY) or not take:
             continue
-        catalog_id = ensure_catalog(str(take), blend_path=blend_path)
+        try:
+            catalog_id = ensure_catalog(str(take), blend_path=blend_path)
+        except (OSError, UnicodeDecodeError) as exc:
+            reason = f"{exc.strerror}: {exc.filename}" if getattr(exc, "strerror", None) else str(exc)
+            folder = os.path.dirname(os.path.abspath(blend_path))
+            _PROBLEMS.append(f"the asset catalogs were not written in {folder} ({reason}): the pose assets' "
+                             f"catalog '{_catalog_path(str(take))}' is not defined there")
+            return n
         if data.catalog_id != catalog_id:
             data.catalog_id = catalog_id
         n += 1

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
+from ...core.params import mode_traits
 from .catalogs import TAKE_KEY, catalog_for
 from .curves import new_channelbag, new_fcurve, set_keys
 from .owned import OWNED_KEY, mark_owned
@@ -145,7 +146,7 @@ def label_tag(label: str) -> str:
 
 
 def _label_text(spec: KeyPoseSpec, mode: str) -> str:
-    which = "the move this pose starts" if mode == "moves" else "the primitive motion ending here"
+    which = "the move this pose starts" if mode_traits(mode).writes_moves else "the primitive motion ending here"
     times = "once in the take" if spec.label_count <= 1 else f"{spec.label_count} times in the take"
     return f"Move {spec.label} ({which}; {times}). "
 
