@@ -63,11 +63,10 @@ from .beat_steps import (
 )
 from .errors import InvalidInputError
 from .grid_choice import MusicEvidence
-from .harmony import chroma_weights
+from .harmony import CHROMA_STEP, chroma_weights
 from .meter import check_meter, estimate_meter, renumber_from_downbeat
 from .music_grid import decide_music_grid
 from .onsets import (
-    CHROMA_STEP,
     INTERNAL_SR,
     band_bins,
     bin_frequencies,

@@ -10,12 +10,20 @@ interval, and the harmonic change at a beat is the distance between the mean chr
 beats before it and of the beats from it on (Foote 2000's novelty, with a kernel of a few beats),
 relative to the size of a beat's shape: a drone or a repeated click does not change.
 
-Frames are onset frames; nothing here knows about samples except :func:`chroma_weights`.
+Frames are onset frames; nothing here knows about samples except :func:`chroma_weights`. :func:`fold_chroma`
+adds a block of frames' spectrum to the chroma (:func:`.onsets.onset_bands` calls it block by block).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+#: The chroma is averaged over this many frames (it is averaged over beats anyway; measured: 4 frames put
+#: where a click falls between the groups into its shape, a false bar on a click track at 100 BPM).
+CHROMA_STEP = 1
+#: OpenBLAS runs a product of at most this many multiply-adds (m * n * k) on one thread (its
+#: ``SMP_THRESHOLD_MIN * GEMM_MULTITHREAD_THRESHOLD``, 65536 * 4): see :func:`_small_products`.
+BLAS_ONE_THREAD_MNK = 262_144
 
 #: Frequencies (Hz) whose bins make the chroma: below, a bin spans many semitones (and the low band's
 #: drums live there); above, harmonics and noise outweigh the notes.
@@ -102,4 +110,37 @@ def harmonic_change(chroma: np.ndarray | None, beat_frames, *, width: int = 1,
     before = (csum[i] - csum[i - width]) / width
     after = (csum[i + width] - csum[i]) / width
     out[i] = np.linalg.norm(after - before, axis=1) / size
+    return out
+
+def fold_chroma(chroma: np.ndarray, logp: np.ndarray, weights: np.ndarray, t0: int) -> None:
+    """Add the rows of ``logp`` (frames t0, t0 + 1, ...), summed by groups of :data:`CHROMA_STEP` frames and folded
+    by ``weights``, to the columns ``t // CHROMA_STEP`` of ``chroma`` (a sum of frames, not a sample: a short
+    sound counts wherever it falls between the sampled frames)."""
+    n = logp.shape[0]
+    if CHROMA_STEP == 1:
+        chroma[:, t0:t0 + n] += _small_products(logp, weights).T
+        return
+    head = min((-t0) % CHROMA_STEP, n)  # rows before the first whole group: the end of the previous column
+    if head:
+        chroma[:, t0 // CHROMA_STEP] += logp[:head].sum(axis=0) @ weights
+    m = (n - head) // CHROMA_STEP
+    c0 = -(-t0 // CHROMA_STEP)
+    if m:
+        groups = logp[head:head + m * CHROMA_STEP].reshape(m, CHROMA_STEP, -1).sum(axis=1)
+        chroma[:, c0:c0 + m] += _small_products(groups, weights).T
+    if head + m * CHROMA_STEP < n:
+        chroma[:, c0 + m] += logp[head + m * CHROMA_STEP:].sum(axis=0) @ weights
+
+
+def _small_products(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` (float32) in slices of rows small enough that OpenBLAS computes each on the calling thread
+    (it hands a product of more than :data:`BLAS_ONE_THREAD_MNK` multiply-adds to its threads). The chroma's
+    products are thin (12 columns): on two busy cores the threads' start and spin cost more CPU than the
+    product (measured: ``track_beats`` on 3 min of music 0.49 s CPU with the threads, 0.22 s without)."""
+    m, k = a.shape
+    n = b.shape[1]
+    out = np.empty((m, n), np.result_type(a, b))
+    rows = max(1, BLAS_ONE_THREAD_MNK // max(k * n, 1))
+    for i in range(0, m, rows):
+        np.matmul(a[i:i + rows], b, out=out[i:i + rows])
     return out

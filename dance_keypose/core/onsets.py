@@ -24,6 +24,7 @@ import scipy.fft
 import scipy.signal
 
 from .errors import InvalidInputError
+from .harmony import CHROMA_STEP, fold_chroma
 
 #: Internal sample rate (Hz): the paper recorded at 32 kHz (§4).
 INTERNAL_SR = 32000
@@ -36,9 +37,6 @@ RESAMPLE_HALF_PERIODS = 3
 #: Largest up/down factor of the polyphase resampler (filter of 6 * factor + 1 taps); an odd rate
 #: whose exact ratio needs more is resampled by the closest fraction with smaller terms.
 MAX_RESAMPLE_FACTOR = 1000
-#: The chroma is averaged over this many frames (it is averaged over beats anyway; measured: 4 frames put
-#: where a click falls between the groups into its shape, a false bar on a click track at 100 BPM).
-CHROMA_STEP = 1
 #: Input rates within this relative distance of :data:`INTERNAL_SR` are analysed as they are; the
 #: STFT keeps its sample counts, so the window and hop differ from their seconds by less than this.
 RATE_TOLERANCE = 1.0e-3
@@ -357,13 +355,13 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
         shared = chroma is not None and compression is not None and e0 <= c_rows.start and c_rows.stop <= e1
         if chroma is not None and not shared:  # the chroma's bins outside the bands' (or no compression)
             pc = p[1:-1, c_rows] * np.float32(compression or 1.0)
-            _fold_chroma(chroma, np.log1p(pc, out=pc), cw, b0)
+            fold_chroma(chroma, np.log1p(pc, out=pc), cw, b0)
         p = p[:, e0:e1]
         if compression is not None:
             p *= np.float32(compression)
             np.log1p(p, out=p)
         if shared:  # the same log-compressed power as the bands'
-            _fold_chroma(chroma, p[1:-1, c_rows.start - e0:c_rows.stop - e0], cw, b0)
+            fold_chroma(chroma, p[1:-1, c_rows.start - e0:c_rows.stop - e0], cw, b0)
         d = _rise(p)
         for k, sl in enumerate(slices):  # eq. (3): D(t) = sum over the band's bins
             out[k, b0:b1] = d[:, sl.start - e0:sl.stop - e0].sum(axis=1)
@@ -373,22 +371,3 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
         chroma /= np.maximum(np.bincount(np.arange(1, n_frames - 1) // CHROMA_STEP, minlength=chroma.shape[1]), 1)
     return OnsetBands(out, internal_rate(sr) / n_hop, bands_used, n_window, n_hop, chroma)
 
-
-def _fold_chroma(chroma: np.ndarray, logp: np.ndarray, weights: np.ndarray, t0: int) -> None:
-    """Add the rows of ``logp`` (frames t0, t0 + 1, ...), summed by groups of :data:`CHROMA_STEP` frames and folded
-    by ``weights``, to the columns ``t // CHROMA_STEP`` of ``chroma`` (a sum of frames, not a sample: a short
-    sound counts wherever it falls between the sampled frames)."""
-    n = logp.shape[0]
-    if CHROMA_STEP == 1:
-        chroma[:, t0:t0 + n] += (np.ascontiguousarray(logp) @ weights).T
-        return
-    head = min((-t0) % CHROMA_STEP, n)  # rows before the first whole group: the end of the previous column
-    if head:
-        chroma[:, t0 // CHROMA_STEP] += logp[:head].sum(axis=0) @ weights
-    m = (n - head) // CHROMA_STEP
-    c0 = -(-t0 // CHROMA_STEP)
-    if m:
-        groups = logp[head:head + m * CHROMA_STEP].reshape(m, CHROMA_STEP, -1).sum(axis=1)
-        chroma[:, c0:c0 + m] += (groups @ weights).T
-    if head + m * CHROMA_STEP < n:
-        chroma[:, c0 + m] += logp[head + m * CHROMA_STEP:].sum(axis=0) @ weights

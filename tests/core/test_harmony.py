@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dance_keypose.core.harmony import CHROMA_RANGE_HZ, beat_chroma, chroma_weights, harmonic_change
-from dance_keypose.core.onsets import CHROMA_STEP, bin_frequencies, onset_bands
+from dance_keypose.core.harmony import CHROMA_RANGE_HZ, CHROMA_STEP, beat_chroma, chroma_weights, harmonic_change
+from dance_keypose.core.onsets import bin_frequencies, onset_bands
 from dance_keypose_synth.grooves import piano_sound
 
 
