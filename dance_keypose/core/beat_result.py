@@ -59,7 +59,7 @@ class BeatResult:
     grid_why : str
         One line: why the grid was chosen over the next alternative ("" for ``paper``).
     candidates : tuple of :class:`.grid_choice.GridCandidate`
-        Every candidate grid the music's decision weighed, the chosen one included (empty for ``paper``):
+        Every candidate grid the music's decision weighed, the chosen one first (empty for ``paper``):
         the grid decision with the dancer (:mod:`.grid_decision`) chooses among them again.
     """
 

@@ -81,7 +81,7 @@ def decide_grid(beats: BeatGrid, positions, *, fps: float, mode: str, check: str
     onset : np.ndarray, optional, the tracker's D(t) (music clock) and ``onset_fps`` its frame rate: the
         corrected grid's strength and counts are read there
     candidates : sequence of :class:`.grid_choice.GridCandidate`, optional, the music's candidate grids
-        (``BeatResult.candidates``): given, the music and the dancer choose among them together
+        (``BeatResult.candidates``, its choice first): given, the music and the dancer choose among them together
         (:func:`.joint_grid.joint_choice`); else (beats from a file or markers, the paper's tracker, a tempo
         hint) the dancer's check of the music's grid decides
 

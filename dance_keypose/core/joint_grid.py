@@ -85,7 +85,8 @@ def joint_choice(beats: BeatGrid, candidates, positions, *, fps: float, evidence
     Parameters
     ----------
     beats : BeatGrid, the music's choice on the take's clock, with its music times ``audio_s``
-    candidates : sequence of :class:`.grid_choice.GridCandidate`, on the music's clock (``BeatResult.candidates``)
+    candidates : sequence of :class:`.grid_choice.GridCandidate`, on the music's clock (``BeatResult.candidates``),
+        the music's choice first
     positions : mapping role -> np.ndarray [shape=(n_frames, 3)], metres, z up
     fps : float, frames per second of ``positions``
     evidence : ``"stillness"`` or ``"steps"`` (:func:`.dancer_grid.dancer_support`)
@@ -97,21 +98,21 @@ def joint_choice(beats: BeatGrid, candidates, positions, *, fps: float, evidence
         return None
     start_s = float(np.median(beats.audio_s - beats.seconds()))  # music time of the take's time 0
     support = _per_grid(dancer_support(positions, fps, evidence=evidence, motion_start_s=start_s))
-    music, joint = choose(cands), choose(cands, dancer=support)
-    on_music, on_joint = support(music.chosen.times_s), support(joint.chosen.times_s)
+    music, joint = cands[0], choose(cands, dancer=support)  # the music's choice comes first (BeatResult.candidates)
+    on_music, on_joint = support(music.times_s), support(joint.chosen.times_s)
     record = {"method": "motion", "evidence": evidence, "decided_by": "music and dancer",
-              "tempo_before_bpm": float(music.chosen.tempo_bpm), "n_beats_before": beats.size,
+              "tempo_before_bpm": float(music.tempo_bpm), "n_beats_before": beats.size,
               "dancer_score": round(float(on_joint.score), 3), "music_score": round(float(joint.chosen.music_score), 3),
               "why": joint.why, "grid_why": joint.why, "alternatives": alternatives_record(joint, start_s=-start_s)}
-    if _same_grid(music.chosen, joint.chosen):
-        others = [support(c.times_s).score for c in cands if not _same_grid(c, music.chosen)]
+    if _same_grid(music, joint.chosen):
+        others = [support(c.times_s).score for c in cands if not _same_grid(c, music)]
         lead = on_music.score - max(others, default=0.0)
         record.update(verdict="agree" if lead > 0 else "unsure", ratio="1", corrected=False,
                       confidence=float(1.0 / (1.0 + 10.0 ** -abs(lead))) if on_music.score else 0.0,
-                      motion_tempo_bpm=float(music.chosen.tempo_bpm), phase_offset_beats=0.0)
+                      motion_tempo_bpm=float(music.tempo_bpm), phase_offset_beats=0.0)
         return beats, record, ()
-    verdict, ratio = _verdict(music.chosen, joint.chosen)
-    gain = (joint.chosen.music_score + on_joint.score) - (music.chosen.music_score + on_music.score)
+    verdict, ratio = _verdict(music, joint.chosen)
+    gain = (joint.chosen.music_score + on_joint.score) - (music.music_score + on_music.score)
     fixed = _grid_of(beats, joint.chosen, meter_confidence(joint, cands), onset=onset, onset_fps=onset_fps)
     _, ratio_text, what = CORRECTIONS[verdict]
     record.update(verdict=verdict, ratio=ratio_text,
@@ -120,7 +121,7 @@ def joint_choice(beats: BeatGrid, candidates, positions, *, fps: float, evidence
                   "half_beat_off" else 0.0, correction=what, tempo_after_bpm=float(fixed.tempo_bpm),
                   n_beats_after=fixed.size, meter_after=fixed.meter)
     warning = (f"beat check: corrected the beat grid ({what}): the dancer and the music agree on "
-               f"{joint.chosen.tempo_bpm:.0f} BPM rather than the music's {music.chosen.tempo_bpm:.0f} "
+               f"{joint.chosen.tempo_bpm:.0f} BPM rather than the music's {music.tempo_bpm:.0f} "
                f"({on_joint.why}); --beat-check none keeps the music's grid")
     record["why"] = warning
     return fixed, record, (warning,)

@@ -35,7 +35,9 @@ def decide_music_grid(ev: MusicEvidence, frames: np.ndarray, interval_s: float, 
         note = "shifted by half a beat" if c.level == "shifted" else f"tracked at {after:.1f} BPM"
         warns.append(f"the beats at {before:.1f} BPM are not the music's best grid: {note} ({c.level}; a tempo hint "
                      f"of {before:.0f} keeps the tracker's grid): {c.why}")
-    fields = {"alternatives": choice.alternatives, "grid_why": choice.why, "candidates": tuple(cands)}
+    # the chosen candidate first: the grid decision with the dancer starts from it (:mod:`.joint_grid`)
+    fields = {"alternatives": choice.alternatives, "grid_why": choice.why,
+              "candidates": (c, *(x for x in cands if x is not c))}
     return c.times_s, counts, meter, conf, after_s, fields
 
 
