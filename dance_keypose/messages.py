@@ -104,6 +104,13 @@ def run_message(result) -> tuple[str, str]:
     return "WARNING", f"Dance: {what}. " + " · ".join(warnings)
 
 
+def grid_message(result, *, now: str, was: str) -> tuple[str, str]:
+    """The one message of a run on another kept grid (Use ...): which grid, which it replaced, then
+    :func:`run_message`'s."""
+    level, text = run_message(result)
+    return level, f"Dance: now on {now} (was {was}): " + text.removeprefix("Dance: ")
+
+
 def shown_warnings(warnings, replaced: set[str] = frozenset()) -> list[str]:
     """The warnings in the panel's words, without those a correction made moot (the beat check's advice
     to do what it already did, and its own "corrected" line, which the summary says)."""

@@ -6,8 +6,9 @@ Main panel (headings Dancer, Music, Output): armature, mode, frame range, beat s
 beat check and the buttons; sub-panels (closed by default): bone mapping (the automatic mapping
 previewed, required and optional roles), beat tracking (bands, tempo range), thresholds with their
 units (and, after a run, the thresholds it used per part: :func:`used_thresholds`), correcting the
-beat grid (one-shot buttons that carry their argument); and the open results: the grid, the
-warnings, the moves with their counts, *Show Curves*, and the key poses (click one to jump to it).
+beat grid (one-shot buttons that carry their argument); and the open results: the grid, the grid in use
+and why with the other grids as buttons (:mod:`.grid_panel`), the warnings, the moves with their counts,
+*Show Curves*, and the key poses (click one to jump to it).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import textwrap
 import bpy
 
 from .core.params import ALL_ROLES, REQUIRED_ROLES, mode_traits
+from .grid_panel import draw_grids
 
 #: Editors whose sidebar (region ``UI``) gets the "Dance" tab -> the panels' id infix.
 SPACES = {"DOPESHEET_EDITOR": "DS", "GRAPH_EDITOR": "GRAPH", "VIEW_3D": "VIEW3D"}
@@ -290,6 +292,7 @@ def _draw_results(self, context):
         col.label(text=line)
     if report.get("armature"):
         col.label(text=f"Key Poses: {len(s.key_poses)}")
+    draw_grids(layout, s, report)  # the grid in use and why; the other grids as buttons
     _draw_warnings(layout, report)
     counts = label_counts(s)
     if counts:

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import bpy
 
-from . import operators, panels
+from . import grid_operator, operators, panels
 from .blender import properties, write
 from .blender.properties import properties_registered  # noqa: F401  (scripts and tests import it here)
 
-CLASSES = operators.CLASSES + panels.CLASSES
+CLASSES = operators.CLASSES + grid_operator.CLASSES + panels.CLASSES
 _register_classes, _unregister_classes = bpy.utils.register_classes_factory(CLASSES)
 
 

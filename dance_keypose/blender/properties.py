@@ -40,6 +40,7 @@ from ..core.params import (
     KeyPoseParams,
 )
 from ..run_options import BEAT_CHECKS, BEAT_NAMES, BEAT_SOURCES, RunOptions
+from .grid_properties import DanceKeyposeGrid
 
 # Registration imports only pure-Python modules (core.params, core.bands, run_options): numpy/scipy and the
 # analysis are imported when an operator first runs (tests/ui/test_startup.py times it).
@@ -299,6 +300,10 @@ class DanceKeyposeSettings(PropertyGroup):
     music_at: StringProperty(name="Music Position", description="Where the last run's music played: its strip and "
                                                                 "the frame of its first sample (JSON)")
     last_message: StringProperty(name="Last Message", description="What the last run said (its warnings)")
+    grids: CollectionProperty(type=DanceKeyposeGrid, name="Grids", description="The grid the last key-pose run "
+                              "chose (first) and its alternatives")
+    grid_index: IntProperty(name="Grid in Use", default=0, min=-1, description="Which of the grids the results "
+                            "are on; -1 = the beats were adjusted by hand")
 
 
 def _f(value: float) -> float:
@@ -329,7 +334,7 @@ def to_run_options(s) -> RunOptions:
         write_clips=bool(s.write_clips))
 
 
-CLASSES = (DanceKeyposeName, DanceKeyposeKeyPose, DanceKeyposeBones, DanceKeyposeSettings)
+CLASSES = (DanceKeyposeName, DanceKeyposeKeyPose, DanceKeyposeBones, DanceKeyposeGrid, DanceKeyposeSettings)
 
 
 def register() -> None:

@@ -4,7 +4,7 @@ The bpy module has no screen, so :class:`Recorder` stands in for ``Panel.layout`
 containers, labels, properties (with the RNA's label, tooltip, value and enum items), operator buttons
 (label, tooltip, poll and the poll's message) and the key-pose list (drawn through the real
 ``UIList.draw_item``). :func:`draw_state` draws every panel of the 3D View's set plus the Timeline
-header in one scene state; :data:`STATES` builds the five states the docs show. ``make ui-trees``
+header in one scene state; :data:`STATES` builds the six states the docs show. ``make ui-trees``
 (``python -m tests.ui.harness``) writes ``docs/ui/<state>.txt``; ``tests/ui/test_ui_trees.py`` checks
 that the files match what the code draws today.
 """
@@ -205,7 +205,7 @@ def draw_state(title: str, *, props: list | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-# --------------------------------------------------------------------------- the five states
+# --------------------------------------------------------------------------- the six states
 
 
 def _open_sample() -> None:
@@ -234,6 +234,13 @@ def state_moves_with_clips() -> None:
     _run(bpy.ops.dance_keypose.detect_key_poses)
 
 
+def state_other_grid() -> None:
+    _open_sample()
+    _run(bpy.ops.dance_keypose.detect_key_poses)
+    doubled = next(i for i, g in enumerate(bpy.context.scene.dance_keypose.grids) if g.how == "doubled")
+    _run(bpy.ops.dance_keypose.use_grid, index=doubled)
+
+
 def state_no_armature() -> None:
     _open_sample()
     for obj in [o for o in bpy.context.scene.objects if o.type == "ARMATURE"]:
@@ -249,6 +256,7 @@ STATES = {
     "fresh": ("A fresh scene: sample_scenes/aizu_clean.blend as opened", state_fresh),
     "after_detect": ("After Detect Key Poses on aizu_clean", state_after_detect),
     "moves_clips": ("Mode Moves with Segments as Clips, after Detect Key Poses", state_moves_with_clips),
+    "other_grid": ("After Detect Key Poses, then Use on the grid of twice the tempo", state_other_grid),
     "no_armature": ("No armature: aizu_clean with its dancer deleted", state_no_armature),
     "factory": ("Blender's factory startup scene (cube, light, camera)", state_factory),
 }

@@ -36,7 +36,7 @@ def test_the_title_case_rule():
 
 
 def _drawn_settings() -> dict[str, object]:
-    """``"Struct.property"`` -> RNA property of every setting a panel draws, over the five states of the harness."""
+    """``"Struct.property"`` -> RNA property of every setting a panel draws, over the six states of the harness."""
     props: list = []
     for name in harness.STATES:
         harness.tree(name, props=props)
@@ -44,9 +44,9 @@ def _drawn_settings() -> dict[str, object]:
 
 
 def _operators():
-    from dance_keypose import operators
+    from dance_keypose import grid_operator, operators
 
-    return operators.CLASSES
+    return operators.CLASSES + grid_operator.CLASSES
 
 
 def _problems(owner: str, rna) -> list[str]:
@@ -87,7 +87,7 @@ def test_every_setting_is_named_in_title_case(registered):
 
 def test_every_operator_is_ours_by_name_with_a_tooltip_and_described_properties(registered):
     ops = _operators()
-    assert len(ops) == 8
+    assert len(ops) == 9
     problems = []
     for cls in ops:
         assert cls.bl_idname.startswith("dance_keypose."), cls.bl_idname

@@ -26,6 +26,7 @@ from .. import bones as bone_mapping
 from .. import read, write
 from .beats import current_beat_key, reusable, run_identity, scene_beats, stored_beats, take_grid
 from .curves import CURVE_HELP, audio_t0_s, onset_at_frames, speed_curves
+from .grids import grids_after, read_grids, store_grids
 from .parts import (
     analysis_options,
     beat_names,
@@ -75,14 +76,16 @@ STATUS = {"take": "Reading the take", "music": "Reading the music", "write": "Wr
 class KeyPoseRun:
     """Detect Key Poses in ``scene`` with ``options``, step by step (:meth:`steps`); ``result`` once done.
 
-    ``beats``: a grid handed in (Adjust Beats), else fetched from the source (``fetch_beats``); ``reuse``:
-    the kept beats when they are those this run would use (:func:`.beats.reusable`).
+    ``beats``: a grid handed in (Adjust Beats, Use), else fetched from the source (``fetch_beats``); ``reuse``:
+    the kept beats when they are those this run would use (:func:`.beats.reusable`); ``use_grid``: the index
+    of the kept grid ``beats`` are (:mod:`.grids`): a decided grid, refined as it is.
     """
 
     def __init__(self, scene, options: RunOptions, *, beats: Beats | None = None, fetch_beats: bool = True,
-                 reuse: bool = False):
+                 reuse: bool = False, use_grid: int | None = None):
         check_names(options)
         self.scene, self.options, self.beats, self.fetch_beats, self.reuse = scene, options, beats, fetch_beats, reuse
+        self.use_grid, self.kept_grids = use_grid, read_grids(scene)  # read before our write clears them
         self.armature = read.get_armature(scene, options.armature)
         self.bone_map = bone_mapping.map_bones(self.armature, dict(options.bones) or None)
         self.warnings: list[str] = []
@@ -128,7 +131,7 @@ class KeyPoseRun:
         from ...core.analyse import analyse
 
         like, source = self._like(), self.source
-        decided = self.reuse and not self.fetch_beats and not like.adjusted  # the kept grid as decided: no check
+        decided = self.use_grid is not None or (self.reuse and not self.fetch_beats and not like.adjusted)  # no check
         grid = None if like is None else take_grid(like, self.clock)
         self.analysis = analyse(self.take.positions, fps=self.clock.fps,
                                 music=None if source is None else source.music,
@@ -157,6 +160,9 @@ class KeyPoseRun:
         if an.keyposes is not None:
             with write.keep_pose(self.armature):  # sampling the assets changes frames
                 result = write_key_poses(self.scene, result, self.armature, self.bone_map, progress)
+            store_grids(self.scene, *grids_after(check=an.check, beats=beats, clock=clock, tracked=an.tracked,
+                                                 handed_in=not self.fetch_beats, kept=self.kept_grids[0],
+                                                 kept_active=self.kept_grids[1], used=self.use_grid))
         self.result = result
 
 

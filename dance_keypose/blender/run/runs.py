@@ -1,6 +1,7 @@
 """THE runs behind the operators, the bpy-module command line and ``blender --command``.
 
-``detect_beats_in_scene`` / ``detect_key_poses_in_scene`` / ``adjust_beats_in_scene`` are read ->
+``detect_beats_in_scene`` / ``detect_key_poses_in_scene`` / ``adjust_beats_in_scene`` / ``use_grid_in_scene``
+are read ->
 analyse -> write: they read the scene (the take's joint tracks, the sound strip's audio and where it
 plays, markers or a beats file, the kept beats), hand the arrays to the one pure analysis
 (:func:`dance_keypose.core.analyse.analyse`), write the results back
@@ -29,6 +30,7 @@ from .. import timing
 from .beats import adjusted_beats, stored_beats, with_downbeat
 from .beats_run import BeatsRun, write_beats_only
 from .curves import audio_t0_s
+from .grids import grid_beats
 from .key_pose_run import KeyPoseRun, run_to_end
 from .parts import check_names
 from .state import settings
@@ -111,3 +113,25 @@ def adjust_beats_in_scene(scene, options: RunOptions, *, tempo: str = "keep", ke
     if not options.armature:
         options = dataclasses.replace(options, armature=last["armature"])
     return run_to_end(KeyPoseRun(scene, options, beats=beats, fetch_beats=False), progress)
+
+
+def use_grid_in_scene(scene, options: RunOptions, index: int, *, progress: Progress | None = None) -> RunResult:
+    """Refine the last key-pose run again on its grid ``index`` (:mod:`.grids`: 0 = the grid it chose, 1.. its
+    alternatives), without reading the audio or choosing the grid again: our markers, key poses and curves
+    are replaced as by a re-run, the user's never touched; the grids stay, ``index`` in use. The last run's
+    armature is refined (the grids were weighed against it); ``options`` give the rest, as Adjust Beats.
+
+    Raises
+    ------
+    InvalidInputError
+        No such grid (nothing is changed).
+    SceneError
+        No key-pose run kept its grids yet.
+    """
+    last = json.loads(settings(scene).report_json or "{}")
+    if not last.get("armature"):
+        raise SceneError("no grids to choose from: run Detect Key Poses on the music first")
+    beats = grid_beats(scene, index)
+    check_names(options)
+    options = dataclasses.replace(options, armature=last["armature"])
+    return run_to_end(KeyPoseRun(scene, options, beats=beats, fetch_beats=False, use_grid=int(index)), progress)

@@ -72,6 +72,8 @@ def clear_results(scene) -> int:
     s.report_json = ""
     s.tempo_bpm = 0.0
     s.n_beats = 0
+    s.grids.clear()
+    s.grid_index = 0
     return n
 
 
