@@ -26,7 +26,9 @@ reason: novelty, dip depth, bar position and score. Schema-1 readers:
 Each beat's ``bar`` (1 = the first downbeat's bar, 0 a pick-up before it; null when unknown) and
 ``beat_in_bar`` (1 = downbeat, 0 = unknown); ``meter`` (beats per bar, null when unknown);
 ``beat_check``: what the dancer's check of the grid said and corrected (null for a beats-only run;
-``{"method": "none"}`` when it was off), see :mod:`dance_keypose.core.grid_decision`;
+``{"method": "none"}`` when it was off), see :mod:`dance_keypose.core.grid_decision`; after the Results'
+*Use* (another grid of the run's, :mod:`dance_keypose.blender.run.grids`) it has ``decided_by: "you"``,
+the grid used (``alternative``: tempo, meter, phase, level, score) and the run's own ``run_choice``;
 plus ``"accuracy"`` (:func:`accuracy`) when the command line is given the true key poses.
 The same document is kept on ``Scene.dance_keypose.report_json`` and written by ``--report``.
 Pure Python: no Blender import, numpy only inside the functions (the command line's parser

@@ -388,7 +388,7 @@ def test_panels_draw_every_setting_and_the_key_pose_list(registered, synth_dance
     assert {name for kind, name in calls if kind == "operator"} == {
         "dance_keypose.detect_beats", "dance_keypose.detect_key_poses", "dance_keypose.clear_results",
         "dance_keypose.adjust_beats", "dance_keypose.jump_to_key_pose", "dance_keypose.show_curves",
-        "dance_keypose.follow_music"}
+        "dance_keypose.follow_music", "dance_keypose.use_grid"}
     assert ("list", "key_poses") in calls and any("BPM" in name for kind, name in calls if kind == "label")
     counts = json.loads(ss.scene.dance_keypose.label_counts)
     assert ("label", f"A \u00d7{counts['A']}") in calls  # one label per move with its count, not one long line
