@@ -30,6 +30,8 @@ CLI_ADVICE = (
     (re.compile(r"\b(?:KeyPoseParams|BeatParams|RunOptions)\."), ""),
     (re.compile(r"--beat-check none"), "Beat Check: Off"),
     (re.compile(r"--frame-range"), "Frame Range"),
+    (re.compile(r"\(a new --vocabulary file\)"), "(a new Move Vocabulary file)"),
+    (re.compile(r"\bthe move vocabulary('s)?\b"), r"the Move Vocabulary\1"),
     (re.compile(r"^beats file\b"), "Beats File"),
     (re.compile(r"\bbeat check: "), "Beat Check: "),
     (re.compile(r"\bset an override (\w+)=<bone name>"), "set_role_bone:\\1"),

@@ -26,11 +26,12 @@ def _settings(context):
     return getattr(context.scene, "dance_keypose", None) if context.scene else None
 
 
-def _options(context):
-    """RunOptions from the panel; an empty armature field means the active armature."""
+def _options(context, *, vocabulary: bool = True):
+    """RunOptions from the panel; an empty armature field means the active armature (``vocabulary=False``:
+    Detect Beats, which names no moves, neither reads nor checks the Move Vocabulary)."""
     from .blender.properties import to_run_options
 
-    options = to_run_options(context.scene.dance_keypose)
+    options = to_run_options(context.scene.dance_keypose, vocabulary=vocabulary)
     obj = getattr(context, "active_object", None)
     if options.armature is None and obj is not None and obj.type == "ARMATURE":
         options = dataclasses.replace(options, armature=obj.name)
@@ -120,14 +121,15 @@ class DANCE_KEYPOSE_OT_detect_beats(ModalRunMixin, _RunMixin, bpy.types.Operator
         """A click: the run in steps, with progress and Esc (:mod:`.modal_run`)."""
         from .blender.run.beats_run import BeatsRun
 
-        return self.invoke_stepped(context, lambda: (BeatsRun(context.scene, _options(context)), ()))
+        return self.invoke_stepped(context, lambda: (BeatsRun(context.scene, _options(context, vocabulary=False)),
+                                                     ()))
 
     def execute(self, context):
         from .blender import run
 
         scene = context.scene
-        return self._run(context, lambda progress: run.detect_beats_in_scene(scene, _options(context),
-                                                                            progress=progress))
+        return self._run(context, lambda progress: run.detect_beats_in_scene(
+            scene, _options(context, vocabulary=False), progress=progress))
 
 
 class DANCE_KEYPOSE_OT_detect_key_poses(ModalRunMixin, _RunMixin, bpy.types.Operator):

@@ -2,13 +2,13 @@
 popover in the Timeline's header (the Timeline has no sidebar in Blender 4.5 or 5.x: its View
 menu offers none, so a sidebar panel alone would never be seen there).
 
-Main panel (headings Dancer, Music, Output): armature, mode, frame range, beat source, sound strip,
-beat check and the buttons; sub-panels (closed by default): bone mapping (the automatic mapping
-previewed, required and optional roles), beat tracking (bands, tempo range), thresholds with their
-units (and, after a run, the thresholds it used per part: :func:`used_thresholds`), correcting the
-beat grid (one-shot buttons that carry their argument); and the open results: the grid, the grid in use
-and why with the other grids as buttons (:mod:`.grid_panel`), the warnings, the moves with their counts,
-*Show Curves*, and the key poses (click one to jump to it).
+Main panel (headings Dancer, Music, Output): armature, mode, frame range, beat source, sound strip, beat
+check, clips and the Move Vocabulary file, and the buttons; sub-panels (closed by default): bone mapping (the
+automatic mapping previewed, required and optional roles), beat tracking (bands, tempo range), thresholds with
+their units (and, after a run, the thresholds it used per part: :func:`used_thresholds`), correcting the beat
+grid (one-shot buttons that carry their argument); and the open results: the grid, the grid in use and why
+with the other grids as buttons (:mod:`.grid_panel`), the warnings, the moves with their counts (and the move
+vocabulary's line, :mod:`.vocabulary_panel`), *Show Curves*, and the key poses (click one to jump to it).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import bpy
 
 from .core.params import ALL_ROLES, REQUIRED_ROLES, mode_traits
 from .grid_panel import draw_grids
+from .vocabulary_panel import draw_vocabulary
 
 #: Editors whose sidebar (region ``UI``) gets the "Dance" tab -> the panels' id infix.
 SPACES = {"DOPESHEET_EDITOR": "DS", "GRAPH_EDITOR": "GRAPH", "VIEW_3D": "VIEW3D"}
@@ -177,6 +178,7 @@ def _draw_main(self, context):
     _draw_music(layout, context, s)
     layout.label(text="Output")
     layout.prop(s, "write_clips")
+    layout.prop(s, "vocabulary")
     col = layout.column(align=True)
     col.operator("dance_keypose.detect_beats", icon="SOUND")
     col.operator("dance_keypose.detect_key_poses", icon="POSE_HLT")
@@ -301,6 +303,7 @@ def _draw_results(self, context):
         grid = box.grid_flow(row_major=True, columns=MOVES_PER_ROW, even_columns=True, align=True)
         for label, n in counts:
             grid.label(text=f"{label} \u00d7{n}")
+        draw_vocabulary(box, report)  # the file the labels are named after, and what this take did to it
     if s.clips_track:
         layout.label(text=f"Clips: NLA track {s.clips_track} of {s.clips_object} (muted)", icon="NLA")
     if s.analysis_object:

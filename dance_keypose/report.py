@@ -7,14 +7,19 @@ The document (schema 2, issue 10; schema 1 was issue 5's)::
      "beats": [{"frame", "audio_s", "strength", "marker", "key_pose", "stopped", "bar", "beat_in_bar"
                 [, "reason"]}],
      "key_poses": [{"frame", "segment", "asset", "label", "pose_frame", "pose_s"}],
-     "segments": [{"frames", "label", "similar_to", "distance" [, "parts"]}], "label_counts", "warnings"}
+     "segments": [{"frames", "label", "similar_to", "distance" [, "parts"] [, "vocabulary"]}], "label_counts",
+     "warnings" [, "vocabulary"]}
 
 ``segments[i].frames`` is the inclusive scene-frame range (schema 1's ``[start, end]`` pair),
 ``label`` the primitive motion it is (``"A"``, ``"B"``, ...: segments alike share one; None when
 the run has no labels), ``similar_to`` the index of the nearest other segment and ``distance``
 how far it is (``core.labels``); a compound (``"A+B"``: moves danced without a boundary between
 them) has ``parts``, ``[{"frames", "label"}]`` of each move in order, on scene frames, covering
-the segment's. ``label_counts``: label -> how many segments carry it. A key
+the segment's. ``label_counts``: label -> how many segments carry it. With a move vocabulary
+(``RunOptions.vocabulary``) the labels are its entries' names, each move segment's ``vocabulary`` is
+``{entry, distance, mirrored}`` and the top-level ``vocabulary`` ``{file, entries, added, segments_matched,
+segments_added}`` (:class:`~dance_keypose.core.vocabulary.FileUse`: the entries it has now, those this take
+added, its segments matched to an entry met before vs of a figure it added). A key
 pose's ``label`` is the segment it ends in the stop modes (its ``segment``), the move it starts
 in mode ``moves`` (the next segment). A key pose's ``frame`` is its beat's (its marker, the end of
 its segment); ``pose_frame`` is where the pose held there is (its asset's pose: the stillest instant
@@ -91,7 +96,7 @@ def report_dict(result: RunResult) -> dict:
         "segments": _segment_rows(result),
         "label_counts": {} if result.labels is None else {k: int(v) for k, v in result.labels.counts.items()},
         "warnings": list(result.warnings),
-    }
+    } | ({} if result.vocabulary is None else {"vocabulary": result.vocabulary.as_dict()})
 
 
 def _segment_rows(result: RunResult) -> list[dict]:

@@ -254,6 +254,8 @@ class RunResult:
     beats_reused : bool
         The run reused the beats kept from the last run (Reuse Beats) instead of finding them again: they
         were the beats it would have found (same music, strip, frame range, options and take).
+    vocabulary : core.vocabulary.FileUse or None
+        What the run did with the move vocabulary file (RunOptions.vocabulary); None without one.
     """
 
     scene: str
@@ -269,6 +271,7 @@ class RunResult:
     warnings: tuple[str, ...] = ()
     labels: SegmentLabels | None = None
     beats_reused: bool = False
+    vocabulary: object = None
 
     @property
     def beat_result(self):

@@ -11,7 +11,7 @@ the reader). The layers, lowest first:
 - ``figures``: ``dance_keypose/figures/`` (matplotlib): the core, shared, itself;
 - ``cli``: ``dance_keypose/cli/`` and ``__main__``: everything above but the UI;
 - ``ui``: ``registration``, ``operators``, ``panels``, ``messages``, ``modal_run``, ``grid_panel``,
-  ``grid_operator``: everything but the command line and the figures;
+  ``grid_operator``, ``vocabulary_panel``: everything but the command line and the figures;
 - ``root``: the package's ``__init__`` (its ``register()`` wires the UI and ``blender --command``): anything.
 
 :data:`KNOWN` lists the violations that other branches are removing; it only shrinks: a violation not
@@ -37,7 +37,8 @@ ALLOWED = {
     "root": {"core", "shared", "blender", "figures", "cli", "ui"},
 }
 SHARED = {"run_options", "run_result", "report", "report_csv"}
-UI = {"registration", "operators", "panels", "messages", "modal_run", "grid_panel", "grid_operator"}
+UI = {"registration", "operators", "panels", "messages", "modal_run", "grid_panel", "grid_operator",
+      "vocabulary_panel"}
 
 #: Violations being removed (issue 18); each entry names who removes it. Empty: the house has none.
 KNOWN: set = set()

@@ -40,6 +40,7 @@ from ..core.params import (
     KeyPoseParams,
 )
 from ..run_options import BEAT_CHECKS, BEAT_NAMES, BEAT_SOURCES, RunOptions
+from .file_fields import absolute_path
 from .grid_properties import DanceKeyposeGrid
 
 # Registration imports only pure-Python modules (core.params, core.bands, run_options): numpy/scipy and the
@@ -272,6 +273,11 @@ class DanceKeyposeSettings(PropertyGroup):
     write_clips: BoolProperty(name="Segments as Clips", default=_RUN.write_clips,
                               description="Also add one NLA strip per segment, named with its label, on a new "
                                           "muted NLA track of the armature (the take's Action, no keys copied)")
+    vocabulary: StringProperty(name="Move Vocabulary", subtype="FILE_PATH", default=_RUN.vocabulary or "",
+                               options={"PATH_SUPPORTS_BLEND_RELATIVE"},
+                               description="A JSON file shared by takes: the moves are named after its figures, "
+                                           "and figures it lacks are added to it (made when absent); empty = "
+                                           "this take's own labels")
 
     # --- correcting the beat grid by hand (the one-shot buttons carry their own argument)
     reuse_beats: BoolProperty(name="Reuse Beats", default=True,
@@ -311,8 +317,9 @@ def _f(value: float) -> float:
     return float(f"{value:.{_DIGITS}g}")
 
 
-def to_run_options(s) -> RunOptions:
-    """The :class:`RunOptions` the settings ``s`` (a ``DanceKeyposeSettings``) describe."""
+def to_run_options(s, *, vocabulary: bool = True) -> RunOptions:
+    """The :class:`RunOptions` the settings ``s`` (a ``DanceKeyposeSettings``) describe (``vocabulary=False``:
+    without the Move Vocabulary, for a run that has no moves to name: its path is then not checked)."""
     beat = BeatParams(
         window_s=_f(s.window_s), hop_s=_f(s.hop_s), bands_hz=parse_bands(s.bands),
         tempo_min_bpm=_f(s.tempo_min_bpm), tempo_max_bpm=_f(s.tempo_max_bpm),
@@ -331,7 +338,8 @@ def to_run_options(s) -> RunOptions:
         beat_file=s.beat_file or None, beat_marker_glob=s.beat_marker_glob, bones=bones,
         frame_range=(int(s.frame_range_start), int(s.frame_range_end)) if s.use_frame_range else None,
         beat=beat, keypose=keypose, beat_names=s.beat_names, beat_check=s.beat_check,
-        write_clips=bool(s.write_clips))
+        write_clips=bool(s.write_clips),
+        vocabulary=absolute_path(s.vocabulary, s.bl_rna.properties["vocabulary"].name) if vocabulary else None)
 
 
 CLASSES = (DanceKeyposeName, DanceKeyposeKeyPose, DanceKeyposeBones, DanceKeyposeGrid, DanceKeyposeSettings)

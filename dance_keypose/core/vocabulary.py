@@ -1,36 +1,28 @@
 """One move vocabulary across takes: the same figure, in two takes or by two dancers, gets one name.
 
 A :class:`Vocabulary` holds one entry per figure seen: the vectors of its first segments (up to
-:data:`MAX_EXEMPLARS` exemplars, :func:`.segment_features.segment_vectors`: resampled in beat time, body frame, the
-take's own
-standardisation -- so two dancers of other builds compare), their durations (beats) and its *radius*,
-how far a segment may lie from it and still be that figure. A take is matched label by label
-(:func:`apply`): each of the take's labels (its own clustering, :mod:`.labels`) takes the entry
-whose nearest exemplar is nearest its segments on average (mirrored or not, :func:`.segment_features.cross_distances`)
-when
-that mean distance is inside the entry's radius; otherwise it becomes a new entry, whose radius is
-the take's own scale of "the same figure": the median distance between segments sharing a label
-(the widest member distance from the mean when larger). A label is matched only to an entry nearer
-than the take's nearest other label: an entry that is farther is not this figure. Entries are named ``"A"``, ``"B"``,
-... in
-the order the vocabulary met them; a take's labels are renamed after them, so the labels mean the
-same across every take that shares the file.
+:data:`MAX_EXEMPLARS` exemplars, :func:`.segment_features.segment_vectors`: resampled in beat time, body
+frame, the take's own standardisation -- so two dancers of other builds compare), their durations (beats) and
+its *radius*, how far a segment may lie from it and still be that figure. A take is matched label by label
+(:func:`apply`): each of the take's labels (its own clustering, :mod:`.labels`) takes the entry whose nearest
+exemplar is nearest its segments on average (mirrored or not, :func:`.segment_features.cross_distances`) when
+that mean distance is inside the entry's radius; otherwise it becomes a new entry, whose radius is the take's
+own scale of "the same figure": the median distance between segments sharing a label (the widest member
+distance from the mean when larger). A label is matched only to an entry nearer than the take's nearest other
+label: an entry that is farther is not this figure. Entries are named ``"A"``, ``"B"``, ... in the order the
+vocabulary met them; a take's labels are renamed after them, so the labels mean the same across every take
+that shares the file.
 
-The file is JSON (``{"schema": 1, "kind": "dance_keypose.vocabulary", "dims": [...],
-"n_samples": 32, "entries": [{name, vectors, durations, radius, count, sources}]}``), written
-atomically (a temporary file in the same folder, then ``os.replace``); :func:`merge` joins two
-vocabularies (the second's entries not inside one of the first's radius are added, renamed).
+The file is JSON (``{"schema": 1, "kind": "dance_keypose.vocabulary", "dims": [...], "n_samples": 32,
+"entries": [{name, vectors, durations, radius, count, sources}]}``), read and written by :mod:`.vocabulary_file`
+(one take's use of it, under a lock); :func:`merge` joins two vocabularies (the second's entries not inside
+one of the first's radius are added, renamed).
 """
 
 from __future__ import annotations
 
-import contextlib
-import json
-import os
-import tempfile
 from collections import Counter
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -102,7 +94,7 @@ class Matched:
     new: tuple  # names of the entries this take added
 
 
-def _check_layout(vocab: Vocabulary, dims: tuple, n_samples: int) -> None:
+def check_layout(vocab: Vocabulary, dims: tuple, n_samples: int) -> None:
     if tuple(vocab.dims) != tuple(dims) or int(vocab.n_samples) != int(n_samples):
         missing = sorted(set(vocab.dims) ^ set(dims))
         raise InvalidInputError(
@@ -129,7 +121,7 @@ def apply(vocab: Vocabulary | None, vectors: np.ndarray, mirrored: np.ndarray, d
     n_samples = int(params.n_samples)
     before = vocab
     vocab = vocab or Vocabulary(tuple(dims), n_samples)
-    _check_layout(vocab, dims, n_samples)
+    check_layout(vocab, dims, n_samples)
     labels = list(labels)
     groups = {lab: [i for i, x in enumerate(labels) if x == lab] for lab in dict.fromkeys(labels)}
     scale = _take_scale(vectors, mirrored, durations, groups, params)
@@ -219,32 +211,56 @@ def label_with_vocabulary(positions, *, fps: float, labels: SegmentLabels, beat_
     (SegmentLabels, Vocabulary): the relabelled segments (every move matched: a segment, or each part
     of a compound, which keeps its parts' names joined), the updated vocabulary
     """
-    arrays, n_frames = body.validate_positions(positions, fps=fps)
-    owner = [(i, k) for i, seg in enumerate(labels.segments) for k in range(len(seg.spans()))]
-    spans = [labels.segments[i].spans()[k] for i, k in owner]  # every move: a compound's parts, or a segment
-    if not spans:
+    moves = TakeMoves.of(positions, fps=fps, labels=labels, beat_times_s=beat_times_s, params=params)
+    if not moves.spans:
         return labels, vocabulary
-    tracks = standard_tracks(arrays, fps=fps, params=params)
-    vecs, mirs, durs = segment_vectors(tracks, [f for f, _ in spans], fps=float(fps), n_frames=n_frames,
-                                       beat_times_s=beat_times_s, n_samples=params.n_samples)
-    vocab, m = apply(vocabulary, vecs, mirs, durs, [lab for _, lab in spans], dims=tracks.dims, source=source,
+    vocab, m = moves.apply(vocabulary, source, params)
+    return moves.renamed(labels, m), vocab
+
+
+@dataclass(frozen=True)
+class TakeMoves:
+    """Every move of a take's labels (a segment, or each part of a compound): which segment owns it, its
+    frames and label (``spans``), and its vectors, mirrors and durations in the layout ``dims``."""
+
+    owner: list
+    spans: list
+    vectors: tuple = ()
+    dims: tuple = ()
+
+    @classmethod
+    def of(cls, positions, *, fps, labels: SegmentLabels, beat_times_s, params: LabelParams) -> TakeMoves:
+        arrays, n_frames = body.validate_positions(positions, fps=fps)
+        owner = [(i, k) for i, seg in enumerate(labels.segments) for k in range(len(seg.spans()))]
+        spans = [labels.segments[i].spans()[k] for i, k in owner]
+        if not spans:
+            return cls(owner, spans)
+        tracks = standard_tracks(arrays, fps=fps, params=params)
+        vectors = segment_vectors(tracks, [f for f, _ in spans], fps=float(fps), n_frames=n_frames,
+                                  beat_times_s=beat_times_s, n_samples=params.n_samples)
+        return cls(owner, spans, tuple(vectors), tuple(tracks.dims))
+
+    def apply(self, vocab, source, params) -> tuple:
+        return apply(vocab, *self.vectors, [lab for _, lab in self.spans], dims=self.dims, source=source,
                      params=params)
-    out = []
-    for i, seg in enumerate(labels.segments):
-        ks = [j for j, (o, _) in enumerate(owner) if o == i]
-        if not seg.parts:
-            k = ks[0]
-            out.append(replace(seg, label=m.entries[k], entry=m.entries[k], entry_distance=m.distances[k],
-                               entry_mirrored=m.mirrored[k]))
-        else:
-            parts = tuple((spans[k][0], m.entries[k]) for k in ks)
-            out.append(replace(seg, label="+".join(lab for _, lab in parts), parts=parts))
-    return replace(labels, segments=tuple(out), counts=dict(Counter(s.label for s in out))), vocab
+
+    def renamed(self, labels: SegmentLabels, m: Matched) -> SegmentLabels:
+        out = []
+        for i, seg in enumerate(labels.segments):
+            ks = [j for j, (o, _) in enumerate(self.owner) if o == i]
+            if not seg.parts:
+                k = ks[0]
+                out.append(replace(seg, label=m.entries[k], entry=m.entries[k], entry_distance=m.distances[k],
+                                   entry_mirrored=m.mirrored[k]))
+            else:
+                parts = tuple((self.spans[k][0], m.entries[k]) for k in ks)
+                out.append(replace(seg, label="+".join(lab for _, lab in parts), parts=parts))
+        return replace(labels, segments=tuple(out), counts=dict(Counter(s.label for s in out)))
 
 
 def merge(a: Vocabulary, b: Vocabulary, *, params: LabelParams = LabelParams()) -> Vocabulary:
     """``a`` with the entries of ``b`` that lie outside every entry of ``a``'s radius (renamed after ``a``'s)."""
-    _check_layout(a, b.dims, b.n_samples)
+    check_layout(a, b.dims, b.n_samples)
     entries = list(a.entries)
     for e in b.entries:
         if entries:
@@ -293,86 +309,5 @@ def from_json(doc) -> Vocabulary:
     return Vocabulary(dims, n, entries)
 
 
-def read(path) -> Vocabulary | None:
-    """The vocabulary in ``path``, or None when the file does not exist yet."""
-    path = Path(path)
-    if not path.exists():
-        return None
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        raise InvalidInputError(f"cannot read the move vocabulary {path}: {exc}") from None
-    return from_json(doc)
-
-
-def write(path, vocab: Vocabulary) -> None:
-    """Write atomically: a temporary file beside ``path``, then ``os.replace``."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(to_json(vocab), fh, indent=1)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
-@contextlib.contextmanager
-def _locked(path: Path):
-    """An exclusive lock on ``<path>.lock`` (POSIX ``flock``, Windows ``msvcrt.locking``): the workers of a
-    batch read, match and write the vocabulary one at a time."""
-    lock = path.with_name(path.name + ".lock")
-    with open(lock, "a+b") as fh:
-        try:
-            import fcntl
-        except ImportError:  # Windows
-            import msvcrt
-
-            fh.seek(0)
-            msvcrt.locking(fh.fileno(), msvcrt.LK_LOCK, 1)
-            try:
-                yield
-            finally:
-                fh.seek(0)
-                msvcrt.locking(fh.fileno(), msvcrt.LK_UNLCK, 1)
-        else:
-            fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
-            try:
-                yield
-            finally:
-                fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
-
-
-def update_file(path, positions, *, fps: float, labels: SegmentLabels, beat_times_s=None, source: str = "",
-                params: LabelParams = LabelParams()) -> SegmentLabels:
-    """:func:`label_with_vocabulary` with the vocabulary in ``path`` (made when it does not exist), written back.
-
-    Read, matched and written under an exclusive lock, so parallel takes of a batch share one file.
-    The folder must exist; a file of another rig or schema is refused (InvalidInputError) and left alone.
-    """
-    path = Path(path)
-    if not path.parent.is_dir():
-        raise InvalidInputError(f"the move vocabulary's folder {path.parent} does not exist")
-    with _locked(path):
-        out, vocab = label_with_vocabulary(positions, fps=fps, labels=labels, beat_times_s=beat_times_s,
-                                           vocabulary=read(path), source=source, params=params)
-        if vocab is not None:
-            write(path, vocab)
-    return out
-
-
-__all__ = [
-    "update_file",
-    "Vocabulary",
-    "VocabularyEntry",
-    "Matched",
-    "apply",
-    "label_with_vocabulary",
-    "merge",
-    "read",
-    "write",
-    "to_json",
-    "from_json",
-    "VOCABULARY_SCHEMA",
-]
+__all__ = ["Vocabulary", "VocabularyEntry", "Matched", "TakeMoves", "apply", "check_layout", "label_with_vocabulary",
+           "merge", "to_json", "from_json", "VOCABULARY_SCHEMA"]

@@ -27,7 +27,7 @@ RUN_FIELDS = {
     "beat_names": ("beat_names", lambda v: v),
     "beat_check": ("beat_check", lambda v: v),
     "first_downbeat": (None, None),  # command line only: the panel marks a downbeat with Adjust Beats' Downbeat Here
-    "vocabulary": (None, None),  # command line only so far (issue 20: the panel's vocabulary file is still to do)
+    "vocabulary": ("vocabulary", lambda v: v or ""),
 }
 BEAT_FIELDS = {
     "window_s": ("window_s", lambda v: v),

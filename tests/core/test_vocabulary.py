@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from dance_keypose.core import vocabulary as voc
+from dance_keypose.core import vocabulary_file as vf
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.labels import label_segments
 from dance_keypose_synth import make_scenario
@@ -31,9 +32,9 @@ def test_the_same_take_twice_reuses_every_entry(tmp_path):
     pos, fps, plan, lab = _take()
     first, vocab = voc.label_with_vocabulary(pos, fps=fps, labels=lab, beat_times_s=plan.beat_times_s, source="a")
     path = tmp_path / "vocab.json"
-    voc.write(path, vocab)
+    vf.write(path, vocab)
     again, vocab2 = voc.label_with_vocabulary(pos, fps=fps, labels=lab, beat_times_s=plan.beat_times_s,
-                                              vocabulary=voc.read(path), source="b")
+                                              vocabulary=vf.read(path), source="b")
     assert again.labels == first.labels
     assert vocab2.names() == vocab.names()
     assert all(e.sources == ("a", "b") for e in vocab2.entries)
@@ -58,18 +59,18 @@ def test_the_file_round_trips_and_bad_files_are_refused(tmp_path):
     pos, fps, plan, lab = _take()
     _, vocab = voc.label_with_vocabulary(pos, fps=fps, labels=lab, beat_times_s=plan.beat_times_s)
     path = tmp_path / "v.json"
-    voc.write(path, vocab)
-    back = voc.read(path)
+    vf.write(path, vocab)
+    back = vf.read(path)
     assert back.names() == vocab.names() and back.dims == vocab.dims
     np.testing.assert_allclose(back.entries[0].vectors, vocab.entries[0].vectors, atol=1e-5)
     assert list(tmp_path.iterdir()) == [path]  # no temporary file left
-    assert voc.read(tmp_path / "absent.json") is None
+    assert vf.read(tmp_path / "absent.json") is None
     doc = json.loads(path.read_text())
     for change, match in [({"kind": "other"}, "not a dance_keypose"), ({"schema": 99}, "schema 99"),
                           ({"n_samples": 3}, "malformed")]:
         path.write_text(json.dumps({**doc, **change}))
         with pytest.raises(InvalidInputError, match=match):
-            voc.read(path)
+            vf.read(path)
     other = voc.Vocabulary(("hand_l.x",), 32)
     with pytest.raises(InvalidInputError, match="other joints"):
         voc.merge(other, vocab)

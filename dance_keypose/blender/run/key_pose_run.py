@@ -151,12 +151,12 @@ class KeyPoseRun:
                            audio_t0_s=audio_t0_s(self.scene, beats, clock.frame0), keyposes=an.keyposes,
                            labels=an.labels, warnings=tuple(warnings), beats_reused=self.reuse and not self.fetch_beats)
         if options.vocabulary and an.labels is not None:  # the labels named after the shared vocabulary's entries
-            from ...core.vocabulary import update_file
+            from ...core.vocabulary_file import use_file
 
-            result = dataclasses.replace(result, labels=update_file(
-                options.vocabulary, self.take.positions, fps=clock.fps, labels=an.labels,
-                beat_times_s=None if an.grid is None else an.grid.seconds(),
-                source=f"{self.scene.name}/{self.armature.name}"))
+            labels, used = use_file(options.vocabulary, self.take.positions, fps=clock.fps, labels=an.labels,
+                                    beat_times_s=None if an.grid is None else an.grid.seconds(),
+                                    source=f"{self.scene.name}/{self.armature.name}")
+            result = dataclasses.replace(result, labels=labels, vocabulary=used)
         if an.keyposes is not None:
             with write.keep_pose(self.armature):  # sampling the assets changes frames
                 result = write_key_poses(self.scene, result, self.armature, self.bone_map, progress)
