@@ -206,3 +206,14 @@ def test_a_bad_vocabulary_is_refused_in_the_panels_words_and_nothing_changes(cas
         run_op(bpy.ops.dance_keypose.detect_key_poses, ss.armature)
     assert snapshot(ss.scene) == before
     assert {p: (p.read_bytes() if p.is_file() else None) for p in tmp_path.rglob("*")} == files  # nothing written
+
+
+def test_the_results_line_fits_a_sidebar_and_says_nothing_without_a_vocabulary():
+    from dance_keypose.vocabulary_panel import LINE_CHARS, vocabulary_line
+
+    use = {"file": "/takes/" + "salsa_festival_2026_all_dancers_" * 3 + ".json", "entries": 1,
+           "segments_matched": 12, "segments_added": 3}
+    line = vocabulary_line({"vocabulary": use})
+    assert len(line) == LINE_CHARS and line.startswith("salsa_fe") and "\u2026" in line
+    assert line.endswith("_.json: 1 entry, 12 matched, 3 new")
+    assert vocabulary_line({}) == vocabulary_line({"vocabulary": None}) == ""
