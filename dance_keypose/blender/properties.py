@@ -198,6 +198,7 @@ class DanceKeyposeSettings(PropertyGroup):
     beat_source: EnumProperty(name="Beats From", items=_items(BEAT_SOURCES, _BEAT_SOURCE_TEXT),
                               default=_RUN.beat_source, description="Where the beats come from")
     beat_file: StringProperty(name="Beats File", subtype="FILE_PATH", default=_RUN.beat_file or "",
+                              options={"PATH_SUPPORTS_BLEND_RELATIVE"},
                               description="One time in seconds per line, `time position` per line (the "
                                           "beat/downbeat TSV of neural trackers: 1 = downbeat), or the JSON of "
                                           "`beats --json`; in the strip's audio time when there is a sound strip")
@@ -335,7 +336,8 @@ def to_run_options(s, *, vocabulary: bool = True) -> RunOptions:
     return RunOptions(
         armature=s.armature.name if s.armature is not None else None, sound_strip=s.sound_strip or None,
         beat_source=s.beat_source,
-        beat_file=s.beat_file or None, beat_marker_glob=s.beat_marker_glob, bones=bones,
+        beat_file=(absolute_path(s.beat_file, s.bl_rna.properties["beat_file"].name) if s.beat_source == "file"
+                   else s.beat_file or None), beat_marker_glob=s.beat_marker_glob, bones=bones,
         frame_range=(int(s.frame_range_start), int(s.frame_range_end)) if s.use_frame_range else None,
         beat=beat, keypose=keypose, beat_names=s.beat_names, beat_check=s.beat_check,
         write_clips=bool(s.write_clips),

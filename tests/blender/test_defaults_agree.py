@@ -137,6 +137,22 @@ def test_edited_panel_values_come_back_as_typed(rna, fresh_blend):
     assert np.float32(s.min_speed_mps) == np.float32(0.3)
 
 
+def test_a_relative_beats_file_is_read_beside_the_saved_blend(rna, fresh_blend, tmp_path):
+    from dance_keypose.blender.properties import to_run_options
+    from dance_keypose.core.errors import InvalidInputError
+
+    s = fresh_blend.dance_keypose
+    s.beat_source, s.beat_file = "file", "//beats.txt"
+    assert not bpy.data.filepath
+    with pytest.raises(InvalidInputError, match=r"Beats File //beats\.txt is relative to the \.blend file"):
+        to_run_options(s)  # nothing to be relative to: refused before the run
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "take.blend"))
+    s = bpy.context.scene.dance_keypose
+    assert to_run_options(s).beat_file == str(tmp_path / "beats.txt")
+    s.beat_source = "audio"
+    assert to_run_options(s).beat_file == "//beats.txt"  # not read: kept as typed
+
+
 def test_the_beat_grid_corrections_are_the_runs():
     import dance_keypose
     from dance_keypose.blender import properties
