@@ -45,19 +45,22 @@ class Music:
 
     Attributes
     ----------
-    samples : np.ndarray [shape=(n,) or (n, channels)], int or float
+    samples : np.ndarray [shape=(n,) or (n, channels)], int or float; or None with ``path``
     sr : float, Hz
     offset_s : float, the take time (s) at which the music's time 0 plays
     audible_s : (lo, hi) or None, take times (s) where the music is heard, ``lo <= t < hi``: beats outside are
         dropped (a sound strip's handles)
     where : str, how the messages name it (``"strip 'Music' (frames 1..500)"``)
+    path : str or None, an audio file to track instead of ``samples``: a long one is decoded and analysed
+        in blocks (:func:`.onset_blocks.track_file_beats`), its memory bounded by the block, not the music
     """
 
-    samples: np.ndarray
+    samples: np.ndarray | None
     sr: float
     offset_s: float = 0.0
     audible_s: tuple[float, float] | None = None
     where: str = "the music"
+    path: str | None = None
 
 
 @dataclass(frozen=True)
@@ -124,9 +127,14 @@ def track_music(music: Music, params: BeatParams,
                 progress: Progress | None = None) -> tuple[BeatGrid, BeatResult, list]:
     """The music's beats on the take's clock (``audio_s`` the music's times), the tracker's result and the
     warnings (the tracker's, and the beats dropped where the music is not heard)."""
-    from .beats import track_beats
+    if music.path is not None:
+        from .onset_blocks import track_file_beats
 
-    result = track_beats(music.samples, sr=music.sr, params=params, progress=progress)
+        result = track_file_beats(music.path, params=params, progress=progress)
+    else:
+        from .beats import track_beats
+
+        result = track_beats(music.samples, sr=music.sr, params=params, progress=progress)
     audio_s = np.asarray(result.beat_times_s, dtype=float)
     times = audio_s + float(music.offset_s)
     keep = np.ones(times.size, dtype=bool)

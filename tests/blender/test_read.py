@@ -615,13 +615,14 @@ def test_read_strip_audio_file_and_packed(fresh_blend, wav):
     path, x, sr = wav
     strip = build.add_sound_strip(fresh_blend, path, name="Song")
     got = read.read_strip_audio(fresh_blend, strip)
+    assert got.file == str(path) and got.data is None  # checked, not decoded: the run streams the file
     assert got.sr == sr and got.samples.dtype == np.float32 and got.samples.shape == x.shape
     np.testing.assert_allclose(got.samples, x, atol=1e-7)
     assert got.audible_s == pytest.approx((0.0, 1.0), abs=1.0 / 24)
     strip.sound.pack()
     path.unlink()
     packed = read.read_strip_audio(fresh_blend, strip)
-    assert packed.path.startswith("<packed>")
+    assert packed.path.startswith("<packed>") and packed.file is None  # packed: decoded whole
     np.testing.assert_allclose(packed.samples, x, atol=1e-7)
 
 
@@ -657,8 +658,10 @@ def test_read_strip_audio_falls_back_to_aud(fresh_blend, wav, monkeypatch):
     def refuse(*args, **kwargs):
         raise RuntimeError("libsndfile says no")
 
+    monkeypatch.setattr(sf, "info", refuse)  # libsndfile cannot even read the header
     monkeypatch.setattr(sf, "read", refuse)
     got = read.read_strip_audio(fresh_blend, strip)
+    assert got.file is None and got.data is not None  # decoded whole by aud (it has no block reading)
     assert got.sr == sr and got.samples.shape[0] == pytest.approx(x.shape[0], abs=sr // 100)
     n = min(got.samples.shape[0], x.shape[0])
     np.testing.assert_allclose(got.samples[:n, 0], x[:n, 0], atol=1e-3)

@@ -1,4 +1,7 @@
-"""Sound strip -> the music: which scene and strip hold it, and its samples (read as Blender plays them).
+"""Sound strip -> the music: which scene and strip hold it, and where its samples are (as Blender plays them).
+
+A sound file is only checked here (:func:`read_strip_audio`); the run tracks it block by block, so its
+memory does not grow with the music. A packed sound is decoded whole (its bytes are in memory anyway).
 
 Blender 5.x keeps the edit in a separate Sequencer Scene (``context.sequencer_scene``): when the
 armature's scene has no sound strip, the music is looked for there; the panel's *Music Scene*
@@ -88,24 +91,40 @@ def find_sound_strip(scene, name: str | None = None):
 
 @dataclass(frozen=True)
 class StripAudio:
-    """Samples of a sound strip's sound.
+    """A sound strip's sound, checked and ready to track.
 
     Attributes
     ----------
-    samples : np.ndarray [shape=(n, channels), dtype=float32]
-        The whole sound file (time 0 = its first sample).
     sr : int
         Sample rate (Hz).
     path : str
         Absolute file path, or ``"<packed>name"`` for packed sounds.
     audible_s : (float, float)
         Audio times (s) that the strip makes heard (trims applied).
+    file : str or None
+        The file as libsndfile reads it: nothing of it is decoded here, the run tracks it block by block
+        (:func:`dance_keypose.core.onset_blocks.track_file_beats`: memory bounded by the block, not the
+        music's length). None when ``data`` holds the samples.
+    data : np.ndarray [shape=(n, channels), dtype=float32] or None
+        The whole sound, decoded here (time 0 = its first sample): a packed sound, or a file only
+        Blender's ``aud`` decodes.
     """
 
-    samples: np.ndarray
     sr: int
     path: str
     audible_s: tuple[float, float]
+    file: str | None = None
+    data: np.ndarray | None = None
+
+    @property
+    def samples(self) -> np.ndarray:
+        """The whole sound [shape=(n, channels), dtype=float32]: ``data``, else ``file`` decoded whole now, on
+        every access (figures, tests; the run itself never reads it whole)."""
+        if self.data is not None:
+            return self.data
+        import soundfile as sf
+
+        return sf.read(self.file, dtype="float32", always_2d=True)[0]
 
 
 def _decode_aud(path: str) -> tuple[np.ndarray, int]:
@@ -116,50 +135,81 @@ def _decode_aud(path: str) -> tuple[np.ndarray, int]:
     return data.reshape(data.shape[0], -1), int(sound.specs[0])
 
 
+def _packed_samples(sound, strip) -> tuple[np.ndarray, int]:
+    """A packed sound decoded whole: its bytes are in memory already (the .blend holds them) and a path is
+    what the block-wise tracker reads, so it is not streamed; soundfile first, ``aud`` on a temporary file."""
+    import soundfile as sf
+
+    data = bytes(sound.packed_file.data)
+    try:
+        return sf.read(io.BytesIO(data), dtype="float32", always_2d=True)
+    except Exception as err:  # libsndfile cannot read it: hand a temporary file to aud
+        suffix = os.path.splitext(sound.filepath)[1] or ".bin"
+        with tempfile.TemporaryDirectory(prefix="dkp-sound-") as tmp:
+            tmp_path = os.path.join(tmp, "sound" + suffix)
+            with open(tmp_path, "wb") as fh:
+                fh.write(data)
+            try:
+                return _decode_aud(tmp_path)
+            except Exception as err2:
+                raise AudioError(f"cannot decode the packed sound {sound.name!r} of strip "
+                                 f"{strip.name!r}: {err}; aud: {err2}") from err2
+
+
+def _file_sound(path: str, strip) -> tuple[str | None, np.ndarray | None, int, int]:
+    """``(file, data, sr, n_frames)`` of a sound file: libsndfile's header only (the file is streamed later),
+    else the whole sound decoded by ``aud`` (it has no block reading: ``file`` None)."""
+    import soundfile as sf
+
+    try:
+        info = sf.info(path)
+        return path, None, int(info.samplerate), int(info.frames)
+    except Exception as err:
+        try:
+            samples, sr = _decode_aud(path)
+        except Exception as err2:
+            raise AudioError(f"cannot decode {path!r} (strip {strip.name!r}): {err}; aud: {err2}") from err2
+        return None, samples, sr, samples.shape[0]
+
+
 def read_strip_audio(scene, strip) -> StripAudio:
-    """Decode a sound strip's sound (file or packed) with soundfile, Blender's ``aud`` as fallback.
+    """Check a sound strip's sound (file or packed) and say where its samples are: a file libsndfile reads is
+    not decoded here (:attr:`StripAudio.file`); a packed sound, or a file only Blender's ``aud`` decodes,
+    is decoded whole (:attr:`StripAudio.data`).
 
     Raises
     ------
     AudioError
-        No sound, missing file, or undecodable data; the message names the file.
+        No sound, missing file, undecodable data, no samples, a sample rate below
+        :data:`dance_keypose.core.audio.MIN_FILE_SR_HZ`, a retimed strip; the message names the file.
     """
-    import soundfile as sf
+    from ...core.audio import MIN_FILE_SR_HZ  # (not at registration: tests/ui/test_startup.py)
 
     sound = getattr(strip, "sound", None)
     if sound is None:
         raise AudioError(f"strip {strip.name!r} has no sound data")
-    packed = sound.packed_file
-    if packed is not None:
-        data = bytes(packed.data)
-        label = f"<packed>{sound.name}"
-        try:
-            samples, sr = sf.read(io.BytesIO(data), dtype="float32", always_2d=True)
-        except Exception as err:  # libsndfile cannot read it: hand a temporary file to aud
-            suffix = os.path.splitext(sound.filepath)[1] or ".bin"
-            with tempfile.TemporaryDirectory(prefix="dkp-sound-") as tmp:
-                tmp_path = os.path.join(tmp, "sound" + suffix)
-                with open(tmp_path, "wb") as fh:
-                    fh.write(data)
-                try:
-                    samples, sr = _decode_aud(tmp_path)
-                except Exception as err2:
-                    raise AudioError(f"cannot decode the packed sound {sound.name!r} of strip "
-                                     f"{strip.name!r}: {err}; aud: {err2}") from err2
+    if sound.packed_file is not None:
+        label, file = f"<packed>{sound.name}", None
+        data, sr = _packed_samples(sound, strip)
+        n_frames = data.shape[0]
     else:
         label = bpy.path.abspath(sound.filepath, library=sound.library)
         if not os.path.isfile(label):
             raise AudioError(f"sound file of strip {strip.name!r} is missing: {label!r}")
-        try:
-            samples, sr = sf.read(label, dtype="float32", always_2d=True)
-        except Exception as err:
-            try:
-                samples, sr = _decode_aud(label)
-            except Exception as err2:
-                raise AudioError(f"cannot decode {label!r} (strip {strip.name!r}): {err}; aud: {err2}") from err2
-    if samples.size == 0:
+        file, data, sr, n_frames = _file_sound(label, strip)
+    if n_frames == 0 or (data is not None and data.size == 0):
         raise AudioError(f"sound of strip {strip.name!r} ({label}) has no samples")
-    duration_s = samples.shape[0] / sr
+    if sr < MIN_FILE_SR_HZ:  # as the beats command refuses such a file (core.audio.audio_info)
+        raise AudioError(f"sound of strip {strip.name!r} ({label}) has a sample rate of {sr} Hz, below "
+                         f"{MIN_FILE_SR_HZ} Hz: it is no music recording (check the file's header)")
+    duration_s = n_frames / sr
+    _check_not_retimed(scene, strip, duration_s)
+    audible = timing.audible_time_range_s(scene, strip, duration_s=duration_s)
+    return StripAudio(sr=int(sr), path=label, audible_s=audible, file=file,
+                      data=None if data is None else np.ascontiguousarray(data, dtype=np.float32))
+
+
+def _check_not_retimed(scene, strip, duration_s: float) -> None:
     retiming = getattr(strip, "retiming_keys", ())
     content_frames = float(timing.strip_value(strip, "frame_duration"))
     # more than the two end keys = a speed change inside the strip, whatever its total length
@@ -172,6 +222,3 @@ def read_strip_audio(scene, strip) -> StripAudio:
     if how:
         raise AudioError(f"strip {strip.name!r} is retimed ({how}): audio time cannot be mapped to "
                          f"frames; reset its retiming (Strip > Retiming > Reset) or use the original file")
-    audible = timing.audible_time_range_s(scene, strip, duration_s=duration_s)
-    return StripAudio(samples=np.ascontiguousarray(samples, dtype=np.float32), sr=int(sr), path=label,
-                      audible_s=audible)

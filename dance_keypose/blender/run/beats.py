@@ -172,7 +172,7 @@ class BeatSource:
 
 def _audio_source(scene, options: RunOptions, clock: TakeClock, progress) -> BeatSource:
     """The sound strip's audio as :class:`~dance_keypose.core.analyse.Music` on ``clock``: where its time 0
-    plays and where it is heard."""
+    plays and where it is heard; a sound file by its path (never read whole here), a packed one decoded."""
     from ...core.beats import check_params
 
     check_params(options.beat)  # before reading the audio
@@ -182,7 +182,8 @@ def _audio_source(scene, options: RunOptions, clock: TakeClock, progress) -> Bea
         progress(1.0)
     first, end = timing.audible_frames(strip)
     zero_s = float(clock.seconds(timing.audio_time_to_frame(scene, strip, 0.0)))  # take time of audio time 0
-    music = Music(samples=audio.samples, sr=audio.sr, offset_s=zero_s,
+    # a file: its path (tracked in blocks, memory bounded by the block); a packed sound: its samples, decoded
+    music = Music(samples=audio.data, sr=audio.sr, offset_s=zero_s, path=audio.file,
                   audible_s=(float(clock.seconds(first)), float(clock.seconds(end))),
                   where=f"strip {strip.name!r} (frames {first}..{end - 1})")
     return BeatSource(key=beat_key(options, scene, strip), music=music, strip=strip, audio=audio)
