@@ -87,7 +87,7 @@ def _piece(buf, buf_start: int, first: int, stop: int, *, sr: float, pad: int, n
 
 def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz=(),
                      compression: float | None = None, peak: float | None = None,
-                     block_s: float = BLOCK_S) -> OnsetBands:
+                     block_s: float = BLOCK_S, progress: Callable[[float], None] | None = None) -> OnsetBands:
     """:func:`.onsets.onset_bands` of the file's mono mix, computed block by block.
 
     Parameters
@@ -100,6 +100,8 @@ def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz
         With ``compression``: the piece's peak at the internal rate (:func:`scan`); None = found here.
     block_s : float > 0
         Seconds of audio per block (memory, not the result, depends on it).
+    progress : callable(float) or None
+        The file's fraction decoded, 0..1, after each block.
 
     Returns
     -------
@@ -110,7 +112,8 @@ def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz
     if compression is not None and peak is None:
         peak = scan(info, block_s=block_s)[0]
     rate = internal_rate(info.sr)
-    x_blocks = resampled_blocks(mono_blocks(info, block_frames=_frames_of(block_s, info.sr)), sr=info.sr)
+    x_blocks = resampled_blocks(_counted(mono_blocks(info, block_frames=_frames_of(block_s, info.sr)), info, progress),
+                                sr=info.sr)
     margin = -(-n_window // n_hop) + 2  # frames whose window or whose eq. (1) neighbours reach past a block
     step = max(int(block_s * rate) // n_hop, 4 * margin)  # frames per block
     pieces, buf, buf_start, t0 = [], np.zeros(0, np.float32), 0, 0
@@ -139,8 +142,20 @@ def _frames_of(seconds: float, sr: float) -> int:
     return max(int(seconds * sr), 1)
 
 
-def scan(info: AudioInfo, *, block_s: float = BLOCK_S) -> tuple[float, bool]:
-    """One pass over the file: ``(peak at the internal rate, any sample not zero)``.
+def _counted(blocks: Iterator[np.ndarray], info: AudioInfo, progress) -> Iterator[np.ndarray]:
+    """``blocks`` as they are, ``progress`` told the fraction of the file's frames read after each."""
+    done = 0
+    for block in blocks:
+        done += block.shape[0]
+        if progress is not None:
+            progress(min(done / max(info.n_frames, 1), 1.0))
+        yield block
+
+
+def scan(info: AudioInfo, *, block_s: float = BLOCK_S,
+         progress: Callable[[float], None] | None = None) -> tuple[float, bool]:
+    """One pass over the file: ``(peak at the internal rate, any sample not zero)``; ``progress`` as
+    :func:`file_onset_bands`.
 
     Raises
     ------
@@ -163,7 +178,8 @@ def scan(info: AudioInfo, *, block_s: float = BLOCK_S) -> tuple[float, bool]:
             yield mono
 
     peak = 0.0
-    for x in resampled_blocks(checked(mono_blocks(info, block_frames=_frames_of(block_s, info.sr))), sr=info.sr):
+    blocks = _counted(mono_blocks(info, block_frames=_frames_of(block_s, info.sr)), info, progress)
+    for x in resampled_blocks(checked(blocks), sr=info.sr):
         if x.size:
             peak = max(peak, float(x.max()), -float(x.min()))
     if seen["n_bad"]:
@@ -194,11 +210,12 @@ def track_file_beats(path, *, params: BeatParams = BeatParams(), first_downbeat_
         extra, warns = _low_band(params)
     bands = (((0.0, INTERNAL_SR / 2.0),) if extra else user) + extra
     compression = ROBUST_COMPRESSION if robust else None
-    peak, sound = scan(info)
+    # progress: the scan a third, D(t) a half, the tracking the rest (as read in the panel: never backwards)
+    peak, sound = scan(info, progress=_scaled(progress, 0.0, 0.3))
     if not sound:
         return BeatResult.empty(warnings=(*warns, "the audio is silent: no beat"), method=params.method)
     ob = file_onset_bands(info, window_s=params.window_s, hop_s=params.hop_s, bands_hz=bands,
-                          compression=compression, peak=peak)
+                          compression=compression, peak=peak, progress=_scaled(progress, 0.3, 0.8))
     n_user = ob.band_onsets.shape[0] - len(extra)
     result = track_beats_from_onsets(ob.band_onsets[:n_user], onset_fps=ob.fps, params=params,
                                      low_onset=ob.band_onsets[n_user] if extra else None,
@@ -206,6 +223,10 @@ def track_file_beats(path, *, params: BeatParams = BeatParams(), first_downbeat_
     if progress is not None:
         progress(1.0)
     return result if not warns else _with_warnings(result, warns)
+
+
+def _scaled(progress, lo: float, hi: float):
+    return None if progress is None else (lambda f: progress(lo + (hi - lo) * f))
 
 
 def _low_band(params: BeatParams) -> tuple[tuple, tuple[str, ...]]:

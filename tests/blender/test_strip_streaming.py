@@ -190,3 +190,13 @@ def test_undecodable_file_is_refused_before_the_run(fresh_blend, tmp_path):
     junk.unlink()
     with pytest.raises(AudioError, match=f"sound file of strip {strip.name!r} is missing"):
         run.detect_beats_in_scene(fresh_blend, RunOptions())
+
+
+def test_progress_moves_block_by_block(offset_scene, streamed):
+    """The panel's progress bar moves while the blocks are read (never backwards), not only at the end."""
+    scene, _ = offset_scene
+    seen = []
+    run.detect_beats_in_scene(scene, RunOptions(), progress=seen.append)
+    assert seen == sorted(seen) and seen[-1] == pytest.approx(1.0)
+    tracking = [f for f in seen if 0.1 < f < 0.9]  # the analysis step's span (beats_run.BeatsRun.steps)
+    assert len(set(tracking)) >= 2 * 4  # the scan and D(t), four blocks each
