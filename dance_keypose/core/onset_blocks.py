@@ -210,7 +210,7 @@ def track_file_beats(path, *, params: BeatParams = BeatParams(), first_downbeat_
         extra, warns = _low_band(params)
     bands = (((0.0, INTERNAL_SR / 2.0),) if extra else user) + extra
     compression = ROBUST_COMPRESSION if robust else None
-    # progress: the scan a third, D(t) a half, the tracking the rest (as read in the panel: never backwards)
+    # progress: the scan 0-30 %, D(t) 30-80 %, the tracking the rest (the panel's bar never goes backwards)
     peak, sound = scan(info, progress=_scaled(progress, 0.0, 0.3))
     if not sound:
         return BeatResult.empty(warnings=(*warns, "the audio is silent: no beat"), method=params.method)

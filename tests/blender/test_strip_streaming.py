@@ -180,13 +180,24 @@ def test_silent_audio_in_blocks_writes_nothing(fresh_blend, tmp_path, streamed):
     assert not fresh_blend.timeline_markers
 
 
-def test_undecodable_file_is_refused_before_the_run(fresh_blend, tmp_path):
+def _junk_strip(scene, tmp_path):
     junk = tmp_path / "music.wav"
     sf.write(str(junk), np.zeros(16000, np.float32), 16000)
-    strip = build.add_sound_strip(fresh_blend, junk)
+    strip = build.add_sound_strip(scene, junk)
     junk.write_bytes(b"RIFF\x00\x00\x00\x00WAVEjunk" * 10)
+    return junk, strip
+
+
+@pytest.mark.skipif(bpy.app.version < (5, 0, 0), reason="aud.Sound(junk).data() aborts the process on Blender 4.5")
+def test_undecodable_file_is_refused_before_the_run(fresh_blend, tmp_path):
+    _junk_strip(fresh_blend, tmp_path)
     with pytest.raises(AudioError, match=r"cannot decode .*music.wav.*'Music'"):
         run.detect_beats_in_scene(fresh_blend, RunOptions())
+    assert not fresh_blend.timeline_markers
+
+
+def test_missing_file_is_refused_before_the_run(fresh_blend, tmp_path):
+    junk, strip = _junk_strip(fresh_blend, tmp_path)
     junk.unlink()
     with pytest.raises(AudioError, match=f"sound file of strip {strip.name!r} is missing"):
         run.detect_beats_in_scene(fresh_blend, RunOptions())
