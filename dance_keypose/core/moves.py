@@ -37,7 +37,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.ndimage import gaussian_filter1d, uniform_filter1d
 from scipy.signal import find_peaks
-from scipy.spatial.distance import cdist
+from scipy.spatial.distance import cdist, pdist
 
 from . import body
 from .errors import InvalidInputError
@@ -97,6 +97,8 @@ def _phase_times(beats: np.ndarray, samples_per_beat: int) -> np.ndarray:
 #: Rate (Hz) the pose tracks are analysed at (at most): the features are taken at beats, and the
 #: smoothing (``sigma_s`` ~0.1 s) leaves nothing above a few hertz.
 TRACK_RATE_HZ = 30.0
+#: Cells of the beats' distance matrix computed at a time by :func:`beat_ssm` (memory, not the result).
+SSM_BLOCK_CELLS = 1 << 22
 
 
 def pose_tracks(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s: float) -> tuple[np.ndarray, float]:
@@ -163,6 +165,23 @@ def beat_features(tracks: np.ndarray, speeds: Mapping[str, np.ndarray], *, track
 
     feats = np.concatenate([standardise(pose), params.speed_weight * standardise(spd)], axis=1)
     return feats, pose.shape[1], body_speed
+
+
+def beat_ssm(feats: np.ndarray) -> np.ndarray:
+    """The beats' self-similarity ``exp(-d^2 / 2 s^2)`` (n, n), ``d`` the features' distances and ``s`` their
+    median, with one (n, n) array alive: the median from the condensed distances, the matrix a block of rows at
+    a time (a 60-minute take has 7 000 beats: 0.4 GB a matrix, 1.2 GB when the distances were kept whole)."""
+    n = feats.shape[0]
+    scale = max(float(np.median(pdist(feats))), 1e-12) if n > 1 else 1e-12
+    ssm = np.empty((n, n))
+    step = max(1, SSM_BLOCK_CELLS // max(n, 1))
+    for i in range(0, n, step):
+        d = cdist(feats[i:i + step], feats)
+        d /= scale
+        np.square(d, out=d)
+        d *= -0.5
+        np.exp(d, out=ssm[i:i + step])
+    return ssm
 
 
 def speed_dip(body_speed: np.ndarray, context_beats: int) -> np.ndarray:
@@ -250,9 +269,7 @@ def analyse_moves(positions: Mapping[str, np.ndarray], *, fps: float, beat_times
     feats, _pose_dims, body_speed = beat_features(
         tracks, speeds, track_rate_hz=track_rate, grid_rate_hz=1.0 / (grid_s[1] - grid_s[0]), beats=beats, params=params
     )
-    d = cdist(feats, feats)
-    scale = float(np.median(d[np.triu_indices(beats.size, 1)]))
-    ssm = np.exp(-0.5 * (d / max(scale, 1e-12)) ** 2)
+    ssm = beat_ssm(feats)
     meter = int(music_bar.max()) if music_bar is not None and music_bar.size and params.kernel_bars else 0
     kernels = [int(b) * meter for b in params.kernel_bars] if meter >= 2 else [int(k) for k in params.kernel_beats]
     curves = [robust_z(foote_novelty(ssm, k)) for k in kernels]

@@ -7,9 +7,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from dance_keypose.core import moves as moves_module
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.move_params import MoveParams
-from dance_keypose.core.moves import analyse_moves, detect_moves, foote_novelty, speed_dip
+from dance_keypose.core.moves import analyse_moves, beat_ssm, detect_moves, foote_novelty, speed_dip
 from dance_keypose_synth import make_scenario
 
 
@@ -161,3 +162,15 @@ def test_with_the_meter_the_kernels_are_a_bar_and_two():
     want = np.mean([robust_z(foote_novelty(an.ssm, k)) for k in (3, 6)], axis=0)  # 3/4: one bar, two bars
     want[0] = min(want[0], 0.0)
     np.testing.assert_allclose(an.novelty, want)
+
+
+@pytest.mark.parametrize("n", [4, 37, 301])
+def test_beat_ssm_is_the_whole_matrix_formula_whatever_the_blocks(n, monkeypatch):
+    from scipy.spatial.distance import cdist
+
+    f = np.random.default_rng(n).normal(size=(n, 23))
+    d = cdist(f, f)
+    whole = np.exp(-0.5 * (d / np.median(d[np.triu_indices(n, 1)])) ** 2)
+    for cells in (1, 100, 1 << 22):  # one row, a few rows, all at once
+        monkeypatch.setattr(moves_module, "SSM_BLOCK_CELLS", cells)
+        assert np.array_equal(beat_ssm(f), whole)
