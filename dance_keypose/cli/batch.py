@@ -22,7 +22,7 @@ from collections.abc import Callable, Sequence
 
 from ..core.errors import DanceKeyposeError
 from . import interrupts
-from .locks import remove_stale
+from .locks import BusyError, remove_stale, result_lock
 from .outputs import remove_leftovers
 from .summary import OUTCOME_KEYS, describe, outcome  # noqa: F401 - OUTCOME_KEYS: the rows' keys, read here
 
@@ -31,17 +31,19 @@ from .summary import OUTCOME_KEYS, describe, outcome  # noqa: F401 - OUTCOME_KEY
 STOP_GRACE_S = 60.0
 
 
-def _worker(run_one: Callable, job, conn, python_path: Sequence[str]) -> None:
+def _worker(run_one: Callable, job, conn, python_path: Sequence[str], parent: int | None = None) -> None:
     """Worker process body (spawned): import bpy here, run one take, send its outcome back.
 
     ``python_path`` is the parent's ``sys.path`` without the folders an imported bpy added
     (its ``scripts/modules`` holds Blender's internal ``bpy`` package, which would shadow the
-    bpy module in a fresh process).
+    bpy module in a fresh process). A worker whose batch ``parent`` dies (SIGKILL, the OOM killer)
+    gets SIGTERM (:func:`stop_with_parent`): it does not go on writing beside the next run.
     """
     start = time.perf_counter()
     for signum in interrupts.SIGNALS:  # the parent decides; it forwards SIGTERM
         if signum != signal.SIGTERM:
             signal.signal(signum, signal.SIG_IGN)
+    stop_with_parent(parent)
     sys.path[:] = python_path
     try:
         with interrupts.catch((signal.SIGTERM,), exit_now=True):
@@ -57,11 +59,30 @@ def _worker(run_one: Callable, job, conn, python_path: Sequence[str]) -> None:
 
                     traceback.print_exc()
             with interrupts.writing():
-                conn.send(row)
-                conn.close()
+                try:
+                    conn.send(row)
+                    conn.close()
+                except OSError:  # the batch is gone (killed): the take's files are whole, nobody to tell
+                    pass
     finally:
         sys.stderr.flush()
     os._exit(0)  # the outcome is sent and the files are written: skip Blender's exit teardown
+
+
+def stop_with_parent(parent: int | None) -> None:
+    """Linux: have the kernel send this process SIGTERM when its parent ends; when ``parent`` has
+    already ended (it is no longer our parent), stop at once as on SIGTERM. Elsewhere nothing."""
+    if parent is None or not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        return
+    if os.getppid() != parent:
+        os.kill(os.getpid(), signal.SIGTERM)
 
 
 def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable,
@@ -118,6 +139,7 @@ def run_batch(jobs: Sequence, *, n_jobs: int, run_one: Callable, check: Callable
             if stop.signum is not None:
                 break
             start = time.perf_counter()
+            tidy(job)
             try:
                 check(job)
             except DanceKeyposeError as exc:
@@ -188,7 +210,7 @@ def _run_in_workers(jobs, pending, *, n_jobs, run_one, finish, stop: _Stop) -> N
         while queue and len(running) < n_jobs and stop.signum is None:
             i = queue.pop(0)
             receive, send = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_worker, args=(run_one, jobs[i], send, python_path),
+            proc = ctx.Process(target=_worker, args=(run_one, jobs[i], send, python_path, os.getpid()),
                                name=f"dance_keypose-{i}")
             old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})  # inherited by the worker
             try:
@@ -222,6 +244,20 @@ def _collect(job, proc, receive, start: float, *, stopped: bool) -> dict:
         return outcome(input=job.source, start=None, status="interrupted")
     return outcome(input=job.source, start=start,
                    error=RuntimeError(f"worker process died (exit code {proc.exitcode})"))
+
+
+def tidy(job) -> None:
+    """What a killed earlier run left of ``job`` (its temporaries, its lock file: a batch killed as a whole,
+    SIGKILL to its process group, has no process left to remove them), unless a live run writes the take."""
+    try:
+        with result_lock(job.output or job.report):
+            for _, path, _ in job.outputs():
+                if path:
+                    remove_leftovers(path)
+    except BusyError:
+        pass
+    except OSError:  # a folder that cannot be written: the take's check or its run says so
+        pass
 
 
 def _clean(job) -> None:

@@ -37,7 +37,16 @@ from .exits import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from .jobs import RESULT_SUFFIX, jobs_from_args, options_from_args
 from .progress_lines import add_progress_option, progress_printer
 from .stdout import say
-from .summary import SUMMARY_NAME, check_summary_path, counts, describe, outcome, summary_path, write_summary
+from .summary import (
+    SUMMARY_NAME,
+    check_summary_path,
+    counts,
+    describe,
+    drop_summaries,
+    outcome,
+    summary_path,
+    write_summary,
+)
 from .truth import TRUTH_TOLERANCE_BEATS
 from .validators import UsageError
 
@@ -310,6 +319,7 @@ def _run_batch(args: argparse.Namespace, jobs, summary: str | None, options: Run
 
     reuse = None if args.skip_existing is False else reused_row
     take_done = progress_printer() if args.progress_lines else None
+    drop_summaries([summary] if manifest is None else manifest.summaries())
     try:
         return _batch_and_summary(args, jobs, summary, options, manifest,
                                   run_batch(jobs, n_jobs=args.jobs, run_one=run_job, check=check_files, reuse=reuse,
@@ -345,8 +355,9 @@ def _batch_and_summary(args, jobs, summary, options, manifest, ran) -> int:
             paths = _write_summaries(rows, summary, manifest, settings, name)
         except OSError as exc:  # a full disk, a folder gone: one line, the takes' own files are written
             where = summary or manifest.out_dir
-            print(f"error: cannot write the summary in {where}: {exc.strerror or exc}; the takes' results and "
-                  "reports are written: run the same command again once there is room", file=sys.stderr)
+            print(f"error: cannot write the summary in {where}: {exc.strerror or exc}; no summary is left, the "
+                  "takes that ended have their results and reports: run the same command again once there is "
+                  "room", file=sys.stderr)
             return EXIT_FAILED
         n = counts(rows)
         line = f"{n['n_ok']} of {len(jobs)} takes done, {n['n_empty']} without beats, {n['n_failed']} failed"

@@ -1,7 +1,7 @@
 """Re-runs: what a take's report records about its run, and when a result is kept (the one skip).
 
 Each report written by the command line carries a ``"run"`` block (:func:`fingerprint`):
-the program version, every input's path, size and modification time, the run's options
+the program version, every input's path, size and modification time (POSIX: and status-change time), the run's options
 and its output paths, and every file the opened scene used (its sound files, linked
 libraries, images: ``"used"``, known only once the scene is open, so a later run re-checks the
 files the report lists). A take is kept instead of run again (:func:`reused_row`) when its
@@ -44,10 +44,17 @@ def version() -> str:
     return "unknown"
 
 
+#: POSIX: a file's status-change time is set by the system on every write (and by ``touch`` itself), never
+#: put back: an input replaced by a file of the same size with its old modification time (``cp -p``, a
+#: WAV of the same length, ``touch -r``) still differs there. Windows' ``st_ctime`` is the creation time.
+_CTIME = os.name == "posix"
+
+
 def _stat(path: str) -> dict:
     try:
         st = os.stat(path)
-        return {"path": path, "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+        found = {"path": path, "size": st.st_size, "mtime_ns": st.st_mtime_ns}
+        return {**found, "ctime_ns": st.st_ctime_ns} if _CTIME else found
     except OSError:
         return {"path": path, "size": None, "mtime_ns": None}
 

@@ -11,6 +11,7 @@ have :data:`MERGED_STATUSES`).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 from collections.abc import Mapping, Sequence
@@ -143,6 +144,15 @@ def summary_document(rows: Sequence[Mapping], *, kind: str = "batch", options: M
             "complete": interrupted_by is None if complete is None else complete,
             "interrupted_by": interrupted_by, **counts(rows, statuses), "options": options, **fields,
             "takes": list(rows)}
+
+
+def drop_summaries(paths: Sequence[str | os.PathLike]) -> None:
+    """Remove an earlier run's summaries (ours: :func:`check_summary_path` checked them) as a batch starts:
+    until this run writes its own, none speaks for it (a batch killed with SIGKILL, or a disk too full
+    for the summary, leaves no summary rather than the last run's, whose takes may have changed since)."""
+    for path in paths:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(path)
 
 
 def write_summary(rows: Sequence[Mapping], path: str | os.PathLike, **document) -> Path:

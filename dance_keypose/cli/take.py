@@ -29,7 +29,7 @@ from ..run_options import RunOptions
 from . import interrupts
 from .beat_options import TEMPO_LIMITS_BPM
 from .locks import result_lock
-from .outputs import GENERATOR, atomic_path, part_path, write_json
+from .outputs import GENERATOR, atomic_path, part_path, remove_leftovers, write_json
 from .resume import fingerprint, row_from_report
 from .truth import accuracy, load_truth, truth_times_s
 
@@ -126,6 +126,9 @@ def run_job(job) -> dict:
     from ..blender.properties import properties_registered
 
     with result_lock(job.output or job.report), properties_registered():
+        for _, path, _ in job.outputs():  # what a killed earlier writer left (we hold the lock: none runs)
+            if path:
+                remove_leftovers(path)
         # properties left as found: bpy 4.5 hangs at exit with our properties registered
         with _held_output(show=job.debug), warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")

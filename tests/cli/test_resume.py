@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import time
 import tomllib
 
 import pytest
@@ -55,7 +56,8 @@ def test_an_empty_run_is_kept_without_a_result_file(job):
     assert row["status"] == "empty" and row["output"] is None
 
 
-@pytest.mark.parametrize("change", ["options", "audio_offset", "input_mtime", "input_size", "version",
+@pytest.mark.parametrize("change", ["options", "audio_offset", "input_mtime", "input_size", "same_size_and_time",
+                                    "version",
                                     "result_missing", "result_empty", "failed", "not_ours", "no_run_block"])
 def test_anything_different_runs_again(job, change, monkeypatch):
     _made(job)
@@ -69,6 +71,11 @@ def test_anything_different_runs_again(job, change, monkeypatch):
         with open(job.bvh, "a") as f:
             f.write(" ROOT")
         os.utime(job.bvh, (1_000_000, 1_000_000))
+    elif change == "same_size_and_time":  # other music of the same size, its old time put back (cp -p, touch -r)
+        time.sleep(0.01)  # the status-change time moves on (the file system's clock ticks at least this often)
+        with open(job.audio, "wb") as f:
+            f.write(b"fLaD")
+        os.utime(job.audio, (1_000_000, 1_000_000))
     elif change == "version":
         monkeypatch.setattr(resume, "version", lambda: "99.0.0")
     elif change == "result_missing":

@@ -163,13 +163,15 @@ def test_a_summary_that_cannot_be_written_is_one_line(tmp_path, monkeypatch, cap
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
 
+    earlier = summary_module.write_summary([], tmp_path / "out" / "dance_keypose_summary.json")  # an earlier run's
     monkeypatch.setattr(summary_module, "write_json", full)
     takes = [str(tmp_path / "in" / f"{name}.blend") for name in ("a", "b")]  # missing: they fail at the check
     assert main(["detect", *takes, "--out-dir", str(tmp_path / "out")]) == EXIT_FAILED
     err = capsys.readouterr().err
     assert _one_line(err) == (f"error: cannot write the summary in {tmp_path / 'out' / 'dance_keypose_summary.json'}"
-                              ": No space left on device; the takes' results and reports are written: run the "
-                              "same command again once there is room")
+                              ": No space left on device; no summary is left, the takes that ended have their "
+                              "results and reports: run the same command again once there is room")
+    assert not earlier.exists()  # the earlier run's summary would speak for this one (issue 22, hostile batch)
 
 
 # ---------------------------------------------------------------- L7: stdout closed
