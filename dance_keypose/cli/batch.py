@@ -8,7 +8,7 @@ whose result and report are complete and up to date is kept (:mod:`.resume`).
 SIGINT (Ctrl-C), SIGTERM or SIGHUP (the terminal closed) stops the batch: no new take starts, the running ones are
 stopped (a take that is writing its files finishes them first, :mod:`.interrupts`), and
 every take is returned with its status (``ok``, ``empty``, ``failed``, ``interrupted``,
-``not_started``) so the summary lists them all. Workers start with SIGINT blocked, ignore SIGINT
+``not_started``) so the summary lists them all. Workers start with SIGINT and SIGHUP blocked, ignore SIGINT
 and SIGHUP (the parent forwards what stops them) and stop on SIGTERM without a traceback.
 """
 
@@ -29,6 +29,9 @@ from .summary import OUTCOME_KEYS, describe, outcome  # noqa: F401 - OUTCOME_KEY
 #: A worker that does not stop within this after SIGTERM (it is mid-way through a save) is waited
 #: for this long before it is killed.
 STOP_GRACE_S = 60.0
+#: The signals a worker ignores (the batch decides and forwards SIGTERM): blocked from its start until
+#: it ignores them, so that one that comes while the worker's Python starts does not kill it.
+_IGNORED = set(interrupts.SIGNALS) - {signal.SIGTERM}
 
 
 def _worker(run_one: Callable, job, conn, python_path: Sequence[str], parent: int | None = None) -> None:
@@ -47,7 +50,7 @@ def _worker(run_one: Callable, job, conn, python_path: Sequence[str], parent: in
     sys.path[:] = python_path
     try:
         with interrupts.catch((signal.SIGTERM,), exit_now=True):
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, _IGNORED)
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, 1)  # Blender's "Read blend:" chatter would garble the progress lines
             try:
@@ -212,7 +215,7 @@ def _run_in_workers(jobs, pending, *, n_jobs, run_one, finish, stop: _Stop) -> N
             receive, send = ctx.Pipe(duplex=False)
             proc = ctx.Process(target=_worker, args=(run_one, jobs[i], send, python_path, os.getpid()),
                                name=f"dance_keypose-{i}")
-            old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})  # inherited by the worker
+            old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, _IGNORED)  # inherited by the worker
             try:
                 proc.start()
             finally:

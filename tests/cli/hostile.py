@@ -92,7 +92,7 @@ def _children(pid: int) -> list[int]:
         return []
 
 
-def _workers(pid: int) -> list[int]:
+def workers(pid: int) -> list[int]:
     found = []
     for child in _children(pid):
         try:
@@ -137,13 +137,13 @@ def signal_batch(folder: Path, out: Path, how: str, rng, *, max_delay_s: float =
     time.sleep(rng.uniform(0.5, max_delay_s))
     if target == "worker":
         deadline = time.monotonic() + 60
-        while not _workers(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
+        while not workers(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.1)
-        workers = _workers(proc.pid)
+        live = workers(proc.pid)
         time.sleep(rng.uniform(0.0, 2.0))
-        workers = [w for w in workers if w in _workers(proc.pid)]
-        if workers:
-            os.kill(rng.choice(workers), signum)
+        live = [w for w in live if w in workers(proc.pid)]
+        if live:
+            os.kill(rng.choice(live), signum)
         else:
             target = "none"
     else:

@@ -122,3 +122,28 @@ def test_a_single_take_removes_its_own_leftovers(takes, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert [p.name for p in left if os.path.lexists(p)] == []
     assert (out / "r.blend").stat().st_size > 1000
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the workers are found in /proc")
+def test_a_sighup_to_a_worker_while_its_python_starts_does_not_fail_the_take(takes, tmp_path):
+    """Workers ignore SIGINT and SIGHUP (the batch decides): also one that comes before the worker ignores it."""
+    import shutil
+
+    from tests.cli import hostile
+
+    folder, names = takes
+    one = tmp_path / "in"
+    one.mkdir()
+    shutil.copy(folder / f"{names[0]}.blend", one / "a.blend")  # its music stays where it is (an absolute path)
+    shutil.copy(folder / f"{names[1]}.blend", one / "b.blend")
+    proc = hostile.start_batch(one, tmp_path / "out")
+    hit = set()
+    deadline = time.monotonic() + 120
+    while proc.poll() is None and time.monotonic() < deadline:
+        for worker in set(hostile.workers(proc.pid)) - hit:  # at once: its Python is still starting
+            os.kill(worker, signal.SIGHUP)
+            hit.add(worker)
+        time.sleep(0.005)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert hit and proc.returncode == 0, (hit, stdout, stderr)
+    assert stdout.count(" key poses -> ") == 2, stdout
