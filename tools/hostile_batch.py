@@ -40,23 +40,24 @@ def setup(work: Path, n_takes: int) -> Hostile:
     """The takes (built once) and a first complete batch, so that every round starts from results."""
     folder, names = hostile.make_takes(work, n_takes)
     game = Hostile(folder, names, work / "out")
-    first = hostile.run_batch(folder, game.out)
+    first = game.first_batch()
     if first.code != 0:
         raise SystemExit(f"the first batch failed ({first.code}): {first.stderr[-2000:]}")
-    game.note_new_results()
     return game
 
 
 def play(game: Hostile, faults: list[str], rng: random.Random, log=print) -> list[Round]:
     blend_size = max(p.stat().st_size for p in game.out.glob("*_keyposes.blend"))
-    log(f"{'round':>5}  {'fault':<14} {'target':<7} {'exit':>5}  {'summary':<26} {'redone':>6} {'kept':>5}  ok")
+    log(f"{'round':>5}  {'fault':<14} {'target':<8} {'exit':>4}  {'ran':>3}  {'summary':<26} {'redone':>6} "
+        f"{'kept':>4}  ok")
     rounds = []
     for i, fault in enumerate(faults, 1):
         start = time.monotonic()
         rnd = game.play(fault, rng, blend_size=blend_size)
         rounds.append(rnd)
-        log(f"{i:>5}  {fault:<14} {rnd.target or '-':<7} {rnd.code!s:>5}  {rnd.summary:<26} {rnd.redone:>6} "
-            f"{rnd.kept:>5}  {'yes' if not rnd.violations else 'NO'} ({time.monotonic() - start:.0f} s)",
+        ran = "?" if rnd.ran is None else rnd.ran
+        log(f"{i:>5}  {fault:<14} {rnd.target or '-':<8} {rnd.code!s:>4}  {ran!s:>3}  {rnd.summary:<26} "
+            f"{rnd.redone:>6} {rnd.kept:>4}  {'NO' if rnd.violations else 'yes'} ({time.monotonic() - start:.0f} s)",
             flush=True)
         for v in rnd.violations:
             log(f"       ! {v}", flush=True)
@@ -65,9 +66,11 @@ def play(game: Hostile, faults: list[str], rng: random.Random, log=print) -> lis
 
 def final_line(rounds: list[Round], n_takes: int, seed: int) -> str:
     bad = sum(1 for r in rounds if r.violations)
+    hit = sum(1 for r in rounds if r.fault in hostile.SIGNAL_FAULTS and r.code != 0)
     kinds = ", ".join(f"{k} {sum(r.fault == k for r in rounds)}" for k in hostile.FAULTS)
     return (f"hostile batch: {len(rounds)} rounds on {n_takes} takes (seed {seed}; {kinds}): "
-            f"{len(rounds) - bad} clean, {bad} with violations; "
+            f"{len(rounds) - bad} clean, {bad} with violations; {hit} signals stopped a running batch or failed "
+            f"a take; "
             f"{sum(r.redone for r in rounds)} takes redone and {sum(r.kept for r in rounds)} kept by the reruns")
 
 

@@ -15,7 +15,6 @@ process. The limit holds for every file the batch writes, not only in the out-di
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import os
 import resource
 import signal
@@ -25,6 +24,7 @@ import time
 from pathlib import Path
 
 from tests.cli.takes import _env, build_takes
+from tests.cli.takes import _sha as sha  # noqa: F401 - the checks hash with it
 from tests.conftest import ROOT
 
 #: The faults, one per round.
@@ -32,12 +32,10 @@ SIGNAL_FAULTS = ("SIGINT", "SIGTERM", "SIGHUP", "SIGKILL")
 FAULTS = (*SIGNAL_FAULTS, "disk_full", "music_replaced")
 #: 8 beats: the truth's 2 key poses (as tests/cli/test_batch_interrupt.py), short to detect.
 SCENARIO = {"name": "clean", "seed": 3, "fps": 30.0, "sr": 16000, "n_beats": 8}
-#: Longest wait before a signal (the batch of a round runs a few takes, 2 at a time).
+#: Longest wait before a signal when the batch's pace is not known (a round runs a few takes, 2 at a time).
 MAX_DELAY_S = 7.0
-
-
-def sha(path) -> str:
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+#: About the time a batch takes to start (Python, bpy) before its first take.
+START_S = 2.5
 
 
 def make_takes(root: Path, n: int) -> tuple[Path, list[str]]:

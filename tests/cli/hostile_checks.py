@@ -15,6 +15,7 @@ import dataclasses
 import json
 import os
 import signal
+import time
 from pathlib import Path
 
 from dance_keypose.cli.summary import SUMMARY_NAME
@@ -31,6 +32,7 @@ class Round:
     target: str = ""
     code: int | None = None
     summary: str = ""  # what the summary said (or why there is none)
+    ran: int | None = None  # takes the faulted batch ran (None: no summary to say)
     redone: int = 0
     kept: int = 0
     violations: list = dataclasses.field(default_factory=list)
@@ -79,6 +81,14 @@ class Hostile:
         self.reports: dict[str, int | None] = dict.fromkeys(names)  # take -> report mtime when last seen
         self.opened: set = set()
         self.same_time: bool | None = None  # a replaced music keeps its old time: None = at random
+        self.pace_s = h.MAX_DELAY_S / 4  # a batch's seconds per take (:meth:`first_batch` measures it)
+
+    def first_batch(self) -> h.Outcome:
+        """Every take run once (the rounds start from results); measures the batch's pace."""
+        run = h.run_batch(self.folder, self.out)
+        self.pace_s = max(0.1, (time.time_ns() - run.started_ns) / 1e9 - h.START_S) / len(self.names)
+        self.note_new_results()
+        return run
 
     def music(self, name: str) -> Path:
         return self.folder / "media" / f"{name}.wav"
@@ -200,8 +210,9 @@ class Hostile:
                 p.unlink(missing_ok=True)
 
     def fault(self, fault: str, rng, *, blend_size: int) -> h.Outcome:
-        if fault in h.SIGNAL_FAULTS:
-            return h.signal_batch(self.folder, self.out, fault, rng)
+        if fault in h.SIGNAL_FAULTS:  # at a random moment of the batch's expected run
+            work = sum(not self.up_to_date(n) for n in self.names)
+            return h.signal_batch(self.folder, self.out, fault, rng, max_delay_s=h.START_S + self.pace_s * work)
         if fault == "disk_full":  # from a few KB (reports fail) to past a result (the summary may fail)
             limit = int(2 ** rng.uniform(11, blend_size.bit_length()))
             run = h.run_batch(self.folder, self.out, fsize=limit)
@@ -237,6 +248,7 @@ class Hostile:
         rnd.violations += bad
         rnd.summary = "none" if doc is None else f"{doc['n_ok']} ok/{doc['n_failed']} failed/" \
                                                   f"{doc['n_interrupted'] + doc['n_not_started']} stopped"
+        rnd.ran = None if doc is None else sum(not t["reused"] for t in doc["takes"] if t["status"] != "not_started")
         rnd.violations += self.check_files(killed_all=fault == "SIGKILL" and run.target == "group")
         rnd.violations += self.rerun(rnd)
         return rnd

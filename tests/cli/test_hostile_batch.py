@@ -37,14 +37,12 @@ def takes(tmp_path_factory):
 
 @pytest.mark.slow
 def test_a_short_hostile_batch_tells_the_truth_and_reruns_exactly_what_changed(takes, tmp_path):
-    from tests.cli import hostile
     from tests.cli.hostile_checks import Hostile
 
     folder, names = takes
     game = Hostile(folder, names, tmp_path / "out")
-    first = hostile.run_batch(folder, game.out)
+    first = game.first_batch()
     assert first.code == 0, first.stderr
-    game.note_new_results()
     game.same_time = True  # the replaced music: the same size, its old modification time
     blend_size = max(p.stat().st_size for p in game.out.glob("*_keyposes.blend"))
     rng = random.Random(SEED)
