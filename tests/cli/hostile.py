@@ -126,25 +126,27 @@ def run_batch(folder: Path, out: Path, *, fsize: int | None = None, timeout: flo
     return Outcome(proc.returncode, stdout, stderr, started)
 
 
-def signal_batch(folder: Path, out: Path, how: str, rng, *, max_delay_s: float = MAX_DELAY_S) -> Outcome:
-    """Run the batch and send it (its process, its process group, or one worker) ``how`` at a random moment."""
+def signal_batch(folder: Path, out: Path, how: str, rng, *, max_delay_s: float = MAX_DELAY_S,
+                 take_s: float = 2.0) -> Outcome:
+    """Run the batch and send it (its process, its process group, or one worker) ``how`` at a random moment
+    (within ``max_delay_s`` of the start; a worker within ``take_s``, a take's time, of its own start)."""
     signum = signal.Signals[how]
     started = time.time_ns()
     proc = start_batch(folder, out)
     target = rng.choice(["batch", "group", "worker"])
-    time.sleep(rng.uniform(0.5, max_delay_s))
-    if target == "worker":
+    if target == "worker":  # once a worker runs, at a random moment of a take (from its Python's start)
         deadline = time.monotonic() + 60
         while not workers(proc.pid) and proc.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.1)
+            time.sleep(0.05)
         live = workers(proc.pid)
-        time.sleep(rng.uniform(0.0, 2.0))
+        time.sleep(rng.uniform(0.0, max(0.5, take_s)))
         live = [w for w in live if w in workers(proc.pid)]
         if live:
             os.kill(rng.choice(live), signum)
         else:
             target = "none"
     else:
+        time.sleep(rng.uniform(0.5, max_delay_s))
         try:
             (os.killpg if target == "group" else os.kill)(proc.pid, signum)
         except ProcessLookupError:

@@ -158,7 +158,9 @@ class Hostile:
         path = self.out / SUMMARY_NAME
         fresh = path.exists() and path.stat().st_mtime_ns >= run.started_ns
         if not fresh:
-            killed = run.code == -signal.SIGKILL or (run.code < 0 and not self._touched)
+            # killed by the signal itself (SIGKILL; another before our handlers are in place), or Ctrl-C
+            # before the batch's own handler: no summary, and none of an earlier run
+            killed = run.code < 0 or (run.code == 130 and run.stderr.strip().endswith("interrupted"))
             unwritable = run.code == 1 and "cannot write the summary" in run.stderr
             if not (killed or unwritable):
                 return None, [f"exit {run.code} and no summary written"]
@@ -212,7 +214,8 @@ class Hostile:
     def fault(self, fault: str, rng, *, blend_size: int) -> h.Outcome:
         if fault in h.SIGNAL_FAULTS:  # at a random moment of the batch's expected run
             work = sum(not self.up_to_date(n) for n in self.names)
-            return h.signal_batch(self.folder, self.out, fault, rng, max_delay_s=h.START_S + self.pace_s * work)
+            return h.signal_batch(self.folder, self.out, fault, rng, max_delay_s=h.START_S + self.pace_s * work,
+                                  take_s=2 * self.pace_s)  # 2 workers
         if fault == "disk_full":  # from a few KB (reports fail) to past a result (the summary may fail)
             limit = int(2 ** rng.uniform(11, blend_size.bit_length()))
             run = h.run_batch(self.folder, self.out, fsize=limit)
