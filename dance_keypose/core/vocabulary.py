@@ -14,7 +14,8 @@ vocabulary met them; a take's labels are renamed after them, so the labels mean 
 that shares the file.
 
 The file is JSON (``{"schema": 1, "kind": "dance_keypose.vocabulary", "dims": [...], "n_samples": 32,
-"entries": [{name, vectors, durations, radius, count, sources}]}``), read and written by :mod:`.vocabulary_file`
+"entries": [{name, vectors, durations, radius, count, sources, per_source}]}``; ``per_source``: the segments each
+take gave at its last run, so a take run again replaces its share), read and written by :mod:`.vocabulary_file`
 (one take's use of it, under a lock); :func:`merge` joins two vocabularies (the second's entries not inside
 one of the first's radius are added, renamed).
 """
@@ -45,7 +46,9 @@ MAX_EXEMPLARS = 8
 @dataclass(frozen=True)
 class VocabularyEntry:
     """One figure: ``vectors`` ``(k, d)`` and ``durations`` ``(k,)`` (beats) of its exemplar segments,
-    ``radius`` (distance units of :mod:`.segment_features`), ``count`` segments seen, ``sources`` (takes)."""
+    ``radius`` (distance units of :mod:`.segment_features`), ``count`` segments seen, ``sources`` (takes),
+    ``per_source`` the segments each named take gave at its last run (a take run again replaces its own, so a
+    re-run does not count its segments twice; files written before it have none: their counts stay)."""
 
     name: str
     vectors: np.ndarray
@@ -53,6 +56,15 @@ class VocabularyEntry:
     radius: float
     count: int = 1
     sources: tuple = ()
+    per_source: tuple = ()  # ((source, n), ...)
+
+    def without(self, source: str) -> VocabularyEntry:
+        """This entry before ``source``'s last run (its count less what that run gave; the exemplars stay)."""
+        per = dict(self.per_source)
+        if not source or source not in per:
+            return self
+        n = per.pop(source)
+        return replace(self, count=max(self.count - n, 0), per_source=tuple(per.items()))
 
     def distances(self, vectors, mirrored, durations, params: LabelParams) -> tuple[np.ndarray, np.ndarray]:
         """Each segment's distance to its nearest exemplar (the mirror's when nearer and ``params.mirror``),
@@ -65,11 +77,17 @@ class VocabularyEntry:
                              params=plain)[0].min(axis=1)
         return np.minimum(d, dm), dm < d
 
-    def joined(self, vectors, durations, count: int, sources: tuple) -> VocabularyEntry:
-        room = max(0, MAX_EXEMPLARS - len(self.vectors))
+    def joined(self, vectors, durations, count: int, sources: tuple, *, per_source=(),
+               exemplars: bool = True) -> VocabularyEntry:
+        """This entry with ``count`` more segments of ``sources`` (``per_source``: their shares, added to the
+        entry's), their ``vectors`` kept as exemplars while there is room (``exemplars``)."""
+        room = max(0, MAX_EXEMPLARS - len(self.vectors)) if exemplars else 0
+        per = dict(self.per_source)
+        for src, n in dict(per_source).items():
+            per[src] = per.get(src, 0) + int(n)
         return replace(self, vectors=np.concatenate([self.vectors, vectors[:room]]),
                        durations=np.concatenate([self.durations, durations[:room]]), count=self.count + count,
-                       sources=tuple(dict.fromkeys(self.sources + tuple(sources))))
+                       sources=tuple(dict.fromkeys(self.sources + tuple(sources))), per_source=tuple(per.items()))
 
 
 @dataclass(frozen=True)
@@ -125,7 +143,8 @@ def apply(vocab: Vocabulary | None, vectors: np.ndarray, mirrored: np.ndarray, d
     labels = list(labels)
     groups = {lab: [i for i, x in enumerate(labels) if x == lab] for lab in dict.fromkeys(labels)}
     scale = _take_scale(vectors, mirrored, durations, groups, params)
-    entries = list(vocab.entries)
+    seen = [bool(source) and source in dict(e.per_source) for e in vocab.entries]  # this take ran before
+    entries = [e.without(source) for e in vocab.entries]  # its earlier segments give way to these
     name_of, new = {}, []
     apart = _group_separation(vectors, mirrored, durations, groups, params)
     for lab, idx in groups.items():
@@ -134,13 +153,16 @@ def apply(vocab: Vocabulary | None, vectors: np.ndarray, mirrored: np.ndarray, d
                              for e in entries])
             k = int(np.argmin(mean))
             if mean[k] <= min(entries[k].radius, apart[lab]):
-                entries[k] = entries[k].joined(vectors[idx], durations[idx], len(idx), (source,))
+                entries[k] = entries[k].joined(vectors[idx], durations[idx], len(idx), (source,),
+                                               per_source=((source, len(idx)),) if source else (),
+                                               exemplars=not (k < len(seen) and seen[k]))
                 name_of[lab] = entries[k].name
                 continue
         centre = vectors[idx].mean(axis=0)
         spread = float(np.max(np.linalg.norm(vectors[idx] - centre, axis=1))) if len(idx) > 1 else 0.0
         entries.append(VocabularyEntry(label_name(len(entries)), vectors[idx][:MAX_EXEMPLARS],
-                                       durations[idx][:MAX_EXEMPLARS], max(scale, spread), len(idx), (source,)))
+                                       durations[idx][:MAX_EXEMPLARS], max(scale, spread), len(idx), (source,),
+                                       ((source, len(idx)),) if source else ()))
         name_of[lab] = entries[-1].name
         new.append(entries[-1].name)
     out = replace(vocab, entries=tuple(entries))
@@ -267,7 +289,7 @@ def merge(a: Vocabulary, b: Vocabulary, *, params: LabelParams = LabelParams()) 
             d = np.array([x.distances(e.vectors, e.vectors, e.durations, params)[0].mean() for x in entries])
             k = int(np.argmin(d))
             if d[k] <= entries[k].radius:
-                entries[k] = entries[k].joined(e.vectors, e.durations, e.count, e.sources)
+                entries[k] = entries[k].joined(e.vectors, e.durations, e.count, e.sources, per_source=e.per_source)
                 continue
         entries.append(replace(e, name=label_name(len(entries))))
     return replace(a, entries=tuple(entries))
@@ -278,7 +300,8 @@ def to_json(vocab: Vocabulary) -> dict:
             "entries": [{"name": e.name, "vectors": [[round(float(v), 6) for v in row] for row in e.vectors],
                          "durations": [float(x) for x in e.durations], "radius": float(e.radius),
                          "count": int(e.count),
-                         "sources": list(e.sources)} for e in vocab.entries]}
+                         "sources": list(e.sources),
+                         "per_source": {src: int(n) for src, n in e.per_source}} for e in vocab.entries]}
 
 
 def from_json(doc) -> Vocabulary:
@@ -298,6 +321,7 @@ def from_json(doc) -> Vocabulary:
                 float(e["radius"]),
                 int(e.get("count", 1)),
                 tuple(e.get("sources", ())),
+                tuple((str(src), int(n)) for src, n in dict(e.get("per_source", {})).items()),
             )
             for e in doc["entries"]
         )

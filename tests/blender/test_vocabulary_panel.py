@@ -217,3 +217,20 @@ def test_the_results_line_fits_a_sidebar_and_says_nothing_without_a_vocabulary()
     assert len(line) == LINE_CHARS and line.startswith("salsa_fe") and "\u2026" in line
     assert line.endswith("_.json: 1 entry, 12 matched, 3 new")
     assert vocabulary_line({}) == vocabulary_line({"vocabulary": None}) == ""
+
+
+@pytest.mark.parametrize("synth_dancer_scene", [FLOW], indirect=True)
+def test_running_the_same_take_again_does_not_count_its_moves_twice(registered, synth_dancer_scene, tmp_path):
+    ss = synth_dancer_scene
+    path = tmp_path / "moves.json"
+    bpy.ops.wm.save_as_mainfile(filepath=str(tmp_path / "take.blend"))
+    s = _moves_settings(ss.scene, ss.armature)
+    s.vocabulary = str(path)
+    assert run_op(bpy.ops.dance_keypose.detect_key_poses, ss.armature) == {"FINISHED"}
+    first = json.loads(path.read_text())
+    assert run_op(bpy.ops.dance_keypose.detect_key_poses, ss.armature) == {"FINISHED"}  # the take again
+    again = json.loads(path.read_text())
+    counts = [(e["name"], e["count"], len(e["vectors"])) for e in first["entries"]]
+    assert [(e["name"], e["count"], len(e["vectors"])) for e in again["entries"]] == counts
+    take = f"{tmp_path / 'take.blend'}:{ss.scene.name}/{ss.armature.name}"
+    assert all(e["per_source"] == {take: e["count"]} for e in again["entries"])

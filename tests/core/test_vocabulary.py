@@ -82,3 +82,33 @@ def test_merge_adds_only_unseen_figures():
     assert voc.merge(vocab, vocab).names() == vocab.names()
     half = voc.Vocabulary(vocab.dims, vocab.n_samples, vocab.entries[:1])
     assert voc.merge(half, vocab).names() == vocab.names()
+
+
+def test_a_take_run_again_replaces_its_own_counts_and_adds_no_exemplars(tmp_path):
+    pos, fps, plan, lab = _take()
+    path = tmp_path / "vocab.json"
+    _, once = voc.label_with_vocabulary(pos, fps=fps, labels=lab, beat_times_s=plan.beat_times_s, source="a")
+    vf.write(path, once)
+    _, twice = voc.label_with_vocabulary(pos, fps=fps, labels=lab, beat_times_s=plan.beat_times_s,
+                                         vocabulary=vf.read(path), source="a")  # the same take again
+    assert [e.count for e in twice.entries] == [e.count for e in once.entries]
+    assert [len(e.vectors) for e in twice.entries] == [len(e.vectors) for e in once.entries]
+    assert all(dict(e.per_source) == {"a": e.count} for e in twice.entries)
+    _, other = voc.label_with_vocabulary(pos, fps=fps, labels=lab, beat_times_s=plan.beat_times_s,
+                                         vocabulary=twice, source="b")  # another take: its segments add
+    assert [e.count for e in other.entries] == [2 * e.count for e in once.entries]
+    assert all(dict(e.per_source) == {"a": e.count // 2, "b": e.count // 2} for e in other.entries)
+    vf.write(path, other)
+    assert [dict(e.per_source) for e in vf.read(path).entries] == [dict(e.per_source) for e in other.entries]
+
+
+def test_a_file_without_per_take_counts_keeps_them_and_adds():
+    pos, fps, plan, lab = _take()
+    _, vocab = voc.label_with_vocabulary(pos, fps=fps, labels=lab, beat_times_s=plan.beat_times_s, source="a")
+    doc = voc.to_json(vocab)
+    for e in doc["entries"]:
+        del e["per_source"]  # as files written before per-take counts
+    old = voc.from_json(doc)
+    _, again = voc.label_with_vocabulary(pos, fps=fps, labels=lab, beat_times_s=plan.beat_times_s, vocabulary=old,
+                                         source="a")
+    assert [e.count for e in again.entries] == [2 * e.count for e in vocab.entries]  # nothing to tell a re-run by

@@ -18,6 +18,7 @@ import dataclasses
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
+import bpy
 import numpy as np
 
 from ...run_options import RunOptions
@@ -155,7 +156,7 @@ class KeyPoseRun:
 
             labels, used = use_file(options.vocabulary, self.take.positions, fps=clock.fps, labels=an.labels,
                                     beat_times_s=None if an.grid is None else an.grid.seconds(),
-                                    source=f"{self.scene.name}/{self.armature.name}")
+                                    source=take_source(self.scene, self.armature))
             result = dataclasses.replace(result, labels=labels, vocabulary=used)
         if an.keyposes is not None:
             with write.keep_pose(self.armature):  # sampling the assets changes frames
@@ -209,3 +210,9 @@ def write_key_poses(scene, result: RunResult, armature, bone_map, progress) -> R
             analysis=tuple(out.analysis), clips=tuple(out.clips)))
         store(scene, result)
     return result
+
+
+def take_source(scene, armature) -> str:
+    """The take's name in a move vocabulary: its file, scene and armature (a take run again replaces what its
+    earlier run gave the vocabulary's counts; two files' "Scene/Armature" are two takes)."""
+    return f"{bpy.data.filepath or '(unsaved)'}:{scene.name}/{armature.name}"
