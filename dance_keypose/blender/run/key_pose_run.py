@@ -198,7 +198,8 @@ def write_key_poses(scene, result: RunResult, armature, bone_map, progress) -> R
                                           names=write.key_marker_names([s.label for s in specs]))
         out.markers += key_markers
         out.assets = write.write_pose_assets(scene, armature, specs, take_name=take_name(armature),
-                                             mode=options.keypose.mode, lateral_bones=hips)
+                                             mode=options.keypose.mode, lateral_bones=hips,
+                                             vocabulary=None if result.vocabulary is None else result.vocabulary.path)
         out.analysis = write.write_analysis_curves(scene, frames=take.frames, curves=curves,
                                                    descriptions=CURVE_HELP)
         if options.write_clips:

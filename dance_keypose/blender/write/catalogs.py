@@ -1,11 +1,18 @@
-"""Asset catalogs per take (``Dance Key Poses/<take>``), defined beside the .blend when it is saved."""
+"""Asset catalogs, defined beside the .blend when it is saved: one per take (``Dance Key Poses/<take>``), and
+with a move vocabulary one per entry (``Dance Key Poses/<vocabulary>/<entry>``).
+
+An asset has exactly one catalog. A run with a move vocabulary (``RunOptions.vocabulary``) puts each
+labelled key pose in its entry's catalog, named after the vocabulary file's stem and the entry, so every
+take sharing the vocabulary fills the same catalogs (the UUID is derived from the path); the take stays
+findable through the asset's tags and description. A key pose with no label stays in its take's catalog.
+"""
 
 from __future__ import annotations
 
 import os
 import re
 import uuid
-from pathlib import Path
+from pathlib import Path, PurePath
 
 import bpy
 
@@ -16,6 +23,10 @@ CATALOG_FILE = "blender_assets.cats.txt"
 CATALOG_ROOT = "Dance Key Poses"
 #: ID property of a pose asset: the take whose catalog it belongs in.
 TAKE_KEY = "dance_keypose_take"
+#: ID properties of a pose asset written with a move vocabulary: its name (the file's stem) and the
+#: entry whose catalog the asset belongs in (absent without a vocabulary, or for a key pose with no label).
+VOCABULARY_KEY = "dance_keypose_vocabulary"
+ENTRY_KEY = "dance_keypose_entry"
 _CATALOG_NAMESPACE = uuid.UUID("6d1b7f5e-2b0a-4c57-9a4e-0d4e1b3c9a11")
 #: Why the catalogs of the last saves were not written (a file that cannot be written, a symlink):
 #: read and cleared by :func:`take_problems`, so a failure is one warning, never a traceback.
@@ -32,8 +43,14 @@ _CATALOG_HEADER = (
 )
 
 
-def _clean(text: str) -> str:
-    return re.sub(r"[:/\\\n\r]+", "-", text).strip() or "take"
+def _clean(text: str, fallback: str = "take") -> str:
+    """One catalog path component: no slash, backslash, colon or line break; stripped (as Blender does)."""
+    return re.sub(r"[:/\\\n\r]+", "-", text).strip() or fallback
+
+
+def vocabulary_name(path: str) -> str:
+    """The name a move vocabulary file gives its catalogs: its stem (``moves/salsa.json`` -> ``salsa``)."""
+    return PurePath(str(path)).stem or str(path)
 
 
 def _beside(blend_path: str) -> Path:
@@ -49,8 +66,27 @@ def take_problems() -> list[str]:
     return found
 
 
-def _catalog_path(take_name: str) -> str:
+def catalog_path(take_name: str, *, vocabulary: str | None = None, entry: str | None = None) -> str:
+    """``Dance Key Poses/<take>``; with a vocabulary's name and an entry ``Dance Key Poses/<vocabulary>/<entry>``."""
+    if vocabulary and entry:
+        return f"{CATALOG_ROOT}/{_clean(vocabulary, 'vocabulary')}/{_clean(entry, 'move')}"
     return f"{CATALOG_ROOT}/{_clean(take_name)}"
+
+
+def asset_catalog_path(action) -> str | None:
+    """The catalog path of one of our pose assets, from its ID properties (None without a take)."""
+    take = action.get(TAKE_KEY)
+    if not take:
+        return None
+    vocabulary, entry = action.get(VOCABULARY_KEY), action.get(ENTRY_KEY)
+    return catalog_path(str(take), vocabulary=str(vocabulary) if vocabulary else None,
+                        entry=str(entry) if entry else None)
+
+
+def _ancestors(path: str) -> list[str]:
+    """``"a/b/c"`` -> ``["a", "a/b", "a/b/c"]``: a catalog and every parent, defined together."""
+    parts = path.split("/")
+    return ["/".join(parts[: i + 1]) for i in range(len(parts))]
 
 
 def _read_catalogs(cats: Path) -> tuple[str, dict[str, str]]:
@@ -67,13 +103,14 @@ def _read_catalogs(cats: Path) -> tuple[str, dict[str, str]]:
     return text, by_path
 
 
-def catalog_for(take_name: str, *, blend_path: str = "") -> str:
-    """The catalog UUID of a take, without writing anything.
+def catalog_for(take_name: str, *, blend_path: str = "", vocabulary: str | None = None,
+                entry: str | None = None) -> str:
+    """The catalog UUID of a take (with ``vocabulary`` and ``entry``: of that entry), without writing anything.
 
-    The UUID an existing ``blender_assets.cats.txt`` beside ``blend_path`` gives the take's catalog
-    path, else one derived from the path (so every run and every file agree).
+    The UUID an existing ``blender_assets.cats.txt`` beside ``blend_path`` gives the catalog path
+    (:func:`catalog_path`), else one derived from the path (so every run, take and file agree).
     """
-    path = _catalog_path(take_name)
+    path = catalog_path(take_name, vocabulary=vocabulary, entry=entry)
     if blend_path:
         try:
             _, by_path = _read_catalogs(_beside(blend_path))
@@ -84,12 +121,14 @@ def catalog_for(take_name: str, *, blend_path: str = "") -> str:
     return str(uuid.uuid5(_CATALOG_NAMESPACE, path))
 
 
-def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
-    """Define the take's catalog in ``blender_assets.cats.txt`` beside ``blend_path``; return its UUID.
+def ensure_catalog(take_name: str, *, blend_path: str, vocabulary: str | None = None,
+                   entry: str | None = None) -> str | None:
+    """Define the catalog of a take (with ``vocabulary`` and ``entry``: of that entry) and its parents in
+    ``blender_assets.cats.txt`` beside ``blend_path``; return its UUID.
 
     Returns None without a path. The file's existing bytes (the user's catalogs, their line
     endings) are kept as they are: missing lines are appended; a catalog already defined for the
-    take's path is reused. A catalog file that is a symlink (to another library's catalogs) is never
+    path is reused. A catalog file that is a symlink (to another library's catalogs) is never
     written through.
 
     Raises
@@ -99,11 +138,16 @@ def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
     """
     if not blend_path:
         return None
+    return _ensure_path(catalog_path(take_name, vocabulary=vocabulary, entry=entry), blend_path)
+
+
+def _ensure_path(catalog: str, blend_path: str) -> str:
+    """:func:`ensure_catalog` of one catalog path (and its parents)."""
     cats = _beside(blend_path)
     if cats.is_symlink():
         raise OSError(f"{cats} is a symlink (to {os.readlink(cats)}): catalogs are never written through it")
     _, by_path = _read_catalogs(cats)
-    wanted = [CATALOG_ROOT, _catalog_path(take_name)]
+    wanted = _ancestors(catalog)
     additions = []
     for path in wanted:
         if path not in by_path:
@@ -119,7 +163,8 @@ def ensure_catalog(take_name: str, *, blend_path: str) -> str | None:
 
 
 def write_catalogs(blend_path: str) -> int:
-    """Define the catalog of every take our pose assets belong to beside ``blend_path``.
+    """Define the catalog of every one of our pose assets beside ``blend_path`` (its take's, or its
+    vocabulary entry's: :func:`asset_catalog_path`) and assign it.
 
     Called when the file is saved (``save_pre``, with the path being written), so the catalog
     file lands beside the saved .blend and never beside a file that is only read. Assets follow
@@ -131,16 +176,16 @@ def write_catalogs(blend_path: str) -> int:
     n = 0
     for action in bpy.data.actions:
         data = action.asset_data
-        take = action.get(TAKE_KEY)
-        if data is None or not action.get(OWNED_KEY) or not take:
+        path = asset_catalog_path(action)
+        if data is None or not action.get(OWNED_KEY) or not path:
             continue
         try:
-            catalog_id = ensure_catalog(str(take), blend_path=blend_path)
+            catalog_id = _ensure_path(path, blend_path)
         except (OSError, UnicodeDecodeError) as exc:
             reason = f"{exc.strerror}: {exc.filename}" if getattr(exc, "strerror", None) else str(exc)
             folder = os.path.dirname(os.path.abspath(blend_path))
             _PROBLEMS.append(f"the asset catalogs were not written in {folder} ({reason}): the pose assets' "
-                             f"catalog '{_catalog_path(str(take))}' is not defined there")
+                             f"catalog '{path}' is not defined there")
             return n
         if data.catalog_id != catalog_id:
             data.catalog_id = catalog_id

@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 
 from ...core.params import mode_traits
-from .catalogs import TAKE_KEY, catalog_for
+from .catalogs import ENTRY_KEY, TAKE_KEY, VOCABULARY_KEY, catalog_for, vocabulary_name
 from .curves import new_channelbag, new_fcurve, set_keys
 from .owned import OWNED_KEY, mark_owned
 from .poses import PoseSample, sample_poses
@@ -70,7 +70,7 @@ def pose_asset_name(take_name: str, number: int, frame: int) -> str:
 
 
 def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_name: str, mode: str,
-                      lateral_bones: tuple[str, str] | None = None) -> list[str]:
+                      lateral_bones: tuple[str, str] | None = None, vocabulary: str | None = None) -> list[str]:
     """One pose asset (an Action marked as an asset) per key pose; return their names.
 
     Each Action has one slot for ``armature``, one layer and strip, and one constant key per bone
@@ -79,7 +79,7 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
     ``pose.apply_pose_from_action`` at any evaluation time reproduces the pose held. Metadata:
     description (take, beat frame, held frame, segment), tags (``dance_keypose``,
     mode, take), a catalog per take (defined beside the .blend when it is saved, see
-    :func:`write_catalogs`), ``dance_keypose_segment`` (inclusive
+    :func:`write_catalogs`) or, with ``vocabulary``, per entry, ``dance_keypose_segment`` (inclusive
     [start, end] frames), ``dance_keypose_frame`` (the beat's) and ``dance_keypose_pose_frame``
     (the held pose's) on the Action and its asset data, the manual
     frame range set to the segment, and a stick-figure preview.
@@ -88,6 +88,11 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
     ----------
     lateral_bones : (left_bone, right_bone) or None
         Bones whose heads give the dancer's left direction for the preview (the hips).
+    vocabulary : str or None
+        The move vocabulary file the labels were named after (``RunOptions.vocabulary``), or its name:
+        each labelled key pose goes in its entry's catalog ``Dance Key Poses/<file stem>/<entry>``
+        (:func:`vocabulary_entry`), shared by every take of that vocabulary, with ``dance_keypose_vocabulary``
+        and ``dance_keypose_entry`` ID properties; one with no label stays in the take's catalog.
     """
     if not specs:
         return []
@@ -95,7 +100,7 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
     bones = list(armature.pose.bones)
     index = {pb.name: i for i, pb in enumerate(bones)}
     parents = [index[pb.parent.name] if pb.parent is not None else -1 for pb in bones]
-    catalog_id = catalog_for(take_name, blend_path=bpy.data.filepath)
+    vocab = vocabulary_name(vocabulary) if vocabulary else None
     # One template with every channel; each asset is a copy (made in C) whose keys are then set.
     template = _pose_template(scene, armature, samples[0])
     names, made = [], []
@@ -109,7 +114,8 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
             frame = float(spec.frame)
             for fcurve, value in zip(channelbag.fcurves, values):
                 fcurve.keyframe_points[0].co = (frame, value)
-            _describe_asset(action, spec, take_name=take_name, mode=mode, catalog_id=catalog_id)
+            entry = vocabulary_entry(spec.label, mode) if vocab else None
+            _describe_asset(action, spec, take_name=take_name, mode=mode, vocabulary=vocab, entry=entry)
             lateral = None
             if lateral_bones and all(b in index for b in lateral_bones):
                 lateral = sample.heads_w[index[lateral_bones[0]]] - sample.heads_w[index[lateral_bones[1]]]
@@ -151,7 +157,20 @@ def _label_text(spec: KeyPoseSpec, mode: str) -> str:
     return f"Move {spec.label} ({which}; {times}). "
 
 
-def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, catalog_id: str) -> None:
+def vocabulary_entry(label: str | None, mode: str) -> str | None:
+    """The vocabulary entry whose catalog a key pose labelled ``label`` goes in (None: no label).
+
+    A move's label is its entry's name; a compound (``"A+B"``) is the figure next to the key pose: the
+    first, which it starts, in mode ``moves``; the last, which it ends, in the stop modes.
+    """
+    if not label:
+        return None
+    parts = [p for p in label.split("+") if p] or [label]
+    return parts[0] if mode_traits(mode).writes_moves else parts[-1]
+
+
+def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, vocabulary: str | None = None,
+                    entry: str | None = None) -> None:
     """Frame range, ID properties and asset metadata of one pose asset."""
     start, end = int(spec.segment[0]), int(spec.segment[1])
     action.use_frame_range = True
@@ -168,6 +187,7 @@ def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, cat
         f"{spec.held_frame}; "
         f"segment {start}-{end} (the primitive motion ending in this pose). "
         + (_label_text(spec, mode) if spec.label else "")
+        + (f"Entry {entry} of the move vocabulary '{vocabulary}'. " if vocabulary and entry else "")
         + f"Detected by dance_keypose, mode '{mode}'."
     )
     data.author = "dance_keypose"
@@ -178,5 +198,8 @@ def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, cat
     data[POSE_FRAME_KEY] = spec.held_frame
     if spec.label:
         action[LABEL_KEY] = data[LABEL_KEY] = spec.label
+    if vocabulary and entry:
+        action[VOCABULARY_KEY] = data[VOCABULARY_KEY] = vocabulary
+        action[ENTRY_KEY] = data[ENTRY_KEY] = entry
     data[OWNED_KEY] = True
-    data.catalog_id = catalog_id
+    data.catalog_id = catalog_for(take_name, blend_path=bpy.data.filepath, vocabulary=vocabulary, entry=entry)
