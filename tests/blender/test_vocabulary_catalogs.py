@@ -1,5 +1,5 @@
 """Pose-asset catalogs that follow a move vocabulary (issue 20): one catalog per entry, shared by every
-take of the vocabulary (``Dance Key Poses/<vocabulary>/<entry>``); the take stays in the tags."""
+take of the vocabulary (``Dance Key Poses/<vocabulary> moves/<entry>``); the take stays in the tags."""
 
 from __future__ import annotations
 
@@ -45,10 +45,12 @@ def _cats(folder) -> dict[str, str]:
 def test_entry_names_and_paths():
     assert vocabulary_name("/x/moves/salsa.json") == "salsa" and vocabulary_name("salsa") == "salsa"
     assert catalog_path("Take") == f"{ROOT}/Take"
-    assert catalog_path("Take", vocabulary="salsa", entry="B") == f"{ROOT}/salsa/B"
+    assert catalog_path("Take", vocabulary="salsa", entry="B") == f"{ROOT}/salsa moves/B"
     assert catalog_path("Take", vocabulary="salsa") == f"{ROOT}/Take"  # no entry: the take's
+    # a take named like the vocabulary file keeps its catalog beside the figures' folder, not above it
+    assert not catalog_path("T", vocabulary="salsa", entry="A").startswith(catalog_path("salsa") + "/")
     # a renamed entry keeps to one path component, as Blender's catalog paths want
-    assert catalog_path("T", vocabulary="a:b", entry=" cross/body ") == f"{ROOT}/a-b/cross-body"
+    assert catalog_path("T", vocabulary="a:b", entry=" cross/body ") == f"{ROOT}/a-b moves/cross-body"
     assert vocabulary_entry("C", "moves") == "C" and vocabulary_entry(None, "moves") is None
     assert vocabulary_entry("A+B", "moves") == "A" and vocabulary_entry("A+B", "paper") == "B"
 
@@ -65,7 +67,8 @@ def test_two_takes_share_the_entrys_catalog_and_keep_their_take_tag(make_rig):
     data = {n: bpy.data.actions[n].asset_data for n in one + two}
     ids = {n: d.catalog_id for n, d in data.items()}
     want = {
-        lab: str(uuid.uuid5(uuid.UUID("6d1b7f5e-2b0a-4c57-9a4e-0d4e1b3c9a11"), f"{ROOT}/salsa/{lab}")) for lab in "AB"
+        lab: str(uuid.uuid5(uuid.UUID("6d1b7f5e-2b0a-4c57-9a4e-0d4e1b3c9a11"), f"{ROOT}/salsa moves/{lab}"))
+        for lab in "AB"
     }
     assert ids[one[0]] == ids[two[1]] == want["A"] == write.catalog_for("x", vocabulary="salsa", entry="A")
     assert ids[one[1]] == ids[two[0]] == want["B"]
@@ -106,17 +109,18 @@ def test_saving_defines_the_entry_catalogs_and_their_parents(make_rig, tmp_path)
     text = (tmp_path / write.CATALOG_FILE).read_text()
     assert text.startswith(user)
     by_path = _cats(tmp_path)
-    assert {ROOT, f"{ROOT}/salsa", f"{ROOT}/salsa/A", f"{ROOT}/salsa/B", f"{ROOT}/Take"} <= set(by_path)
+    folder = f"{ROOT}/salsa moves"
+    assert {ROOT, folder, f"{folder}/A", f"{folder}/B", f"{ROOT}/Take"} <= set(by_path)
     assert [bpy.data.actions[n].asset_data.catalog_id for n in names] == [
-        by_path[f"{ROOT}/salsa/A"],
-        by_path[f"{ROOT}/salsa/B"],
+        by_path[f"{ROOT}/salsa moves/A"],
+        by_path[f"{ROOT}/salsa moves/B"],
         by_path[f"{ROOT}/Take"],
     ]
     write.write_catalogs(str(blend))
     assert (tmp_path / write.CATALOG_FILE).read_text() == text  # nothing twice
     # the user moved the entry's catalog (a new UUID for its path): the assets follow it
     mine = str(uuid.uuid4())
-    (tmp_path / write.CATALOG_FILE).write_text(text.replace(by_path[f"{ROOT}/salsa/A"], mine))
+    (tmp_path / write.CATALOG_FILE).write_text(text.replace(by_path[f"{ROOT}/salsa moves/A"], mine))
     write.write_catalogs(str(blend))
     assert bpy.data.actions[names[0]].asset_data.catalog_id == mine
     assert write.catalog_for("Take", blend_path=str(blend), vocabulary="salsa", entry="A") == mine
@@ -132,5 +136,5 @@ def test_a_symlinked_catalog_file_is_a_warning_naming_the_entrys_catalog(make_ri
     write.write_pose_assets(obj.users_scene[0], obj, _specs(["A"]), take_name="T", mode="moves", vocabulary="v")
     assert write.write_catalogs(str(tmp_path / "shot" / "take.blend")) == 0
     problems = take_problems()
-    assert len(problems) == 1 and "symlink" in problems[0] and f"'{ROOT}/v/A'" in problems[0]
+    assert len(problems) == 1 and "symlink" in problems[0] and f"'{ROOT}/v moves/A'" in problems[0]
     assert target.read_text() == "VERSION 1\n"

@@ -106,7 +106,7 @@ def test_two_takes_fill_one_catalog_per_entry_and_name_their_clips_after_it(regi
     for take, label, catalog_id in one + two:
         want = catalog_path(take, vocabulary="salsa", entry=vocabulary_entry(label, "moves"))
         assert cats[catalog_id] == want
-        assert want.startswith(f"{write.CATALOG_ROOT}/salsa/") == bool(label)
+        assert want.startswith(f"{write.CATALOG_ROOT}/salsa moves/") == bool(label)
     # one catalog per entry, holding the key poses of both takes
     labelled = {(label, cid) for _, label, cid in one + two if label}
     assert len({cid for _, cid in labelled}) == len({vocabulary_entry(lab, "moves") for lab, _ in labelled})
@@ -117,8 +117,9 @@ def test_two_takes_fill_one_catalog_per_entry_and_name_their_clips_after_it(regi
     bpy.ops.wm.save_mainfile()
     cats = _catalogs(lib)
     paths = [cats[cid] for _, _, cid in _assets(third)]
-    assert paths and not any(p.startswith(f"{write.CATALOG_ROOT}/salsa/") for p in paths)
-    assert all(p.startswith(f"{write.CATALOG_ROOT}/tango/") or p == f"{write.CATALOG_ROOT}/second take" for p in paths)
+    assert paths and not any(p.startswith(f"{write.CATALOG_ROOT}/salsa moves/") for p in paths)
+    tango, take = f"{write.CATALOG_ROOT}/tango moves/", f"{write.CATALOG_ROOT}/second take"
+    assert all(p.startswith(tango) or p == take for p in paths)
     _check_clips(third, armature, [e["name"] for e in json.loads((tmp_path / "tango.json").read_text())["entries"]])
     plain = _run(armature)
     bpy.ops.wm.save_mainfile()

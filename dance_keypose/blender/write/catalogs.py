@@ -1,5 +1,5 @@
 """Asset catalogs, defined beside the .blend when it is saved: one per take (``Dance Key Poses/<take>``), and
-with a move vocabulary one per entry (``Dance Key Poses/<vocabulary>/<entry>``).
+with a move vocabulary one per entry (``Dance Key Poses/<vocabulary> moves/<entry>``).
 
 An asset has exactly one catalog. A run with a move vocabulary (``RunOptions.vocabulary``) puts each
 labelled key pose in its entry's catalog, named after the vocabulary file's stem and the entry, so every
@@ -27,6 +27,9 @@ TAKE_KEY = "dance_keypose_take"
 #: entry whose catalog the asset belongs in (absent without a vocabulary, or for a key pose with no label).
 VOCABULARY_KEY = "dance_keypose_vocabulary"
 ENTRY_KEY = "dance_keypose_entry"
+#: After the vocabulary's name in its catalogs' folder (``Dance Key Poses/salsa moves/A``): a take named like the
+#: vocabulary file keeps its own catalog beside the figures', not above them.
+VOCABULARY_SUFFIX = " moves"
 _CATALOG_NAMESPACE = uuid.UUID("6d1b7f5e-2b0a-4c57-9a4e-0d4e1b3c9a11")
 #: Why the catalogs of the last saves were not written (a file that cannot be written, a symlink):
 #: read and cleared by :func:`take_problems`, so a failure is one warning, never a traceback.
@@ -67,9 +70,10 @@ def take_problems() -> list[str]:
 
 
 def catalog_path(take_name: str, *, vocabulary: str | None = None, entry: str | None = None) -> str:
-    """``Dance Key Poses/<take>``; with a vocabulary's name and an entry ``Dance Key Poses/<vocabulary>/<entry>``."""
+    """``Dance Key Poses/<take>``; with a vocabulary's name and an entry
+    ``Dance Key Poses/<vocabulary> moves/<entry>``."""
     if vocabulary and entry:
-        return f"{CATALOG_ROOT}/{_clean(vocabulary, 'vocabulary')}/{_clean(entry, 'move')}"
+        return f"{CATALOG_ROOT}/{_clean(vocabulary, 'vocabulary')}{VOCABULARY_SUFFIX}/{_clean(entry, 'move')}"
     return f"{CATALOG_ROOT}/{_clean(take_name)}"
 
 

@@ -90,7 +90,7 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
         Bones whose heads give the dancer's left direction for the preview (the hips).
     vocabulary : str or None
         The move vocabulary file the labels were named after (``RunOptions.vocabulary``), or its name:
-        each labelled key pose goes in its entry's catalog ``Dance Key Poses/<file stem>/<entry>``
+        each labelled key pose goes in its entry's catalog ``Dance Key Poses/<file stem> moves/<entry>``
         (:func:`vocabulary_entry`), shared by every take of that vocabulary, with ``dance_keypose_vocabulary``
         and ``dance_keypose_entry`` ID properties; one with no label stays in the take's catalog.
     """
