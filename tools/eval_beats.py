@@ -274,6 +274,47 @@ def dance_table(folders) -> tuple[list[str], dict]:
     return rows, out
 
 
+#: The synthetic parts: the key of their scores in ``--json``, the table, its title and its columns.
+SYNTHETIC_TABLES = (
+    (
+        "synthetic",
+        synthetic_table,
+        "Synthetic tracks (seeded): F / CMLt / AMLt (BPM)",
+        ("track", "true BPM", "ours robust", "ours paper", "meter"),
+    ),
+    (
+        "scenarios",
+        scenario_table,
+        "Synthetic scenarios' music and fast tracks: tempo, F, meter found (true), "
+        "downbeat F (found meter; true meter forced)",
+        ("music", "true BPM", "ours BPM", "F", "meter (true)", "downbeat F", "downbeat F, meter forced"),
+    ),
+    (
+        "grooves",
+        groove_table,
+        "Synthetic grooves (dance_keypose_synth/grooves.py): the grid decision against the known answer",
+        ("piece", "true", "ours BPM", "F", "meter", "downbeat F", "why"),
+    ),
+)
+#: Columns of the real music's table, of its summary and of the Dance-with-Melody table.
+REAL_COLUMNS = (
+    "file", "annotated BPM", "method", "BPM (at the level?)", "F", "CMLt", "AMLt", "meter (annotated)", "downbeat F"
+)
+SUMMARY_COLUMNS = ("method", "mean F", "vs librosa", "F >= librosa", "tempo level", "meter right", "mean downbeat F")
+DANCE_COLUMNS = (
+    "take", "style (BPM)", "ours", "librosa", "meter (style's)", "dancer's check", "after the check",
+    "check on steps (moves)",
+)
+
+
+def print_table(title: str, columns, rows, *, end: str = "\n") -> None:
+    """One markdown table: its title, a blank line, the header and the rows (then ``end``)."""
+    print(title + "\n")
+    print("| " + " | ".join(columns) + " |")
+    print("|" + " --- |" * len(columns))
+    print("\n".join(rows) + end)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--data", type=Path, default=DEFAULT_DATA)
@@ -282,38 +323,23 @@ def main(argv=None) -> int:
     ap.add_argument("--no-dance", action="store_true", help="skip the Dance-with-Melody takes")
     args = ap.parse_args(argv)
     out = {}
-    if not args.no_synthetic:
-        rows, out["synthetic"] = synthetic_table()
-        print("Synthetic tracks (seeded): F / CMLt / AMLt (BPM)\n")
-        print("| track | true BPM | ours robust | ours paper | meter |")
-        print("| --- | --- | --- | --- | --- |")
-        print("\n".join(rows) + "\n")
-    if not args.no_synthetic:
-        rows, out["scenarios"] = scenario_table()
-        print("Synthetic scenarios' music and fast tracks: tempo, F, meter found (true), downbeat F "
-              "(found meter; true meter forced)\n")
-        print("| music | true BPM | ours BPM | F | meter (true) | downbeat F | downbeat F, meter forced |")
-        print("| --- | --- | --- | --- | --- | --- | --- |")
-        print("\n".join(rows) + "\n")
-    if not args.no_synthetic:
-        rows, out["grooves"] = groove_table()
-        print("Synthetic grooves (dance_keypose_synth/grooves.py): the grid decision against the known answer\n")
-        print("| piece | true | ours BPM | F | meter | downbeat F | why |")
-        print("| --- | --- | --- | --- | --- | --- | --- |")
-        print("\n".join(rows) + "\n")
+    for key, table, title, columns in () if args.no_synthetic else SYNTHETIC_TABLES:
+        rows, out[key] = table()
+        print_table(title, columns, rows)
     items = find_items(args.data) if args.data.is_dir() else []
     if items:
         rows, out["real"] = real_table(items)
-        print(f"Real music (whole recordings, no trimming; mir_eval ±70 ms; tempo level: ±{TEMPO_LEVEL_TOL:.0%} of "
-              "60 / the annotation's median interval)\n")
-        print("| file | annotated BPM | method | BPM (at the level?) | F | CMLt | AMLt | meter (annotated) "
-              "| downbeat F |")
-        print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-        print("\n".join(rows) + "\n")
-        print(f"Summary over the {len(items)} pieces (meter and downbeats over those annotated with downbeats)\n")
-        print("| method | mean F | vs librosa | F >= librosa | tempo level | meter right | mean downbeat F |")
-        print("| --- | --- | --- | --- | --- | --- | --- |")
-        print("\n".join(real_summary(out["real"])) + "\n")
+        print_table(
+            f"Real music (whole recordings, no trimming; mir_eval ±70 ms; tempo level: ±{TEMPO_LEVEL_TOL:.0%} "
+            "of 60 / the annotation's median interval)",
+            REAL_COLUMNS,
+            rows,
+        )
+        print_table(
+            f"Summary over the {len(items)} pieces (meter and downbeats over those annotated with downbeats)",
+            SUMMARY_COLUMNS,
+            real_summary(out["real"]),
+        )
     else:
         print(f"skipped: no audio + .beats pairs in {args.data}\n")
     folders = (
@@ -321,13 +347,8 @@ def main(argv=None) -> int:
     )
     if folders and not args.no_dance:
         rows, out["dance"] = dance_table(folders)
-        print("Dance-with-Melody music over the motion segment: tempo (in the style's range?)\n")
-        print(
-            "| take | style (BPM) | ours | librosa | meter (style's) | dancer's check | after the check "
-            "| check on steps (moves) |"
-        )
-        print("| --- | --- | --- | --- | --- | --- | --- | --- |")
-        print("\n".join(rows))
+        title = "Dance-with-Melody music over the motion segment: tempo (in the style's range?)"
+        print_table(title, DANCE_COLUMNS, rows, end="")
     elif not args.no_dance:
         print(f"skipped: no Dance-with-Melody takes in {DANCE_DATA}")
     if args.json:
