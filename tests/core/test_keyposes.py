@@ -21,6 +21,7 @@ from dance_keypose.core.keyposes import (
 )
 from dance_keypose.core.params import PARTS, STOP_MODES, KeyPoseParams
 from dance_keypose_synth import make_scenario
+from tests.core.real_takes import real_take
 
 #: Frame rates of the invariance tests, friendly and not (NTSC, PAL, odd multiples of the grid).
 FPS_LIST = (24.0, 25.0, 29.97, 30.0, 48.0, 50.0, 59.94, 60.0, 90.0, 100.0, 119.88, 200.0, 240.0)
@@ -325,16 +326,7 @@ def test_real_takes_are_stiller_at_key_poses_than_at_random_times(take):
     beat, so the full method finds few key poses (a rate check only); the over-segmenting
     ``speed_only`` baseline finds many, and the body is stiller at them than at as many random
     times (seeded): its median whole-body speed lies below the 5th percentile of 500 draws."""
-    import importlib.util
-
-    from tests.conftest import ROOT, shared_data
-
-    folder = shared_data("dance", take)
-    spec = importlib.util.spec_from_file_location("eval_real", ROOT / "tools" / "eval_real.py")
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
-    pos, offset_s, n = tool.load_take(folder)
-    beats, _ = tool.beats_for(folder, offset_s, n / tool.MOTION_FPS)
+    tool, pos, n, beats = real_take(take)
     minutes = n / tool.MOTION_FPS / 60.0
     paper = detect_key_poses(pos, fps=tool.MOTION_FPS, beat_times_s=beats)
     assert "stand-ins" not in paper.cm_method

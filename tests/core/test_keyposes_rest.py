@@ -9,6 +9,7 @@ import pytest
 from dance_keypose.core.candidates import body_stopped, held_within, stop_candidates, stops_reaching
 from dance_keypose.core.keyposes import detect_key_poses
 from dance_keypose.core.params import KeyPoseParams
+from tests.core.real_takes import real_take
 
 RATE = 120.0
 
@@ -132,16 +133,7 @@ REAL_STILLNESS_MAX = {"DANCE_C_8": 0.65, "DANCE_W_14": 0.6}
 
 @pytest.mark.parametrize("take", sorted(REAL_STILLNESS_MAX))
 def test_dance_with_melody_key_poses_come_at_a_rate_and_stillness(take):
-    import importlib.util
-
-    from tests.conftest import ROOT, shared_data
-
-    folder = shared_data("dance", take)
-    spec = importlib.util.spec_from_file_location("eval_real", ROOT / "tools" / "eval_real.py")
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
-    pos, offset_s, n = tool.load_take(folder)
-    beats, _ = tool.beats_for(folder, offset_s, n / tool.MOTION_FPS)
+    tool, pos, n, beats = real_take(take)
     res = detect_key_poses(pos, fps=tool.MOTION_FPS, beat_times_s=beats)
     per_minute = res.key_pose_times_s.size / (n / tool.MOTION_FPS / 60.0)
     ratio, _median = tool.stillness(res)

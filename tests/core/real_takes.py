@@ -1,0 +1,25 @@
+"""The Dance-with-Melody takes as ``tools/eval_real.py`` loads them, for the tests on real motion capture."""
+
+from __future__ import annotations
+
+import importlib.util
+
+from tests.conftest import ROOT, shared_data
+
+
+def eval_real():
+    """``tools/eval_real.py`` as a module (it loads the takes and measures the stillness)."""
+    spec = importlib.util.spec_from_file_location("eval_real", ROOT / "tools" / "eval_real.py")
+    tool = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tool)
+    return tool
+
+
+def real_take(take: str):
+    """``(tool, positions, n_frames, beat_times_s)`` of the take ``take`` (``../shared/data/dance/<take>``, its
+    music's beats over the motion segment); skips the test when the take is absent."""
+    folder = shared_data("dance", take)
+    tool = eval_real()
+    pos, offset_s, n = tool.load_take(folder)
+    beats, _ = tool.beats_for(folder, offset_s, n / tool.MOTION_FPS)
+    return tool, pos, n, beats
