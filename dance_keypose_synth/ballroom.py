@@ -21,7 +21,7 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 from .dancer import AXIS, GROUPS, HIPS_HEIGHT_M, SKELETON, SynthTake, smooth_noise
-from .flow import FlowScenario, move_order
+from .flow import FlowScenario, MovePlan, move_order
 from .grid import beat_grid
 
 
@@ -81,29 +81,15 @@ BALLROOM_SCENARIOS = tuple(BALLROOM_STYLES)
 
 
 @dataclass(frozen=True)
-class BallroomPlan:
-    """The known answers of a ballroom-like dance (read like :class:`.flow.FlowPlan`).
-
-    ``mirrored[i]``: instance ``i`` is danced left-right swapped; ``dancer_notes[i]``: how the
+class BallroomPlan(MovePlan):
+    """The known answers of a ballroom-like dance: the :class:`.flow.MovePlan` fields, its ``style``,
+    and ``mirrored[i]``: instance ``i`` is danced left-right swapped; ``dancer_notes[i]``: how the
     second dancer of a pair differs there (``""``, ``"late"``, ``"larger"`` or ``"different"``).
     """
 
-    beat_times_s: np.ndarray
-    beat_in_bar: np.ndarray
-    move_order: tuple
-    move_start_beats: np.ndarray
-    duration_s: float
     style: BallroomStyle
     mirrored: tuple = ()
     dancer_notes: tuple = field(default=())
-
-    @property
-    def boundary_times_s(self) -> np.ndarray:
-        return self.beat_times_s[self.move_start_beats]
-
-    @property
-    def labels(self) -> tuple:
-        return tuple(chr(ord("A") + m) for m in self.move_order)
 
 
 def ballroom_plan(style: BallroomStyle, *, seed: int = 0) -> BallroomPlan:

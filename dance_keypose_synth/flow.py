@@ -85,8 +85,9 @@ FLOW_SCENARIOS = tuple(FLOW_STYLES)
 
 
 @dataclass(frozen=True)
-class FlowPlan:
-    """The known answers of a flowing dance.
+class MovePlan:
+    """The known answers every dance of moves has (flowing, :class:`FlowPlan`; ballroom-like,
+    :class:`.ballroom.BallroomPlan`): each adds its ``style`` and what else it knows.
 
     Attributes
     ----------
@@ -96,7 +97,6 @@ class FlowPlan:
     move_start_beats : np.ndarray [shape=(n_instances + 1,), int], beat index where each move
         starts; the last entry is where the last move ends
     duration_s : float, length of the take (s)
-    style : FlowStyle
     """
 
     beat_times_s: np.ndarray
@@ -104,7 +104,6 @@ class FlowPlan:
     move_order: tuple
     move_start_beats: np.ndarray
     duration_s: float
-    style: FlowStyle
 
     @property
     def boundary_times_s(self) -> np.ndarray:
@@ -115,6 +114,14 @@ class FlowPlan:
     def labels(self) -> tuple:
         """True label of each move danced (``"A"`` = vocabulary entry 0)."""
         return tuple(chr(ord("A") + m) for m in self.move_order)
+
+
+@dataclass(frozen=True)
+class FlowPlan(MovePlan):
+    """The known answers of a flowing dance: the :class:`MovePlan` fields and its ``style``
+    (:class:`FlowStyle`)."""
+
+    style: FlowStyle
 
 
 def move_order(rng: np.random.Generator, n_moves: int, n_instances: int) -> tuple:
