@@ -106,38 +106,65 @@ class _RunMixin(_PollMixin):
         return report_result(self, result, notes)
 
 
-class DANCE_KEYPOSE_OT_detect_beats(ModalRunMixin, _RunMixin, bpy.types.Operator):
+class _DetectMixin(ModalRunMixin, _RunMixin):
+    """Detect Beats and Detect Key Poses: a click runs in steps (``invoke``), a script blocks (``execute``).
+
+    Subclasses give ``_prepared(context) -> (options, notes)`` (the panel's options; raises when bad),
+    ``_stepped(scene, options)`` (the run in steps, :mod:`.blender.run.stepper`) and
+    ``_blocking(scene, options, progress)`` (the blocking run: its ``RunResult``).
+    """
+
+    bl_options = {"REGISTER", "UNDO"}
+
+    def invoke(self, context, event):
+        """A click: the run in steps, with progress and Esc (:mod:`.modal_run`)."""
+
+        def make():
+            options, notes = self._prepared(context)
+            return self._stepped(context.scene, options), notes
+
+        return self.invoke_stepped(context, make)
+
+    def execute(self, context):
+        from .modal_run import report_error
+
+        scene = context.scene
+        try:
+            options, notes = self._prepared(context)
+        except Exception as err:  # noqa: BLE001
+            return report_error(self, err)
+        return self._run(context, lambda progress: self._blocking(scene, options, progress), notes=notes)
+
+
+class DANCE_KEYPOSE_OT_detect_beats(_DetectMixin, bpy.types.Operator):
     """Detect the beats of the music and mark them on the timeline"""
 
     bl_idname = "dance_keypose.detect_beats"
     bl_label = "Detect Beats"
-    bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def why_disabled(cls, context):
         return beats_poll_message(context)
 
-    def invoke(self, context, event):
-        """A click: the run in steps, with progress and Esc (:mod:`.modal_run`)."""
+    def _prepared(self, context):
+        return _options(context, vocabulary=False), ()
+
+    def _stepped(self, scene, options):
         from .blender.run.beats_run import BeatsRun
 
-        return self.invoke_stepped(context, lambda: (BeatsRun(context.scene, _options(context, vocabulary=False)),
-                                                     ()))
+        return BeatsRun(scene, options)
 
-    def execute(self, context):
+    def _blocking(self, scene, options, progress):
         from .blender import run
 
-        scene = context.scene
-        return self._run(context, lambda progress: run.detect_beats_in_scene(
-            scene, _options(context, vocabulary=False), progress=progress))
+        return run.detect_beats_in_scene(scene, options, progress=progress)
 
 
-class DANCE_KEYPOSE_OT_detect_key_poses(ModalRunMixin, _RunMixin, bpy.types.Operator):
+class DANCE_KEYPOSE_OT_detect_key_poses(_DetectMixin, bpy.types.Operator):
     """Detect the dancer's key poses on the beats: markers, pose assets and analysis curves"""
 
     bl_idname = "dance_keypose.detect_key_poses"
     bl_label = "Detect Key Poses"
-    bl_options = {"REGISTER", "UNDO"}
 
     @classmethod
     def why_disabled(cls, context):
@@ -158,27 +185,16 @@ class DANCE_KEYPOSE_OT_detect_key_poses(ModalRunMixin, _RunMixin, bpy.types.Oper
 
         return checked_frame_range(context.scene, _options(context))
 
-    def invoke(self, context, event):
-        """A click: the run in steps, with progress and Esc (:mod:`.modal_run`)."""
+    def _stepped(self, scene, options):
         from .blender.run.key_pose_run import KeyPoseRun
 
-        def make():
-            options, notes = self._prepared(context)
-            return KeyPoseRun(context.scene, options, reuse=context.scene.dance_keypose.reuse_beats), notes
+        return KeyPoseRun(scene, options, reuse=scene.dance_keypose.reuse_beats)
 
-        return self.invoke_stepped(context, make)
-
-    def execute(self, context):
+    def _blocking(self, scene, options, progress):
         from .blender import run
-        from .modal_run import report_error
 
-        scene, reuse = context.scene, context.scene.dance_keypose.reuse_beats
-        try:
-            options, notes = self._prepared(context)
-        except Exception as err:  # noqa: BLE001
-            return report_error(self, err)
-        return self._run(context, lambda progress: run.detect_key_poses_in_scene(
-            scene, options, progress=progress, reuse_beats=reuse), notes=notes)
+        return run.detect_key_poses_in_scene(scene, options, progress=progress,
+                                             reuse_beats=scene.dance_keypose.reuse_beats)
 
 
 class DANCE_KEYPOSE_OT_adjust_beats(_RunMixin, bpy.types.Operator):
