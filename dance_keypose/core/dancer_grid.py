@@ -21,7 +21,8 @@ one): a dancer stepping on every eighth note (a chassé, a samba) is as well exp
 by its double, so the feet cannot double a grid that the hands and the body keep; a grid the
 whole body follows wins on the hands and the centre of mass.
 
-A channel's fit is its mean log-likelihood ratio per event (nats), fitted shares and all, minus the
+A channel's fit is its mean log-likelihood ratio per event (nats) at the shares of greatest likelihood (found
+exactly: :mod:`.mixture_fit`), minus the
 price of the shares fitted (the likelihood-ratio test at :data:`FIT_ALPHA`: ``chi2_k(1 - FIT_ALPHA) / 2n``
 per event), never below 0 (``DancerSupport.channels``). A grid
 is then told from its neighbours (:data:`NEIGHBOURS`: its double, its half on either beats, itself
@@ -43,12 +44,14 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.special
 import scipy.stats
 from scipy.signal import find_peaks
 
 from .body import REQUIRED_ROLES, part_speeds, part_velocities, validate_positions, velocity
 from .cleaning import clean, untracked_mask
 from .errors import InvalidInputError
+from .mixture_fit import fit_shares
 
 #: The motion evidence: whole-body stillness (stops) or steps (flowing dances).
 EVIDENCE = ("stillness", "steps")
@@ -62,12 +65,12 @@ CHANNELS = {"hands": ("hand_l", "hand_r"), "feet": ("foot_l", "foot_r"), "cm": (
 SUBDIVIDED = ("feet",)
 #: Spread (s) of a body event around its beat: the dancer's timing and the event's own width.
 EVENT_SIGMA_S = 0.05
-#: Steps of the shares' fit (0, 1/20, ..., 1).
-SHARE_STEPS = 21
 #: Level of the likelihood-ratio test a channel's fit must pass against "anywhere" to speak (the fitted
 #: shares' price: twice the total log-likelihood ratio above the chi-square quantile of this level; so
 #: many jitter events of a dancer standing still that a smaller price lets chance fits through).
 FIT_ALPHA = 0.001
+#: The price per event times the effective number of events, by "with the half-beats" (two shares fitted, else one).
+PRICE_PER_EVENT = {sub: float(scipy.stats.chi2.isf(FIT_ALPHA, 2 if sub else 1)) / 2.0 for sub in (False, True)}
 #: Fewest events (effective number) for a channel to speak.
 MIN_EVENTS = 4
 #: The neighbours a grid is told from: name -> (step, offset) in its own beats (:func:`lay_grid`): its
@@ -190,20 +193,13 @@ def channel_support(t: np.ndarray, w: np.ndarray, beats: np.ndarray, span_s: tup
     length = hi - lo
     on = _on_beat_density(ti, beats) * length  # ratio to the uniform density 1 / length
     half = _on_beat_density(ti, 0.5 * (beats[1:] + beats[:-1])) * length if subdivided else np.zeros_like(on)
-    shares = np.linspace(0.0, 1.0, SHARE_STEPS)
-    w_on, w_half = np.meshgrid(shares, shares if subdivided else [0.0], indexing="ij")
-    ok = (w_on + w_half <= 1.0 + 1e-9) & (w_half <= w_on + 1e-9)
-    w_on, w_half = w_on[ok], w_half[ok]
-    mix = w_on[:, None] * on[None] + w_half[:, None] * half[None] + (1.0 - w_on - w_half)[:, None]
-    logs = np.log(np.maximum(mix, 1e-300))
-    llr = logs @ wi / total  # mean per event, each fit
-    best = int(np.argmax(llr))
-    price = float(scipy.stats.chi2.isf(FIT_ALPHA, 2 if subdivided else 1)) / (2.0 * n_eff)  # per event
-    support = float(llr[best]) - price
+    w_on, w_half, llr = fit_shares(on, half if subdivided else None, wi / total)  # the fit, exact
+    price = PRICE_PER_EVENT[subdivided] / n_eff
+    support = llr - price
     if support <= 0:  # not significant against "anywhere": no evidence, and the null's ratios (0) for the tests
         return 0.0, 0.0, per_event
-    per_event[inside] = logs[best]
-    return support, float(w_on[best]), per_event
+    per_event[inside] = np.log(np.maximum(w_on * on + w_half * half + (1.0 - w_on - w_half), 1e-300))
+    return support, float(w_on), per_event
 
 
 def dancer_support(positions, fps: float, *, evidence: str,
@@ -252,7 +248,7 @@ def neighbours(beats_s: np.ndarray) -> dict:
 
 def log_odds(z: float) -> float:
     """``log10(Phi(z) / (1 - Phi(z)))``: the evidence of a one-sided z, in log10 odds."""
-    return float((scipy.stats.norm.logcdf(z) - scipy.stats.norm.logsf(z)) / np.log(10.0))
+    return float((scipy.special.log_ndtr(z) - scipy.special.log_ndtr(-z)) / np.log(10.0))  # norm.logcdf, norm.logsf
 
 
 def motion_clock(times_s, motion_start_s: float) -> np.ndarray:
@@ -325,7 +321,7 @@ def _channel_evidence(zs: dict) -> tuple[float, str | None]:
     rival = max(zs, key=zs.get)
     z = zs[rival]
     if z > 0:  # the best of len(zs) tries
-        log_p = min(np.log(0.5), np.log(len(zs)) + float(scipy.stats.norm.logsf(z)))
+        log_p = min(np.log(0.5), np.log(len(zs)) + float(scipy.special.log_ndtr(-z)))
         e = -float((np.log1p(-np.exp(log_p)) - log_p) / np.log(10.0))  # -log10((1 - p) / p)
     else:
         e, rival = log_odds(-z), None

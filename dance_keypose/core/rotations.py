@@ -22,6 +22,11 @@ def euler_to_matrix(angles: np.ndarray, order: str) -> np.ndarray:
     order : str
         A permutation of ``"XYZ"``: the axis applied first comes first.
     """
+    return np.moveaxis(euler_rows(angles, order), (0, 1), (-2, -1))
+
+
+def euler_rows(angles: np.ndarray, order: str) -> np.ndarray:
+    """:func:`euler_to_matrix` with the samples last: ``(3, 3, ...)``."""
     angles = np.asarray(angles, dtype=float)
     lead = angles.shape[:-1]
     m = np.zeros((3, 3) + lead)  # rows first, samples last: each row update is contiguous
@@ -33,7 +38,7 @@ def euler_to_matrix(angles: np.ndarray, order: str) -> np.ndarray:
         row_j, row_k = m[j].copy(), m[k]
         m[j] = c * row_j - s * row_k
         m[k] = s * row_j + c * row_k
-    return np.moveaxis(m, (0, 1), (-2, -1))
+    return m
 
 
 def quaternion_to_matrix(q: np.ndarray) -> np.ndarray:
@@ -89,4 +94,25 @@ def forward_kinematics(local: Sequence[np.ndarray], parents: Sequence[int]) -> l
         if p >= len(out) and p >= 0:
             raise ValueError(f"joint {j}'s parent {p} does not come before it")
         out.append(local[j] if p < 0 else out[p] @ local[j])
+    return out
+
+
+def affine_compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` of affine transforms stored as their top three rows with the samples last: ``a`` and ``b``
+    ``(3, 4, T)`` (or ``a`` ``(3, 4)``, one transform for every sample); returns ``(3, 4, T)``.
+
+    The same as the (T, 4, 4) matrix product, several times faster for 4 x 4 matrices: each entry is a sum of
+    whole rows of samples instead of a small product per sample."""
+    out = np.einsum("ij...,jk...->ik...", a[:, :3], b)
+    out[:, 3] += a[:, 3] if a.ndim == 3 else a[:, 3, None]
+    return out
+
+
+def affine_forward_kinematics(local: Sequence[np.ndarray], parents: Sequence[int]) -> list[np.ndarray]:
+    """:func:`forward_kinematics` of affine transforms ``(3, 4, T)`` (:func:`affine_compose`'s layout)."""
+    out: list[np.ndarray] = []
+    for j, p in enumerate(parents):
+        if p >= len(out) and p >= 0:
+            raise ValueError(f"joint {j}'s parent {p} does not come before it")
+        out.append(local[j] if p < 0 else affine_compose(out[p], local[j]))
     return out

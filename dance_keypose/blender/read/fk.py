@@ -7,32 +7,36 @@ from collections.abc import Collection
 
 import numpy as np
 
-from ...core.rotations import axis_angle_to_matrix, euler_to_matrix, forward_kinematics, quaternion_to_matrix
+from ...core.rotations import (
+    affine_compose,
+    affine_forward_kinematics,
+    axis_angle_to_matrix,
+    euler_rows,
+    quaternion_to_matrix,
+)
 from .fcurves import bone_channels, channel
 from .rig import path_bones
 
 
 def _basis_matrices(curves, pb, frames: np.ndarray) -> np.ndarray:
-    """(T, 4, 4) local ``T(loc) @ R(rot) @ S(scale)`` of one pose bone."""
+    """(3, 4, T) local ``T(loc) @ R(rot) @ S(scale)`` of one pose bone (the top rows, samples last:
+    :func:`.rotations.affine_compose`)."""
     name = pb.name
-    t = frames.size
 
     def values(prop: str) -> np.ndarray:
         return channel(curves, name, prop, getattr(pb, prop), frames)
 
-    basis = np.zeros((t, 4, 4))
     mode = pb.rotation_mode
     if mode == "QUATERNION":
-        rot = quaternion_to_matrix(values("rotation_quaternion"))
+        rot = np.moveaxis(quaternion_to_matrix(values("rotation_quaternion")), 0, -1)
     elif mode == "AXIS_ANGLE":
-        rot = axis_angle_to_matrix(values("rotation_axis_angle"))
+        rot = np.moveaxis(axis_angle_to_matrix(values("rotation_axis_angle")), 0, -1)
     else:
-        rot = euler_to_matrix(values("rotation_euler"), mode)
-    scale = values("scale")
-    basis[:, :3, :3] = rot * scale[:, None, :]
+        rot = euler_rows(values("rotation_euler"), mode)
+    basis = np.zeros((3, 4, frames.size))
+    basis[:, :3] = rot * values("scale").T[None, :, :]
     if not pb.bone.use_connect:  # connected bones ignore their location channels
-        basis[:, :3, 3] = values("location")
-    basis[:, 3, 3] = 1.0
+        basis[:, 3] = values("location").T
     return basis
 
 
@@ -53,9 +57,9 @@ def object_world_matrix(obj) -> np.ndarray:
     return mat
 
 
-#: Frames evaluated at a time. The basis, local and global 4x4 matrices of every path bone take
-#: about 400 bytes per bone and frame (a whole hour at 120 fps: over 3 GB for 20 bones); a block of
-#: this many frames holds about 260 MB for 20 bones, whatever the take's length. Each block reads
+#: Frames evaluated at a time. The local and global affine transforms (3 x 4 floats each) of every path
+#: bone take about 200 bytes per bone and frame (a whole hour at 120 fps: 1.7 GB for 20 bones); a block of
+#: this many frames holds about 130 MB for 20 bones, whatever the take's length. Each block reads
 #: the curves' keys again (no copy of them is kept): a take up to this many frames (4.5 min at 120 fps)
 #: reads them once. At 16384 frames a 3-minute take at 120 fps read its keys twice: the fast read took
 #: 0.50-0.56 s instead of 0.36 s (tools/bench_blender.py, 2026-12-22).
@@ -77,12 +81,12 @@ def read_fast(armature, names: Collection[str], frames: np.ndarray, progress) ->
     heads = {name: np.empty((frames.size, 3)) for name in names}
     for start in range(0, frames.size, BLOCK_FRAMES):
         block = frames[start:start + BLOCK_FRAMES]
-        local = [offset @ _basis_matrices(curves, armature.pose.bones[bone.name], block)
+        local = [affine_compose(offset[:3], _basis_matrices(curves, armature.pose.bones[bone.name], block))
                  for offset, bone in zip(offsets, path)]
-        pose = forward_kinematics(local, parents)
+        pose = affine_forward_kinematics(local, parents)
         for name in names:
-            head_obj = pose[index[name]][:, :, 3]  # (T, 4) homogeneous head in armature space
-            heads[name][start:start + block.size] = (head_obj @ world.T)[:, :3]
+            head_obj = pose[index[name]][:, 3]  # (3, T) head in armature space
+            heads[name][start:start + block.size] = (world[:3, :3] @ head_obj + world[:3, 3:]).T
         if progress is not None:
             progress(0.95 * min(start + BLOCK_FRAMES, frames.size) / max(frames.size, 1))
     return heads
