@@ -78,7 +78,13 @@ def stick_figure_rgba(heads_w, tails_w, parents: Sequence[int], *, lateral=None,
     oy, ox = np.mgrid[-r:r + 1, -r:r + 1]
     disk = (ox ** 2 + oy ** 2) <= radius ** 2 + 0.25
     offsets = np.stack([ox[disk], oy[disk]], axis=1)
-    pix = (np.floor(line)[:, None, :] + offsets[None, :, :]).reshape(-1, 2).astype(int)
+    # the line's pixels once each (two samples per pixel land on the same one), then the pen's disk around each
+    centres = np.floor(line).astype(np.int64)
+    span = size_px + 2 * r + 1  # a key for every centre the disk can reach the image from
+    inside = ((centres >= -r) & (centres < size_px + r)).all(axis=1)
+    keys = np.unique((centres[inside, 1] + r) * span + (centres[inside, 0] + r))
+    centres = np.stack([keys % span - r, keys // span - r], axis=1)
+    pix = (centres[:, None, :] + offsets[None, :, :]).reshape(-1, 2)
     keep = (pix >= 0).all(axis=1) & (pix < size_px).all(axis=1)
     pix = pix[keep]
     img[pix[:, 1], pix[:, 0], :3] = (0.95, 0.72, 0.25)
