@@ -226,7 +226,7 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
 
 
 def track_beats_from_onsets(onset, *, onset_fps: float, params: BeatParams = BeatParams(), low_onset=None,
-                            first_downbeat_s: float | None = None) -> BeatResult:
+                            first_downbeat_s: float | None = None, chroma=None) -> BeatResult:
     """Beats of an onset component computed elsewhere (librosa's ``beat_track(onset_envelope=...)``).
 
     Parameters
@@ -241,6 +241,9 @@ def track_beats_from_onsets(onset, *, onset_fps: float, params: BeatParams = Bea
         D(t) of a low band (drums, bass): ``"robust"`` adds it for the phase, the tracking and the meter.
     first_downbeat_s : float, optional
         As in :func:`track_beats`.
+    chroma : array_like [shape=(12, n_frames)], optional
+        The chroma of every onset frame (:attr:`.onsets.OnsetBands.chroma`): ``"robust"`` reads the harmonic
+        change from it for the grid decision (:mod:`.grid_choice`); without it, the accents only.
 
     Returns
     -------
@@ -266,7 +269,13 @@ def track_beats_from_onsets(onset, *, onset_fps: float, params: BeatParams = Bea
         low = np.asarray(low_onset, dtype=np.float64).ravel()
         if low.size != bands.shape[1] or not np.isfinite(low).all():
             raise InvalidInputError(f"low_onset must hold {bands.shape[1]} finite values, got {low.size}")
-    return _track(bands, fps, params, [], low_onset=low, bands_hz=(), first_downbeat_s=first_downbeat_s)
+    if chroma is not None:
+        chroma = np.asarray(chroma, dtype=np.float32)
+        if chroma.ndim != 2 or chroma.shape[1] != -(-bands.shape[1] // CHROMA_STEP) or not np.isfinite(chroma).all():
+            raise InvalidInputError(f"chroma must have shape (12, {-(-bands.shape[1] // CHROMA_STEP)}) and finite "
+                                    f"values, got {np.shape(chroma)}")
+    return _track(bands, fps, params, [], low_onset=low, bands_hz=(), first_downbeat_s=first_downbeat_s,
+                  chroma=chroma)
 
 
 def _dp_path(dt: np.ndarray, interval: float, half: int, floor: float, first: int, last: int):

@@ -57,8 +57,11 @@ def chroma_weights(freqs_hz: np.ndarray) -> np.ndarray:
 
 def chroma_cumsum(chroma: np.ndarray) -> np.ndarray:
     """(12, n_frames + 1): the running sum of ``chroma`` over frames from 0 (for :func:`beat_chroma`)."""
-    c = np.asarray(chroma, dtype=np.float64)
-    return np.concatenate([np.zeros((c.shape[0], 1)), np.cumsum(c, axis=1)], axis=1)
+    c = np.asarray(chroma)
+    out = np.empty((c.shape[0], c.shape[1] + 1))
+    out[:, 0] = 0.0
+    np.cumsum(c, axis=1, dtype=np.float64, out=out[:, 1:])  # no float64 copy of the chroma first (a long file's)
+    return out
 
 
 def beat_chroma(chroma: np.ndarray | None, beat_frames, *, csum: np.ndarray | None = None) -> np.ndarray:

@@ -25,6 +25,7 @@ from .audio import AudioInfo, audio_info, load_audio, mono_blocks
 from .beat_result import BeatResult
 from .beats import LOW_BAND_HZ, ROBUST_COMPRESSION, check_params, track_beats, track_beats_from_onsets
 from .errors import InvalidInputError
+from .harmony import CHROMA_STEP, chroma_weights
 from .onsets import (
     INTERNAL_SR,
     RESAMPLE_HALF_PERIODS,
@@ -87,15 +88,16 @@ def _piece(buf, buf_start: int, first: int, stop: int, *, sr: float, pad: int, n
 
 def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz=(),
                      compression: float | None = None, peak: float | None = None,
-                     block_s: float = BLOCK_S, progress: Callable[[float], None] | None = None) -> OnsetBands:
+                     block_s: float = BLOCK_S, progress: Callable[[float], None] | None = None,
+                     chroma_weights=None) -> OnsetBands:
     """:func:`.onsets.onset_bands` of the file's mono mix, computed block by block.
 
     Parameters
     ----------
     info : AudioInfo
         The file (:func:`.audio.audio_info`).
-    window_s, hop_s, bands_hz, compression
-        As :func:`.onsets.onset_bands`.
+    window_s, hop_s, bands_hz, compression, chroma_weights
+        As :func:`.onsets.onset_bands` (the chroma of every frame: ``CHROMA_STEP`` 1).
     peak : float or None
         With ``compression``: the piece's peak at the internal rate (:func:`scan`); None = found here.
     block_s : float > 0
@@ -106,8 +108,10 @@ def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz
     Returns
     -------
     OnsetBands
-        Equal to the whole-file ``onset_bands`` to float tolerance.
+        Equal to the whole-file ``onset_bands`` to float tolerance, its chroma too.
     """
+    if chroma_weights is not None and CHROMA_STEP != 1:
+        raise NotImplementedError("file_onset_bands joins the blocks' chroma frame by frame (CHROMA_STEP 1)")
     n_window, n_hop = stft_sizes(window_s=window_s, hop_s=hop_s)
     if compression is not None and peak is None:
         peak = scan(info, block_s=block_s)[0]
@@ -116,7 +120,7 @@ def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz
                                 sr=info.sr)
     margin = -(-n_window // n_hop) + 2  # frames whose window or whose eq. (1) neighbours reach past a block
     step = max(int(block_s * rate) // n_hop, 4 * margin)  # frames per block
-    pieces, buf, buf_start, t0 = [], np.zeros(0, np.float32), 0, 0
+    pieces, chroma, buf, buf_start, t0 = [], [], np.zeros(0, np.float32), 0, 0
     exhausted = False
     while not exhausted:
         need = (t0 + step + margin) * n_hop + n_window  # the samples the next block of frames reads
@@ -129,13 +133,16 @@ def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz
         ta = max(t0 - margin, 0)
         seg = buf[ta * n_hop - buf_start:need - buf_start]
         ob = onset_bands(seg, sr=rate, window_s=window_s, hop_s=hop_s, bands_hz=bands_hz,
-                         compression=compression, peak=peak)
+                         compression=compression, peak=peak, chroma_weights=chroma_weights)
         t1 = ta + ob.band_onsets.shape[1] if exhausted else t0 + step
         pieces.append(ob.band_onsets[:, t0 - ta:t1 - ta])
+        if ob.chroma is not None:
+            chroma.append(ob.chroma[:, t0 - ta:t1 - ta])
         t0 = t1
         drop = max(t0 - margin, 0) * n_hop - buf_start
         buf, buf_start = buf[drop:], buf_start + drop
-    return OnsetBands(np.concatenate(pieces, axis=1), rate / n_hop, ob.bands_hz, n_window, n_hop)
+    return OnsetBands(np.concatenate(pieces, axis=1), rate / n_hop, ob.bands_hz, n_window, n_hop,
+                      np.concatenate(chroma, axis=1) if chroma else None)
 
 
 def _frames_of(seconds: float, sr: float) -> int:
@@ -214,12 +221,14 @@ def track_file_beats(path, *, params: BeatParams = BeatParams(), first_downbeat_
     peak, sound = scan(info, progress=_scaled(progress, 0.0, 0.3))
     if not sound:
         return BeatResult.empty(warnings=(*warns, "the audio is silent: no beat"), method=params.method)
+    n_window, _ = stft_sizes(window_s=params.window_s, hop_s=params.hop_s)
     ob = file_onset_bands(info, window_s=params.window_s, hop_s=params.hop_s, bands_hz=bands,
-                          compression=compression, peak=peak, progress=_scaled(progress, 0.3, 0.8))
+                          compression=compression, peak=peak, progress=_scaled(progress, 0.3, 0.8),
+                          chroma_weights=chroma_weights(bin_frequencies(n_window)) if robust else None)
     n_user = ob.band_onsets.shape[0] - len(extra)
     result = track_beats_from_onsets(ob.band_onsets[:n_user], onset_fps=ob.fps, params=params,
                                      low_onset=ob.band_onsets[n_user] if extra else None,
-                                     first_downbeat_s=first_downbeat_s)
+                                     first_downbeat_s=first_downbeat_s, chroma=ob.chroma)
     if progress is not None:
         progress(1.0)
     return result if not warns else _with_warnings(result, warns)

@@ -15,7 +15,8 @@ from dance_keypose.core import onset_blocks
 from dance_keypose.core.audio import MIN_FILE_SR_HZ, audio_info, load_audio, mono_blocks, to_mono
 from dance_keypose.core.beats import ROBUST_COMPRESSION, track_beats
 from dance_keypose.core.errors import AudioError, InvalidInputError
-from dance_keypose.core.onsets import internal_rate, onset_bands, to_internal_rate
+from dance_keypose.core.harmony import chroma_weights
+from dance_keypose.core.onsets import bin_frequencies, internal_rate, onset_bands, stft_sizes, to_internal_rate
 from dance_keypose.core.params import BeatParams
 
 #: Blockwise and whole-file D(t) agree to this (relative to D's peak): float tolerance.
@@ -41,15 +42,18 @@ def _piece(path, *, sr: int, seconds: float, channels: int = 2, seed: int = 0):
 def test_blockwise_onsets_equal_the_whole_files(tmp_path, sr, compression):
     info = audio_info(_piece(tmp_path / "m.flac", sr=sr, seconds=20.0))
     x = to_internal_rate(to_mono(load_audio(info.path)[0]), sr=sr)
+    weights = chroma_weights(bin_frequencies(stft_sizes(window_s=0.032, hop_s=0.008)[0]))
     whole = onset_bands(x, sr=internal_rate(sr), window_s=0.032, hop_s=0.008, bands_hz=BANDS,
-                        compression=compression)
+                        compression=compression, chroma_weights=weights)
     for block_s in (2.3, 7.0):  # blocks that end anywhere in a frame, a hop, a resampler period
         parts = onset_blocks.file_onset_bands(info, window_s=0.032, hop_s=0.008, bands_hz=BANDS,
-                                              compression=compression, block_s=block_s)
+                                              compression=compression, block_s=block_s, chroma_weights=weights)
         assert parts.band_onsets.shape == whole.band_onsets.shape
         assert parts.fps == whole.fps and parts.bands_hz == whole.bands_hz
         np.testing.assert_allclose(parts.band_onsets, whole.band_onsets, rtol=0,
                                    atol=D_RTOL * float(whole.band_onsets.max()))
+        assert parts.chroma.shape == whole.chroma.shape == (12, whole.band_onsets.shape[1])  # the harmony streamed too
+        np.testing.assert_allclose(parts.chroma, whole.chroma, rtol=0, atol=D_RTOL * float(np.abs(whole.chroma).max()))
 
 
 def test_resampled_blocks_equal_the_whole_resampling(tmp_path):
@@ -76,6 +80,9 @@ def test_a_long_file_streamed_gives_the_beats_of_the_whole_file(tmp_path, monkey
     assert streamed.tempo_bpm == pytest.approx(whole.tempo_bpm, rel=1e-9)
     assert streamed.meter == whole.meter
     np.testing.assert_array_equal(streamed.beat_in_bar, whole.beat_in_bar)
+    # the grid decision weighed the same evidence, the harmonic change included
+    assert streamed.grid_why == whole.grid_why and "harmony +0.0" not in whole.candidates[0].why
+    assert [c.why for c in streamed.candidates] == [c.why for c in whole.candidates]
 
 
 def test_silence_and_nan_streamed_as_the_whole_file_says(tmp_path, monkeypatch):
