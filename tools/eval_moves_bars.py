@@ -13,13 +13,16 @@ true start on one of its downbeats, modulo its meter), its confidence and the sh
 peaks whose best phase holds at least as much weight (a permutation p-value). Then, with the true meter,
 how many true move starts on each position in the bar our boundaries hit exactly and within one beat, and
 where the novelty's largest value within two beats of each true start lies (offset histogram: a curve
-that sees the moves peaks at 0).
+that sees the moves peaks at 0); and what the labels make of the TRUE boundaries, through the bars and
+through the segments (``LabelParams.bar_units``).
 
 Findings it was written for (seeds 0-2, see the issue-20 report): Foote's novelty does not peak at the
 figures' starts (offsets spread evenly over -2..2), so its motion bar is wrong or unsure, while the
 structure curve gives the figures' bar (waltz 3, latin 4, tango 2: its 6- and 8-beat figures keep the
 half bar); with the meter known the bar prior finds the starts on downbeats and misses those that cross
-the bar line (tango: 14 of 18 starts on beat 1 hit exactly, 1 of 21 on beat 3).
+the bar line (tango: 14 of 18 starts on beat 1 hit exactly, 1 of 21 on beat 3); and even the true
+boundaries labelled through the bars pair the tango's figures badly (recall 0.34 against 1.00 through the
+segments): a six-beat figure starting on beat 3 is not made of the same bars as one starting on beat 1.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tools"))
 
 from scipy.signal import find_peaks  # noqa: E402
 
@@ -81,6 +85,31 @@ def bar_row(curve: np.ndarray, starts: np.ndarray) -> str:
             f" p {phase_p_value(curve, int(est.meter)):.2f}")
 
 
+def oracle_pairs(sc, *, meter: bool, bar_units: bool) -> tuple[float, float, str]:
+    """Same-move pair recall and precision of the labels of the TRUE moves (segments cut at the true
+    boundaries), through the bars or the segments (``LabelParams.bar_units``): what the labels make of
+    perfect boundaries."""
+    from dataclasses import replace
+
+    from eval_moves import pair_scores
+
+    from dance_keypose.core.keyposes import segments_from_keys
+    from dance_keypose.core.labels import label_segments
+    from dance_keypose.core.move_params import LabelParams
+    from dance_keypose.core.timebase import frame_index
+
+    pl, fps, pos = sc.plan, sc.take.fps, sc.take.positions()
+    n = next(iter(pos.values())).shape[0]
+    segs = segments_from_keys(np.unique(frame_index(pl.boundary_times_s, fps=fps, n_frames=n)), n)
+    lab = label_segments(pos, fps=fps, segments=segs, beat_times_s=pl.beat_times_s,
+                         beat_in_bar=pl.beat_in_bar if meter else None,
+                         params=replace(LabelParams(), bar_units=bar_units))
+    spans = [sp for seg in lab.segments for sp in seg.spans()]
+    r = pair_scores(np.asarray(pl.boundary_times_s), list(pl.labels), [f for f, _ in spans],
+                    [lb for _, lb in spans], fps)
+    return r["pair_recall"], r["pair_precision"], lab.units
+
+
 def scenario(name: str, seed: int):
     if name.startswith("ballroom"):
         from dance_keypose_synth.ballroom import make_ballroom_scenario
@@ -123,6 +152,14 @@ def main(argv=None) -> int:
                 h[2] += int(np.any(np.abs(ours - s) <= 1))
         print(f"{name:16s} meter known, true starts by bar position: "
               + ", ".join(f"beat {k}: {v[1]}/{v[0]} exact, {v[2]}/{v[0]} +-1" for k, v in sorted(hits.items())))
+        for meter in (True, False):
+            rows = [oracle_pairs(scenario(name, seed), meter=meter, bar_units=bu)
+                    for bu in (True, False) for seed in range(args.seeds)]
+            k = args.seeds
+            print(f"{name:16s} true boundaries, {'meter' if meter else 'beats only'}: pairs R/P through the bars "
+                  f"{np.nanmean([r[0] for r in rows[:k]]):.2f}/{np.nanmean([r[1] for r in rows[:k]]):.2f}"
+                  f" (units {' '.join(r[2] for r in rows[:k])}), through the segments "
+                  f"{np.nanmean([r[0] for r in rows[k:]]):.2f}/{np.nanmean([r[1] for r in rows[k:]]):.2f}")
         for tag, c in offsets.items():
             print(f"{name:16s} {tag} novelty's largest value near each start, offset: "
                   + " ".join(f"{k:+d}:{c[k]}" for k in range(-2, 3)))
