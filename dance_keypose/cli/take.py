@@ -94,9 +94,9 @@ def check_audio(path: str) -> None:
     except Exception as err:  # noqa: BLE001 - libsndfile cannot: Blender's decoder may
         first = err
     try:
-        import aud
+        from ..blender.read.sound import decode_aud
 
-        if aud.Sound(path).data().size == 0:
+        if decode_aud(path)[0].size == 0:
             raise ValueError("no samples")
     except Exception as err:  # noqa: BLE001
         raise AudioError(f"cannot decode the music {path}: {' '.join(str(first).split())}; aud: {err}") from None

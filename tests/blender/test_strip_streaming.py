@@ -188,8 +188,9 @@ def _junk_strip(scene, tmp_path):
     return junk, strip
 
 
-@pytest.mark.skipif(bpy.app.version < (5, 0, 0), reason="aud.Sound(junk).data() aborts the process on Blender 4.5")
 def test_undecodable_file_is_refused_before_the_run(fresh_blend, tmp_path):
+    """On Blender 4.5 too: aud's ``data()`` on a file no reader takes ends the process there, its ``specs``
+    raise in Python (asked first)."""
     _junk_strip(fresh_blend, tmp_path)
     with pytest.raises(AudioError, match=r"cannot decode .*music.wav.*'Music'"):
         run.detect_beats_in_scene(fresh_blend, RunOptions())

@@ -127,12 +127,21 @@ class StripAudio:
         return sf.read(self.file, dtype="float32", always_2d=True)[0]
 
 
-def _decode_aud(path: str) -> tuple[np.ndarray, int]:
+def decode_aud(path: str) -> tuple[np.ndarray, int]:
+    """``(samples (n, channels) float32, rate)`` of a file decoded whole by Blender's ``aud``.
+
+    Raises
+    ------
+    Exception
+        ``aud.error`` when no reader of aud's takes the file. Its ``specs`` are asked first: that opens a
+        reader and raises in Python, where ``data()`` on a file no reader takes ends the whole process on
+        Blender 4.5 (an uncaught ``aud::FileException``)."""
     import aud
 
     sound = aud.Sound(path)
+    rate = int(sound.specs[0])
     data = np.asarray(sound.data(), dtype=np.float32)
-    return data.reshape(data.shape[0], -1), int(sound.specs[0])
+    return data.reshape(data.shape[0], -1), rate
 
 
 def _packed_samples(sound, strip) -> tuple[np.ndarray, int]:
@@ -150,7 +159,7 @@ def _packed_samples(sound, strip) -> tuple[np.ndarray, int]:
             with open(tmp_path, "wb") as fh:
                 fh.write(data)
             try:
-                return _decode_aud(tmp_path)
+                return decode_aud(tmp_path)
             except Exception as err2:
                 raise AudioError(f"cannot decode the packed sound {sound.name!r} of strip "
                                  f"{strip.name!r}: {err}; aud: {err2}") from err2
@@ -166,7 +175,7 @@ def _file_sound(path: str, strip) -> tuple[str | None, np.ndarray | None, int, i
         return path, None, int(info.samplerate), int(info.frames)
     except Exception as err:
         try:
-            samples, sr = _decode_aud(path)
+            samples, sr = decode_aud(path)
         except Exception as err2:
             raise AudioError(f"cannot decode {path!r} (strip {strip.name!r}): {err}; aud: {err2}") from err2
         return None, samples, sr, samples.shape[0]
