@@ -306,7 +306,6 @@ class DanceKeyposeSettings(PropertyGroup):
     label_counts: StringProperty(name="Label Counts", description="How many segments carry each label (JSON)")
     music_at: StringProperty(name="Music Position", description="Where the last run's music played: its strip and "
                                                                 "the frame of its first sample (JSON)")
-    last_message: StringProperty(name="Last Message", description="What the last run said (its warnings)")
     grids: CollectionProperty(type=DanceKeyposeGrid, name="Grids", description="The grid the last key-pose run "
                               "chose (first) and its alternatives")
     grid_index: IntProperty(name="Grid in Use", default=0, min=-1, description="Which of the grids the results "
