@@ -212,16 +212,16 @@ def track_file_beats(path, *, params: BeatParams = BeatParams(), first_downbeat_
     check_params(params)
     robust = params.method == "robust"
     user = tuple(params.bands_hz or ())
+    n_window, _ = stft_sizes(window_s=params.window_s, hop_s=params.hop_s)
     extra, warns = (), ()
     if robust and not user:
-        extra, warns = _low_band(params)
+        extra, warns = _low_band(params, n_window)
     bands = (((0.0, INTERNAL_SR / 2.0),) if extra else user) + extra
     compression = ROBUST_COMPRESSION if robust else None
     # progress: the scan 0-30 %, D(t) 30-80 %, the tracking the rest (the panel's bar never goes backwards)
     peak, sound = scan(info, progress=_scaled(progress, 0.0, 0.3))
     if not sound:
         return BeatResult.empty(warnings=(*warns, "the audio is silent: no beat"), method=params.method)
-    n_window, _ = stft_sizes(window_s=params.window_s, hop_s=params.hop_s)
     ob = file_onset_bands(info, window_s=params.window_s, hop_s=params.hop_s, bands_hz=bands,
                           compression=compression, peak=peak, progress=_scaled(progress, 0.3, 0.8),
                           chroma_weights=chroma_weights(bin_frequencies(n_window)) if robust else None)
@@ -238,9 +238,9 @@ def _scaled(progress, lo: float, hi: float):
     return None if progress is None else (lambda f: progress(lo + (hi - lo) * f))
 
 
-def _low_band(params: BeatParams) -> tuple[tuple, tuple[str, ...]]:
-    """The robust low band, or none and the warning :func:`.beats.track_beats` gives."""
-    n_window, _ = stft_sizes(window_s=params.window_s, hop_s=params.hop_s)
+def _low_band(params: BeatParams, n_window: int) -> tuple[tuple, tuple[str, ...]]:
+    """The robust low band for windows of ``n_window`` samples, or none and the warning
+    :func:`.beats.track_beats` gives."""
     try:
         band_bins((LOW_BAND_HZ,), bin_frequencies(n_window))
     except InvalidInputError:
