@@ -101,6 +101,7 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
     index = {pb.name: i for i, pb in enumerate(bones)}
     parents = [index[pb.parent.name] if pb.parent is not None else -1 for pb in bones]
     vocab = vocabulary_name(vocabulary) if vocabulary else None
+    catalog_ids: dict = {}  # entry -> catalog UUID: the catalog file beside the .blend read once per catalog
     # One template with every channel; each asset is a copy (made in C) whose keys are then set.
     template = _pose_template(scene, armature, samples[0])
     names, made = [], []
@@ -115,7 +116,11 @@ def write_pose_assets(scene, armature, specs: Sequence[KeyPoseSpec], *, take_nam
             for fcurve, value in zip(channelbag.fcurves, values):
                 fcurve.keyframe_points[0].co = (frame, value)
             entry = vocabulary_entry(spec.label, mode) if vocab else None
-            _describe_asset(action, spec, take_name=take_name, mode=mode, vocabulary=vocab, entry=entry)
+            if entry not in catalog_ids:
+                catalog_ids[entry] = catalog_for(take_name, blend_path=bpy.data.filepath, vocabulary=vocab,
+                                                 entry=entry)
+            _describe_asset(action, spec, take_name=take_name, mode=mode, vocabulary=vocab, entry=entry,
+                            catalog_id=catalog_ids[entry])
             lateral = None
             if lateral_bones and all(b in index for b in lateral_bones):
                 lateral = sample.heads_w[index[lateral_bones[0]]] - sample.heads_w[index[lateral_bones[1]]]
@@ -169,8 +174,8 @@ def vocabulary_entry(label: str | None, mode: str) -> str | None:
     return parts[0] if mode_traits(mode).writes_moves else parts[-1]
 
 
-def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, vocabulary: str | None = None,
-                    entry: str | None = None) -> None:
+def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, catalog_id: str,
+                    vocabulary: str | None = None, entry: str | None = None) -> None:
     """Frame range, ID properties and asset metadata of one pose asset."""
     start, end = int(spec.segment[0]), int(spec.segment[1])
     action.use_frame_range = True
@@ -202,4 +207,4 @@ def _describe_asset(action, spec: KeyPoseSpec, *, take_name: str, mode: str, voc
         action[VOCABULARY_KEY] = data[VOCABULARY_KEY] = vocabulary
         action[ENTRY_KEY] = data[ENTRY_KEY] = entry
     data[OWNED_KEY] = True
-    data.catalog_id = catalog_for(take_name, blend_path=bpy.data.filepath, vocabulary=vocabulary, entry=entry)
+    data.catalog_id = catalog_id
