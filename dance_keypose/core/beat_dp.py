@@ -22,6 +22,8 @@ import numpy as np
 import scipy.ndimage
 import scipy.signal
 
+from .beat_steps import robust_phase, walk
+
 #: Weight of the interval-deviation penalty (librosa's default ``tightness``).
 TIGHTNESS = 100.0
 #: Gaussian smoothing of D as a fraction of the interval (sigma = P / 32).
@@ -57,18 +59,22 @@ def dp_beats(d: np.ndarray, interval: float, *, tightness: float = TIGHTNESS, tr
     lo, hi = max(int(round(interval / 2)), 1), max(int(round(2 * interval)), 2)
     taus = np.arange(lo, hi + 1)
     txwt = -tightness * np.log(taus / interval) ** 2
-    cum = np.empty(n)
+    # cum[hi:] is C*, cum[:hi] = -inf pads the predecessors before frame 0; a block of lo frames from t0 reads
+    # its predecessors t - tau (lo <= tau <= hi) in the hi frames before t0: one index matrix serves every block
+    cum = np.full(n + hi, -np.inf)
     back = np.full(n, -1, dtype=np.int64)
-    cum[:lo] = score[:lo]
+    cum[hi:hi + lo] = score[:lo]
+    rel = np.arange(lo)[:, None] - taus[None, :]  # predecessor of t0 + i by tau, relative to t0 (-hi .. -1)
+    rows = np.arange(lo)
     for t0 in range(lo, n, lo):
-        t = np.arange(t0, min(t0 + lo, n))
-        idx = t[:, None] - taus[None, :]
-        cand = np.where(idx >= 0, cum[np.maximum(idx, 0)] + txwt[None, :], -np.inf)
+        m = min(lo, n - t0)
+        cand = cum[hi + t0 + rel[:m]] + txwt[None, :]
         j = np.argmax(cand, axis=1)
-        best = cand[np.arange(t.size), j]
+        best = cand[rows[:m], j]
         ok = np.isfinite(best)
-        cum[t] = score[t] + np.where(ok, best, 0.0)
-        back[t] = np.where(ok, idx[np.arange(t.size), j], -1)
+        cum[hi + t0:hi + t0 + m] = score[t0:t0 + m] + np.where(ok, best, 0.0)
+        back[t0:t0 + m] = np.where(ok, t0 + rel[rows[:m], j], -1)
+    cum = cum[hi:]
     peaks, _ = scipy.signal.find_peaks(cum)
     if peaks.size == 0:
         return np.zeros(0, dtype=int)
@@ -93,3 +99,24 @@ def _snap(d: np.ndarray, frames: np.ndarray) -> np.ndarray:
         return frames
     nxt = np.minimum(frames + 1, d.size - 1)
     return np.where(d[nxt] > d[frames], nxt, frames)
+
+
+def dp_path(dt: np.ndarray, interval: float, half: int, floor: float, first: int, last: int):
+    """Beats of the dynamic programme (:func:`dp_beats`) on ``dt``, extended by the §2.4 walk before its first and
+    after its last beat, then weak leading/trailing beats trimmed. Returns ``(start, frames, n_back, coasted)``."""
+    core = dp_beats(dt, interval)
+    if core.size == 0:
+        return robust_phase(dt, interval, half, floor, first, last)
+    bwd, c_bwd = walk(dt, int(core[0]), -1, interval, half, floor, first, last)
+    fwd, c_fwd = walk(dt, int(core[-1]), +1, interval, half, floor, first, last)
+    frames = np.array(bwd[::-1] + core.tolist() + fwd, dtype=int)
+    frames = frames[(frames >= 0) & (frames < dt.size)]
+    score = local_score(dt, interval)
+    thresh = TRIM_FRACTION * np.sqrt(np.mean(score[frames] ** 2))
+    strong = np.flatnonzero(score[frames] > thresh)
+    lo, hi = (int(strong[0]), int(strong[-1]) + 1) if strong.size else (0, frames.size)
+    n_back = max(len([f for f in bwd if 0 <= f < dt.size]) - lo, 0)
+    kept = frames[lo:hi]
+    peak = scipy.ndimage.maximum_filter1d(dt, 2 * half + 1, mode="constant")
+    bridged = int(np.count_nonzero(peak[core] < floor))  # programme beats with no onset near them (a pause)
+    return int(kept[min(n_back, kept.size - 1)]), kept.tolist(), n_back, c_bwd + c_fwd + bridged

@@ -47,7 +47,7 @@ import scipy.ndimage
 import scipy.signal
 
 from .audio import to_mono
-from .beat_dp import TRIM_FRACTION, dp_beats, local_score
+from .beat_dp import dp_path
 from .beat_result import BeatResult
 from .beat_steps import (
     ONSET_FLOOR_FRACTION,
@@ -57,13 +57,12 @@ from .beat_steps import (
     interval_paper,
     interval_robust,
     pulse_correlation,
-    robust_phase,
     track_paper,
-    walk,
 )
 from .errors import InvalidInputError
 from .grid_choice import MusicEvidence
 from .harmony import CHROMA_STEP, chroma_weights
+from .mel import MelDb
 from .meter import check_meter, estimate_meter, renumber_from_downbeat
 from .music_grid import decide_music_grid
 from .onsets import (
@@ -216,17 +215,18 @@ def track_beats(samples, *, sr, params: BeatParams = BeatParams(), progress=None
     n_window, _ = stft_sizes(window_s=params.window_s, hop_s=params.hop_s)
     ob = onset_bands(x, sr=internal_rate(sr), window_s=params.window_s, hop_s=params.hop_s,
                      bands_hz=user_bands_req + extra, compression=ROBUST_COMPRESSION if robust else None,
-                     progress=sub, chroma_weights=chroma_weights(bin_frequencies(n_window)) if robust else None)
+                     progress=sub, chroma_weights=chroma_weights(bin_frequencies(n_window)) if robust else None,
+                     mel=MelDb(bin_frequencies(n_window)) if extra else None)
     low = ob.band_onsets[n_user] if extra else None
     result = _track(ob.band_onsets[:n_user], ob.fps, params, warns, low_onset=low, bands_hz=ob.bands_hz[:n_user],
-                    first_downbeat_s=first_downbeat_s, chroma=ob.chroma)
+                    first_downbeat_s=first_downbeat_s, chroma=ob.chroma, mel_onset=ob.mel_onset)
     if progress is not None:
         progress(1.0)
     return result
 
 
 def track_beats_from_onsets(onset, *, onset_fps: float, params: BeatParams = BeatParams(), low_onset=None,
-                            first_downbeat_s: float | None = None, chroma=None) -> BeatResult:
+                            first_downbeat_s: float | None = None, chroma=None, mel_onset=None) -> BeatResult:
     """Beats of an onset component computed elsewhere (librosa's ``beat_track(onset_envelope=...)``).
 
     Parameters
@@ -244,6 +244,9 @@ def track_beats_from_onsets(onset, *, onset_fps: float, params: BeatParams = Bea
     chroma : array_like [shape=(12, n_frames)], optional
         The chroma of every onset frame (:attr:`.onsets.OnsetBands.chroma`): ``"robust"`` reads the harmonic
         change from it for the grid decision (:mod:`.grid_choice`); without it, the accents only.
+    mel_onset : array_like [shape=(n_frames,)], optional
+        D(t) on the power in mel bands and decibels (:attr:`.onsets.OnsetBands.mel_onset`): ``"robust"`` tracks
+        its beats too and puts their grids among the grid decision's candidates (:mod:`.mel`).
 
     Returns
     -------
@@ -264,43 +267,48 @@ def track_beats_from_onsets(onset, *, onset_fps: float, params: BeatParams = Bea
         raise InvalidInputError(f"onset must have shape (n_frames,) or (n_bands, n_frames), got {np.shape(onset)}")
     if not np.isfinite(bands).all() or (bands < 0).any():
         raise InvalidInputError("onset must hold finite values >= 0")
-    low = None
-    if low_onset is not None:
-        low = np.asarray(low_onset, dtype=np.float64).ravel()
-        if low.size != bands.shape[1] or not np.isfinite(low).all():
-            raise InvalidInputError(f"low_onset must hold {bands.shape[1]} finite values, got {low.size}")
+    low, mel = (_second_onset(name, x, bands.shape[1]) for name, x in (("low_onset", low_onset),
+                                                                          ("mel_onset", mel_onset)))
     if chroma is not None:
         chroma = np.asarray(chroma, dtype=np.float32)
         if chroma.ndim != 2 or chroma.shape[1] != -(-bands.shape[1] // CHROMA_STEP) or not np.isfinite(chroma).all():
             raise InvalidInputError(f"chroma must have shape (12, {-(-bands.shape[1] // CHROMA_STEP)}) and finite "
                                     f"values, got {np.shape(chroma)}")
     return _track(bands, fps, params, [], low_onset=low, bands_hz=(), first_downbeat_s=first_downbeat_s,
-                  chroma=chroma)
+                  chroma=chroma, mel_onset=mel)
 
 
-def _dp_path(dt: np.ndarray, interval: float, half: int, floor: float, first: int, last: int):
-    """Beats of the dynamic programme (:mod:`.beat_dp`), extended by the §2.4 walk before its first and
-    after its last beat, then weak leading/trailing beats trimmed. Returns ``(start, frames, n_back, coasted)``."""
-    core = dp_beats(dt, interval)
-    if core.size == 0:
-        return robust_phase(dt, interval, half, floor, first, last)
-    bwd, c_bwd = walk(dt, int(core[0]), -1, interval, half, floor, first, last)
-    fwd, c_fwd = walk(dt, int(core[-1]), +1, interval, half, floor, first, last)
-    frames = np.array(bwd[::-1] + core.tolist() + fwd, dtype=int)
-    frames = frames[(frames >= 0) & (frames < dt.size)]
-    score = local_score(dt, interval)
-    thresh = TRIM_FRACTION * np.sqrt(np.mean(score[frames] ** 2))
-    strong = np.flatnonzero(score[frames] > thresh)
-    lo, hi = (int(strong[0]), int(strong[-1]) + 1) if strong.size else (0, frames.size)
-    n_back = max(len([f for f in bwd if 0 <= f < dt.size]) - lo, 0)
-    kept = frames[lo:hi]
-    peak = scipy.ndimage.maximum_filter1d(dt, 2 * half + 1, mode="constant")
-    bridged = int(np.count_nonzero(peak[core] < floor))  # programme beats with no onset near them (a pause)
-    return int(kept[min(n_back, kept.size - 1)]), kept.tolist(), n_back, c_bwd + c_fwd + bridged
+def _second_onset(name: str, x, n: int) -> np.ndarray | None:
+    """``x`` as n float64 values, or None; a wrong length or a non-finite value is an error naming ``name``."""
+    if x is None:
+        return None
+    out = np.asarray(x, dtype=np.float64).ravel()
+    if out.size != n or not np.isfinite(out).all():
+        raise InvalidInputError(f"{name} must hold {n} finite values, got {out.size}")
+    return out
+
+
+def _robust_beats(dt: np.ndarray, interval: float, params: BeatParams):
+    """``(interval, half, start, frames, n_back, coasted)`` of the dynamic programme on ``dt``
+    (:func:`.beat_dp.dp_path`)."""
+    half = max(int(round(params.search_fraction * interval)), 1)
+    dlevel = float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
+    first, last = active_range(dt, dlevel)
+    return (interval, half) + dp_path(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel, first, last)
+
+
+def _mel_beats(mel_onset, lag_lo: int, lag_hi: int, fps: float, params: BeatParams) -> tuple:
+    """``(("mel", beat frames),)``: the beats the mel-dB onsets give on their own (their tempo and programme,
+    no low band); ``()`` without such onsets."""
+    if mel_onset is None or not mel_onset.mean() > 0:
+        return ()
+    dm = mel_onset / mel_onset.mean()
+    interval = interval_robust(gaussian_smooth(dm, TEMPO_SMOOTH_FRAMES), lag_lo, lag_hi, fps, params.tempo_hint_bpm)
+    return (("mel", np.asarray(_robust_beats(dm, interval, params)[3], dtype=int)),)
 
 
 def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[str], *, low_onset, bands_hz,
-           first_downbeat_s, chroma=None) -> BeatResult:
+           first_downbeat_s, chroma=None, mel_onset=None) -> BeatResult:
     """Eqs. (4), (5), §2.4 and the meter on per-band onsets ``(n_bands, n_frames)`` at ``fps``."""
     robust = params.method == "robust"
     d = band_onsets.sum(axis=0)  # eq. (3), bands summed
@@ -334,14 +342,7 @@ def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[
         interval = interval_paper(d, lag_lo, lag_hi)
     half = max(int(round(params.search_fraction * interval)), 1)
     if robust:
-        dlevel = float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
-        first, last = active_range(dt, dlevel)
-
-        def grid(iv):
-            h = max(int(round(params.search_fraction * iv)), 1)
-            return (iv, h) + _dp_path(dt, iv, h, ONSET_FLOOR_FRACTION * dlevel, first, last)
-
-        interval, half, start, frames, n_back, coasted = grid(interval)
+        interval, half, start, frames, n_back, coasted = _robust_beats(dt, interval, params)
         if coasted:
             warns.append(f"{coasted} beat(s) fell where the music has no onset (a pause?): "
                          "kept on the predicted grid")
@@ -362,7 +363,8 @@ def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[
     if robust:
         ev = MusicEvidence(onset=d, fps=fps, low=low_onset, chroma=chroma, offset_frames=ONSET_OFFSET_FRAMES,
                           chroma_step=CHROMA_STEP)
-        times, counts, meter, conf, interval_s, grid = decide_music_grid(ev, frames_arr, interval_s, params, warns)
+        times, counts, meter, conf, interval_s, grid = decide_music_grid(
+            ev, frames_arr, interval_s, params, warns, more=_mel_beats(mel_onset, lag_lo, lag_hi, fps, params))
         frames_arr = np.clip(np.round(times * fps - ONSET_OFFSET_FRAMES).astype(int), 0, n - 1)
         n_back = int(np.count_nonzero(times < start_s - 1e-9))
         start_s = float(times[min(n_back, times.size - 1)])

@@ -1,12 +1,14 @@
 """The grid decision: candidate beat grids scored on the music's evidence, and the choice among them
 (with a dancer's support when a take is there).
 
-Candidates (:func:`music_candidates`) are the tracker's grid and its neighbours in the metrical
-hierarchy: twice the tempo (the beats and their midpoints), half the tempo (every other beat, each of
-the two phases) and the grid shifted by half a beat (the midpoints); each with no meter and with bars of
-2, 3 and 4 at every phase (not an even bar at twice the tempo: it restates the tracker's beats and their
-"and"s). Scores are log10 Bayes factors (:mod:`.log_evidence`: 0 = no evidence either way, about +-1 =
-clear, +-3 = overwhelming), summing:
+Candidates (:func:`music_candidates`, :mod:`.grid_levels`) are the tracker's grid and its neighbours in the
+metrical hierarchy: twice the tempo (the beats and their midpoints), half the tempo (every other beat, each
+of the two phases) and the grid shifted by half a beat (the midpoints); the same for a second tracker's
+beats (the one on the mel-dB onsets, :mod:`.mel`: soft music) where they are other beats; each with no
+meter and with bars of 2, 3 and 4 at every phase (not an even bar at twice the tempo: it restates the
+tracker's beats and their "and"s). Every candidate is scored on the same evidence (the linear onsets, the
+low band, the harmony), whichever tracker gave it. Scores are log10 Bayes factors (:mod:`.log_evidence`:
+0 = no evidence either way, about +-1 = clear, +-3 = overwhelming), summing:
 
 * the **tempo prior**, log-normal around 109 BPM (:func:`.log_evidence.tempo_prior`, Klapuri et al. 2006);
 * the **slower levels**: a faster grid claims that the "and"s of a slower one are beats too. Unless its
@@ -15,7 +17,9 @@ clear, +-3 = overwhelming), summing:
   kick on every beat). Accents are those of the low band (kick and bass play on the beat; a louder hi-hat
   or a backbeat's snare does not mark it), the whole spectrum's when there is no low band;
 * the **phase**: what a grid's salience (its beats over their "and"s, in the accents and in the harmonic
-  change, :mod:`.harmony`) loses to the best grid of its tempo level;
+  change, :mod:`.harmony`) loses to the best grid of its tempo; a slower grid inherits the loss of the
+  faster grid it is every other beat of; less the evidence that a 3:2 rival's own beats are more accented
+  than this grid's own (:func:`.grid_levels.level_terms`);
 * the **bar**: the downbeats over the other beats (except, in an even bar of 4 or more, the beat half a
   bar on), plus, for such a bar, the downbeats over that beat (what tells 4 from 2), in the accents and
   in the harmonic change (chords change on downbeats: the cue that marks the bar on piano or strings);
@@ -32,14 +36,12 @@ returns the runner-ups and a one-line why.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
-from .beat_dp import TRIM_FRACTION, local_score
-from .harmony import chroma_cumsum, harmonic_change
-from .log_evidence import evidence, paired_evidence, tempo_prior
-from .meter import beat_accents, counts_from_downbeat, without_frame_phase
+from .grid_evidence import HARMONY_FLOOR, MusicEvidence, accents, bar_evidence, harmony_at, interleave, salience
+from .grid_levels import candidate_grids, level_terms, nested_in
+from .meter import counts_from_downbeat
 
 #: Tolerance (s) of the F-measure between candidate grids in the minimum-Bayes-risk choice (the +-70 ms of
 #: the beat-tracking evaluations).
@@ -49,10 +51,6 @@ METERS = (2, 3, 4)
 #: Fewest full bars for a meter candidate: the Bayes factor's approximation (:mod:`.log_evidence`) overstates
 #: the evidence of three downbeats (a folk drum's accent on every other bar of 24 beats read as a bar of 8).
 MIN_BARS = 4
-#: Chroma shapes whose median change from beat to beat is below this fraction of their size carry no
-#: harmony (measured: clicks 0-0.05, where the frames sample them; synthetic kick and noise hats 0.19;
-#: the 9 annotated recordings 0.81-1.32, the synthetic folk and waltz 0.92-0.99).
-HARMONY_FLOOR = 0.25
 #: log10 of what a wrong bar costs against no bar (plain counts): a wrong downbeat misplaces every bar, label
 #: and move after it, an unknown meter asks the user for it. At a cost ratio of 10, a meter is named when it
 #: is at least 10 times as likely as all the alternatives together (posterior above 10/11).
@@ -74,7 +72,8 @@ class GridCandidate:
     phase : int, index of the first downbeat among the first ``meter`` beats (0 without a meter)
     music_score : float, log-evidence from the music (see the module docstring)
     why : str, one line: the terms of the score
-    level : str, ``"tracker"``, ``"x2"``, ``"x1/2"`` or ``"shifted"`` (relative to the tracker's grid)
+    level : str, ``"tracker"``, ``"x2"``, ``"x1/2"`` or ``"shifted"`` (relative to the tracker's grid); another
+        tracker's grids prefix its name (``"mel tracker"``, ``"mel x2"``, :func:`music_candidates`)
     """
 
     times_s: np.ndarray
@@ -96,142 +95,6 @@ class GridChoice:
     alternatives: tuple[GridCandidate, ...]
     scores: tuple[float, ...]
     why: str
-
-
-@dataclass(frozen=True)
-class MusicEvidence:
-    """What the music says, per onset frame (``fps`` frames a second; a beat at frame t is at ``(t + offset)
-    / fps`` s): D(t) of the whole spectrum, of the low band (or None) and the chroma (12, n / chroma_step) of
-    every ``chroma_step``-th frame, or None."""
-
-    onset: np.ndarray
-    fps: float
-    low: np.ndarray | None = None
-    chroma: np.ndarray | None = None
-    offset_frames: float = 0.5
-    chroma_step: int = 1
-
-    @cached_property
-    def chroma_sum(self) -> np.ndarray | None:
-        """The chroma's running sum over frames (:func:`.harmony.chroma_cumsum`), computed once."""
-        return None if self.chroma is None else chroma_cumsum(self.chroma)
-
-
-def _accents(ev: MusicEvidence, frames: np.ndarray) -> np.ndarray:
-    """The onset accents (n_features, n) at beat ``frames`` (rounded to onset frames)."""
-    return beat_accents(np.round(np.asarray(frames, float)).astype(int), [ev.onset, ev.low])
-
-
-def _harmony(ev: MusicEvidence, frames: np.ndarray, width: int) -> np.ndarray | None:
-    """The harmonic change (n,) at beat ``frames`` with windows of ``width`` beats, or None without harmony."""
-    if ev.chroma is None or np.size(frames) < 2 * width + 2:
-        return None
-    f = np.round(np.asarray(frames, float)).astype(int)
-    h = harmonic_change(None, np.round(f / ev.chroma_step).astype(int), width=width, csum=ev.chroma_sum)
-    ok = np.isfinite(h)
-    if ok.sum() < 2 or np.median(h[ok]) < HARMONY_FLOOR:
-        return None
-    h[ok] = without_frame_phase(h[ok][None, :], f[ok])[0]  # what where a steady grid falls between frames makes
-    return h
-
-
-
-
-def interleave(frames: np.ndarray) -> np.ndarray:
-    """The beats and the points halfway between them (2 n - 1 values)."""
-    f = np.asarray(frames, float)
-    return np.insert(f, np.arange(1, f.size), 0.5 * (f[:-1] + f[1:]))
-
-
-def salience(ev: MusicEvidence, frames: np.ndarray) -> tuple[float, float]:
-    """(accent, harmonic) evidence that the beats at ``frames`` stand above the points halfway between them
-    (accents of the low band, the whole spectrum's without one: kick and bass play on the beat, the
-    louder hi-hat or snare often between or on the backbeat)."""
-    both = interleave(frames)
-    acc = _accents(ev, both)
-    e_acc = paired_evidence(acc[-1][0:-1:2], acc[-1][1::2]) if acc.shape[0] else 0.0
-    h = _harmony(ev, both, 1)
-    e_h = paired_evidence(h[0:-1:2], h[1::2]) if h is not None else 0.0
-    return e_acc, e_h
-
-
-def bar_evidence(acc: np.ndarray, h: np.ndarray | None, meter: int, phase: int) -> tuple[float, float]:
-    """(accent, harmonic) evidence for bars of ``meter`` beats opening on the beats ``phase, phase + meter, ...``.
-
-    In each cue, the downbeats over the other beats, except, in an even bar of 4 or more, the beat half a
-    bar on; plus, for such a bar, the downbeats over that beat (what tells a bar of 4 from two bars of 2:
-    negative when beat 3 is beat 1's equal). Accents are the low band's (kick, bass; the whole spectrum's
-    without one: a backbeat's snare is loud there and marks beats 2 and 4, not the bar); the harmonic
-    change is read at each beat (chords change on downbeats)."""
-    n = acc.shape[1] if acc.shape[0] else (h.size if h is not None else 0)
-    k = np.arange(n)
-    down = k % meter == phase
-    mid = (k % meter == (phase + meter // 2) % meter) if meter >= 4 and meter % 2 == 0 else np.zeros(n, bool)
-    cues = [acc[-1] if acc.shape[0] else None, h]
-    out = []
-    for c in cues:
-        if c is None:
-            out.append(0.0)
-            continue
-        e = evidence(c[down], c[~down & ~mid])
-        out.append(e + evidence(c[down], c[mid]) if mid.any() else e)
-    return out[0], out[1]
-
-
-def _ends(f: np.ndarray, onset: np.ndarray) -> np.ndarray:
-    """The half-beats before the first and after the last of the beats ``f`` (frames) that carry an onset as
-    strong as the tracker's trimming keeps (:data:`.beat_dp.TRIM_FRACTION` of the RMS of L at the beats)."""
-    half = 0.5 * float(np.median(np.diff(f)))
-    score = local_score(onset, 2.0 * half)
-    keep = TRIM_FRACTION * np.sqrt(np.mean(score[np.round(f).astype(int)] ** 2))
-    ends = [e for e in (f[0] - half, f[-1] + half) if 0 <= round(e) < onset.size and score[round(e)] > keep]
-    return np.asarray(ends, float)
-
-
-def _grids(frames: np.ndarray, ev: MusicEvidence, tempo_range, levels: bool):
-    """(level, frames, bpm) of the tracker's grid and its neighbours whose tempo is inside ``tempo_range``; the
-    grids of midpoints reach half a beat past the tracker's ends where the music has an onset there."""
-    f = np.asarray(frames, float)
-    out = [("tracker", f)]
-    if f.size >= 3:
-        ends = _ends(f, np.asarray(ev.onset, float))
-        out.append(("shifted", np.sort(np.concatenate([0.5 * (f[:-1] + f[1:]), ends]))))
-        if levels:
-            out += [("x2", np.sort(np.concatenate([interleave(f), ends]))), ("x1/2", f[0::2]), ("x1/2", f[1::2])]
-    lo, hi = tempo_range
-    keep = []
-    for level, g in out:
-        bpm = 60.0 * ev.fps / float(np.median(np.diff(g))) if g.size >= 2 else 0.0
-        if g.size >= 2 and (level in ("tracker", "shifted") or lo <= bpm <= hi):
-            keep.append((level, g, bpm))
-    return keep
-
-
-#: Tempo levels from the slowest.
-LEVEL_ORDER = {"x1/2": 0, "tracker": 1, "shifted": 1, "x2": 2}
-
-
-def _levels(ev: MusicEvidence, grids) -> list[tuple[float, list, float]]:
-    """Per grid: (tempo prior, slower levels [(best-phase grid, accent salience)], phase term).
-
-    A faster level claims that the "and"s of every slower level are beats too: unless its bars put their
-    downbeats on that slower grid (bars of 2 or 4 explain a strong-weak alternation), it pays what the
-    slower level's beats stand above their "and"s (its best phase's accent salience), and gains where
-    those "and"s are the beats' equals (a negative salience: a click track, a kick on every beat). The
-    phase term is what a grid's salience (accents and harmony) loses to the best phase of its level, plus
-    its accent salience where that is negative (its "and"s as accented as its beats: they would be beats)."""
-    sal = [salience(ev, g) for _, g, _ in grids]
-    best: dict[int, tuple[float, float, np.ndarray]] = {}
-    for (level, g, _), (s_acc, s_h) in zip(grids, sal):
-        o = LEVEL_ORDER[level]
-        if o not in best or s_acc + s_h > best[o][0]:
-            best[o] = (s_acc + s_h, s_acc, g)
-    out = []
-    for (level, _, bpm), (s_acc, s_h) in zip(grids, sal):
-        o = LEVEL_ORDER[level]
-        slower = [(best[j][2], best[j][1]) for j in best if j < o]
-        out.append((tempo_prior(bpm), slower, s_acc + s_h - best[o][0] + min(s_acc, 0.0)))
-    return out
 
 
 def _slower_penalty(g: np.ndarray, down: np.ndarray | None, slower) -> float:
@@ -256,7 +119,7 @@ def _rivals(bars, pen: float) -> list[float]:
 
 
 def music_candidates(ev: MusicEvidence, frames, *, tempo_range_bpm=(20.0, 400.0), levels: bool = True,
-                     meters=METERS, allow_unknown: bool = True) -> list[GridCandidate]:
+                     meters=METERS, allow_unknown: bool = True, more=()) -> list[GridCandidate]:
     """Candidate grids around the tracker's beats, scored on the music (see the module docstring).
 
     Parameters
@@ -267,24 +130,28 @@ def music_candidates(ev: MusicEvidence, frames, *, tempo_range_bpm=(20.0, 400.0)
     levels : bool, also the grids at twice and half the tempo (False: a tempo hint chose the level)
     meters : sequence of int, bar lengths considered (a forced meter: one)
     allow_unknown : bool, include the candidates without a meter
+    more : sequence of (name, frames), other trackers' beat frames (the mel-dB onsets', :mod:`.mel`): their
+        grids too, scored on the same evidence, their levels named ``"<name> tracker"``, ``"<name> x2"``, ...
 
     Returns
     -------
     list of GridCandidate, best first
     """
-    out, grids = [], _grids(frames, ev, tempo_range_bpm, levels)
-    for (level, g, bpm), (prior, slower, phase) in zip(grids, _levels(ev, grids)):
+    out, grids = [], candidate_grids((("", frames), *more), ev, tempo_range_bpm, levels)
+    for (level, g, bpm), (prior, slower, phase, rivals) in zip(grids, level_terms(ev, grids)):
         times = (g + ev.offset_frames) / ev.fps
         base = prior + phase
         head = f"{bpm:.1f} BPM ({level}): tempo prior {prior:+.1f}, phase {phase:+.1f}"
-        acc, h = _accents(ev, g), _harmony(ev, g, 1)
+        acc, h = accents(ev, g), harmony_at(ev, g, 1)
         k = np.arange(g.size)
         bars = []
         for m in meters:
-            if g.size < MIN_BARS * m or (level == "x2" and m % 2 == 0):
+            if g.size < MIN_BARS * m or (level.endswith("x2") and m % 2 == 0):
                 continue  # an even bar at twice the tempo restates the tracker's beats and their "and"s
             occam = -np.log10(m)  # the meter's prior shared by its m phases
             for p in range(m):
+                if any(nested_in(g[k % m == p], r) for r in rivals):
+                    continue  # downbeats where a 3:2 rival the accents favour has beats: they restate its beats
                 b_acc, b_h = bar_evidence(acc, h, m, p)
                 pen = _slower_penalty(g, k % m == p, slower)
                 note = (f", slower levels {-pen:+.1f}; bars of {m} from beat {p + 1}: accents {b_acc:+.1f}, "
@@ -381,3 +248,7 @@ def meter_confidence(choice: GridChoice, candidates) -> float:
         none = [np.log10(np.sum(10.0 ** (np.asarray([a.music_score for a in same]) - c.music_score)) - 1.0 + 1e-300)
                 + c.music_score]
     return float(1.0 / (1.0 + 10.0 ** (none[0] - c.music_score)))
+
+
+__all__ = ["GridCandidate", "GridChoice", "MusicEvidence", "METERS", "HARMONY_FLOOR", "WRONG_BAR_COST", "bar_evidence",
+           "choose", "interleave", "meter_confidence", "music_candidates", "salience"]

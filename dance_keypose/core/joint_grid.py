@@ -93,7 +93,7 @@ def joint_choice(beats: BeatGrid, candidates, positions, *, fps: float, evidence
     onset, onset_fps : the tracker's D(t) (music clock) and its frame rate: the strength of a new grid's beats
     """
     cands = list(candidates)
-    if not {"x2", "x1/2"} & {c.level for c in cands} or beats.audio_s is None or beats.size < 2 \
+    if not {"x2", "x1/2"} & {c.level.split()[-1] for c in cands} or beats.audio_s is None or beats.size < 2 \
             or not np.all(np.isfinite(beats.audio_s)):
         return None
     start_s = float(np.median(beats.audio_s - beats.seconds()))  # music time of the take's time 0

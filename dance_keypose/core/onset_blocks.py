@@ -26,6 +26,7 @@ from .beat_result import BeatResult
 from .beats import LOW_BAND_HZ, ROBUST_COMPRESSION, check_params, track_beats, track_beats_from_onsets
 from .errors import InvalidInputError
 from .harmony import CHROMA_STEP, chroma_weights
+from .mel import MelDb
 from .onsets import (
     INTERNAL_SR,
     RESAMPLE_HALF_PERIODS,
@@ -89,14 +90,14 @@ def _piece(buf, buf_start: int, first: int, stop: int, *, sr: float, pad: int, n
 def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz=(),
                      compression: float | None = None, peak: float | None = None,
                      block_s: float = BLOCK_S, progress: Callable[[float], None] | None = None,
-                     chroma_weights=None) -> OnsetBands:
+                     chroma_weights=None, mel=None) -> OnsetBands:
     """:func:`.onsets.onset_bands` of the file's mono mix, computed block by block.
 
     Parameters
     ----------
     info : AudioInfo
         The file (:func:`.audio.audio_info`).
-    window_s, hop_s, bands_hz, compression, chroma_weights
+    window_s, hop_s, bands_hz, compression, chroma_weights, mel
         As :func:`.onsets.onset_bands` (the chroma of every frame: ``CHROMA_STEP`` 1).
     peak : float or None
         With ``compression``: the piece's peak at the internal rate (:func:`scan`); None = found here.
@@ -108,7 +109,7 @@ def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz
     Returns
     -------
     OnsetBands
-        Equal to the whole-file ``onset_bands`` to float tolerance, its chroma too.
+        Equal to the whole-file ``onset_bands`` to float tolerance, its chroma and mel onsets too.
     """
     if chroma_weights is not None and CHROMA_STEP != 1:
         raise NotImplementedError("file_onset_bands joins the blocks' chroma frame by frame (CHROMA_STEP 1)")
@@ -120,7 +121,7 @@ def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz
                                 sr=info.sr)
     margin = -(-n_window // n_hop) + 2  # frames whose window or whose eq. (1) neighbours reach past a block
     step = max(int(block_s * rate) // n_hop, 4 * margin)  # frames per block
-    pieces, chroma, buf, buf_start, t0 = [], [], np.zeros(0, np.float32), 0, 0
+    pieces, chroma, mels, buf, buf_start, t0 = [], [], [], np.zeros(0, np.float32), 0, 0
     exhausted = False
     while not exhausted:
         need = (t0 + step + margin) * n_hop + n_window  # the samples the next block of frames reads
@@ -133,16 +134,18 @@ def file_onset_bands(info: AudioInfo, *, window_s: float, hop_s: float, bands_hz
         ta = max(t0 - margin, 0)
         seg = buf[ta * n_hop - buf_start:need - buf_start]
         ob = onset_bands(seg, sr=rate, window_s=window_s, hop_s=hop_s, bands_hz=bands_hz,
-                         compression=compression, peak=peak, chroma_weights=chroma_weights)
+                         compression=compression, peak=peak, chroma_weights=chroma_weights, mel=mel)
         t1 = ta + ob.band_onsets.shape[1] if exhausted else t0 + step
         pieces.append(ob.band_onsets[:, t0 - ta:t1 - ta])
         if ob.chroma is not None:
             chroma.append(ob.chroma[:, t0 - ta:t1 - ta])
+        if ob.mel_onset is not None:
+            mels.append(ob.mel_onset[t0 - ta:t1 - ta])
         t0 = t1
         drop = max(t0 - margin, 0) * n_hop - buf_start
         buf, buf_start = buf[drop:], buf_start + drop
     return OnsetBands(np.concatenate(pieces, axis=1), rate / n_hop, ob.bands_hz, n_window, n_hop,
-                      np.concatenate(chroma, axis=1) if chroma else None)
+                      np.concatenate(chroma, axis=1) if chroma else None, np.concatenate(mels) if mels else None)
 
 
 def _frames_of(seconds: float, sr: float) -> int:
@@ -224,11 +227,12 @@ def track_file_beats(path, *, params: BeatParams = BeatParams(), first_downbeat_
         return BeatResult.empty(warnings=(*warns, "the audio is silent: no beat"), method=params.method)
     ob = file_onset_bands(info, window_s=params.window_s, hop_s=params.hop_s, bands_hz=bands,
                           compression=compression, peak=peak, progress=_scaled(progress, 0.3, 0.8),
-                          chroma_weights=chroma_weights(bin_frequencies(n_window)) if robust else None)
+                          chroma_weights=chroma_weights(bin_frequencies(n_window)) if robust else None,
+                          mel=MelDb(bin_frequencies(n_window)) if extra else None)
     n_user = ob.band_onsets.shape[0] - len(extra)
     result = track_beats_from_onsets(ob.band_onsets[:n_user], onset_fps=ob.fps, params=params,
                                      low_onset=ob.band_onsets[n_user] if extra else None,
-                                     first_downbeat_s=first_downbeat_s, chroma=ob.chroma)
+                                     first_downbeat_s=first_downbeat_s, chroma=ob.chroma, mel_onset=ob.mel_onset)
     if progress is not None:
         progress(1.0)
     return result if not warns else _with_warnings(result, warns)

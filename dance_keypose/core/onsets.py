@@ -60,6 +60,9 @@ class OnsetBands:
         The log-compressed power averaged over groups of :data:`CHROMA_STEP` frames (column j: frames
         ``j * CHROMA_STEP`` onwards) folded onto pitch classes by the ``chroma_weights`` given to
         :func:`onset_bands` (:mod:`.harmony`); None when none were given.
+    mel_onset : np.ndarray [shape=(n_frames,), dtype=float32] or None
+        D(t) of the whole spectrum computed on the power in mel bands and decibels (:mod:`.mel`) when a
+        ``mel`` spectrum was given to :func:`onset_bands`; None otherwise.
     """
 
     band_onsets: np.ndarray
@@ -68,6 +71,7 @@ class OnsetBands:
     n_window: int
     n_hop: int
     chroma: np.ndarray | None = None
+    mel_onset: np.ndarray | None = None
 
 
 def is_real(value) -> bool:
@@ -294,7 +298,7 @@ def _rise(p: np.ndarray) -> np.ndarray:
 
 def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float, bands_hz=(),
                 compression: float | None = None, progress=None, peak: float | None = None,
-                chroma_weights=None) -> OnsetBands:
+                chroma_weights=None, mel=None) -> OnsetBands:
     """Per-band onset components D(t) (eq. 3) of a mono signal, streamed in blocks.
 
     Parameters
@@ -319,6 +323,9 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
     chroma_weights : np.ndarray [shape=(n_bins, k)] or None
         Also fold each frame's ``log(1 + c * p)`` (``c = compression``, 1 without) onto k classes
         with this matrix (:func:`.harmony.chroma_weights`), block by block: :attr:`OnsetBands.chroma`.
+    mel : :class:`.mel.MelDb` or None
+        Also compute eqs. (1)-(3) of the whole spectrum on the power (of the peak-normalised signal) in mel
+        bands and decibels, block by block: :attr:`OnsetBands.mel_onset`.
 
     Returns
     -------
@@ -347,9 +354,12 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
         c_rows = slice(int(c_rows[0]), int(c_rows[-1]) + 1) if c_rows.size else slice(0, 0)
         cw = cw[c_rows]
         chroma = np.zeros((cw.shape[1], -(-n_frames // CHROMA_STEP)), np.float32)
+    mel_onset = np.zeros(n_frames, np.float32) if mel is not None else None
     for b0 in range(1, n_frames - 1, BLOCK_FRAMES):
         b1 = min(b0 + BLOCK_FRAMES, n_frames - 1)  # d for frames b0 .. b1-1 needs p at b0-1 .. b1
         p = _power_block(frames[b0 - 1:b1 + 1], window)
+        if mel_onset is not None:  # every bin, before the bands' slice and compression
+            mel_onset[b0:b1] = _rise(mel(p)).sum(axis=1)
         # only the bins the bands use, plus one on each side for PrevPow's f +- 1 (eq. 2)
         e0, e1 = max(lo_bin - 1, 0), min(hi_bin + 1, p.shape[1])
         shared = chroma is not None and compression is not None and e0 <= c_rows.start and c_rows.stop <= e1
@@ -369,5 +379,5 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
             progress(b1 / n_frames)
     if chroma is not None:  # sums of up to CHROMA_STEP frames (1 .. n_frames - 2) -> means
         chroma /= np.maximum(np.bincount(np.arange(1, n_frames - 1) // CHROMA_STEP, minlength=chroma.shape[1]), 1)
-    return OnsetBands(out, internal_rate(sr) / n_hop, bands_used, n_window, n_hop, chroma)
+    return OnsetBands(out, internal_rate(sr) / n_hop, bands_used, n_window, n_hop, chroma, mel_onset)
 

@@ -43,7 +43,8 @@ def test_fast_music_is_tracked_at_its_own_tempo(bpm, style, meter):
     # a tempo hint at the slower level is the user's choice: kept, no other level
     slow = track_beats(y, sr=sr, params=BeatParams(tempo_hint_bpm=bpm / 2))
     assert slow.tempo_bpm == pytest.approx(bpm / 2, rel=TEMPO_REL)
-    assert all(c.level in ("tracker", "shifted") for c in slow.alternatives)
+    assert all(c.level.split()[-1] in ("tracker", "shifted") for c in slow.alternatives)  # either tracker's
+    assert all(c.tempo_bpm == pytest.approx(bpm / 2, rel=0.02) for c in slow.alternatives)
 
 
 def test_flow_salsa_music_is_tracked_at_176_also_with_a_forced_meter():

@@ -16,6 +16,7 @@ from dance_keypose.core.audio import MIN_FILE_SR_HZ, audio_info, load_audio, mon
 from dance_keypose.core.beats import ROBUST_COMPRESSION, track_beats
 from dance_keypose.core.errors import AudioError, InvalidInputError
 from dance_keypose.core.harmony import chroma_weights
+from dance_keypose.core.mel import MelDb
 from dance_keypose.core.onsets import bin_frequencies, internal_rate, onset_bands, stft_sizes, to_internal_rate
 from dance_keypose.core.params import BeatParams
 
@@ -43,17 +44,21 @@ def test_blockwise_onsets_equal_the_whole_files(tmp_path, sr, compression):
     info = audio_info(_piece(tmp_path / "m.flac", sr=sr, seconds=20.0))
     x = to_internal_rate(to_mono(load_audio(info.path)[0]), sr=sr)
     weights = chroma_weights(bin_frequencies(stft_sizes(window_s=0.032, hop_s=0.008)[0]))
+    mel = MelDb(bin_frequencies(stft_sizes(window_s=0.032, hop_s=0.008)[0]))
     whole = onset_bands(x, sr=internal_rate(sr), window_s=0.032, hop_s=0.008, bands_hz=BANDS,
-                        compression=compression, chroma_weights=weights)
+                        compression=compression, chroma_weights=weights, mel=mel)
     for block_s in (2.3, 7.0):  # blocks that end anywhere in a frame, a hop, a resampler period
         parts = onset_blocks.file_onset_bands(info, window_s=0.032, hop_s=0.008, bands_hz=BANDS,
-                                              compression=compression, block_s=block_s, chroma_weights=weights)
+                                              compression=compression, block_s=block_s, chroma_weights=weights,
+                                              mel=mel)
         assert parts.band_onsets.shape == whole.band_onsets.shape
         assert parts.fps == whole.fps and parts.bands_hz == whole.bands_hz
         np.testing.assert_allclose(parts.band_onsets, whole.band_onsets, rtol=0,
                                    atol=D_RTOL * float(whole.band_onsets.max()))
         assert parts.chroma.shape == whole.chroma.shape == (12, whole.band_onsets.shape[1])  # the harmony streamed too
         np.testing.assert_allclose(parts.chroma, whole.chroma, rtol=0, atol=D_RTOL * float(np.abs(whole.chroma).max()))
+        assert parts.mel_onset.shape == (whole.band_onsets.shape[1],) and whole.mel_onset.max() > 0  # the mel view too
+        np.testing.assert_allclose(parts.mel_onset, whole.mel_onset, rtol=0, atol=D_RTOL * float(whole.mel_onset.max()))
 
 
 def test_resampled_blocks_equal_the_whole_resampling(tmp_path):
