@@ -4,11 +4,11 @@ keeps (issue 19)."""
 
 from __future__ import annotations
 
-import librosa
 import mir_eval
 import numpy as np
 import pytest
 
+from dance_keypose.core.audio import load_audio
 from dance_keypose.core.beats import track_beats
 from dance_keypose.core.mel import POWER_FLOOR, MelDb, hz_to_mel, mel_to_hz, mel_weights
 from dance_keypose.core.onsets import bin_frequencies, onset_bands, stft_sizes
@@ -17,6 +17,7 @@ from ..conftest import shared_data
 
 
 def test_the_filters_are_librosas_slaney_mel_filters():
+    librosa = pytest.importorskip("librosa")  # a dev tool: not in the Blender 4.5 environment
     n_window = stft_sizes(window_s=0.032, hop_s=0.008)[0]
     ours = mel_weights(bin_frequencies(n_window), 128)
     ref = librosa.filters.mel(sr=32000, n_fft=n_window, n_mels=128, htk=False, norm="slaney").T
@@ -61,7 +62,7 @@ def test_real_soft_classical_music_at_its_annotated_tempo():
     folder = shared_data("music", "gtzan_classical_00006")
     audio = next(p for p in folder.iterdir() if p.suffix in (".wav", ".flac", ".mp3", ".au", ".ogg"))
     ref = np.loadtxt(next(folder.glob("*.beats")), ndmin=2)[:, 0]
-    y, sr = librosa.load(str(audio), sr=None, mono=True)
+    y, sr = load_audio(audio)
     res = track_beats(y, sr=sr)
     assert res.tempo_bpm == pytest.approx(95.7, rel=0.04)
     assert mir_eval.beat.f_measure(ref, res.beat_times_s) >= 0.7
