@@ -73,8 +73,8 @@ class MelDb:
         """(n_frames, n_mels) float32: 10 log10 of the power ``p`` (n_frames, n_bins) pooled into the bands."""
         m = np.ascontiguousarray((self._t @ p.T).T, dtype=np.float32)  # frames in rows: eq. (1)'s loops run fast
         np.maximum(m, np.float32(POWER_FLOOR), out=m)
-        np.log10(m, out=m)
-        m *= np.float32(10.0)
+        np.log2(m, out=m)  # numpy's vectorised log2 is several times faster than log10
+        m *= np.float32(10.0 * np.log10(2.0))
         return m
 
 
