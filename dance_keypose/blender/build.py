@@ -1,4 +1,4 @@
-"""Build scenes: BVH import with unit detection, a music strip, the scene rate.
+"""Build scenes: BVH import with unit detection (:mod:`dance_keypose.core.bvh`), a music strip, the scene rate.
 
 Used by the command line's ``--bvh/--audio`` path, the tests and the synthetic scenes (``dance_keypose_synth.scene``).
 """
@@ -12,83 +12,16 @@ from pathlib import Path
 
 import bpy
 
+from ..core.bvh import (  # noqa: F401  (the unit detection's names, also as build.*)
+    BVH_UNITS_M,
+    HUMAN_HEIGHT_M,
+    PLAUSIBLE_SPAN_M,
+    bvh_motion_header,
+    bvh_skeleton_span,
+    detect_bvh_scale,
+)
 from ..core.errors import InvalidInputError, SceneError
 from . import timing
-
-#: Typical standing height of a human (metres) that unit detection aims at.
-HUMAN_HEIGHT_M = 1.7
-#: Candidate BVH units -> metres per unit.
-BVH_UNITS_M = {"m": 1.0, "dm": 0.1, "cm": 0.01, "mm": 0.001, "inch": 0.0254, "foot": 0.3048}
-#: Longest joint-to-joint path (head to foot, hand to hand) a standard unit may give, metres.
-PLAUSIBLE_SPAN_M = (1.0, 2.6)
-
-
-def bvh_skeleton_span(text: str) -> float:
-    """Longest joint-to-joint path through a BVH hierarchy, in the file's units.
-
-    The path length (sum of bone lengths) between the two farthest joints — head to foot or
-    hand to hand — is about a person's height whatever the rest pose (T-pose, bones along
-    x, ...). End sites count as joints.
-
-    Parameters
-    ----------
-    text : str
-        BVH file content (only the HIERARCHY part is read).
-    """
-    hierarchy = text.split("MOTION", 1)[0]
-    parents: list[int] = []
-    lengths: list[float] = []
-    stack: list[int] = []
-    pending = False
-    for raw in hierarchy.splitlines():
-        line = raw.strip()
-        if not line:
-            continue
-        word = line.split()[0].upper()
-        if word in ("ROOT", "JOINT", "END"):
-            parents.append(stack[-1] if stack else -1)
-            lengths.append(0.0)
-            pending = True
-        elif word == "{":
-            if pending:
-                stack.append(len(parents) - 1)
-                pending = False
-        elif word == "}":
-            if stack:
-                stack.pop()
-        elif word == "OFFSET" and parents:
-            values = [float(v) for v in line.split()[1:4]]
-            lengths[-1] = math.sqrt(sum(v * v for v in values))
-    if not parents:
-        raise InvalidInputError("not a BVH file: no ROOT/JOINT found in the HIERARCHY section")
-    # tree diameter with edge weights: depth of the two deepest subtrees through each joint
-    n = len(parents)
-    best_down = [0.0] * n
-    diameter = 0.0
-    for j in range(n - 1, -1, -1):  # children come after parents in file order
-        p = parents[j]
-        if p >= 0:
-            through = best_down[j] + lengths[j]
-            diameter = max(diameter, best_down[p] + through)
-            best_down[p] = max(best_down[p], through)
-    return diameter
-
-
-def detect_bvh_scale(text: str) -> float:
-    """Metres per BVH unit that make the skeleton human-sized.
-
-    The standard unit (:data:`BVH_UNITS_M`: m, cm, mm, inches, ...) nearest to a 1.7 m span on a
-    log scale, when it gives a plausible span (:data:`PLAUSIBLE_SPAN_M`); otherwise a file in
-    some other unit (CMU's cgspeed files use 1/0.45 inch) is scaled to a 1.7 m span exactly.
-    """
-    span = bvh_skeleton_span(text)
-    if not span > 0:
-        raise InvalidInputError("BVH skeleton has zero size: cannot detect its units; give scale=")
-    unit = min(BVH_UNITS_M.values(), key=lambda m: abs(math.log(span * m / HUMAN_HEIGHT_M)))
-    low, high = PLAUSIBLE_SPAN_M
-    if low <= span * unit <= high:
-        return unit
-    return HUMAN_HEIGHT_M / span
 
 
 @contextlib.contextmanager
@@ -105,15 +38,6 @@ def _scene_in_window(scene):
             yield
     finally:
         window.scene = previous
-
-
-def _bvh_motion_header(text: str) -> tuple[int | None, float | None]:
-    """``(Frames, Frame Time)`` of a BVH file's MOTION section (None where absent)."""
-    motion = text.split("MOTION", 1)[-1] if "MOTION" in text else ""
-    frames = re.search(r"Frames:\s*(\d+)", motion)
-    frame_time = re.search(r"Frame\s+Time:\s*([-+0-9.eE]+)", motion)
-    return (int(frames.group(1)) if frames else None,
-            float(frame_time.group(1)) if frame_time else None)
 
 
 def _move_to_scene(obj, scene, *, from_scene) -> None:
@@ -183,7 +107,7 @@ def import_bvh(path, *, scene=None, scale: float | None = None):
             _move_to_scene(rig, scene, from_scene=used)
             if saved[3] is not None and used.view_layers[0].objects.get(saved[3].name) is not None:
                 used.view_layers[0].objects.active = saved[3]
-            n_frames, _ = _bvh_motion_header(text)
+            n_frames, _ = bvh_motion_header(text)
             scene.render.fps, scene.render.fps_base = fps, fps_base
             if n_frames:  # the importer only extends the scene: frame 1 + Frames
                 scene.frame_end = max(scene.frame_end, frame_end if frame_end != saved[2] else 1 + n_frames)
