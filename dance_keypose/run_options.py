@@ -45,3 +45,18 @@ class RunOptions:
     #: A move vocabulary file (JSON, core/vocabulary.py): read (made when absent), the labels named after
     #: its entries, written back with the figures it had not seen. None: the take's own labels.
     vocabulary: str | None = None
+
+
+def analysis_options(options: RunOptions, clock):
+    """The core's :class:`~dance_keypose.core.analyse.AnalysisOptions` of a run on ``clock`` (a
+    :class:`~dance_keypose.run_result.TakeClock`): the Blender runs' and the command line's ``analyse``."""
+    from .core.analyse import AnalysisOptions, Downbeat
+    from .core.meter import parse_downbeat
+
+    down = None
+    if options.first_downbeat is not None:
+        unit, value = parse_downbeat(options.first_downbeat)
+        down = Downbeat(on="times", at=float(clock.seconds(value)), text=options.first_downbeat) if unit == "frame" \
+            else Downbeat(on="audio", at=value, text=options.first_downbeat)
+    return AnalysisOptions(keypose=options.keypose, beat=options.beat, check=options.beat_check, first_downbeat=down,
+                           within_take=options.frame_range is not None, frame0=clock.frame0)

@@ -3,8 +3,8 @@
 Each sub-command lives in its own module with ``add_parser(subparsers)`` and
 ``run(args) -> int``. Building the parser imports neither numpy, scipy nor bpy (a
 sub-command's help that needs them is built when printed); ``detect`` imports ``bpy``
-and the analysis when a take runs. Exit codes: 0 success, 1 a take/file failed,
-2 bad usage, 129/130/143 stopped by SIGHUP/SIGINT/SIGTERM. The installed ``dance-keypose``
+and the analysis when a take runs (``analyse`` and ``beats`` never import it). Exit codes: 0 success,
+1 a take/file failed, 2 bad usage, 129/130/143 stopped by SIGHUP/SIGINT/SIGTERM. The installed ``dance-keypose``
 command and ``python -m dance_keypose`` both end through :func:`console`.
 """
 
@@ -38,14 +38,14 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser(prog: str = "python -m dance_keypose") -> argparse.ArgumentParser:
-    from . import beats, detect, merge
+    from . import analyse, beats, detect, merge
 
     parser = _Parser(
         prog=prog,
         description="Beats from the music and key poses from the motion (Shiratori et al., VSMM 2004).",
     )
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for module in (beats, detect, merge):  # merge: ``summary merge``
+    for module in (analyse, beats, detect, merge):  # merge: ``summary merge``
         module.add_parser(sub)
     return parser
 

@@ -28,13 +28,13 @@ import sys
 import time
 
 from ..core.errors import DanceKeyposeError
-from ..core.params import CM_FRAMES, MODES, THRESHOLDS, KeyPoseParams
-from ..run_options import BEAT_CHECKS, BEAT_NAMES, RunOptions
+from ..run_options import BEAT_NAMES, RunOptions
 from . import interrupts
 from . import validators as v
 from .beat_options import add_beat_options
 from .exits import EXIT_FAILED, EXIT_OK, EXIT_USAGE
 from .jobs import RESULT_SUFFIX, jobs_from_args, options_from_args
+from .keypose_options import add_beat_check_option, add_keypose_options
 from .progress_lines import add_progress_option, progress_printer
 from .stdout import say
 from .summary import (
@@ -50,7 +50,6 @@ from .summary import (
 from .truth import TRUTH_TOLERANCE_BEATS
 from .validators import UsageError
 
-_KEY = KeyPoseParams()
 _RUN = RunOptions()
 
 
@@ -128,42 +127,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                        help="beat markers' names: 'count' = bar.beat (dkp 12.1 on the downbeat of bar 12, "
                             "dkp 9.1 [5] where the 5th 8-count phrase starts), 'downbeats' = only the downbeats "
                             "named, 'plain' = dkp_beat_001, ...; without a meter always plain (default: %(default)s)")
-    beats.add_argument("--beat-check", choices=BEAT_CHECKS, default=_RUN.beat_check,
-                       help="modes on beats (paper, no_cm, moves): 'motion' checks the music's beat grid against "
-                            "the dancer's own tempo and phase (stops; steps in moves) and corrects it (twice/half "
-                            "the tempo, half a beat off; the report's beat_check says what and why), 'none' keeps "
-                            "the grid (default: %(default)s)")
+    add_beat_check_option(beats)
 
-    keys = p.add_argument_group("key poses (paper §3)")
-    keys.add_argument("--mode", choices=MODES, default=_KEY.mode,
-                      help="full method or one of the §4.2 comparisons (default: %(default)s)")
-    keys.add_argument("--thresholds", choices=THRESHOLDS, default=None,
-                      help="stop thresholds from each part's own speed peaks in the take, or the absolute "
-                           f"m/s below (default: {_KEY.thresholds}; absolute when any of them is given)")
-    keys.add_argument("--cm-frame", choices=CM_FRAMES, default=_KEY.cm_frame,
-                      help="centre of mass relative to the dancer's path, or in world space as the paper "
-                           "(default: %(default)s)")
-    keys.add_argument("--min-speed", type=v.POSITIVE_SPEED, default=None, metavar="M_PER_S",
-                      help=v.ranged_help(f"absolute: a stop's speed minimum must be below this, m/s, below "
-                                         f"--max-speed (default: {_KEY.min_speed_mps})", v.POSITIVE_SPEED))
-    keys.add_argument("--max-speed", type=v.POSITIVE_SPEED, default=None, metavar="M_PER_S",
-                      help=v.ranged_help(f"absolute: speed maximum required between two stops, m/s "
-                                         f"(default: {_KEY.max_speed_mps})", v.POSITIVE_SPEED))
-    keys.add_argument("--foot-length", type=v.NON_NEGATIVE_METRES, default=None, metavar="M",
-                      help=v.ranged_help(f"absolute: distance a foot must travel between two stops, m "
-                                         f"(default: {_KEY.foot_length_m})", v.NON_NEGATIVE_METRES))
-    keys.add_argument("--sigma", type=v.NON_NEGATIVE_SECONDS, default=_KEY.sigma_s, metavar="S",
-                      help=v.ranged_help("Gaussian smoothing of positions and speeds, s (0 = none; raised "
-                                         "for noisy capture)", v.NON_NEGATIVE_SECONDS))
-    keys.add_argument("--window", type=v.BEAT_FRACTION, default=_KEY.window_fraction, metavar="BEAT_FRACTION",
-                      help=v.ranged_help("half-width of the window around each beat, fraction of the beat "
-                                         "interval", v.BEAT_FRACTION))
-    keys.add_argument("--coincidence-window", type=v.POSITIVE_SECONDS, default=_KEY.coincidence_window_s,
-                      metavar="S", help=v.ranged_help("no_music/speed_only: candidates must coincide within "
-                                                      "this, s", v.POSITIVE_SECONDS))
-    keys.add_argument("--min-components", type=v.MIN_COMPONENTS, default=_KEY.min_components, metavar="N",
-                      help=v.ranged_help("moving components (left hand, right hand, feet) that must stop "
-                                         "with the CM", v.MIN_COMPONENTS))
+    add_keypose_options(p.add_argument_group("key poses (paper §3)"))  # shared with `analyse`
 
     out = p.add_argument_group("output")
     out.add_argument("--output", metavar="OUT.blend",

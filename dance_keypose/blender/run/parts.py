@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from ...core import beat_grid
 from ...core.errors import DanceKeyposeError, InvalidInputError
-from ...run_options import RunOptions
+from ...run_options import RunOptions, analysis_options  # noqa: F401  (analysis_options: the runs' import)
 from ...run_result import Beats, RunResult, TakeClock
 from .. import write
 from .beats import read_source
@@ -24,20 +24,6 @@ def marked(warnings: list[str], options: RunOptions) -> list[str]:
 
 def source_warnings(source) -> tuple:
     return () if source is None or source.beats is None else tuple(source.beats.warnings)
-
-
-def analysis_options(options: RunOptions, clock: TakeClock):
-    """The core's :class:`~dance_keypose.core.analyse.AnalysisOptions` of a run on ``clock``."""
-    from ...core.analyse import AnalysisOptions, Downbeat
-    from ...core.meter import parse_downbeat
-
-    down = None
-    if options.first_downbeat is not None:
-        unit, value = parse_downbeat(options.first_downbeat)
-        down = Downbeat(on="times", at=float(clock.seconds(value)), text=options.first_downbeat) if unit == "frame" \
-            else Downbeat(on="audio", at=value, text=options.first_downbeat)
-    return AnalysisOptions(keypose=options.keypose, beat=options.beat, check=options.beat_check, first_downbeat=down,
-                           within_take=options.frame_range is not None, frame0=clock.frame0)
 
 
 def fetch_source(scene, options: RunOptions, clock: TakeClock, warnings: list[str], progress):
