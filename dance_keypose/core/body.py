@@ -278,7 +278,10 @@ def part_velocities(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
     elif abs(step - round(step)) < 1e-9 and round(step) >= 1 and grid_s[1] - grid_s[0] == 1.0 / rate_hz:
         rows = rows[:, ::int(round(step))][:, :grid_s.size]  # every grid time is a frame: the spline would return it
     else:
-        rows = CubicSpline(np.arange(n_frames) / fps, rows, axis=1)(grid_s)
+        frames_s, spline = np.arange(n_frames) / fps, np.empty((rows.shape[0], grid_s.size))
+        for k, row in enumerate(rows):  # one row at a time: the same values, without (4, T, K) coefficients at once
+            spline[k] = CubicSpline(frames_s, row)(grid_s)
+        rows = spline
     rate = 1.0 / (grid_s[1] - grid_s[0])  # samples per second of the grid
     per_role = dict(sigma_s) if isinstance(sigma_s, Mapping) else {r: sigma_s for r in arrays}
     sigmas = [per_role[r] for r in roles] + [max(per_role.values())]  # the CM: the largest of its roles'
