@@ -2,11 +2,13 @@
 
     PYTHONPATH=. python tools/bench_memory.py beats --hours 3 [--music FILE] [--work DIR]
     PYTHONPATH=. python tools/bench_memory.py take --minutes 60 --fps 120 [--work DIR]
+    PYTHONPATH=. python tools/bench_memory.py bvh --minutes 60 --fps 120 [--work DIR]
 
 ``beats``: the music (default: the shared data's ``hainsworth_001`` excerpt, else a synthetic
 piece) looped to ``--hours`` and written as 44.1 kHz stereo FLAC, then ``dance-keypose beats`` on it.
 ``take``: a synthetic take of ``--minutes`` at ``--fps`` (the generator's ``clean`` dancer, its
-music at 44.1 kHz) saved as a .blend, then ``dance-keypose detect`` on it. Inputs are made once
+music at 44.1 kHz) saved as a .blend, then ``dance-keypose detect`` on it. ``bvh``: the same take as a BVH
+file and its music as FLAC (no Blender), then ``dance-keypose analyse`` on them. Inputs are made once
 in ``--work`` (default: a folder under the system's temporary folder) and kept for reruns. Each
 run prints one line: the command, its exit status, the wall time and the peak RSS in MB.
 """
@@ -93,6 +95,21 @@ bpy.ops.wm.save_as_mainfile(filepath={str(path)!r})
     return path
 
 
+def make_long_bvh(folder: Path, minutes: float, fps: float) -> tuple[Path, Path]:
+    """``folder/Dancer.bvh`` and ``folder/Dancer.flac``: the ``take`` mode's dancer and music as files."""
+    bvh, audio = folder / "Dancer.bvh", folder / "Dancer.flac"
+    if bvh.exists() and audio.exists():
+        return bvh, audio
+    from dance_keypose_synth import make_scenario
+    from dance_keypose_synth.scene import write_take_files
+
+    made = make_scenario("clean", seed=0, fps=fps, sr=SR, n_beats=int(minutes * 60 * 85 / 60))
+    part = folder.with_name(folder.name + ".part")
+    written = write_take_files(made, part, "Dancer")
+    part.rename(folder)
+    return tuple(folder / p.name for p in written)
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="what", required=True)
@@ -101,7 +118,10 @@ def main(argv=None) -> int:
     t = sub.add_parser("take")
     t.add_argument("--minutes", type=float, default=60.0)
     t.add_argument("--fps", type=float, default=120.0)
-    for p in (b, t):
+    v = sub.add_parser("bvh")
+    v.add_argument("--minutes", type=float, default=60.0)
+    v.add_argument("--fps", type=float, default=120.0)
+    for p in (b, t, v):
         p.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "dance_keypose_bench_memory")
         p.add_argument("--python", default=sys.executable, help="the Python whose bpy runs the command")
     args = parser.parse_args(argv)
@@ -109,6 +129,10 @@ def main(argv=None) -> int:
     if args.what == "beats":
         music = make_long_music(args.work / f"music_{args.hours:g}h.flac", args.hours * 3600)
         argv = [args.python, "-m", "dance_keypose", "beats", str(music)]
+    elif args.what == "bvh":
+        bvh, audio = make_long_bvh(args.work / f"bvh_{args.minutes:g}min_{args.fps:g}fps", args.minutes, args.fps)
+        argv = [args.python, "-m", "dance_keypose", "analyse", str(bvh), "--audio", str(audio), "--json",
+                str(args.work / "out" / f"analyse_{args.minutes:g}min_{args.fps:g}fps.json")]
     else:
         take = make_long_take(args.work / f"take_{args.minutes:g}min_{args.fps:g}fps.blend", args.minutes, args.fps)
         out = args.work / "out"
