@@ -31,6 +31,7 @@ import sys
 from pathlib import Path
 
 from ..core.errors import InvalidInputError
+from ..run_options import RunOptions
 from . import validators as v
 from .beat_options import add_beat_options
 from .exits import EXIT_OK, EXIT_USAGE
@@ -38,9 +39,11 @@ from .keypose_options import add_beat_check_option, add_keypose_options
 from .stdout import say
 from .validators import UsageError
 
-#: What ``options_from_args`` reads that a BVH take does not offer: detect's defaults.
-NOT_OFFERED = {"armature": None, "sound_strip": None, "beats": "audio", "beat_markers": "*", "frame_range": None,
-               "beat_names": "count", "write_clips": False, "vocabulary": None}
+_RUN = RunOptions()
+#: What ``options_from_args`` reads that a BVH take does not offer: detect's defaults (the beats from the audio).
+NOT_OFFERED = {"armature": _RUN.armature, "sound_strip": _RUN.sound_strip, "beats": "audio",
+               "beat_markers": _RUN.beat_marker_glob, "frame_range": _RUN.frame_range, "beat_names": _RUN.beat_names,
+               "write_clips": _RUN.write_clips, "vocabulary": _RUN.vocabulary}
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
