@@ -137,8 +137,9 @@ def music_candidates(ev: MusicEvidence, frames, *, tempo_range_bpm=(20.0, 400.0)
     -------
     list of GridCandidate, best first
     """
-    out, grids = [], candidate_grids((("", frames), *more), ev, tempo_range_bpm, levels)
-    for (level, g, bpm), (prior, slower, phase, rivals) in zip(grids, level_terms(ev, grids)):
+    grids, hidden = candidate_grids((("", frames), *more), ev, tempo_range_bpm, levels)
+    out = []
+    for (level, g, bpm), (prior, slower, phase, rivals) in zip(grids, level_terms(ev, grids + hidden)):
         times = (g + ev.offset_frames) / ev.fps
         base = prior + phase
         head = f"{bpm:.1f} BPM ({level}): tempo prior {prior:+.1f}, phase {phase:+.1f}"

@@ -46,21 +46,23 @@ def _grids(frames: np.ndarray, ev: MusicEvidence, tempo_range, levels: bool, pre
 
 
 
-def candidate_grids(roots, ev: MusicEvidence, tempo_range, levels: bool) -> list[tuple[str, np.ndarray, float]]:
-    """``(level, frames, bpm)`` of every tracker's grid and its neighbours (:func:`_grids`): ``roots`` is a
-    sequence of ``(name, beat frames)``, the first tracker's (name ``""``) first; another tracker's grids are
-    named ``"<name> <level>"`` and left out where they are the beats of a grid already there
-    (:func:`same_beats`: what differs is timing within a beat, which the scores cannot tell apart), all of
-    them when its own beats are."""
-    out: list = []
+def candidate_grids(roots, ev: MusicEvidence, tempo_range, levels: bool) -> tuple[list, list]:
+    """``(offered, hidden)``, each a list of ``(level, frames, bpm)``: every tracker's grid and its neighbours
+    (:func:`_grids`). ``roots`` is a sequence of ``(name, beat frames)``, the first tracker's (name ``""``)
+    first; another tracker's grids are named ``"<name> <level>"``. A grid whose beats are a grid's already
+    offered (:func:`same_beats`: what differs is timing within a beat, which the scores cannot tell apart) is
+    hidden: not a candidate, but still in its tracker's hierarchy (a slower level, a parent whose phase its
+    half-tempo grids inherit), so that each tracker's grid is scored with its own neighbours; all of a
+    tracker's grids are left out when its own beats are offered already."""
+    offered: list = []
+    hidden: list = []
     for name, r in roots:
         r = np.asarray(r, float)
-        if r.size < 2 or any(same_beats(g, r) for _, g, _ in out):
+        if r.size < 2 or any(same_beats(g, r) for _, g, _ in offered):
             continue
         for level, g, bpm in _grids(r, ev, tempo_range, levels, prefix=f"{name} " if name else ""):
-            if not any(same_beats(h, g) for _, h, _ in out):
-                out.append((level, g, bpm))
-    return out
+            (hidden if any(same_beats(h, g) for _, h, _ in offered) else offered).append((level, g, bpm))
+    return offered, hidden
 
 
 #: Tempo ratio (slower / faster) below which a grid is a slower level of another (half the tempo, +-4 %).

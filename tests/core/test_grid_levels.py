@@ -40,15 +40,28 @@ def test_same_beats_allows_timing_within_a_beat_not_other_beats():
 def test_a_second_trackers_grids_are_named_and_its_duplicates_left_out():
     ev = _onsets(3000, np.arange(20, 2980, 40.0))
     beats = np.arange(20, 2980, 40.0)
-    alone = candidate_grids((("", beats),), ev, (20.0, 400.0), True)
-    same = candidate_grids((("", beats), ("mel", beats + 3.0)), ev, (20.0, 400.0), True)
-    assert [lv for lv, _, _ in same] == [lv for lv, _, _ in alone]  # the same beats: nothing added
+    alone, none = candidate_grids((("", beats),), ev, (20.0, 400.0), True)
+    same, hidden = candidate_grids((("", beats), ("mel", beats + 3.0)), ev, (20.0, 400.0), True)
+    assert [lv for lv, _, _ in same] == [lv for lv, _, _ in alone] and not none and not hidden  # nothing added
     other = np.arange(20, 2980, 60.0)  # 100 BPM against 150 BPM: another grid
-    both = candidate_grids((("", beats), ("mel", other)), ev, (20.0, 400.0), True)
+    both, hidden = candidate_grids((("", beats), ("mel", other)), ev, (20.0, 400.0), True)
     added = [lv for lv, _, _ in both[len(alone):]]
     assert added and all(lv.startswith("mel ") for lv in added) and "mel tracker" in added
-    # its x2 (300 BPM's "and"s are 200 BPM... every 30 frames) is not the first tracker's x2 (every 20): kept
-    assert "mel x2" in added
+    assert "mel x2" in added  # every 30 frames: not the first tracker's x2 (every 20)
+    assert all(lv.startswith("mel ") for lv, _, _ in hidden)  # only the second tracker's grids are ever hidden
+
+
+def test_a_hidden_duplicate_still_gives_its_tracker_its_slower_level():
+    """Two trackers at the same tempo, half a beat apart over the second half of the piece: the second's
+    half-tempo grid on the first half equals the first's, so it is hidden, and its tracker keeps it as its
+    slower level (scored with its own neighbours, as the first tracker is)."""
+    hits = np.arange(25, 3000, 50.0)
+    ev = _onsets(3050, hits)
+    second = np.where(hits < 1500, hits, hits + 25.0)[:-1]
+    offered, hidden = candidate_grids((("", hits), ("mel", second)), ev, (20.0, 400.0), True)
+    terms = level_terms(ev, offered + hidden)
+    i = [lv for lv, _, _ in offered].index("mel tracker")
+    assert hidden and any(np.array_equal(g, s) for g, _ in terms[i].slower for _, s, _ in hidden)
 
 
 def test_a_half_tempo_grid_inherits_its_parents_wrong_phase():
