@@ -8,19 +8,22 @@ the new interval below ``1 / r`` (0 and 0.5 at ``r = 1``, 0 and 0.25 at ``r = 2`
 ``r = 1/2``). Each is scored by the dancer
 (:func:`.dancer_grid.dancer_support`: how well it explains the body's stops or steps, with the
 Occam price of a finer grid, in nats per event). The music decides where the dancer is silent: its
-grid stays unless another explains the body better, and significantly so (Vuong's closeness test of
-the two on the same events, :func:`.dancer_grid.closeness`, at the level :data:`ALPHA` over all the
-alternatives: :func:`significant_z`, 2.58 for the 5 alternatives):
+grid stays unless another explains the body better, and significantly so: with odds of at least those of
+Vuong's z at the level :data:`ALPHA` over all the alternatives (:func:`significant_z`, 2.58 for the 5
+alternatives). The odds of a grid that shares no beat with the music's (shifted by half a beat, the double
+shifted) are Vuong's closeness test of the two on the same events (:func:`.dancer_grid.closeness`); those of
+its double and its halves, the level's Bayes factor (:func:`.dancer_grid.level_evidence`, summed over the
+channels: stops all on one parity of the beats are weak evidence of half the tempo, :mod:`.dancer_levels`):
 
 - the music's grid wins: ``"agree"`` when the dancer supports it, else ``"unsure"`` (nothing to say);
 - another grid wins significantly: its correction (double / halve the tempo, shift by half a beat,
   ...); not significantly: ``"unsure"``, nothing corrected.
 
-``confidence`` is ``Phi(z)`` of the winner against the music's grid (for ``"agree"``: of the music's
-grid against the best other). A step on every eighth note does not double the grid: the feet may
-land on the half-beats (:data:`.dancer_grid.SUBDIVIDED`), so only the hands and the centre of mass
-can ask for a finer grid. This is the stand-in of the grid decision until the run wires
-``core/grid_choice.choose`` with the music's scores.
+``confidence`` is the probability of the winner against the music's grid from those odds (``Phi(z)`` for
+Vuong's test; for ``"agree"``: of the music's grid against the best other). A step on every eighth note does
+not double the grid: the feet may land on the half-beats (:data:`.dancer_grid.SUBDIVIDED`), so only the hands
+and the centre of mass can ask for a finer grid. This is the stand-in of the grid decision until the run
+wires ``core/grid_choice.choose`` with the music's scores.
 """
 
 from __future__ import annotations
@@ -31,7 +34,7 @@ from fractions import Fraction
 import numpy as np
 import scipy.stats
 
-from .dancer_grid import EVIDENCE, closeness, dancer_support, lay_grid, motion_clock
+from .dancer_grid import EVIDENCE, closeness, dancer_support, lay_grid, level_evidence, log_odds, motion_clock
 from .errors import InvalidInputError
 
 #: Ratios (motion tempo / audio tempo) tested, fastest motion first: the grid decision's x2 and x1/2.
@@ -140,18 +143,30 @@ def check_beats(beat_times_s, positions, *, fps: float, motion_start_s: float = 
     win = int(np.argmax(dancer)) if dancer.max() > dancer[music] + 1e-9 else music  # a tie: the music's grid
     ratio, off, times = cands[win]
     motion_bpm = audio_bpm * float(ratio)
+    music_s = motion_clock(beats, motion_start_s)
     if win == music:
         if dancer[music] <= 0:
             return BeatCheck(motion_bpm, ratio, 0.0, 0.0, "unsure")
-        other = cands[int(np.argmax(np.where(np.arange(dancer.size) == music, -np.inf, dancer)))][2]
-        z = closeness(support.events, motion_clock(beats, motion_start_s), motion_clock(other, motion_start_s))
-        return BeatCheck(motion_bpm, ratio, 0.0, float(scipy.stats.norm.cdf(z)), "agree")
-    z = closeness(support.events, motion_clock(times, motion_start_s), motion_clock(beats, motion_start_s))
-    confidence = float(scipy.stats.norm.cdf(z))  # how surely the dancer's grid explains the body better
-    if z < significant_z(len(cands) - 1):
+        r, o, other = cands[int(np.argmax(np.where(np.arange(dancer.size) == music, -np.inf, dancer)))]
+        odds = -_odds(support, music_s, r, o, motion_clock(other, motion_start_s))
+        return BeatCheck(motion_bpm, ratio, 0.0, float(1.0 / (1.0 + 10.0 ** -odds)), "agree")
+    odds = _odds(support, music_s, ratio, off, motion_clock(times, motion_start_s))
+    confidence = float(1.0 / (1.0 + 10.0 ** -odds))  # how surely the dancer's grid explains the body better
+    if odds < log_odds(significant_z(len(cands) - 1)):
         return BeatCheck(motion_bpm, ratio, off, confidence, "unsure")
     verdict, warning = _verdict(ratio, off, audio_bpm, motion_bpm)
     return BeatCheck(motion_bpm, ratio, off, confidence, verdict, warning, times if corrected else None)
+
+
+def _odds(support, music_s: np.ndarray, ratio: Fraction, offset: float, other_s: np.ndarray) -> float:
+    """log10 odds of the grid ``other_s`` (``ratio``, ``offset``) over the music's: for its double and its halves
+    (nested grids) the level question (:func:`.dancer_grid.level_evidence`, summed over the channels), else
+    Vuong's closeness test of the two (:func:`.dancer_grid.closeness`) as odds."""
+    if ratio == 1 or (ratio == 2 and offset != 0):
+        return log_odds(closeness(support.events, other_s, music_s, cache=support.cache))
+    names = ("x2",) if ratio == 2 else ("x1/2", "x1/2 on the other beats")
+    levels = level_evidence(support.events, music_s, cache=support.cache)
+    return -sum(e for per in levels.values() for name, e in per.items() if name in names)
 
 
 def _verdict(ratio: Fraction, offset: float, audio_bpm: float, motion_bpm: float) -> tuple[str, str]:

@@ -12,7 +12,7 @@ zeros) is cleaned first (:func:`dance_keypose.core.cleaning.clean`: gaps filled,
 from its noise) and no event is read in its gaps.
 
 A grid explains a channel's events as a mixture: a share ``w`` of them near its beats (a Gaussian of
-:data:`EVENT_SIGMA_S` around the nearest beat, the beats sharing that share equally) and the rest
+:data:`.dancer_levels.EVENT_SIGMA_S` around the nearest beat, the beats sharing that share equally) and the rest
 anywhere (uniform over the span). Against the null (every event anywhere) this is a likelihood ratio
 with the Occam factor built in: a grid twice as fine spreads its on-beat share over twice the beats,
 so it wins only where the events really fill its extra beats, and a grid half a beat off explains
@@ -22,20 +22,29 @@ by its double, so the feet cannot double a grid that the hands and the body keep
 whole body follows wins on the hands and the centre of mass.
 
 A channel's fit is its mean log-likelihood ratio per event (nats) at the shares of greatest likelihood (found
-exactly: :mod:`.mixture_fit`), minus the
-price of the shares fitted (the likelihood-ratio test at :data:`FIT_ALPHA`: ``chi2_k(1 - FIT_ALPHA) / 2n``
-per event), never below 0 (``DancerSupport.channels``). A grid
-is then told from its neighbours (:data:`NEIGHBOURS`: its double, its half on either beats, itself
-shifted by half a beat, and these shifted) by Vuong's closeness test on the same events (:func:`closeness`: the
-per-event log-likelihood ratios of the two fits against their spread), channel by channel, as the
-music's cues are (``core/grid_choice.py``): when a neighbour fits a channel better, its evidence is
-minus the log10 odds of the best of them (Bonferroni over the neighbours); when the grid fits better
-than all of them, the log10 odds of its narrowest margin; within +-:data:`MAX_EVIDENCE` each. The
-support is the sum over the channels, in the music's units (log10 odds: 0 = no evidence either way,
-about +-1 = clear, +-3 = overwhelming), so ``music_score + support`` is the grid decision's total. A
-silent dancer (standing still, jitter) fits no grid and gives 0. The feet are not compared with the
-finer neighbours (:data:`SUBDIVIDED`): steps on the eighths, or feet landing ahead of a stop, can fake
-those, so only the hands and the centre of mass can ask for a finer grid.
+exactly: :mod:`.mixture_fit`), minus the price of the shares fitted (the likelihood-ratio test at
+:data:`.dancer_levels.FIT_ALPHA`: ``chi2_k(1 - FIT_ALPHA) / 2n`` per event), never below 0
+(``DancerSupport.channels``). A grid is then told from its neighbours (:data:`NEIGHBOURS`: its double, its
+half on either beats, itself shifted by half a beat, and these shifted), channel by channel, as the music's
+cues are (``core/grid_choice.py``), on two questions apart:
+
+* the **level** (its double and its halves, :data:`NESTED`: they share its beats): a Bayes factor in which the
+  dancer's preference for one parity of the beats is unknown (:mod:`.dancer_levels`; :func:`level_evidence`):
+  ``k`` events all on one parity make the halved grid about ``(k + 1) / 2`` times as likely, not ``2 ** k``
+  (two stops on even beats happen by chance half the time), events on both parities rule it out. Each grid
+  of a pair carries :data:`LEVEL_SHARE` of the factor (the one gains it, the other loses it: their totals
+  differ by the factor itself);
+* the **phase** (the neighbours that share no beat with it): Vuong's closeness test on the same events
+  (:func:`closeness`: the per-event log-likelihood ratios of the two fits against their spread).
+
+When a neighbour fits a channel better, its evidence is minus the log10 odds of the best of them (Bonferroni
+over the tested neighbours; a level's own odds); when the grid fits better than all of them, the log10 odds of
+its narrowest margin; within +-:data:`MAX_EVIDENCE` each. The support is the sum over the channels, in the
+music's units (log10 odds: 0 = no evidence either way, about +-1 = clear, +-3 = overwhelming), so
+``music_score + support`` is the grid decision's total. A silent dancer (standing still, jitter) fits no grid
+and gives 0. The feet are not compared with the finer neighbours (:data:`SUBDIVIDED`): steps on the eighths, or
+feet landing ahead of a stop, can fake those, so only the hands and the centre of mass can ask for a finer
+grid; and the halved grid of the feet keeps their half-beats (its own half-beats are the grid's odd beats).
 """
 
 from __future__ import annotations
@@ -45,13 +54,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.special
-import scipy.stats
 from scipy.signal import find_peaks
 
 from .body import REQUIRED_ROLES, part_speeds, part_velocities, validate_positions, velocity
 from .cleaning import clean, untracked_mask
+from .dancer_levels import PRICE_PER_EVENT, channel_support, event_terms, nearest_parity, parity_family
 from .errors import InvalidInputError
-from .mixture_fit import fit_shares
 
 #: The motion evidence: whole-body stillness (stops) or steps (flowing dances).
 EVIDENCE = ("stillness", "steps")
@@ -63,21 +71,17 @@ CHANNELS = {"hands": ("hand_l", "hand_r"), "feet": ("foot_l", "foot_r"), "cm": (
 #: which never ask for a finer grid: a foot landing on every eighth note, or landing ahead of the beat (a
 #: stopping dancer's foot arrives before the hold), looks like the double grid, or the double shifted.
 SUBDIVIDED = ("feet",)
-#: Spread (s) of a body event around its beat: the dancer's timing and the event's own width.
-EVENT_SIGMA_S = 0.05
-#: Level of the likelihood-ratio test a channel's fit must pass against "anywhere" to speak (the fitted
-#: shares' price: twice the total log-likelihood ratio above the chi-square quantile of this level; so
-#: many jitter events of a dancer standing still that a smaller price lets chance fits through).
-FIT_ALPHA = 0.001
-#: The price per event times the effective number of events, by "with the half-beats" (two shares fitted, else one).
-PRICE_PER_EVENT = {sub: float(scipy.stats.chi2.isf(FIT_ALPHA, 2 if sub else 1)) / 2.0 for sub in (False, True)}
-#: Fewest events (effective number) for a channel to speak.
-MIN_EVENTS = 4
 #: The neighbours a grid is told from: name -> (step, offset) in its own beats (:func:`lay_grid`): its
 #: double, half and shift, and their shifts (a grid on the music's off-beats at half the tempo has the
 #: dancer's beats among its doubles shifted by a quarter).
 NEIGHBOURS = {"x2": (0.5, 0.0), "x2 shifted": (0.5, 0.25), "x1/2": (2.0, 0.0), "x1/2 on the other beats": (2.0, 1.0),
               "x1/2 shifted": (2.0, 0.5), "x1/2 on the other beats shifted": (2.0, 1.5), "shifted": (1.0, 0.5)}
+#: The neighbours that share the grid's beats (its double, its halves): the level question, told by the
+#: parity family (:mod:`.dancer_levels`), not by Vuong's test (nested grids: its z has no bound).
+NESTED = ("x2", "x1/2", "x1/2 on the other beats")
+#: The share of a level's Bayes factor (:func:`level_evidence`) each grid of the pair carries: the one gains it,
+#: the other loses it, so their totals differ by the Bayes factor itself (the decision adds log posteriors).
+LEVEL_SHARE = 0.5
 #: Largest evidence (log10 odds) the dancer gives a grid, either way: "overwhelming", as each of the
 #: music's cues (``core/grid_choice.py``).
 MAX_EVIDENCE = 3.0
@@ -166,42 +170,6 @@ def body_events(positions, *, fps: float, evidence: str) -> BodyEvents:
     return BodyEvents(times, weights, (float(grid_s[0]), float(grid_s[-1])), evidence)
 
 
-def _on_beat_density(t: np.ndarray, beats: np.ndarray) -> np.ndarray:
-    """Density (1/s) of an event at ``t`` under "near one of ``beats``, each beat alike"."""
-    k = np.clip(np.searchsorted(beats, t), 1, beats.size - 1)
-    d = np.minimum(np.abs(t - beats[k - 1]), np.abs(t - beats[k]))
-    return np.exp(-0.5 * (d / EVENT_SIGMA_S) ** 2) / (EVENT_SIGMA_S * np.sqrt(2 * np.pi) * beats.size)
-
-
-def channel_support(t: np.ndarray, w: np.ndarray, beats: np.ndarray, span_s: tuple,
-                    *, subdivided: bool) -> tuple[float, float, np.ndarray]:
-    """``(support, on-beat share, per-event log-likelihood ratios)`` of one channel's events ``t``
-    (weights ``w``) under ``beats``.
-
-    The support is the mean weighted log-likelihood ratio per event of the fitted mixture (on the
-    beats, on the half-beats when ``subdivided``, anywhere) against "anywhere", minus the test's price,
-    >= 0; the per-event ratios (0 outside ``span_s``) are those of the fit (all 0 without evidence).
-    """
-    lo, hi = span_s
-    inside = (t >= lo) & (t <= hi)
-    per_event = np.zeros(t.size)
-    ti, wi = t[inside], w[inside]
-    total = float(wi.sum())
-    n_eff = total ** 2 / max(float(np.sum(wi ** 2)), 1e-12)
-    if beats.size < 2 or n_eff < MIN_EVENTS:
-        return 0.0, 0.0, per_event
-    length = hi - lo
-    on = _on_beat_density(ti, beats) * length  # ratio to the uniform density 1 / length
-    half = _on_beat_density(ti, 0.5 * (beats[1:] + beats[:-1])) * length if subdivided else np.zeros_like(on)
-    w_on, w_half, llr = fit_shares(on, half if subdivided else None, wi / total)  # the fit, exact
-    price = PRICE_PER_EVENT[subdivided] / n_eff
-    support = llr - price
-    if support <= 0:  # not significant against "anywhere": no evidence, and the null's ratios (0) for the tests
-        return 0.0, 0.0, per_event
-    per_event[inside] = np.log(np.maximum(w_on * on + w_half * half + (1.0 - w_on - w_half), 1e-300))
-    return support, float(w_on), per_event
-
-
 def dancer_support(positions, fps: float, *, evidence: str,
                    motion_start_s: float = 0.0) -> Callable[..., DancerSupport]:
     """The dancer's support of candidate grids: a callable ``(times_s, beat_in_bar=None) -> DancerSupport``.
@@ -218,7 +186,8 @@ def dancer_support(positions, fps: float, *, evidence: str,
     callable
         ``support(times_s, beat_in_bar=None)``: ``times_s`` the candidate's beats (s, increasing),
         ``beat_in_bar`` its counts (not used: the dancer speaks to the tempo level and the phase, not
-        to the bar). Its ``events`` attribute holds the body's events (:func:`closeness` takes them).
+        to the bar). Its ``events`` attribute holds the body's events and ``cache`` the fits of the grids
+        scored (:func:`closeness` and :func:`level_evidence` take them).
     """
     if not np.isfinite(motion_start_s):
         raise InvalidInputError(f"motion_start_s={motion_start_s!r} must be a finite time in seconds")
@@ -229,7 +198,7 @@ def dancer_support(positions, fps: float, *, evidence: str,
         del beat_in_bar
         return score_grid(events, motion_clock(times_s, motion_start_s), cache=cache)
 
-    support.events = events
+    support.events, support.cache = events, cache
     return support
 
 
@@ -290,13 +259,17 @@ def score_grid(events: BodyEvents, beats: np.ndarray, *, cache: dict | None = No
     channels = {c: f[0] for c, f in fits.items()}
     on_beat = {c: f[1] for c, f in fits.items()}
     rivals = {name: closeness(events, other, beats, cache=cache, by_channel=True)
-              for name, other in neighbours(beats).items() if other.size >= 2}
+              for name, other in neighbours(beats).items() if other.size >= 2 and name not in NESTED}
+    levels = level_evidence(events, beats, cache=cache)
     evidence, better = {}, {}
     for c in CHANNELS:
         zs = {name: z[c] for name, z in rivals.items()
               if z[c] != 0 and not (c in SUBDIVIDED and NEIGHBOURS[name][0] < 1)}  # the feet never ask for finer
-        if zs:
-            evidence[c], better[c] = _channel_evidence(zs)
+        terms = [_channel_evidence(zs)] if zs else []
+        terms += [(LEVEL_SHARE * e, name if e < 0 else None) for name, e in levels[c].items()]
+        if terms:  # the narrowest margin, or the loss to the best rival
+            evidence[c], better[c] = min(terms, key=lambda term: term[0])
+            evidence[c] = float(np.clip(evidence[c], -MAX_EVIDENCE, MAX_EVIDENCE))
     score = float(sum(evidence.values()))
     if not evidence:
         return DancerSupport(0.0, f"the dancer says nothing about this grid ({events.evidence})", channels, on_beat)
@@ -328,11 +301,49 @@ def _channel_evidence(zs: dict) -> tuple[float, str | None]:
     return float(np.clip(e, -MAX_EVIDENCE, MAX_EVIDENCE)), rival
 
 
-def _cached_fits(events: BodyEvents, beats: np.ndarray, cache: dict) -> dict:
-    key = beats.tobytes()
+def _families(events: BodyEvents, beats: np.ndarray, span_s: tuple, channels) -> dict:
+    """channel -> the :class:`.dancer_levels.ParityFamily` of the grid ``beats`` on the events within ``span_s``
+    (None where it cannot speak), for each of ``channels``."""
+    lo, hi = span_s
+    keep = (beats >= lo) & (beats <= hi)
+    inside, parity = beats[keep], (np.arange(beats.size) % 2 == 0)[keep]
+    out = {}
+    for channel in channels:
+        t, sub = events.times_s[channel], channel in SUBDIVIDED
+        terms = event_terms(t, events.weights[channel], inside, (lo, hi), subdivided=sub) if hi > lo else None
+        out[channel] = None if terms is None else parity_family(
+            terms[1], terms[2], terms[3], terms[4], nearest_parity(t[terms[0]], inside, parity),
+            float(parity.mean()), PRICE_PER_EVENT[sub])
+    return out
+
+
+def level_evidence(events: BodyEvents, beats: np.ndarray, *, cache: dict | None = None) -> dict:
+    """channel -> {nested neighbour: log10 odds of the grid's level over it}: over its halves (either phase,
+    :attr:`.dancer_levels.ParityFamily.half_odds` of the grid's family, named by the half that explains the
+    events better) and over its double (the double's family: the grid and the grid shifted are its halves; not
+    for the feet, which never ask for a finer grid); none where the family does not speak."""
+    cache = {} if cache is None else cache
+    span = _span(events, beats)  # both families on the grid's events: the double's even half is the grid's own fit
+    own = _cached(cache, ("levels", beats.tobytes(), span), lambda: _families(events, beats, span, CHANNELS))
+    double, body = lay_grid(beats, *NEIGHBOURS["x2"]), [c for c in CHANNELS if c not in SUBDIVIDED]
+    finer = _cached(cache, ("levels", double.tobytes(), span), lambda: _families(events, double, span, body))
+    out = {c: {} for c in CHANNELS}
+    for c in CHANNELS:
+        if own[c] is not None and own[c].speaks:
+            out[c]["x1/2" if own[c].even_half else "x1/2 on the other beats"] = -own[c].half_odds
+        if finer.get(c) is not None and finer[c].speaks:  # the feet never ask for finer
+            out[c]["x2"] = finer[c].half_odds
+    return out
+
+
+def _cached(cache: dict, key, compute):
     if key not in cache:
-        cache[key] = _fits(events, beats)
+        cache[key] = compute()
     return cache[key]
+
+
+def _cached_fits(events: BodyEvents, beats: np.ndarray, cache: dict) -> dict:
+    return _cached(cache, beats.tobytes(), lambda: _fits(events, beats))
 
 
 def closeness(events: BodyEvents, beats_a: np.ndarray, beats_b: np.ndarray, *, cache: dict | None = None,

@@ -1,5 +1,5 @@
 """The maximum-likelihood weights of a mixture whose components are fixed: "on the beats", "on the half-beats"
-and "anywhere" (:func:`.dancer_grid.channel_support`).
+and "anywhere" (:func:`.dancer_levels.channel_support`).
 
 Each event i has the density ratios ``on[i]`` and ``half[i]`` of the two beat components to "anywhere" (the
 uniform density); the mixture's ratio is ``1 + w_on (on - 1) + w_half (half - 1)``. Its weighted mean log,

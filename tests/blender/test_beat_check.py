@@ -1,8 +1,9 @@
-"""The dancer checks the beat grid in a real scene (issue 11): music whose strongest pulse is twice the
-dance's (``double_time``), a 180 BPM click tracked at 90 under a wrong tempo hint (``click_180``), loud off-beats
-(``offbeat``).
+"""The dancer checks the beat grid in a real scene (issue 11): a 180 BPM click tracked at 90 under a wrong tempo
+hint (``click_180``), loud off-beats (``offbeat``).
 With ``beat_check="motion"`` (the default) the corrected run's beats and key poses match the truth; with
-``"none"`` the music's own grid is kept, as a beats-only run finds it; a sample scene is left unchanged."""
+``"none"`` the music's own grid is kept, as a beats-only run finds it; a sample scene is left unchanged. Music
+whose strongest pulse is twice the dance's (``double_time``) keeps its grid, which holds every beat of the
+dance (stops on every other beat are weak evidence of half the tempo: core/dancer_levels.py)."""
 
 from __future__ import annotations
 
@@ -27,7 +28,7 @@ MIN_BEAT_F = 0.95
 #: The scenarios as generated (all their beats), the motion at 60 fps.
 SCENE = {"fps": 60.0, "sr": 32000, "n_beats": None}
 #: scenario -> (the check's verdict, the grid's tempo without the check / the true tempo)
-CASES = {"double_time": ("halve", 2.0), "click_180": ("double", 0.5), "offbeat": ("half_beat_off", 1.0)}
+CASES = {"click_180": ("double", 0.5), "offbeat": ("half_beat_off", 1.0)}
 #: How the music misleads the tracker: the 180 BPM clicks (tracked at 180 by the music alone since the
 #: octave check of core/beat_octave.py) through a user's wrong tempo hint of 90.
 MISLEADING = {"click_180": BeatParams(tempo_hint_bpm=90.0)}
@@ -87,8 +88,26 @@ def test_the_dancer_corrects_the_grid(registered, synth_dancer_scene, name):
     music = run.detect_beats_in_scene(ss.scene, base)
     np.testing.assert_array_equal(off.beats.frames, music.beats.frames)
     assert abs(off.beats.tempo_bpm / ss.scenario.tempo_bpm - octave) / octave < 0.02
-    if name != "double_time":  # a grid at twice the dance's beat still holds the dance's beats
-        assert _key_score(off, ss.scenario)[0] < correct
+    assert _key_score(off, ss.scenario)[0] < correct
+
+
+@pytest.mark.parametrize("synth_dancer_scene", [dict(SCENE, name="double_time")], indirect=True)
+def test_a_hi_hat_at_twice_the_dance_keeps_its_grid(registered, synth_dancer_scene):
+    """Stops on every other beat of the 132 BPM hi-hat make 66 only about (k + 1) / 2 times as likely (a dancer
+    may mark one parity of the beats), short of the music's case: the grid stays, every beat of the dance one of
+    its beats, and the key poses come out as on the true beats."""
+    ss = synth_dancer_scene
+    from dance_keypose.blender import run
+
+    result = run.detect_key_poses_in_scene(ss.scene, RunOptions(armature=ss.armature.name))
+    c = report_dict(result)["beat_check"]
+    assert c["method"] == "motion" and c["corrected"] is False
+    assert result.beats.tempo_bpm == pytest.approx(2.0 * ss.scenario.tempo_bpm, rel=0.02)
+    found, truth = result.clock.seconds(result.beats.frames), np.asarray(ss.scenario.beat_times_s)
+    assert np.all(np.min(np.abs(truth[:, None] - found[None, :]), axis=1) <= BEAT_TOLERANCE_S)
+    correct, _, mis = _key_score(result, ss.scenario)
+    best = _core_with_true_beats(ss.scenario)
+    assert correct >= best[0] - 1 and mis <= best[2] + 1, (correct, mis, best)
 
 
 def test_a_sample_scene_is_left_as_it_was(registered):

@@ -95,8 +95,9 @@ def test_a_silent_dancer_says_nothing_about_any_grid(evidence, seed):
     (eighths_scenario, "steps", 118.0, 118.0), (half_time_scenario, "stillness", 90.0, 180.0)])
 def test_music_and_dancer_together_choose_the_true_grid(make, evidence, music_bpm, true_bpm):
     """The grid decision's sum (a stand-in music score: its own grid clearly ahead, +2 log10 odds; the others 0)
-    plus the dancer's support chooses the dancer's tempo in both held-out cases: the dancer's grid overwhelmingly
-    supported (+3), the music's, when wrong, overwhelmingly not (-3)."""
+    plus the dancer's support chooses the dancer's tempo in both held-out cases: the dancer's grid supported
+    best, the grids half a beat off overwhelmingly not (-3 in a channel at least); a grid against its double or
+    half by the level's odds (weak where the events keep to one parity of the double's beats: dancer_levels)."""
     sc = make(seed=7, fps=60.0, with_music=False)
     truth = np.asarray(sc.beat_times_s)
     music_grid = truth if music_bpm == true_bpm else truth[::2]
@@ -106,8 +107,9 @@ def test_music_and_dancer_together_choose_the_true_grid(make, evidence, music_bp
     totals = [(2.0 if (r == 1 and off == 0) else 0.0) + score for (r, off, _), score in zip(cands, scores)]
     best = int(np.argmax(totals))
     chosen = cands[best][2]
-    assert scores[best] == max(scores) >= MAX_EVIDENCE  # overwhelming in one channel at least
-    assert all(score <= -MAX_EVIDENCE for i, score in enumerate(scores) if i != best)
+    assert scores[best] == max(scores) > 0 and all(score < scores[best] for i, score in enumerate(scores) if i != best)
+    off = [score for (r, o, _), score in zip(cands, scores) if (r == 1 and o == 0.5) or (r == 2 and o == 0.25)]
+    assert off and all(score <= -MAX_EVIDENCE for score in off)  # the phase: overwhelming
     assert support(chosen).why.startswith(f"the dancer agrees ({evidence} +")
     if music_bpm != true_bpm:
         assert support(music_grid).why.startswith(f"the dancer follows x2 ({evidence} -")
