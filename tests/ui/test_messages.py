@@ -153,7 +153,7 @@ def test_every_poll_message_speaks_the_panels_words(registered, fresh_blend):
             assert not problems(message, labels), (message, problems(message, labels))
 
 
-@pytest.mark.parametrize("synth_dancer_scene", [{"name": "double_time", "n_beats": 40}], indirect=True)
+@pytest.mark.parametrize("synth_dancer_scene", [{"name": "offbeat", "n_beats": 40}], indirect=True)
 def test_a_corrected_grid_is_said_once_with_the_reason_and_no_contradicting_advice(registered, synth_dancer_scene,
                                                                                     capfd):
     ss = synth_dancer_scene
@@ -162,9 +162,9 @@ def test_a_corrected_grid_is_said_once_with_the_reason_and_no_contradicting_advi
     assert len(messages) == 1, messages
     message = messages[0]
     check = __import__("json").loads(ss.scene.dance_keypose.report_json)["beat_check"]
-    assert check["corrected"] and check["correction"] == "halved the tempo"
+    assert check["corrected"] and check["correction"] == "shifted by half a beat"
     want = (f"Dance: {ss.scene.dance_keypose.n_beats} beats at {ss.scene.dance_keypose.tempo_bpm:.1f} BPM "
-            f"(halved the tempo: the dancer moves at {check['motion_tempo_bpm']:.1f} BPM; Beat Check: Off keeps "
-            f"the music's grid), {len(ss.scene.dance_keypose.key_poses)} key poses")
+            f"(shifted by half a beat: the dancer moves at {check['motion_tempo_bpm']:.1f} BPM; Beat Check: Off "
+            f"keeps the music's grid), {len(ss.scene.dance_keypose.key_poses)} key poses")
     assert message.startswith(want), message
-    assert "Halve" not in message and "halve the tempo" not in message  # not the advice to do it again
+    assert "Correct Beats > Shift" not in message and "shift by half" not in message  # not the advice to do it again
