@@ -12,14 +12,7 @@ from pathlib import Path
 
 import bpy
 
-from ..core.bvh import (  # noqa: F401  (the unit detection's names, also as build.*)
-    BVH_UNITS_M,
-    HUMAN_HEIGHT_M,
-    PLAUSIBLE_SPAN_M,
-    bvh_motion_header,
-    bvh_skeleton_span,
-    detect_bvh_scale,
-)
+from ..core.bvh import bvh_motion_header, detect_bvh_scale
 from ..core.errors import InvalidInputError, SceneError
 from . import timing
 

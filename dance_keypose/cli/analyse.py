@@ -30,7 +30,6 @@ import os
 import sys
 from pathlib import Path
 
-from ..core.errors import InvalidInputError
 from ..run_options import RunOptions
 from . import validators as v
 from .beat_options import add_beat_options
@@ -155,12 +154,10 @@ def report_of(result, bvh, *, take: str, audio: str | None, audio_offset_s: floa
 
 
 def run(args) -> int:
-    from .outputs import atomic_path, write_json
+    from .outputs import atomic_path, write_csv_file, write_json
 
     try:
         options, take, audio, out = _checked(args)
-        if not os.path.isfile(take):
-            raise InvalidInputError(f"BVH file not found: {take!r}")
     except UsageError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
@@ -169,10 +166,8 @@ def run(args) -> int:
     if out["--json"]:
         write_json(report, out["--json"])
     if out["--csv"]:
-        from ..report_csv import csv_text
-
-        with atomic_path(out["--csv"]) as temp, open(temp, "w", encoding="utf-8", newline="") as f:
-            f.write(csv_text(report))
+        with atomic_path(out["--csv"]) as temp:
+            write_csv_file(report, temp)
     for w in report["warnings"]:
         print(f"warning: {w}", file=sys.stderr)
     say(_summary(report, bvh))

@@ -222,6 +222,15 @@ def write_json(document: Mapping, path: str | os.PathLike) -> Path:
     return Path(path)
 
 
+def write_csv_file(report: dict, path: str | os.PathLike) -> None:
+    """Write a report's CSV (:func:`dance_keypose.report_csv.csv_text`) to ``path`` (a temporary path of
+    :func:`atomic_path`, replaced when the caller's work is done)."""
+    from ..report_csv import csv_text
+
+    with open(path, "w", encoding="utf-8", newline="") as f:
+        f.write(csv_text(report))
+
+
 def jsonable(value):
     if isinstance(value, Mapping):
         return {str(k): jsonable(v) for k, v in value.items()}

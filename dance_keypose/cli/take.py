@@ -29,7 +29,7 @@ from ..run_options import RunOptions
 from . import interrupts
 from .beat_options import TEMPO_LIMITS_BPM
 from .locks import result_lock
-from .outputs import GENERATOR, atomic_path, part_path, remove_leftovers, write_json
+from .outputs import GENERATOR, atomic_path, part_path, remove_leftovers, write_csv_file, write_json
 from .resume import fingerprint, row_from_report
 from .truth import accuracy, load_truth, truth_times_s
 
@@ -207,7 +207,7 @@ def _write_files(job, report: dict, result, true_s, *, saved: str | None) -> Non
             figure = stack.enter_context(atomic_path(job.figure))  # replaces job.figure when all went well
             figure_module().write_figure(result, figure, title=job.label, truth_key_pose_times_s=true_s)
         if job.csv and saved:
-            _write_csv(report, stack.enter_context(atomic_path(job.csv)))  # replaced when all went well
+            write_csv_file(report, stack.enter_context(atomic_path(job.csv)))  # replaced when all went well
         if saved:
             Path(saved).parent.mkdir(parents=True, exist_ok=True)
             earlier = _read_bytes(job.report)
@@ -222,13 +222,6 @@ def _write_files(job, report: dict, result, true_s, *, saved: str | None) -> Non
             report["warnings"] = [*report.get("warnings", ()), *notes]
         if job.report:
             write_json(report, job.report)
-
-
-def _write_csv(report: dict, path: str) -> None:
-    from ..report_csv import csv_text
-
-    with open(path, "w", encoding="utf-8", newline="") as f:
-        f.write(csv_text(report))
 
 
 def _read_bytes(path: str | None) -> bytes | None:

@@ -61,7 +61,8 @@ class BeatCheck:
     phase_offset_beats : float
         Offset of the dancer's grid from the audio grid, in audio beats (0.5: half a beat off).
     confidence : float
-        0..1: ``Phi(z)`` of the chosen grid against the music's (module docstring).
+        0..1: the probability of the chosen grid against the music's from their odds (``Phi(z)`` for a shift, the
+        level's Bayes factor for a double or a half; module docstring).
     verdict : str
         ``"agree"``, ``"double"``, ``"halve"``, ``"half_beat_off"`` or ``"unsure"``.
     warning : str

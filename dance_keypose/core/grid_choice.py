@@ -139,7 +139,7 @@ def music_candidates(ev: MusicEvidence, frames, *, tempo_range_bpm=(20.0, 400.0)
     """
     grids, hidden = candidate_grids((("", frames), *more), ev, tempo_range_bpm, levels)
     out = []
-    for (level, g, bpm), (prior, slower, phase, rivals) in zip(grids, level_terms(ev, grids + hidden)):
+    for (level, g, bpm), (prior, slower, phase, rivals) in zip(grids, level_terms(ev, grids, hidden)):
         times = (g + ev.offset_frames) / ev.fps
         base = prior + phase
         head = f"{bpm:.1f} BPM ({level}): tempo prior {prior:+.1f}, phase {phase:+.1f}"

@@ -44,8 +44,6 @@ def _grids(frames: np.ndarray, ev: MusicEvidence, tempo_range, levels: bool, pre
     return keep
 
 
-
-
 def candidate_grids(roots, ev: MusicEvidence, tempo_range, levels: bool) -> tuple[list, list]:
     """``(offered, hidden)``, each a list of ``(level, frames, bpm)``: every tracker's grid and its neighbours
     (:func:`_grids`). ``roots`` is a sequence of ``(name, beat frames)``, the first tracker's (name ``""``)
@@ -122,8 +120,9 @@ class LevelTerms(NamedTuple):
     rivals: list  #: the frames of the 3:2 rivals whose own beats are the more accented (the music's tatum)
 
 
-def level_terms(ev: MusicEvidence, grids) -> list[LevelTerms]:
-    """Per grid of :func:`candidate_grids`: its tempo prior, slower levels, phase term and favoured rivals.
+def level_terms(ev: MusicEvidence, grids, hidden=()) -> list[LevelTerms]:
+    """Per grid of ``grids`` (:func:`candidate_grids`' offered ones): its tempo prior, slower levels, phase term
+    and favoured rivals, related to ``grids`` and ``hidden`` (the hidden grids get no terms of their own).
 
     Grids are related by their tempo ratios and by which beats they share, whichever tracker gave them. The
     *phase term* is what a grid's salience (accents and harmony) loses to the best grid of its tempo (within
@@ -133,6 +132,7 @@ def level_terms(ev: MusicEvidence, grids) -> list[LevelTerms]:
     more accented than this grid's own (:func:`_disputed`: kicks on every second eighth, not every third).
     A grid's *slower levels* are, per slower tempo, the best grid nested in it whose beats and "and"s are
     all its beats."""
+    n_terms, grids = len(grids), [*grids, *hidden]
     sal = [salience(ev, g) for _, g, _ in grids]
     bpms = np.array([bpm for _, _, bpm in grids])
     tot = np.array([a + h for a, h in sal])
@@ -140,7 +140,7 @@ def level_terms(ev: MusicEvidence, grids) -> list[LevelTerms]:
     nested = np.array([[i != j and nested_in(grids[i][1], grids[j][1]) for j in range(n)] for i in range(n)])
     rel = np.array([tot[i] - tot[np.abs(bpms / bpms[i] - 1.0) <= TEMPO_TOL].max() for i in range(n)])
     out = []
-    for i, ((_, g, bpm), (s_acc, _)) in enumerate(zip(grids, sal)):
+    for i, ((_, g, bpm), (s_acc, _)) in enumerate(zip(grids[:n_terms], sal)):
         cand = [j for j in range(n) if bpms[j] / bpm <= SLOWER_RATIO and nested[j, i]
                 and nested_in(interleave(grids[j][1]), g)]  # its beats and their "and"s are beats here
         groups: dict = {}

@@ -282,20 +282,6 @@ def onset_components(p: np.ndarray) -> np.ndarray:
     return d
 
 
-def log1p_fast(x: np.ndarray) -> np.ndarray:
-    """``log(1 + x)`` in place (float32 ``x >= 0``) through numpy's vectorised ``log2``, several times faster than
-    its ``log1p``: ``log(u) - ((u - 1) - x) / u`` with ``u = 1 + x`` rounded, which restores what the rounding of
-    ``u`` loses (Goldberg 1991, "What every computer scientist should know about floating-point", thm. 4)."""
-    u = x + np.float32(1.0)
-    corr = u - np.float32(1.0)
-    corr -= x
-    corr /= u
-    np.log2(u, out=x)
-    x *= np.float32(np.log(2.0))
-    x -= corr
-    return x
-
-
 def _rise(p: np.ndarray) -> np.ndarray:
     """Eqs. (1)-(2) for the frames 1 .. n-2 of ``p`` (n-2 rows)."""
     prev = p[:-2]
@@ -379,11 +365,11 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
         shared = chroma is not None and compression is not None and e0 <= c_rows.start and c_rows.stop <= e1
         if chroma is not None and not shared:  # the chroma's bins outside the bands' (or no compression)
             pc = p[1:-1, c_rows] * np.float32(compression or 1.0)
-            fold_chroma(chroma, log1p_fast(pc), cw, b0)
+            fold_chroma(chroma, np.log1p(pc, out=pc), cw, b0)
         p = p[:, e0:e1]
         if compression is not None:
             p *= np.float32(compression)
-            log1p_fast(p)
+            np.log1p(p, out=p)
         if shared:  # the same log-compressed power as the bands'
             fold_chroma(chroma, p[1:-1, c_rows.start - e0:c_rows.stop - e0], cw, b0)
         d = _rise(p)

@@ -8,6 +8,7 @@ import pytest
 import soundfile as sf
 
 from dance_keypose.blender import bones, build, read, timing
+from dance_keypose.core import bvh
 from dance_keypose.core.errors import InvalidInputError, SceneError
 from tests.conftest import shared_data
 
@@ -72,26 +73,26 @@ Frame Time: 0.04
 @pytest.mark.parametrize("along_x", [False, True])
 def test_detect_bvh_scale(unit, scale, along_x):
     text = _bvh(scale, along_x=along_x)
-    assert build.detect_bvh_scale(text) == build.BVH_UNITS_M[unit]
-    assert build.bvh_skeleton_span(text) * scale == pytest.approx(0.2 + 0.6 + 0.1 + 0.9 + np.hypot(0.05, 0.1),
+    assert bvh.detect_bvh_scale(text) == bvh.BVH_UNITS_M[unit]
+    assert bvh.bvh_skeleton_span(text) * scale == pytest.approx(0.2 + 0.6 + 0.1 + 0.9 + np.hypot(0.05, 0.1),
                                                                   rel=1e-4)
 
 
 def test_detect_bvh_scale_other_units_scale_to_a_human_span():
     cmu = 0.0254 / 0.45  # CMU (cgspeed) files: 1 unit = 1/0.45 inch
     text = _bvh(cmu)
-    span_m = build.bvh_skeleton_span(text) * build.detect_bvh_scale(text)
-    assert span_m == pytest.approx(build.HUMAN_HEIGHT_M)
+    span_m = bvh.bvh_skeleton_span(text) * bvh.detect_bvh_scale(text)
+    assert span_m == pytest.approx(bvh.HUMAN_HEIGHT_M)
 
 
 def test_detect_bvh_scale_rejects_non_bvh():
     with pytest.raises(InvalidInputError, match="not a BVH"):
-        build.detect_bvh_scale("hello")
+        bvh.detect_bvh_scale("hello")
 
 
 def test_real_bvh_imports_in_metres(fresh_blend):
     path = shared_data("mocap", "dataset-1_dance-short_normal_001.bvh")
-    assert build.detect_bvh_scale(path.read_text()) == 0.01
+    assert bvh.detect_bvh_scale(path.read_text()) == 0.01
     rig = build.import_bvh(path)
     assert rig.type == "ARMATURE" and bpy.context.view_layer.objects.active == rig
     assert timing.fps_eff(fresh_blend) == pytest.approx(30.0, rel=1e-4)

@@ -15,7 +15,7 @@ from dance_keypose_synth.scene import write_take_files
 from tests.conftest import shared_data
 
 #: Positions agree this well (metres): Blender keys float32 angles and locations.
-PARITY_M = 1e-4
+PARITY_M = 1e-5
 
 
 def _blender_heads(scene, rig, mapping, frames):

@@ -59,7 +59,8 @@ def test_a_hidden_duplicate_still_gives_its_tracker_its_slower_level():
     ev = _onsets(3050, hits)
     second = np.where(hits < 1500, hits, hits + 25.0)[:-1]
     offered, hidden = candidate_grids((("", hits), ("mel", second)), ev, (20.0, 400.0), True)
-    terms = level_terms(ev, offered + hidden)
+    terms = level_terms(ev, offered, hidden)
+    assert len(terms) == len(offered)
     i = [lv for lv, _, _ in offered].index("mel tracker")
     assert hidden and any(np.array_equal(g, s) for g, _ in terms[i].slower for _, s, _ in hidden)
 

@@ -148,19 +148,3 @@ def test_odd_rate_keeps_onset_times(sr):
     for t in times_s:
         k = int(round(t * ob.fps))
         assert np.argmax(d[k - 5:k + 6]) - 5 in (-1, 0, 1, 2)  # eq. (1): the rise spans t..t+1
-
-
-def test_the_fast_log1p_is_as_accurate_as_numpys():
-    """onsets.log1p_fast (log2 and Goldberg's correction) against float64 log1p from 1e-12 to 1e4: within the
-    float32 rounding of numpy's own float32 log1p."""
-    from dance_keypose.core.onsets import log1p_fast
-
-    rng = np.random.default_rng(0)
-    x = (10.0 ** rng.uniform(-12, 4, 200_000)).astype(np.float32)
-    x[:3] = (0.0, 1e-30, 1.0)
-    ref = np.log1p(x.astype(np.float64))
-    ours = log1p_fast(x.copy())
-    numpys = np.log1p(x).astype(np.float64)
-    tol = np.maximum(ref, 1e-300)
-    assert np.max(np.abs(ours - ref) / tol) <= 2.0 * max(np.max(np.abs(numpys - ref) / tol), 1.2e-7)
-    assert ours[0] == 0.0 and ours[1] == np.float32(1e-30)

@@ -12,13 +12,13 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from ...run_options import RunOptions
+from ...run_options import RunOptions, analysis_options
 from ...run_result import RunResult, TakeClock, Written
 from .. import timing, write
 from .beats import read_source, run_identity, scene_beats, take_grid
 from .curves import CURVE_HELP, audio_t0_s, onset_at_frames
 from .key_pose_run import STATUS, Progress, Step
-from .parts import analysis_options, beat_names, check_names, marked, source_warnings
+from .parts import beat_names, check_names, marked, source_warnings
 from .state import Rollback, clear_results, store
 
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import bpy
 import numpy as np
 
-from ...run_options import RunOptions
+from ...run_options import RunOptions, analysis_options
 from ...run_result import Beats, RunResult, TakeClock, Written
 from .. import bones as bone_mapping
 from .. import read, write
@@ -29,7 +29,6 @@ from .beats import current_beat_key, reusable, run_identity, scene_beats, stored
 from .curves import CURVE_HELP, audio_t0_s, onset_at_frames, speed_curves
 from .grids import grids_after, read_grids, store_grids
 from .parts import (
-    analysis_options,
     beat_names,
     check_names,
     fetch_source,

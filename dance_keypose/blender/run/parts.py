@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from ...core import beat_grid
 from ...core.errors import DanceKeyposeError, InvalidInputError
-from ...run_options import RunOptions, analysis_options  # noqa: F401  (analysis_options: the runs' import)
+from ...run_options import RunOptions
 from ...run_result import Beats, RunResult, TakeClock
 from .. import write
 from .beats import read_source
