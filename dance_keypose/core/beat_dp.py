@@ -60,20 +60,25 @@ def dp_beats(d: np.ndarray, interval: float, *, tightness: float = TIGHTNESS, tr
     taus = np.arange(lo, hi + 1)
     txwt = -tightness * np.log(taus / interval) ** 2
     # cum[hi:] is C*, cum[:hi] = -inf pads the predecessors before frame 0; a block of lo frames from t0 reads
-    # its predecessors t - tau (lo <= tau <= hi) in the hi frames before t0: one index matrix serves every block
+    # its predecessors t - tau (lo <= tau <= hi) in the hi frames before t0. pred[t, i] is cum at t - taus[i]
+    # (a strided view of cum, so it sees each block's values as they are written)
     cum = np.full(n + hi, -np.inf)
     back = np.full(n, -1, dtype=np.int64)
     cum[hi:hi + lo] = score[:lo]
-    rel = np.arange(lo)[:, None] - taus[None, :]  # predecessor of t0 + i by tau, relative to t0 (-hi .. -1)
+    pred = np.lib.stride_tricks.sliding_window_view(cum, hi - lo + 1)[:, ::-1]
     rows = np.arange(lo)
     for t0 in range(lo, n, lo):
         m = min(lo, n - t0)
-        cand = cum[hi + t0 + rel[:m]] + txwt[None, :]
+        cand = pred[t0:t0 + m] + txwt
         j = np.argmax(cand, axis=1)
         best = cand[rows[:m], j]
+        if t0 >= hi:  # every predecessor is a frame of the piece: all finite
+            cum[hi + t0:hi + t0 + m] = score[t0:t0 + m] + best
+            back[t0:t0 + m] = t0 + rows[:m] - taus[j]
+            continue
         ok = np.isfinite(best)
         cum[hi + t0:hi + t0 + m] = score[t0:t0 + m] + np.where(ok, best, 0.0)
-        back[t0:t0 + m] = np.where(ok, t0 + rel[rows[:m], j], -1)
+        back[t0:t0 + m] = np.where(ok, t0 + rows[:m] - taus[j], -1)
     cum = cum[hi:]
     peaks, _ = scipy.signal.find_peaks(cum)
     if peaks.size == 0:

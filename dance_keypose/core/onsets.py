@@ -30,8 +30,10 @@ from .harmony import CHROMA_STEP, fold_chroma
 INTERNAL_SR = 32000
 #: Standard deviation of the Gaussian window as a fraction of its length (±3 sigma inside the window).
 GAUSS_STD_FRACTION = 1.0 / 6.0
-#: Frames per block of the streamed spectrogram (about 2 MB of float32 per array at 513 bins).
-BLOCK_FRAMES = 2048
+#: Frames per block of the streamed spectrogram: about 0.5 MB of float32 per array at 513 bins, so the dozen
+#: passes of eqs. (1)-(3) over a block stay in the processor's cache (measured: 2048 frames, 2 MB, about 10 %
+#: slower on the whole tracking; the results do not depend on it).
+BLOCK_FRAMES = 256
 #: Half-length of the anti-aliasing filter of the resampler, in periods of the larger rate factor.
 RESAMPLE_HALF_PERIODS = 3
 #: Largest up/down factor of the polyphase resampler (filter of 6 * factor + 1 taps); an odd rate
