@@ -39,16 +39,24 @@ class MusicEvidence:
         return None if self.chroma is None else chroma_cumsum(self.chroma)
 
 
+def onset_frames(frames) -> np.ndarray:
+    """Beat ``frames`` (fractional at a grid's midpoints) rounded to onset frames, halves up. Rounding halves to
+    even would put a steady grid's midpoints a frame early and late in turn, a pattern of 4 beats the frame
+    sampling correction (:func:`.meter.without_frame_phase`) does not see, read as a bar of 2 (kick and hat at
+    120 BPM, 62.5 frames a beat: accents 0.98 / 1.02 on 8 beats, "in 2" at confidence 1)."""
+    return np.floor(np.asarray(frames, float) + 0.5).astype(int)
+
+
 def accents(ev: MusicEvidence, frames: np.ndarray) -> np.ndarray:
-    """The onset accents (n_features, n) at beat ``frames`` (rounded to onset frames)."""
-    return beat_accents(np.round(np.asarray(frames, float)).astype(int), [ev.onset, ev.low])
+    """The onset accents (n_features, n) at beat ``frames`` (rounded to onset frames, :func:`onset_frames`)."""
+    return beat_accents(onset_frames(frames), [ev.onset, ev.low])
 
 
 def harmony_at(ev: MusicEvidence, frames: np.ndarray, width: int) -> np.ndarray | None:
     """The harmonic change (n,) at beat ``frames`` with windows of ``width`` beats, or None without harmony."""
     if ev.chroma is None or np.size(frames) < 2 * width + 2:
         return None
-    f = np.round(np.asarray(frames, float)).astype(int)
+    f = onset_frames(frames)
     h = harmonic_change(None, np.round(f / ev.chroma_step).astype(int), width=width, csum=ev.chroma_sum)
     ok = np.isfinite(h)
     if ok.sum() < 2 or np.median(h[ok]) < HARMONY_FLOOR:

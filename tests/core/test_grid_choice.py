@@ -17,7 +17,8 @@ from dance_keypose.core.grid_choice import (
 from dance_keypose.core.log_evidence import evidence, paired_evidence, tempo_prior
 from dance_keypose.core.meter import estimate_meter
 from dance_keypose.core.params import BeatParams
-from dance_keypose_synth.music import render_track
+from dance_keypose_synth.grid import beat_grid
+from dance_keypose_synth.music import render_music, render_track
 from dance_keypose_synth.scenarios import make_scenario
 
 #: Tempo within 1 %, beats F (±70 ms) at least this.
@@ -85,6 +86,18 @@ def test_a_grid_falling_at_three_places_between_frames_makes_no_bar():
     onset2[drifting] = np.array([1.0, 1.3, 0.94])[k % 3] * jitter
     m = estimate_meter(drifting, onset=onset2)
     assert m.meter == 3 and list(m.beat_in_bar[:3]) == [3, 1, 2]
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_short_clip_of_beats_alike_gets_no_confident_bar(seed):
+    """Kick on every beat alike, louder hats on the "and"s, 5 s at 120 BPM (62.5 frames a beat): the grid on
+    the kicks falls between frames at midpoints of the tracked beats, and rounding those halves to even made a
+    pattern of 4 beats read as bars of 2 at confidence 1 (fails on the old code)."""
+    truth = beat_grid(tempo_bpm=120, n_beats=9)  # 0.5 .. 4.5 s
+    sr = 44100
+    res = track_beats(render_music(truth, sr=sr, duration_s=5.0, style="kick_hat", seed=seed), sr=sr)
+    assert mir_eval.beat.f_measure(truth, res.beat_times_s) >= 0.9
+    assert res.meter is None or res.meter_confidence < 0.5
 
 
 def test_evidence_units():
