@@ -245,3 +245,20 @@ def render_track(*, tempo_bpm: float, n_beats: int, sr: float = 32000, style: st
         a, b = pause
         y[int((beats[a] - 0.05) * sr):int((beats[b] - 0.05) * sr)] = 0.0
     return y, sr, beats
+
+
+#: Music whose tempo changes halfway (issue 19's "a tempo change halfway"): name -> (BPM before, BPM after, style).
+TEMPO_CHANGES = {"waltz 100 -> 130": (100, 130, "waltz"), "clicks 130 -> 100": (130, 100, "click"),
+                 "folk 100 -> 80": (100, 80, "folk"), "kick + hat 90 -> 120": (90, 120, "kick_hat"),
+                 "folk 100 -> 130": (100, 130, "folk")}
+
+
+def render_tempo_change(before_bpm: float, after_bpm: float, *, style: str, sr: float = 44100,
+                        seed: int = 3) -> tuple[np.ndarray, float, np.ndarray]:
+    """40 beats at ``before_bpm`` from 0.5 s, then 44 at ``after_bpm`` (the change near 24 s at 100 BPM), the
+    music running 1 s past the last beat: ``(samples, sr, beat_times_s)``."""
+    from .grid import beat_grid
+
+    first = beat_grid(tempo_bpm=before_bpm, n_beats=40)
+    beats = np.concatenate([first, first[-1] + 60.0 / after_bpm * np.arange(1, 45)])
+    return render_music(beats, sr=sr, duration_s=float(beats[-1] + 1.0), style=style, seed=seed), sr, beats

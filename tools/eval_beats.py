@@ -275,6 +275,23 @@ def dance_table(folders) -> tuple[list[str], dict]:
 
 
 #: The synthetic parts: the key of their scores in ``--json``, the table, its title and its columns.
+def tempo_change_table() -> tuple[list[str], dict]:
+    """Music whose tempo changes halfway (``dance_keypose_synth.music.TEMPO_CHANGES``): ours and librosa's F."""
+    from dance_keypose_synth.music import TEMPO_CHANGES, render_tempo_change
+
+    rows, out = [], {}
+    for name, (before, after, style) in TEMPO_CHANGES.items():
+        y, sr, truth = render_tempo_change(before, after, style=style)
+        res = track_beats(y, sr=sr)
+        lib, _ = run_librosa(y, sr)
+        out[name] = {"F": score(truth, res.beat_times_s)["F"], "librosa_F": score(truth, lib)["F"],
+                     "meter": res.meter, "meter_confidence": res.meter_confidence}
+        said = next((w.split(":")[0] for w in res.warnings if w.startswith("the tempo changes")), "")
+        rows.append(f"| {name} | {out[name]['F']:.3f} | {out[name]['librosa_F']:.3f} | {res.meter} "
+                    f"({res.meter_confidence:.2f}) | {said} |")
+    return rows, out
+
+
 SYNTHETIC_TABLES = (
     (
         "synthetic",
@@ -294,6 +311,12 @@ SYNTHETIC_TABLES = (
         groove_table,
         "Synthetic grooves (dance_keypose_synth/grooves.py): the grid decision against the known answer",
         ("piece", "true", "ours BPM", "F", "meter", "downbeat F", "why"),
+    ),
+    (
+        "tempo_changes",
+        tempo_change_table,
+        "Tempo changes halfway (dance_keypose_synth.music.TEMPO_CHANGES): F of ours and librosa's, meter (confidence)",
+        ("music", "ours F", "librosa F", "meter (confidence)", "what the tracker says"),
     ),
 )
 #: Columns of the real music's table, of its summary and of the Dance-with-Melody table.

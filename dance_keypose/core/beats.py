@@ -77,6 +77,7 @@ from .onsets import (
 )
 from .params import BEAT_METHODS as METHODS
 from .params import TEMPO_LIMITS_BPM, BeatParams
+from .tempo_sections import tempo_sections
 
 #: Sample rates accepted (Hz): below 1 Hz there is no sound to speak of (and no resampler); above
 #: 100 MHz the resampler's filter (6 taps per unit of the rate factor) would take gigabytes.
@@ -297,14 +298,37 @@ def _robust_beats(dt: np.ndarray, interval: float, params: BeatParams):
     return (interval, half) + dp_path(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel, first, last)
 
 
+def _sectioned_beats(dt: np.ndarray, smooth: np.ndarray, sections, lag_lo: int, lag_hi: int, fps: float,
+                     params: BeatParams):
+    """``(interval, half, start, frames, n_back, coasted)`` of :func:`_robust_beats` run on each section of one tempo
+    (:func:`.tempo_sections.tempo_sections`) at its own interval, the beats joined (a section's first beat closer
+    than half a beat to the previous section's last is dropped); ``interval`` is the beats' median interval."""
+    frames, coasted, ivals = [], 0, []
+    for a, b in sections:
+        iv = interval_robust(smooth[a:b], lag_lo, min(lag_hi, (b - a - 3) // 2), fps, params.tempo_hint_bpm)
+        got = _robust_beats(dt[a:b], iv, params)
+        ivals.append(iv)
+        coasted += got[5]
+        for f in got[3]:
+            if not frames or f + a - frames[-1] >= 0.5 * min(ivals[-2:]):
+                frames.append(int(f + a))
+    interval = float(np.median(np.diff(frames))) if len(frames) > 1 else ivals[0]
+    half = max(int(round(params.search_fraction * interval)), 1)
+    return interval, half, frames[0] if frames else 0, frames, 0, coasted
+
+
 def _mel_beats(mel_onset, lag_lo: int, lag_hi: int, fps: float, params: BeatParams) -> tuple:
     """``(("mel", beat frames),)``: the beats the mel-dB onsets give on their own (their tempo and programme,
     no low band); ``()`` without such onsets."""
     if mel_onset is None or not mel_onset.mean() > 0:
         return ()
     dm = mel_onset / mel_onset.mean()
-    interval = interval_robust(gaussian_smooth(dm, TEMPO_SMOOTH_FRAMES), lag_lo, lag_hi, fps, params.tempo_hint_bpm)
-    return (("mel", np.asarray(_robust_beats(dm, interval, params)[3], dtype=int)),)
+    smooth = gaussian_smooth(dm, TEMPO_SMOOTH_FRAMES)
+    interval = interval_robust(smooth, lag_lo, lag_hi, fps, params.tempo_hint_bpm)
+    sections = tempo_sections(smooth, interval, lag_lo, lag_hi, fps, params.tempo_hint_bpm)
+    got = (_sectioned_beats(dm, smooth, sections, lag_lo, lag_hi, fps, params) if len(sections) > 1 else
+           _robust_beats(dm, interval, params))
+    return (("mel", np.asarray(got[3], dtype=int)),)
 
 
 def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[str], *, low_onset, bands_hz,
@@ -335,13 +359,24 @@ def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[
         if low_onset is not None and low_onset.mean() > 0:
             dt = dt + low_onset / low_onset.mean()
         # tempo from the whole-spectrum D, lightly smoothed (timing jitter blurs R_DD's peaks)
-        interval = interval_robust(gaussian_smooth(d / d.mean(), TEMPO_SMOOTH_FRAMES), lag_lo, lag_hi, fps,
-                                    params.tempo_hint_bpm)
+        smooth = gaussian_smooth(d / d.mean(), TEMPO_SMOOTH_FRAMES)
+        interval = interval_robust(smooth, lag_lo, lag_hi, fps, params.tempo_hint_bpm)
+        sections = tempo_sections(smooth, interval, lag_lo, lag_hi, fps, params.tempo_hint_bpm)
     else:
         dt = d
         interval = interval_paper(d, lag_lo, lag_hi)
     half = max(int(round(params.search_fraction * interval)), 1)
-    if robust:
+    if robust and len(sections) > 1:
+        interval, half, start, frames, n_back, coasted = _sectioned_beats(dt, smooth, sections, lag_lo, lag_hi, fps,
+                                                                          params)
+        inside = [np.asarray([f for f in frames if a <= f < b]) for a, b in sections]
+        bpm = [f"{60.0 * fps * (f.size - 1) / float(f[-1] - f[0]):.0f}" for f in inside if f.size > 1]
+        warns.append(f"the tempo changes at {', '.join(f'{a / fps:.1f} s' for a, _ in sections[1:])} "
+                     f"({' -> '.join(bpm)} BPM): each part tracked at its own tempo")
+        if coasted:
+            warns.append(f"{coasted} beat(s) fell where the music has no onset (a pause?): "
+                         "kept on the predicted grid")
+    elif robust:
         interval, half, start, frames, n_back, coasted = _robust_beats(dt, interval, params)
         if coasted:
             warns.append(f"{coasted} beat(s) fell where the music has no onset (a pause?): "

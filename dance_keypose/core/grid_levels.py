@@ -154,7 +154,8 @@ def level_terms(ev: MusicEvidence, grids, hidden=()) -> list[LevelTerms]:
         disputed = {j: _disputed(ev, g, grids[j][1]) for j in range(n)
                     if any(abs(bpms[j] / bpm / q - 1.0) <= TEMPO_TOL for q in RIVAL_RATIOS)}
         rival = max([0.0, *disputed.values()])
-        out.append(LevelTerms(tempo_prior(bpm), slower, float(rel[i]) + min(s_acc, 0.0) + inherited - rival,
+        prior = tempo_prior(60.0 * ev.fps / np.diff(g))  # beat by beat: music whose tempo changes
+        out.append(LevelTerms(prior, slower, float(rel[i]) + min(s_acc, 0.0) + inherited - rival,
                               [grids[j][1] for j, e in disputed.items() if e > 0.0]))
     return out
 

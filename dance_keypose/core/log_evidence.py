@@ -66,7 +66,8 @@ def paired_evidence(a: np.ndarray, b: np.ndarray) -> float:
     return _bayes(m / (sd / np.sqrt(d.size)), d.size, d.size - 1.0)
 
 
-def tempo_prior(tempo_bpm: float) -> float:
-    """log10 of the log-normal tempo prior relative to its mode (0 at :data:`TEMPO_PRIOR_BPM`)."""
-    octaves = np.log2(tempo_bpm / TEMPO_PRIOR_BPM)
-    return float(-0.5 * (octaves / TEMPO_PRIOR_OCTAVES) ** 2 / np.log(10.0))
+def tempo_prior(tempo_bpm) -> float:
+    """log10 of the log-normal tempo prior relative to its mode (0 at :data:`TEMPO_PRIOR_BPM`); of several tempi (a
+    grid's, beat by beat: music whose tempo changes), their mean."""
+    octaves = np.log2(np.asarray(tempo_bpm, float) / TEMPO_PRIOR_BPM)
+    return float(np.mean(-0.5 * (octaves / TEMPO_PRIOR_OCTAVES) ** 2 / np.log(10.0)))
