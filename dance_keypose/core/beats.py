@@ -47,12 +47,10 @@ import scipy.ndimage
 import scipy.signal
 
 from .audio import to_mono
-from .beat_dp import dp_path
+from .beat_paths import mel_beats, robust_path, tempo_change_warning
 from .beat_result import BeatResult
 from .beat_steps import (
-    ONSET_FLOOR_FRACTION,
     TEMPO_SMOOTH_FRAMES,
-    active_range,
     gaussian_smooth,
     interval_paper,
     interval_robust,
@@ -289,48 +287,6 @@ def _second_onset(name: str, x, n: int) -> np.ndarray | None:
     return out
 
 
-def _robust_beats(dt: np.ndarray, interval: float, params: BeatParams):
-    """``(interval, half, start, frames, n_back, coasted)`` of the dynamic programme on ``dt``
-    (:func:`.beat_dp.dp_path`)."""
-    half = max(int(round(params.search_fraction * interval)), 1)
-    dlevel = float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
-    first, last = active_range(dt, dlevel)
-    return (interval, half) + dp_path(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel, first, last)
-
-
-def _sectioned_beats(dt: np.ndarray, smooth: np.ndarray, sections, lag_lo: int, lag_hi: int, fps: float,
-                     params: BeatParams):
-    """``(interval, half, start, frames, n_back, coasted)`` of :func:`_robust_beats` run on each section of one tempo
-    (:func:`.tempo_sections.tempo_sections`) at its own interval, the beats joined (a section's first beat closer
-    than half a beat to the previous section's last is dropped); ``interval`` is the beats' median interval."""
-    frames, coasted, ivals = [], 0, []
-    for a, b in sections:
-        iv = interval_robust(smooth[a:b], lag_lo, min(lag_hi, (b - a - 3) // 2), fps, params.tempo_hint_bpm)
-        got = _robust_beats(dt[a:b], iv, params)
-        ivals.append(iv)
-        coasted += got[5]
-        for f in got[3]:
-            if not frames or f + a - frames[-1] >= 0.5 * min(ivals[-2:]):
-                frames.append(int(f + a))
-    interval = float(np.median(np.diff(frames))) if len(frames) > 1 else ivals[0]
-    half = max(int(round(params.search_fraction * interval)), 1)
-    return interval, half, frames[0] if frames else 0, frames, 0, coasted
-
-
-def _mel_beats(mel_onset, lag_lo: int, lag_hi: int, fps: float, params: BeatParams) -> tuple:
-    """``(("mel", beat frames),)``: the beats the mel-dB onsets give on their own (their tempo and programme,
-    no low band); ``()`` without such onsets."""
-    if mel_onset is None or not mel_onset.mean() > 0:
-        return ()
-    dm = mel_onset / mel_onset.mean()
-    smooth = gaussian_smooth(dm, TEMPO_SMOOTH_FRAMES)
-    interval = interval_robust(smooth, lag_lo, lag_hi, fps, params.tempo_hint_bpm)
-    sections = tempo_sections(smooth, interval, lag_lo, lag_hi, fps, params.tempo_hint_bpm)
-    got = (_sectioned_beats(dm, smooth, sections, lag_lo, lag_hi, fps, params) if len(sections) > 1 else
-           _robust_beats(dm, interval, params))
-    return (("mel", np.asarray(got[3], dtype=int)),)
-
-
 def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[str], *, low_onset, bands_hz,
            first_downbeat_s, chroma=None, mel_onset=None) -> BeatResult:
     """Eqs. (4), (5), §2.4 and the meter on per-band onsets ``(n_bands, n_frames)`` at ``fps``."""
@@ -366,18 +322,11 @@ def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[
         dt = d
         interval = interval_paper(d, lag_lo, lag_hi)
     half = max(int(round(params.search_fraction * interval)), 1)
-    if robust and len(sections) > 1:
-        interval, half, start, frames, n_back, coasted = _sectioned_beats(dt, smooth, sections, lag_lo, lag_hi, fps,
-                                                                          params)
-        inside = [np.asarray([f for f in frames if a <= f < b]) for a, b in sections]
-        bpm = [f"{60.0 * fps * (f.size - 1) / float(f[-1] - f[0]):.0f}" for f in inside if f.size > 1]
-        warns.append(f"the tempo changes at {', '.join(f'{a / fps:.1f} s' for a, _ in sections[1:])} "
-                     f"({' -> '.join(bpm)} BPM): each part tracked at its own tempo")
-        if coasted:
-            warns.append(f"{coasted} beat(s) fell where the music has no onset (a pause?): "
-                         "kept on the predicted grid")
-    elif robust:
-        interval, half, start, frames, n_back, coasted = _robust_beats(dt, interval, params)
+    if robust:
+        interval, half, start, frames, n_back, coasted, seams = robust_path(dt, smooth, interval, sections, lag_lo,
+                                                                            lag_hi, fps, params)
+        if seams:
+            warns.append(tempo_change_warning(frames, seams, n, fps))
         if coasted:
             warns.append(f"{coasted} beat(s) fell where the music has no onset (a pause?): "
                          "kept on the predicted grid")
@@ -399,7 +348,7 @@ def _track(band_onsets: np.ndarray, fps: float, params: BeatParams, warns: list[
         ev = MusicEvidence(onset=d, fps=fps, low=low_onset, chroma=chroma, offset_frames=ONSET_OFFSET_FRAMES,
                           chroma_step=CHROMA_STEP)
         times, counts, meter, conf, interval_s, grid = decide_music_grid(
-            ev, frames_arr, interval_s, params, warns, more=_mel_beats(mel_onset, lag_lo, lag_hi, fps, params))
+            ev, frames_arr, interval_s, params, warns, more=mel_beats(mel_onset, lag_lo, lag_hi, fps, params))
         frames_arr = np.clip(np.round(times * fps - ONSET_OFFSET_FRAMES).astype(int), 0, n - 1)
         n_back = int(np.count_nonzero(times < start_s - 1e-9))
         start_s = float(times[min(n_back, times.size - 1)])

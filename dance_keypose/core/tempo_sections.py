@@ -94,4 +94,29 @@ def tempo_sections(d: np.ndarray, interval: float, lag_lo: int, lag_hi: int, fps
     return list(zip(edges[:-1], edges[1:]))
 
 
-__all__ = ["tempo_sections", "window_intervals", "folded_ratio", "WINDOW_S", "MIN_WINDOWS", "MIN_EVIDENCE"]
+def join_sections(tracks, sections, d: np.ndarray, margin: int) -> tuple[np.ndarray, list[int]]:
+    """One beat sequence from each section's beats ``tracks`` (frames, increasing), each tracked over its section
+    widened by ``margin`` frames a side, and the seams. Around each cut the seam is the frame where the beats
+    before it from the earlier section and after it from the later one stand the most above the mean of ``d``
+    there (beats of the other tempo fall on onsets and between them alike: about 0 on average); a later
+    section's first beat closer than half a beat to the seam's last one is dropped."""
+    out, seams = np.asarray(tracks[0], int), []
+    for (cut, _), nxt in zip(sections[1:], tracks[1:]):
+        nxt = np.asarray(nxt, int)
+        lo, hi = max(cut - margin, 0), min(cut + margin, d.size)
+        level = float(d[lo:hi].mean())
+        sa, sb = d[np.clip(out, 0, d.size - 1)] - level, d[np.clip(nxt, 0, d.size - 1)] - level
+        cand = np.unique(np.concatenate([[lo, hi], out[(out > lo) & (out < hi)], nxt[(nxt > lo) & (nxt < hi)]]))
+        gain = [sa[(out >= lo) & (out < s)].sum() + sb[(nxt >= s) & (nxt < hi)].sum() for s in cand]
+        seam = int(cand[int(np.argmax(gain))])
+        before, after = out[out < seam], nxt[nxt >= seam]
+        if before.size > 1 and after.size > 1:
+            gap = 0.5 * min(np.median(np.diff(before)), np.median(np.diff(after)))
+            after = after[after - before[-1] >= gap]
+        out = np.concatenate([before, after])
+        seams.append(seam)
+    return out, seams
+
+
+__all__ = ["join_sections", "tempo_sections", "window_intervals", "folded_ratio", "WINDOW_S",
+           "MIN_WINDOWS", "MIN_EVIDENCE"]

@@ -16,12 +16,15 @@ from dance_keypose_synth.music import TRACKS, render_tempo_change, render_track
 @pytest.mark.parametrize("before, after, style", [(100, 130, "waltz"), (130, 100, "click"), (100, 80, "folk"),
                                                   (90, 120, "kick_hat")])
 def test_a_tempo_change_is_tracked_at_both_tempi(before, after, style):
-    """One interval for the whole piece left one part's beats between its onsets (F 0.57-0.69 on these)."""
+    """One interval for the whole piece left one part's beats between its onsets (F 0.57-0.69 on these); each
+    section is tracked over its own range widened by a window, joined where the beats stand on onsets."""
     y, sr, truth = render_tempo_change(before, after, style=style)
     res = track_beats(y, sr=sr)
     assert mir_eval.beat.f_measure(truth, res.beat_times_s) >= 0.95
     change = [w for w in res.warnings if w.startswith("the tempo changes at")]
     assert len(change) == 1 and f"{before} -> {after} BPM" in change[0]
+    said_s = float(change[0].split("at ")[1].split(" s")[0])
+    assert abs(said_s - truth[39]) <= 60.0 / max(before, after)  # where the last beat of the old tempo is
 
 
 def test_a_click_track_that_changes_tempo_names_no_meter():

@@ -19,7 +19,7 @@ from dance_keypose.core.meter import beat_accents
 
 DATA = Path(__file__).resolve().parents[4] / "shared" / "data" / "music"
 seen = {}
-decide, mel_beats = B.decide_music_grid, B._mel_beats
+decide, mel_beats = B.decide_music_grid, B.mel_beats
 
 
 def spy_decide(ev, frames, interval_s, params, warns, more=()):
@@ -32,7 +32,7 @@ def spy_mel(mel_onset, *args):
     return mel_beats(mel_onset, *args)
 
 
-B.decide_music_grid, B._mel_beats = spy_decide, spy_mel
+B.decide_music_grid, B.mel_beats = spy_decide, spy_mel
 for name in sys.argv[1:]:
     folder = DATA / name
     audio = next(p for p in folder.iterdir() if p.suffix in (".flac", ".wav", ".mp3", ".au"))
