@@ -14,6 +14,10 @@ trailing beats whose L is at most half the RMS of L on the beats are dropped (si
 without a pulse), and a beat moves one frame later where the raw D is higher there. Unlike the §2.4 walk, no early
 decision is ever kept: a wrong phase in the
 first bars is repaired by the evidence of the whole piece.
+
+The P the tracker gives the programme is not taken as final: it is re-read as the period of the beats found
+(their least-squares slope) and the programme re-run until the two agree (:func:`settle_interval`): on soft
+classical excerpts the autocorrelation's peak sits 2.5-5 % fast and the beats held to it drift off the music's.
 """
 
 from __future__ import annotations
@@ -30,6 +34,13 @@ TIGHTNESS = 100.0
 SMOOTH_FRACTION = 1.0 / 32.0
 #: Leading and trailing beats with L at most this fraction of the beats' RMS of L are dropped.
 TRIM_FRACTION = 0.5
+#: The interval settles (:func:`settle_interval`) when the beats' period moves it by less than this fraction ...
+SETTLE_TOL = 0.005
+#: ... after at most this many re-runs of the programme, and never beyond this fraction of the first interval.
+SETTLE_RUNS = 4
+SETTLE_BOUND = 0.1
+#: Fewest programme beats to read a period from.
+SETTLE_MIN_BEATS = 8
 
 
 def local_score(d: np.ndarray, interval: float) -> np.ndarray:
@@ -91,6 +102,37 @@ def dp_beats(d: np.ndarray, interval: float, *, tightness: float = TIGHTNESS, tr
     return frames
 
 
+def beats_period(frames: np.ndarray) -> float:
+    """The least-squares period (frames) of beats ``frames``: the slope of beat time against beat number."""
+    k = np.arange(frames.size, dtype=float)
+    f = np.asarray(frames, dtype=float)
+    kc = k - k.mean()
+    return float(np.dot(kc, f - f.mean()) / np.dot(kc, kc))
+
+
+def settle_interval(d: np.ndarray, interval: float) -> tuple[float, np.ndarray]:
+    """``(interval, beats)``: the programme's beats (:func:`dp_beats`) at an interval that is their own period
+    (:func:`beats_period`).
+
+    The interval from the autocorrelation is the lag of its peak, which a piece's tempo changes pull off the
+    period of the beats themselves (measured 2.5-5 % fast on soft classical excerpts); the programme, held to
+    that interval by the tightness, then places beats that drift off the music's. So the interval is re-read as
+    the period of the beats found and the programme re-run, until the period moves by less than
+    :data:`SETTLE_TOL` (at most :data:`SETTLE_RUNS` re-runs); a period more than :data:`SETTLE_BOUND` off the
+    first interval is not followed (the tempo level is the autocorrelation's and the grid decision's)."""
+    beats = dp_beats(d, interval)
+    first = interval
+    for _ in range(SETTLE_RUNS):
+        if beats.size < SETTLE_MIN_BEATS:
+            break
+        period = beats_period(beats)
+        if abs(period / first - 1.0) >= SETTLE_BOUND or abs(period / interval - 1.0) < SETTLE_TOL:
+            break
+        interval = period
+        beats = dp_beats(d, interval)
+    return interval, beats
+
+
 def _snap(d: np.ndarray, frames: np.ndarray) -> np.ndarray:
     """Each beat moved one frame later when the raw ``d`` is higher there: the smoothing of L puts a
     sharp onset's peak a frame early (measured: -8 ms on clicks). A wider snap to raw maxima costs
@@ -101,10 +143,11 @@ def _snap(d: np.ndarray, frames: np.ndarray) -> np.ndarray:
     return np.where(d[nxt] > d[frames], nxt, frames)
 
 
-def dp_path(dt: np.ndarray, interval: float, half: int, floor: float, first: int, last: int):
-    """Beats of the dynamic programme (:func:`dp_beats`) on ``dt``, extended by the §2.4 walk before its first and
-    after its last beat, then weak leading/trailing beats trimmed. Returns ``(start, frames, n_back, coasted)``."""
-    core = dp_beats(dt, interval)
+def dp_path(dt: np.ndarray, interval: float, half: int, floor: float, first: int, last: int, core=None):
+    """Beats of the dynamic programme (:func:`dp_beats`; ``core``: its beats at ``interval`` when already known) on
+    ``dt``, extended by the §2.4 walk before its first and after its last beat, then weak leading/trailing beats
+    trimmed. Returns ``(start, frames, n_back, coasted)``."""
+    core = dp_beats(dt, interval) if core is None else core
     if core.size == 0:
         return robust_phase(dt, interval, half, floor, first, last)
     bwd, c_bwd = walk(dt, int(core[0]), -1, interval, half, floor, first, last)

@@ -20,7 +20,8 @@ Two methods share that structure (``BeatParams.method``):
     global choice instead of eq. (5) then §2.4 (measured: the walk kept a wrong
     phase through the first bars of the annotated waltz, F 0.84 against 0.96):
     the best-scoring beat sequence by dynamic programming over the whole piece
-    (:mod:`.beat_dp`, Ellis 2007), extended before its first and after its last
+    (:mod:`.beat_dp`, Ellis 2007) at an interval settled on the period of its own
+    beats, extended before its first and after its last
     beat by the §2.4 walk (a mild preference for the predicted time, coasting
     over pauses on the predicted grid, a slowly adapting interval, stopping
     where the music stops), then weak leading and trailing beats dropped (an
@@ -47,7 +48,7 @@ import scipy.ndimage
 import scipy.signal
 
 from .audio import to_mono
-from .beat_dp import dp_path
+from .beat_dp import dp_path, settle_interval
 from .beat_result import BeatResult
 from .beat_steps import (
     ONSET_FLOOR_FRACTION,
@@ -290,11 +291,12 @@ def _second_onset(name: str, x, n: int) -> np.ndarray | None:
 
 def _robust_beats(dt: np.ndarray, interval: float, params: BeatParams):
     """``(interval, half, start, frames, n_back, coasted)`` of the dynamic programme on ``dt``
-    (:func:`.beat_dp.dp_path`)."""
+    (:func:`.beat_dp.dp_path`) at the interval settled on the period of its beats (:func:`.beat_dp.settle_interval`)."""
+    interval, core = settle_interval(dt, interval)
     half = max(int(round(params.search_fraction * interval)), 1)
     dlevel = float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
     first, last = active_range(dt, dlevel)
-    return (interval, half) + dp_path(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel, first, last)
+    return (interval, half) + dp_path(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel, first, last, core=core)
 
 
 def _mel_beats(mel_onset, lag_lo: int, lag_hi: int, fps: float, params: BeatParams) -> tuple:

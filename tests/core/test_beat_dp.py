@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dance_keypose.core.beat_dp import TIGHTNESS, dp_beats, local_score
+from dance_keypose.core.beat_dp import SETTLE_TOL, TIGHTNESS, beats_period, dp_beats, local_score, settle_interval
 
 
 def _reference(d: np.ndarray, interval: float) -> np.ndarray:
@@ -43,3 +43,36 @@ def test_the_blocked_programme_is_the_recursion(seed):
     d = rng.random(n) ** 4
     d[np.arange(int(rng.integers(0, 5)), n, max(int(interval), 1))] += 1.0  # a pulse, not only noise
     np.testing.assert_array_equal(dp_beats(d, interval), _reference(d, interval))
+
+
+def _clicks(period: float, n: int = 3000, seed: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Onsets ``d`` of clicks every ``period`` frames (1-frame jitter) over a little noise, and the click frames."""
+    rng = np.random.default_rng(seed)
+    at = np.arange(40.0, n - 40, period)
+    at = np.round(at + rng.normal(0.0, 1.0, at.size)).astype(int)
+    d = 0.05 * rng.random(n)
+    d[at] += 1.0
+    return d, at
+
+
+@pytest.mark.parametrize("start", [48.0, 52.0, 53.0])
+def test_the_interval_settles_on_the_period_of_the_beats(start):
+    # an interval 4-6 % off the music's (the autocorrelation's peak pulled by tempo changes) is re-read from
+    # the beats the programme finds: the period of the clicks, and the beats on the clicks
+    d, at = _clicks(50.0)
+    interval, beats = settle_interval(d, start)
+    assert interval == pytest.approx(50.0, rel=SETTLE_TOL)
+    assert beats_period(beats) == pytest.approx(interval, rel=SETTLE_TOL)
+    assert np.isin(beats, np.concatenate([at, at + 1])).mean() > 0.95
+
+
+def test_an_interval_that_is_the_beats_period_is_kept_without_a_rerun():
+    d, _ = _clicks(50.0)
+    interval, beats = settle_interval(d, 50.0)
+    assert interval == 50.0
+    np.testing.assert_array_equal(beats, dp_beats(d, 50.0))
+
+
+def test_the_period_is_the_least_squares_slope():
+    assert beats_period(np.array([0, 10, 21, 30, 41])) == pytest.approx(np.polyfit(np.arange(5), [0, 10, 21, 30, 41],
+                                                                                   1)[0])

@@ -327,3 +327,22 @@ def test_real_music_with_human_annotations(folder, audio, annotation):
     # issues 2 and 11: at least librosa's F-measure on every file
     assert ours >= _librosa_f(samples, sr, truth, folder)
     assert res.tempo_bpm == pytest.approx(60.0 / np.median(np.diff(truth)), rel=TEMPO_TOL)
+
+
+def test_classical_excerpts_keep_the_period_of_their_beats():
+    """The autocorrelation's peak on these soft classical excerpts is 2.5-5 % fast (00066: 140.1 BPM against the
+    annotated 133.6, 00008: 141.4 against 136.1, the beats drifting off the music's): the interval settled on
+    the period of the programme's beats (:func:`dance_keypose.core.beat_dp.settle_interval`) is at the
+    annotated level and 00008's F rises from 0.418 (``docs/research/beat_accuracy_classical.md``)."""
+    from dance_keypose.core.audio import load_audio
+    from tests.conftest import shared_data
+
+    f = {}
+    for name in ("gtzan_classical_00066", "gtzan_classical_00008"):
+        path = shared_data("music", name)
+        samples, sr = load_audio(next(path.glob("*.flac")))
+        truth = np.loadtxt(next(path.glob("*.beats")), usecols=0, ndmin=1)
+        res = track_beats(samples, sr=sr)
+        assert res.tempo_bpm == pytest.approx(60.0 / np.median(np.diff(truth)), rel=0.04), name  # the level
+        f[name] = mir_eval.beat.f_measure(truth, res.beat_times_s)
+    assert f["gtzan_classical_00008"] > 0.55
