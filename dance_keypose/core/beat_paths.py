@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .beat_dp import dp_path
+from .beat_dp import dp_path, settle_interval
 from .beat_steps import ONSET_FLOOR_FRACTION, TEMPO_SMOOTH_FRAMES, active_range, gaussian_smooth, interval_robust
 from .params import BeatParams
 from .tempo_sections import WINDOW_S, join_sections, tempo_sections
@@ -33,11 +33,12 @@ def tempo_change_warning(frames, seams, n: int, fps: float) -> str:
 
 def _one_tempo(dt: np.ndarray, interval: float, params: BeatParams):
     """``(interval, half, start, frames, n_back, coasted)`` of the dynamic programme on ``dt``
-    (:func:`.beat_dp.dp_path`)."""
+    (:func:`.beat_dp.dp_path`) at the interval settled on the period of its beats (:func:`.beat_dp.settle_interval`)."""
+    interval, core = settle_interval(dt, interval)
     half = max(int(round(params.search_fraction * interval)), 1)
     dlevel = float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
     first, last = active_range(dt, dlevel)
-    return (interval, half) + dp_path(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel, first, last)
+    return (interval, half) + dp_path(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel, first, last, core=core)
 
 
 def _sections(dt: np.ndarray, smooth: np.ndarray, sections, lag_lo: int, lag_hi: int, fps: float,

@@ -20,7 +20,8 @@ Two methods share that structure (``BeatParams.method``):
     global choice instead of eq. (5) then §2.4 (measured: the walk kept a wrong
     phase through the first bars of the annotated waltz, F 0.84 against 0.96):
     the best-scoring beat sequence by dynamic programming over the whole piece
-    (:mod:`.beat_dp`, Ellis 2007), extended before its first and after its last
+    (:mod:`.beat_dp`, Ellis 2007) at an interval settled on the period of its own
+    beats, extended before its first and after its last
     beat by the §2.4 walk (a mild preference for the predicted time, coasting
     over pauses on the predicted grid, a slowly adapting interval, stopping
     where the music stops), then weak leading and trailing beats dropped (an
