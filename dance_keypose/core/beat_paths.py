@@ -5,6 +5,7 @@ one interval (:mod:`.beat_dp`), or, for music whose tempo changes, in sections e
 from __future__ import annotations
 
 import numpy as np
+import scipy.ndimage
 
 from .beat_dp import dp_path, settle_interval
 from .beat_steps import ONSET_FLOOR_FRACTION, TEMPO_SMOOTH_FRAMES, active_range, gaussian_smooth, interval_robust
@@ -36,9 +37,14 @@ def _one_tempo(dt: np.ndarray, interval: float, params: BeatParams):
     (:func:`.beat_dp.dp_path`) at the interval settled on the period of its beats (:func:`.beat_dp.settle_interval`)."""
     interval, core = settle_interval(dt, interval)
     half = max(int(round(params.search_fraction * interval)), 1)
-    dlevel = float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
+    dlevel = _level(dt)
     first, last = active_range(dt, dlevel)
     return (interval, half) + dp_path(dt, interval, half, ONSET_FLOOR_FRACTION * dlevel, first, last, core=core)
+
+
+def _level(dt: np.ndarray) -> float:
+    """The onsets' level: their 99th percentile (the floor of a coasted beat is a fraction of it)."""
+    return float(np.percentile(dt[dt > 0], 99)) if np.any(dt > 0) else float(dt.max())
 
 
 def _sections(dt: np.ndarray, smooth: np.ndarray, sections, lag_lo: int, lag_hi: int, fps: float,
@@ -48,17 +54,18 @@ def _sections(dt: np.ndarray, smooth: np.ndarray, sections, lag_lo: int, lag_hi:
     the beats joined where the tempo changes (the seams, :func:`.tempo_sections.join_sections`); ``interval`` is the
     beats' median interval."""
     margin = int(round(WINDOW_S * fps))
-    tracks, coasted = [], 0
+    tracks = []
     for a, b in sections:
         a, b = max(a - margin, 0), min(b + margin, dt.size)
         iv = interval_robust(smooth[a:b], lag_lo, min(lag_hi, (b - a - 3) // 2), fps, params.tempo_hint_bpm)
-        got = _one_tempo(dt[a:b], iv, params)
-        tracks.append(np.asarray(got[3], int) + a)
-        coasted += got[5]
+        tracks.append(np.asarray(_one_tempo(dt[a:b], iv, params)[3], int) + a)
     joined, seams = join_sections(tracks, sections, dt, margin)
     frames = joined.tolist()
     interval = float(np.median(np.diff(frames))) if len(frames) > 1 else float(lag_lo)
     half = max(int(round(params.search_fraction * interval)), 1)
+    # coasted: the beats kept with no onset near them (as :func:`.beat_dp.dp_path` counts; not those in the margins)
+    peak = scipy.ndimage.maximum_filter1d(dt, 2 * half + 1, mode="constant")
+    coasted = int(np.count_nonzero(peak[joined] < ONSET_FLOOR_FRACTION * _level(dt))) if joined.size else 0
     return interval, half, frames[0] if frames else 0, frames, 0, coasted, seams
 
 

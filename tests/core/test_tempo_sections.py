@@ -25,6 +25,7 @@ def test_a_tempo_change_is_tracked_at_both_tempi(before, after, style):
     assert len(change) == 1 and f"{before} -> {after} BPM" in change[0]
     said_s = float(change[0].split("at ")[1].split(" s")[0])
     assert abs(said_s - truth[39]) <= 60.0 / max(before, after)  # where the last beat of the old tempo is
+    assert not any("no onset" in w for w in res.warnings)  # the beats of the other tempo in a margin are not kept
 
 
 def test_a_click_track_that_changes_tempo_names_no_meter():
