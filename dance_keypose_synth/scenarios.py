@@ -24,6 +24,9 @@ Scenarios modelled on takes from elsewhere (issue 9), with known answers:
   use :meth:`Scenario.positions`.
 - ``other``: a deliberately different dancer: other proportions, Mixamo joint names, longer and
   shorter holds, a different movement style between holds, more tremor; it also travels.
+- ``travel_holds`` (issue 20, :mod:`.walking`): the dancer stands still at 8 whole-body holds and walks
+  3-4.5 m across the floor between them, the feet planting in turn, the arms swinging, paused or
+  dancing; the holds are the key poses (unlike ``travel``, where the whole dancer glides).
 - ``minjerk``: another generator altogether (:mod:`.minjerk`): one minimum-jerk movement of every
   joint group and of the root between holds of varying length (0.25-0.8 s), key beats every 1-4
   beats, other proportions; ``clean``'s music.
@@ -48,6 +51,8 @@ from .grid import beat_grid
 from .scenario import STANDING_S, Scenario, check_drift
 
 SCENARIOS = ("clean", "misstep", "fast", "drift", "travel", "gentle", "standing", "kinect", "other", "minjerk")
+#: Dancers who walk between whole-body holds (issue 20, :mod:`.walking`), also built by :func:`make_scenario`.
+WALK_SCENARIOS = ("travel_holds",)
 #: Scenarios of the beat-grid check (issue 11), also built by :func:`make_scenario`.
 BEAT_CHECK_SCENARIOS = ("double_time", "click_180", "offbeat")
 #: Music style of each scenario (:func:`~.music.render_music`); "folk" when not listed.
@@ -153,9 +158,11 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
 
     if name in FLOW_SCENARIOS:  # flowing dances with known moves (synth/flow.py); n_beats does not apply
         return make_flow_scenario(name, seed=seed, fps=fps, sr=sr, with_music=with_music, drift=drift)
+    if name == "travel_holds":  # walking between holds (synth/walking.py); n_beats, drift do not apply
+        return _travel_holds(seed=seed, fps=fps, sr=sr, with_music=with_music, speed=speed)
     if name not in SCENARIOS + BEAT_CHECK_SCENARIOS:
         raise InvalidInputError(f"unknown scenario {name!r}; choose one of "
-                                f"{SCENARIOS + BEAT_CHECK_SCENARIOS + tuple(FLOW_SCENARIOS)}")
+                                f"{SCENARIOS + BEAT_CHECK_SCENARIOS + WALK_SCENARIOS + tuple(FLOW_SCENARIOS)}")
     if not (np.isfinite(fps) and fps > 0):
         raise InvalidInputError(f"fps must be > 0, got {fps!r}")
     drift = DEFAULT_DRIFT[name] if drift is None else drift
@@ -189,6 +196,27 @@ def make_scenario(name: str, *, seed: int = 0, fps: float = 120.0, sr: int = 320
     return Scenario(name=name, take=take, samples=samples, sr=int(sr), beat_times_s=plan.beat_times_s,
                     key_pose_times_s=plan.beat_times_s[plan.key_beats], tempo_bpm=tempo,
                     drift=float(drift), capture_seed=seed if name == "kinect" else None)
+
+
+def _travel_holds(*, seed: int, fps: float, sr: int, with_music: bool, speed: float) -> Scenario:
+    """``travel_holds``: the dancer walks 3-4.5 m between 8 whole-body holds (:mod:`.walking`)."""
+    from dance_keypose.core.errors import InvalidInputError
+
+    from .walking import walk_between_holds
+
+    if not (np.isfinite(fps) and fps > 0):
+        raise InvalidInputError(f"fps must be > 0, got {fps!r}")
+    if not (np.isfinite(speed) and SPEED_RANGE[0] <= speed <= SPEED_RANGE[1]):
+        raise InvalidInputError(f"speed must be an overall speed level in {SPEED_RANGE}, got {speed!r}")
+    take, plan, tempo = walk_between_holds(seed, fps=fps, speed=float(speed))
+    samples = np.zeros(0, dtype=np.float32)
+    if with_music:
+        from .music import render_music
+
+        samples = np.asarray(render_music(plan.beat_times_s, sr=sr, duration_s=plan.duration_s, style="folk",
+                                          seed=seed))
+    return Scenario(name="travel_holds", take=take, samples=samples, sr=int(sr), beat_times_s=plan.beat_times_s,
+                    key_pose_times_s=plan.beat_times_s[plan.key_beats], tempo_bpm=tempo)
 
 
 def _restyle(name: str, plan: DancePlan, seed: int, standing_s: float, speed: float) -> DancePlan:
