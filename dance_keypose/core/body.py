@@ -10,12 +10,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 from scipy.interpolate import CubicSpline
-from scipy.ndimage import gaussian_filter1d, median_filter
+from scipy.ndimage import gaussian_filter1d
 
 from .errors import InvalidInputError
 from .params import ALL_ROLES, CM_ROLES, PARTS, REQUIRED_ROLES  # noqa: F401 (roles re-exported)
+from .travel import CmFrames, path_drift
 
 #: Parts measured also relative to the dancer's path with ``path_s`` (besides the CM): a planted
 #: foot that glides with the travel or a turn is still relative to the path.
@@ -306,8 +306,8 @@ def part_velocities(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
 
 
 def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
-                rate_hz: float = ANALYSIS_RATE_HZ, path_s: float | None = None
-                ) -> tuple[dict, np.ndarray, str]:
+                rate_hz: float = ANALYSIS_RATE_HZ, path_s: float | None = None, with_frames: bool = False
+                ) -> tuple:
     """Smoothed speeds of the parts of :data:`dance_keypose.core.params.PARTS` (§3.2.1).
 
     The positions (and the centre of mass) are interpolated onto the fixed grid of
@@ -328,6 +328,8 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
     sigma_s : float >= 0 or mapping role -> float, seconds
     rate_hz : float > 0, rate of the analysis grid
     path_s : float > 0, optional, seconds; None measures the CM in world space only (the paper)
+    with_frames : bool, also return the CM's velocity in its frames (:class:`.travel.CmFrames`:
+        world, relative to the drift with ``path_s``, relative to its support, the stiller foot)
 
     Returns
     -------
@@ -335,58 +337,27 @@ def part_speeds(arrays: Mapping[str, np.ndarray], *, fps: float, sigma_s,
     grid_s : np.ndarray [shape=(n_grid,)], the grid's times (s); ``1 / (grid_s[1] - grid_s[0])``
         is the rate actually used
     cm_method : str
+    cm_frames : :class:`.travel.CmFrames`, with ``with_frames`` only
     """
     vel, grid_s, method = part_velocities(arrays, fps=fps, sigma_s=sigma_s, rate_hz=rate_hz)
     rate = 1.0 / (grid_s[1] - grid_s[0])  # samples per second of the grid
     if path_s is not None:
         method += f"; also relative to the dancer's path (drift over {path_s:.2f} s)"
     speeds = {p: np.linalg.norm(v, axis=1) for p, v in vel.items()}
+    drift = None
     if path_s is not None:  # still in the world, or still relative to the path while travelling
         hands = [speeds[p] for p in ("hand_l", "hand_r")]
         still = (hands[0] < np.percentile(hands[0], 25)) & (hands[1] < np.percentile(hands[1], 25))
         drift = path_drift(vel["cm"], still, rate_hz=rate, window_s=path_s)
-        speeds["cm"] = np.minimum(speeds["cm"], np.linalg.norm(vel["cm"] - drift, axis=1))
         # the feet glide with the travel only, not with the drift's estimation noise
         lo_mps, hi_mps = FOOT_DRIFT_MPS
         travel = drift * np.clip((np.linalg.norm(drift, axis=1, keepdims=True) - lo_mps) / (hi_mps - lo_mps), 0, 1)
         for p in PATH_FEET:
             speeds[p] = np.minimum(speeds[p], np.linalg.norm(vel[p] - travel, axis=1))
-    return speeds, grid_s, method
-
-
-def path_drift(cm_velocity_mps: np.ndarray, still: np.ndarray, *, rate_hz: float,
-               window_s: float) -> np.ndarray:
-    """The dancer's slow drift across the floor, ``(n, 3)`` m/s.
-
-    The running median, over ``window_s``, of the CM velocity at the samples where the dancer's
-    shape is still (``still``: both hands still in the body frame) -- in a hold the CM moves only
-    with the travel -- and of every sample where the window holds no still sample. Computed at
-    about 10 Hz, Gaussian-smoothed over an eighth of the window and interpolated back.
-
-    Parameters
-    ----------
-    cm_velocity_mps : np.ndarray [shape=(n, 3)], m/s on a grid of ``rate_hz``
-    still : np.ndarray [shape=(n,), bool]
-    """
-    step = max(1, int(round(rate_hz / 10.0)))
-    coarse, quiet = cm_velocity_mps[::step], still[::step]
-    half = max(1, int(round(window_s * rate_hz / step / 2)))
-    size = 2 * half + 1
-    pad = np.full((half, 3), np.nan)
-    masked = np.concatenate([pad, np.where(quiet[:, None], coarse, np.nan), pad])
-    windows = sliding_window_view(masked, size, axis=0)  # (n, 3, size)
-    has_still = np.any(np.isfinite(windows[:, 0, :]), axis=1)
-    med = (median_filter(coarse, size=(size, 1), mode="nearest") if not has_still.all()
-           else np.empty_like(coarse))  # the plain median where a window holds no still sample
-    if has_still.any():  # median of the finite samples of each window (NaN sorts last)
-        ordered = np.sort(windows[has_still], axis=-1)
-        k = np.isfinite(ordered[:, :1, :]).sum(axis=-1, keepdims=True)  # (m, 1, 1), same on every axis
-        lo = np.take_along_axis(ordered, np.broadcast_to((k - 1) // 2, ordered.shape[:2] + (1,)), axis=-1)
-        hi = np.take_along_axis(ordered, np.broadcast_to(k // 2, ordered.shape[:2] + (1,)), axis=-1)
-        med[has_still] = 0.5 * (lo + hi)[..., 0]
-    med = gaussian_filter1d(med, half / 4.0, axis=0, mode="nearest")
-    t = np.arange(cm_velocity_mps.shape[0])
-    return np.stack([np.interp(t, t[::step], med[:, k]) for k in range(3)], axis=1)
+    frames = CmFrames.of(vel["cm"], drift=drift, feet=[vel[p] for p in PATH_FEET],
+                         foot_speeds=[speeds[p] for p in PATH_FEET])
+    speeds["cm"] = frames.speed()
+    return (speeds, grid_s, method, frames) if with_frames else (speeds, grid_s, method)
 
 
 def at_frames(values: np.ndarray, grid_s: np.ndarray, *, n_frames: int, fps: float) -> np.ndarray:

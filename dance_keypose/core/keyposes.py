@@ -37,8 +37,13 @@ reaches the window of the beat nearest to its candidate (a stop lasting past its
 the next beat's: a slow start after a hold is no new stop); and in the music modes the body must rest
 as a whole at one instant of the window (the paper's "stop at the same time": the CM and
 ``min_components`` components each in one of their stops at the same sample,
-:func:`.candidates.body_stopped`), not each part at its own moment. The key pose's time stays the
-beat; the pose held there is at the window's stillest instant (``pose_times_s``, :mod:`.pose_times`).
+:func:`.candidates.body_stopped`), not each part at its own moment; and a stop of the CM stays in
+place over the beat's window centred on it (its displacement there, in the world or relative to
+its support, the stiller foot, below ``min_speed`` per second: :meth:`.travel.CmFrames.net_speed`),
+so that the CM slowing at each step of a dancer who walks between holds is no stop -- it travels
+on over the planted foot (in the modes without music, over ``coincidence_window_s``). The key
+pose's time stays the beat; the pose held there is at the window's stillest instant
+(``pose_times_s``, :mod:`.pose_times`).
 The paper's absolute thresholds keep the rules as printed.
 Gaps (untracked frames) are never a stop nor motion: there the speed is held between the part's
 two thresholds, feet are not planted, rise/decay points at a gap's edge do not count, and a beat
@@ -141,8 +146,8 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
                         if beats.size >= 2 and mode in MUSIC_MODES else PATH_S)
 
     # §3.2.1 on the fixed analysis grid: the same samples whatever the take's frame rate
-    grid_speeds, grid_s, cm_method = body.part_speeds(cleaned, fps=fps, sigma_s=cleaned_by.sigma_s,
-                                                      path_s=path_s)
+    grid_speeds, grid_s, cm_method, cm_frames = body.part_speeds(cleaned, fps=fps, sigma_s=cleaned_by.sigma_s,
+                                                                 path_s=path_s, with_frames=True)
     rate = 1.0 / (grid_s[1] - grid_s[0])  # samples per second of the grid
     speeds = {p: body.at_frames(grid_speeds[p], grid_s, n_frames=n_frames, fps=fps) for p in PARTS}
     valid = _valid_on_grid(cleaned_by, grid_s, fps=fps, rate=rate)
@@ -160,6 +165,17 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     # in a gap the speed sits between the thresholds: neither a stop nor a maximum between stops
     analysed = {p: np.where(valid, grid_speeds[p], 0.5 * (lo[p] + hi[p])) for p in PARTS}
 
+    # beat windows (§3.2.3): a fraction of the local beat interval
+    if beats.size >= 2:
+        iv = np.diff(beats)
+        local_iv = np.concatenate([[iv[0]], 0.5 * (iv[:-1] + iv[1:]), [iv[-1]]])
+        half_s = params.window_fraction * local_iv
+        thr["window_s"] = float(np.median(half_s))
+    else:
+        half_s = np.full(beats.size, params.coincidence_window_s)
+        thr["window_s"] = float(params.coincidence_window_s)
+        if beats.size == 1:
+            warnings.append("only one beat: the beat window falls back to coincidence_window_s")
     # §3.2.2 candidates
     candidates: dict[str, np.ndarray] = {}
     planted: dict[str, np.ndarray] = {}
@@ -173,6 +189,12 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         idx, a, b = stop_candidates(analysed[part], min_speed_mps=lo[part], max_speed_mps=hi[part],
                                     min_rise_mps=rise, centre="run" if rise is None else "stillness",
                                     moved=moved, extents=True)
+        if take and part == "cm":  # a stop of the CM stays in place over the window, not a dip between steps
+            on_beats = mode in MUSIC_MODES and beats.size > 0  # else the no-music window
+            stays = _cm_stays(cm_frames, idx, beats if on_beats else np.zeros(1),
+                              half_s if on_beats else np.full(1, params.coincidence_window_s),
+                              rate=rate, min_speed_mps=lo["cm"])
+            idx, a, b = idx[stays], a[stays], b[stays]
         candidates[part] = grid_s[idx]
         extents[part] = (grid_s[idx], a / rate, (b - 1) / rate)
     for part in FEET:
@@ -182,17 +204,6 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
         events = np.sort(np.concatenate([rises, decays]))
         candidates[part] = grid_s[events[~near_gap[events]]]
 
-    # beat windows (§3.2.3): a fraction of the local beat interval
-    if beats.size >= 2:
-        iv = np.diff(beats)
-        local_iv = np.concatenate([[iv[0]], 0.5 * (iv[:-1] + iv[1:]), [iv[-1]]])
-        half_s = params.window_fraction * local_iv
-        thr["window_s"] = float(np.median(half_s))
-    else:
-        half_s = np.full(beats.size, params.coincidence_window_s)
-        thr["window_s"] = float(params.coincidence_window_s)
-        if beats.size == 1:
-            warnings.append("only one beat: the beat window falls back to coincidence_window_s")
     # take thresholds: a hand or the CM is stopped at a beat when one of its stops (the run below
     # min_speed holding a candidate) overlaps the window, each stop serving only the beat nearest its
     # candidate; and the body must rest as a whole at one instant of the window: the CM and the
@@ -251,6 +262,19 @@ def _valid_on_grid(cleaned_by: Cleaning, grid_s: np.ndarray, *, fps: float, rate
     touched = np.interp(grid_s, np.arange(gap.size) / fps, gap.astype(float)) > 0
     widen = int(np.ceil(2.0 * max(cleaned_by.sigma_s.values(), default=0.0) * rate))
     return ~(binary_dilation(touched, iterations=widen) if widen > 0 else touched)
+
+
+def _cm_stays(frames, idx, beats, half_s, *, rate, min_speed_mps) -> np.ndarray:
+    """``(n_stops,)`` bool: the CM's stops (candidates ``idx``, grid samples) whose displacement over the
+    window centred on them, the half-width of the nearest beats' windows (:meth:`.travel.CmFrames.net_speed`),
+    is below ``min_speed_mps`` per second: the CM stays put there rather than slowing on its way.
+    ``beats``, ``half_s``: the windows' times and half-widths (one of each: one width everywhere)."""
+    if idx.size == 0:
+        return np.ones(0, dtype=bool)
+    half = np.interp(idx / rate, beats, half_s)
+    h = np.maximum(np.rint(half * rate).astype(np.int64), 1)
+    n = frames.world.shape[0]
+    return frames.net_speed(np.clip(idx - h, 0, n), np.clip(idx + h + 1, 0, n), rate) <= min_speed_mps
 
 
 def _refine_with_beats(beats, stopped_at_beat, mode, min_components, last_s, untracked, at_rest=None):

@@ -6,6 +6,11 @@ import importlib.util
 
 from tests.conftest import ROOT, shared_data
 
+#: Least key poses per minute (``paper``, defaults) on the Dance-with-Melody takes: measured 5.9
+#: (cha-cha) and 4.9 (waltz) since a stop of the CM must stay in place over the beat's window
+#: (issue 20; 8.3 and 7.3 before, issue 9's target was 6-90 per minute; tests/core/test_keyposes_rest.py).
+REAL_RATE_MIN = {"DANCE_C_8": 5.5, "DANCE_W_14": 4.5}
+
 
 def eval_real():
     """``tools/eval_real.py`` as a module (it loads the takes and measures the stillness)."""

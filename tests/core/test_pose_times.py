@@ -11,6 +11,7 @@ from dance_keypose.core.params import KeyPoseParams
 from dance_keypose.core.pose_times import TIE_TOLERANCE, body_stillness, held_pose_times
 from dance_keypose_synth import make_scenario
 from tests.conftest import make_scenes_module
+from tests.core.real_takes import REAL_RATE_MIN
 
 RATE = 120.0  # the analysis grid (body.ANALYSIS_RATE_HZ)
 PERIOD_S = 0.48  # the built dancer stops every 0.48 s (12 frames at 25 fps)
@@ -130,7 +131,8 @@ def test_sample_scene_holds_are_on_their_beats(spec):
 
 
 #: Issue 9's stillness target on the Dance-with-Melody takes, read at the held pose (README "Key poses
-#: on real takes"; measured 0.33 on the cha-cha, 0.25 on the waltz, 0.64 and 0.38 at the beat frames).
+#: on real takes"; measured 0.33 on the cha-cha, 0.18 on the waltz, 0.64 and 0.29 at the beat frames; 0.25
+#: and 0.37 on the waltz before a stop of the CM had to stay in place over the window, issue 20).
 HELD_STILLNESS_MAX = 0.6
 
 
@@ -145,7 +147,7 @@ def test_dance_with_melody_held_poses_are_still(take):
     res = detect_key_poses(pos, fps=tool.MOTION_FPS, beat_times_s=beats)
     at_pose, _ = tool.stillness(res, at="pose")
     at_beat, _ = tool.stillness(res, at="beat")
-    assert 6.0 <= res.key_pose_times_s.size / (n / tool.MOTION_FPS / 60.0) <= 90.0
+    assert REAL_RATE_MIN[take] <= res.key_pose_times_s.size / (n / tool.MOTION_FPS / 60.0) <= 90.0
     assert at_pose <= HELD_STILLNESS_MAX and at_pose < at_beat, (at_pose, at_beat)
     offsets = np.floor(res.pose_times_s * tool.MOTION_FPS + 0.5) - res.key_pose_indices
     assert np.all(np.abs(offsets) <= np.ceil(res.thresholds["window_s"] * tool.MOTION_FPS) + 1), offsets

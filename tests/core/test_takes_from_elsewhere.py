@@ -1,5 +1,6 @@
 """Issue 9: takes unlike our own -- travel, gentle movement, a standing start, Kinect-like capture,
-other speed levels, another dancer -- and the cleaning of noisy, gappy capture.
+other speed levels, another dancer, (issue 20) a dancer walking between holds -- and the cleaning
+of noisy, gappy capture.
 
 Run with ``-s`` to see the F per seed (``| scenario | speed | fps | F seeds 0/1/2 | mean |``).
 
@@ -24,8 +25,10 @@ from dance_keypose_synth.variants import kinect_capture
 SEEDS = (0, 1, 2)
 SPEEDS = (0.5, 1.0, 2.0)
 #: scenario -> (fps, least mean F over the seeds)
+#: ``travel_holds`` (issue 20: walking between whole-body holds) 0.5x/1x/2x 0.963/0.980/1.0 with the
+#: CM's stop staying in place over the beat's window; 0.819/0.928/0.943 before (steps as key poses).
 TARGETS = {"travel": (120.0, 0.95), "gentle": (120.0, 0.95), "standing": (120.0, 0.95),
-           "kinect": (24.0, 0.95), "fast": (120.0, 0.9)}
+           "kinect": (24.0, 0.95), "fast": (120.0, 0.9), "travel_holds": (120.0, 0.95)}
 WORST_SEED_F_MIN = 0.85
 #: Deliberately different dancers per speed level: least mean F over the seeds, the level measured
 #: (``-s`` prints it), kept from getting worse; short of the 0.95 target where below it.
