@@ -161,11 +161,12 @@ def _minjerk(x):
 
 def _progress(t, a, b, plants, swing, depth):
     """Share (0..1) of a walk over ``[a, b]`` covered at each time: the speed eases in until the
-    first foot is down and out after the last, and dips by ``depth`` at each foot plant."""
+    first foot is down and out after the last, and dips by ``depth`` at each foot plant but the last."""
     up = _smoothstep((t - a) / max(plants[0] - a, 1e-3))
     down = 1.0 - _smoothstep((t - (plants[-1] - 0.5 * swing)) / max(b - plants[-1] + 0.5 * swing, 1e-3))
     sigma = 0.25 * float(np.median(np.diff(plants))) if plants.size > 1 else 0.25 * (b - a)
-    dips = np.sum([np.exp(-0.5 * ((t - tp) / sigma) ** 2) for tp in plants], axis=0)
+    # no dip at the last plant: from there the body slows into the hold
+    dips = np.sum([np.exp(-0.5 * ((t - tp) / sigma) ** 2) for tp in plants[:-1]] + [np.zeros(t.size)], axis=0)
     speed = np.where((t >= a) & (t <= b), up * down * (1.0 - depth * np.minimum(dips, 1.0)), 0.0)
     done = np.cumsum(speed)
     return done / max(done[-1], 1e-12)
