@@ -37,11 +37,12 @@ reaches the window of the beat nearest to its candidate (a stop lasting past its
 the next beat's: a slow start after a hold is no new stop); and in the music modes the body must rest
 as a whole at one instant of the window (the paper's "stop at the same time": the CM and
 ``min_components`` components each in one of their stops at the same sample,
-:func:`.candidates.body_stopped`), not each part at its own moment; and a stop of the CM stays in
-place over the beat's window centred on it (its displacement there, in the world or relative to
-its support, the stiller foot, below ``min_speed`` per second: :meth:`.travel.CmFrames.net_speed`),
-so that the CM slowing at each step of a dancer who walks between holds is no stop -- it travels
-on over the planted foot (in the modes without music, over ``coincidence_window_s``). The key
+:func:`.candidates.body_stopped`), not each part at its own moment; and a dip of the CM at a walking
+step is no stop of it: when, during the dip or the beat's window centred on it, one foot lands
+while the other is planted and the CM travels on over the window (its displacement there, in the
+world or relative to its support, the stiller foot, above ``min_speed`` per second:
+:meth:`.travel.CmFrames.net_speed`; in the modes without music, over ``coincidence_window_s``), so
+that a dancer who walks between holds, slowing at each step, has no key pose there. The key
 pose's time stays the beat; the pose held there is at the window's stillest instant
 (``pose_times_s``, :mod:`.pose_times`).
 The paper's absolute thresholds keep the rules as printed.
@@ -184,25 +185,26 @@ def detect_key_poses(positions: Mapping[str, np.ndarray], *, fps: float, beat_ti
     extents = {}  # take thresholds: each stop's candidate, first and last time (s)
     # take thresholds, criterion 2: minima with a movement of the body between them are two stops
     moved = np.any([analysed[p] > hi[p] for p in MOVING_PARTS], axis=0) if take else None
+    landings = {}  # each foot's decay points: where a step of it ends
+    for part in FEET:
+        rises, landings[part], planted[part] = foot_events(analysed[part], fps=rate, min_speed_mps=lo[part],
+                                                           foot_length_m=thr["foot_length_m"])
+        planted[part] &= valid
+        events = np.sort(np.concatenate([rises, landings[part]]))
+        candidates[part] = grid_s[events[~near_gap[events]]]
     for part in _HAND_LIKE:
         rise = thr.get(f"min_rise_mps/{part}")  # take thresholds (see .thresholds)
         idx, a, b = stop_candidates(analysed[part], min_speed_mps=lo[part], max_speed_mps=hi[part],
                                     min_rise_mps=rise, centre="run" if rise is None else "stillness",
                                     moved=moved, extents=True)
-        if take and part == "cm":  # a stop of the CM stays in place over the window, not a dip between steps
+        if take and part == "cm":  # a dip of the CM at a walking step is no stop
             on_beats = mode in MUSIC_MODES and beats.size > 0  # else the no-music window
-            stays = _cm_stays(cm_frames, idx, beats if on_beats else np.zeros(1),
-                              half_s if on_beats else np.full(1, params.coincidence_window_s),
-                              rate=rate, min_speed_mps=lo["cm"])
-            idx, a, b = idx[stays], a[stays], b[stays]
+            step = _walking_steps(cm_frames, idx, a, b, beats if on_beats else np.zeros(1),
+                                  half_s if on_beats else np.full(1, params.coincidence_window_s),
+                                  landings, planted, rate=rate, min_speed_mps=lo["cm"])
+            idx, a, b = idx[~step], a[~step], b[~step]
         candidates[part] = grid_s[idx]
         extents[part] = (grid_s[idx], a / rate, (b - 1) / rate)
-    for part in FEET:
-        rises, decays, planted[part] = foot_events(analysed[part], fps=rate, min_speed_mps=lo[part],
-                                                   foot_length_m=thr["foot_length_m"])
-        planted[part] &= valid
-        events = np.sort(np.concatenate([rises, decays]))
-        candidates[part] = grid_s[events[~near_gap[events]]]
 
     # take thresholds: a hand or the CM is stopped at a beat when one of its stops (the run below
     # min_speed holding a candidate) overlaps the window, each stop serving only the beat nearest its
@@ -264,17 +266,28 @@ def _valid_on_grid(cleaned_by: Cleaning, grid_s: np.ndarray, *, fps: float, rate
     return ~(binary_dilation(touched, iterations=widen) if widen > 0 else touched)
 
 
-def _cm_stays(frames, idx, beats, half_s, *, rate, min_speed_mps) -> np.ndarray:
-    """``(n_stops,)`` bool: the CM's stops (candidates ``idx``, grid samples) whose displacement over the
-    window centred on them, the half-width of the nearest beats' windows (:meth:`.travel.CmFrames.net_speed`),
-    is below ``min_speed_mps`` per second: the CM stays put there rather than slowing on its way.
-    ``beats``, ``half_s``: the windows' times and half-widths (one of each: one width everywhere)."""
+def _walking_steps(frames, idx, start, stop, beats, half_s, landings, planted, *, rate,
+                   min_speed_mps) -> np.ndarray:
+    """``(n_stops,)`` bool: the CM's stops (candidates ``idx``, runs ``[start, stop)``, grid samples)
+    that are a walking step: during the stop or the window centred on it (the half-width of the
+    nearest beats' windows; ``beats``, ``half_s`` of one value each: one width everywhere) one foot
+    lands (a decay point) while the other is planted, and the CM travels on -- its displacement over
+    the window, in the world or relative to its support (:meth:`.travel.CmFrames.net_speed`), is
+    above ``min_speed_mps`` per second."""
     if idx.size == 0:
-        return np.ones(0, dtype=bool)
+        return np.zeros(0, dtype=bool)
     half = np.interp(idx / rate, beats, half_s)
     h = np.maximum(np.rint(half * rate).astype(np.int64), 1)
     n = frames.world.shape[0]
-    return frames.net_speed(np.clip(idx - h, 0, n), np.clip(idx + h + 1, 0, n), rate) <= min_speed_mps
+    lo, hi = np.clip(idx - h, 0, n), np.clip(idx + h + 1, 0, n)
+    spans = list(zip(np.minimum(lo, start), np.maximum(hi, stop)))
+    lands = {f: np.array([np.any((d >= a) & (d < b)) for a, b in spans]) for f, d in landings.items()}
+    onto = np.zeros(idx.size, dtype=bool)  # exactly one foot lands, the other down when it does
+    for f, g in (FEET, FEET[::-1]):
+        d = landings[f]
+        down = np.array([np.any(planted[g][d[(d >= a) & (d < b)]]) for a, b in spans])
+        onto |= lands[f] & ~lands[g] & down
+    return onto & (frames.net_speed(lo, hi, rate) > min_speed_mps)
 
 
 def _refine_with_beats(beats, stopped_at_beat, mode, min_components, last_s, untracked, at_rest=None):

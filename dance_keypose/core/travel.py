@@ -10,10 +10,10 @@ and the key-pose rules (:mod:`.keyposes`):
 - :meth:`CmFrames.speed`, the CM's speed: the lower of its world speed and its speed relative to
   the drift (``min(|v|, |v - drift|)``, ``cm_frame="path"``);
 - :meth:`CmFrames.net_speed`, the CM's displacement over a span per second (``|sum v dt| / span``),
-  the lower of its displacement in the world and relative to its support: a stop of the CM stays
-  in place over the beat's window -- on the spot (world) or gliding with the feet (support) -- while
-  a dip of the CM's speed between two steps passes through: the CM travels on over the planted
-  foot, whatever the drift (a walking dancer's drift follows the walk, the feet do not).
+  the lower of its displacement in the world and relative to its support: a dip of the CM's speed
+  at a walking step passes through -- the CM travels on over the planted foot, whatever the drift
+  (a walking dancer's drift follows the walk, the feet do not) -- while a hold stays in place, on
+  the spot (world) or gliding with the feet (support); :mod:`.keyposes` (``_walking_steps``).
 """
 
 from __future__ import annotations

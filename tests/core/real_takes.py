@@ -6,10 +6,10 @@ import importlib.util
 
 from tests.conftest import ROOT, shared_data
 
-#: Least key poses per minute (``paper``, defaults) on the Dance-with-Melody takes: measured 5.9
-#: (cha-cha) and 4.9 (waltz) since a stop of the CM must stay in place over the beat's window
-#: (issue 20; 8.3 and 7.3 before, issue 9's target was 6-90 per minute; tests/core/test_keyposes_rest.py).
-REAL_RATE_MIN = {"DANCE_C_8": 5.5, "DANCE_W_14": 4.5}
+#: Least key poses per minute (``paper``, defaults) on the Dance-with-Melody takes: issue 9's 6 (its
+#: target 6-90 per minute), but 4.5 on the waltz, measured 4.9 since a dip of the CM at a walking step
+#: is no stop (issue 20; 7.3 before; tests/core/test_keyposes_rest.py); the cha-cha 7.1 (8.3 before).
+REAL_RATE_MIN = {"DANCE_C_8": 6.0, "DANCE_W_14": 4.5}
 
 
 def eval_real():

@@ -127,11 +127,10 @@ def test_parts_resting_at_different_moments_of_the_window_are_no_key_pose():
 #: and stillness (median whole-body speed at the key poses over the take's median), measured: the
 #: waltz 8.6/min at 0.38 meets issue 9's target (6-90 per minute, <= 0.6); the cha-cha 8.3/min at
 #: 0.64 misses it (README "Key poses on real takes"); before the body-at-rest rules 11.8/min at 0.67
-#: and 8.6/min at 0.74. Each is kept from getting worse. Since a stop of the CM must stay in place
-#: over the beat's window (issue 20, core/travel.py: the CM slowing at a step is no stop), the
-#: cha-cha 5.9/min at 0.64 and the waltz 4.9/min at 0.29 (7.3/min at 0.37 just before): the key
-#: poses dropped had the CM travelling on at 1.1-2.6x its min speed over the window (chasse and
-#: waltz steps); both now below issue 9's 6/min: the floor is the rate measured (``REAL_RATE_MIN``).
+#: and 8.6/min at 0.74. Each is kept from getting worse. Since a dip of the CM at a walking step is
+#: no stop (issue 20: one foot lands while the other is down and the CM travels on over the window),
+#: the cha-cha 7.1/min at 0.62 and the waltz 4.9/min at 0.29 (8.3/min at 0.64 and 7.3/min at 0.37
+#: just before): the waltz's steps are no longer key poses, below issue 9's 6/min (``REAL_RATE_MIN``).
 REAL_STILLNESS_MAX = {"DANCE_C_8": 0.65, "DANCE_W_14": 0.6}
 
 

@@ -131,8 +131,8 @@ def test_sample_scene_holds_are_on_their_beats(spec):
 
 
 #: Issue 9's stillness target on the Dance-with-Melody takes, read at the held pose (README "Key poses
-#: on real takes"; measured 0.33 on the cha-cha, 0.18 on the waltz, 0.64 and 0.29 at the beat frames; 0.25
-#: and 0.37 on the waltz before a stop of the CM had to stay in place over the window, issue 20).
+#: on real takes"; measured 0.38 on the cha-cha, 0.18 on the waltz, 0.62 and 0.29 at the beat frames;
+#: 0.33, 0.25, 0.64 and 0.37 before a dip of the CM at a walking step was no stop, issue 20).
 HELD_STILLNESS_MAX = 0.6
 
 

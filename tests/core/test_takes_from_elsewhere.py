@@ -25,10 +25,10 @@ from dance_keypose_synth.variants import kinect_capture
 SEEDS = (0, 1, 2)
 SPEEDS = (0.5, 1.0, 2.0)
 #: scenario -> (fps, least mean F over the seeds)
-#: ``travel_holds`` (issue 20: walking between whole-body holds) 0.5x/1x/2x 0.963/0.980/1.0 with the
-#: CM's stop staying in place over the beat's window; 0.819/0.928/0.943 before (steps as key poses).
+#: ``travel_holds`` (issue 20: walking between whole-body holds; its target F >= 0.9) 0.5x/1x/2x
+#: 0.980/1.0/0.980 since a dip of the CM at a walking step is no stop; 0.817/0.943/0.943 before.
 TARGETS = {"travel": (120.0, 0.95), "gentle": (120.0, 0.95), "standing": (120.0, 0.95),
-           "kinect": (24.0, 0.95), "fast": (120.0, 0.9), "travel_holds": (120.0, 0.95)}
+           "kinect": (24.0, 0.95), "fast": (120.0, 0.9), "travel_holds": (120.0, 0.9)}
 WORST_SEED_F_MIN = 0.85
 #: Deliberately different dancers per speed level: least mean F over the seeds, the level measured
 #: (``-s`` prints it), kept from getting worse; short of the 0.95 target where below it.
