@@ -148,3 +148,44 @@ def test_odd_rate_keeps_onset_times(sr):
     for t in times_s:
         k = int(round(t * ob.fps))
         assert np.argmax(d[k - 5:k + 6]) - 5 in (-1, 0, 1, 2)  # eq. (1): the rise spans t..t+1
+
+
+def _all_views(x, sr):
+    from dance_keypose.core.harmony import chroma_weights
+    from dance_keypose.core.mel import MelDb
+
+    n_window, _ = onsets.stft_sizes(window_s=P.window_s, hop_s=P.hop_s)
+    freqs = onsets.bin_frequencies(n_window)
+    return onsets.onset_bands(x, sr=sr, window_s=P.window_s, hop_s=P.hop_s, bands_hz=((0.0, 16000.0), (20.0, 250.0)),
+                              compression=1e4, chroma_weights=chroma_weights(freqs), mel=MelDb(freqs))
+
+
+def test_blocks_side_by_side_equal_blocks_in_turn(monkeypatch):
+    """Two threads write each block's frames (bands, chroma, mel) exactly as one thread does."""
+    x, sr = _noise_bursts()
+    monkeypatch.setattr(onsets, "BLOCK_FRAMES", 37)
+    monkeypatch.setattr(onsets, "MAX_THREADS", 1)
+    one = _all_views(x, sr)
+    monkeypatch.setattr(onsets, "MAX_THREADS", 2)
+    monkeypatch.setattr(onsets.os, "cpu_count", lambda: 2)
+    two = _all_views(x, sr)
+    for a, b in ((one.band_onsets, two.band_onsets), (one.chroma, two.chroma), (one.mel_onset, two.mel_onset)):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_a_progress_that_cancels_stops_the_blocks(monkeypatch):
+    """A cancel raised from the progress callback ends the work after the blocks in flight, not all of them."""
+    x, sr = _noise_bursts()
+    monkeypatch.setattr(onsets, "BLOCK_FRAMES", 16)
+    monkeypatch.setattr(onsets.os, "cpu_count", lambda: 2)
+    done = []
+    real = onsets._power_block
+    monkeypatch.setattr(onsets, "_power_block", lambda *a: done.append(1) or real(*a))
+
+    def cancel(fraction):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        onsets.onset_bands(x, sr=sr, window_s=P.window_s, hop_s=P.hop_s, progress=cancel)
+    n_blocks = -(-(int(x.size / 256) - 1) // 16)
+    assert len(done) <= onsets.MAX_THREADS + 1 < n_blocks
