@@ -39,7 +39,8 @@ class GridDecision:
     ----------
     grid : BeatGrid, on the caller's clock (the take's seconds)
     record : mapping, what the check said and corrected (the report's ``beat_check``): ``method``, and with
-        ``motion`` ``verdict``, ``ratio``, ``motion_tempo_bpm``, ``phase_offset_beats``, ``confidence``,
+        ``motion`` ``verdict``, ``ratio``, ``motion_tempo_bpm``, ``phase_offset_beats``, ``confidence`` (0..1: of the
+        grid in use against the best other grid, on the music and the dancer together; ``verdict`` is the dancer's),
         ``corrected``, ``why``, ``tempo_before_bpm``, ``n_beats_before`` (corrected: ``correction``,
         ``tempo_after_bpm``, ``n_beats_after``, ``meter_after``)
     warnings : tuple of str

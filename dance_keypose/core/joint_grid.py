@@ -105,10 +105,13 @@ def joint_choice(beats: BeatGrid, candidates, positions, *, fps: float, evidence
               "dancer_score": round(float(on_joint.score), 3), "music_score": round(float(joint.chosen.music_score), 3),
               "why": joint.why, "grid_why": joint.why, "alternatives": alternatives_record(joint, start_s=-start_s)}
     if _same_grid(music, joint.chosen):
-        others = [support(c.times_s).score for c in cands if not _same_grid(c, music)]
-        lead = on_music.score - max(others, default=0.0)
+        others = [(c, support(c.times_s).score) for c in cands if not _same_grid(c, music)]
+        lead = on_music.score - max([s for _, s in others], default=0.0)  # the dancer's own preference
+        # the confidence is the grid kept's, against the best other grid, on the music and the dancer together
+        # (a dancer who prefers another grid and is outweighed by the music leaves it "unsure", not confident)
+        margin = music.music_score + on_music.score - max([c.music_score + s for c, s in others], default=np.inf)
         record.update(verdict="agree" if lead > 0 else "unsure", ratio="1", corrected=False,
-                      confidence=float(1.0 / (1.0 + 10.0 ** -abs(lead))) if on_music.score else 0.0,
+                      confidence=float(1.0 / (1.0 + 10.0 ** -margin)) if on_music.score else 0.0,
                       motion_tempo_bpm=float(music.tempo_bpm), phase_offset_beats=0.0)
         return beats, record, ()
     verdict, ratio = _verdict(music, joint.chosen)

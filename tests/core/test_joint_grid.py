@@ -69,6 +69,11 @@ def test_stops_on_every_other_beat_of_a_hi_hat_are_weak_evidence_of_half_its_tem
     grid, truth = a.grid.seconds(), np.asarray(sc.beat_times_s)
     assert np.all(np.min(np.abs(truth[:, None] - grid[None, :]), axis=1) <= 0.07)
     assert a.check["alternatives"][0]["tempo_bpm"] == pytest.approx(66.0, rel=0.02)
+    # the dancer prefers 66 ("unsure"); the confidence is the kept grid's against 66 on both together, not how
+    # strongly the dancer disagrees (it read 0.9999988 beside "unsure")
+    kept = a.check["music_score"] + a.check["dancer_score"]
+    assert a.check["verdict"] == "unsure" and 0.5 < a.check["confidence"] < 0.99
+    assert a.check["confidence"] < 1.0 / (1.0 + 10.0 ** -kept)
 
 
 @pytest.mark.parametrize("seed, n_beats", [(1, 6), (1, 8), (2, 8), (2, 10), (2, 12)])
