@@ -15,10 +15,7 @@ is padded by half a window at both ends), so its time is ``t / fps`` seconds.
 
 from __future__ import annotations
 
-import collections
-import concurrent.futures
 import numbers
-import os
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -26,6 +23,7 @@ import numpy as np
 import scipy.fft
 import scipy.signal
 
+from .block_threads import in_threads
 from .errors import InvalidInputError
 from .harmony import CHROMA_STEP, fold_chroma
 
@@ -37,8 +35,6 @@ GAUSS_STD_FRACTION = 1.0 / 6.0
 #: passes of eqs. (1)-(3) over a block stay in the processor's cache (measured: 2048 frames, 2 MB, about 10 %
 #: slower on the whole tracking; the results do not depend on it).
 BLOCK_FRAMES = 256
-#: Most threads computing blocks of the spectrogram side by side (:func:`onset_bands`; at most the processors).
-MAX_THREADS = 2
 #: Half-length of the anti-aliasing filter of the resampler, in periods of the larger rate factor.
 RESAMPLE_HALF_PERIODS = 3
 #: Largest up/down factor of the polyphase resampler (filter of 6 * factor + 1 taps); an odd rate
@@ -303,25 +299,6 @@ def _rise(p: np.ndarray) -> np.ndarray:
     return d
 
 
-def _in_threads(fn, items, parallel: bool):
-    """``fn(item)`` of each item, in order, computed by up to :data:`MAX_THREADS` threads at once when ``parallel``
-    (numpy and scipy's FFT let go of the interpreter, so two blocks of the spectrogram run on two processors);
-    at most that many are in flight, so an exception raised by the caller between two results (a progress
-    callback that cancels) waits for those only."""
-    workers = min(MAX_THREADS, os.cpu_count() or 1, len(items)) if parallel else 1
-    if workers <= 1:
-        yield from map(fn, items)
-        return
-    with concurrent.futures.ThreadPoolExecutor(workers) as pool:
-        pending = collections.deque()
-        for item in items:
-            pending.append(pool.submit(fn, item))
-            if len(pending) >= workers:
-                yield pending.popleft().result()
-        while pending:
-            yield pending.popleft().result()
-
-
 def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float, bands_hz=(),
                 compression: float | None = None, progress=None, peak: float | None = None,
                 chroma_weights=None, mel=None) -> OnsetBands:
@@ -404,7 +381,7 @@ def onset_bands(samples: np.ndarray, *, sr: float, window_s: float, hop_s: float
             out[k, b0:b1] = d[:, sl.start - e0:sl.stop - e0].sum(axis=1)
         return b1
 
-    for b1 in _in_threads(block, range(1, n_frames - 1, BLOCK_FRAMES), CHROMA_STEP == 1):
+    for b1 in in_threads(block, range(1, n_frames - 1, BLOCK_FRAMES), CHROMA_STEP == 1):
         if progress is not None:
             progress(b1 / n_frames)
     if chroma is not None:  # sums of up to CHROMA_STEP frames (1 .. n_frames - 2) -> means

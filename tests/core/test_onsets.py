@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dance_keypose.core import onsets
+from dance_keypose.core import block_threads, onsets
 from dance_keypose.core.errors import InvalidInputError
 from dance_keypose.core.params import BeatParams
 
@@ -164,10 +164,10 @@ def test_blocks_side_by_side_equal_blocks_in_turn(monkeypatch):
     """Two threads write each block's frames (bands, chroma, mel) exactly as one thread does."""
     x, sr = _noise_bursts()
     monkeypatch.setattr(onsets, "BLOCK_FRAMES", 37)
-    monkeypatch.setattr(onsets, "MAX_THREADS", 1)
+    monkeypatch.setattr(block_threads, "MAX_THREADS", 1)
     one = _all_views(x, sr)
-    monkeypatch.setattr(onsets, "MAX_THREADS", 2)
-    monkeypatch.setattr(onsets.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(block_threads, "MAX_THREADS", 2)
+    monkeypatch.setattr(block_threads.os, "cpu_count", lambda: 2)
     two = _all_views(x, sr)
     for a, b in ((one.band_onsets, two.band_onsets), (one.chroma, two.chroma), (one.mel_onset, two.mel_onset)):
         np.testing.assert_array_equal(a, b)
@@ -177,7 +177,7 @@ def test_a_progress_that_cancels_stops_the_blocks(monkeypatch):
     """A cancel raised from the progress callback ends the work after the blocks in flight, not all of them."""
     x, sr = _noise_bursts()
     monkeypatch.setattr(onsets, "BLOCK_FRAMES", 16)
-    monkeypatch.setattr(onsets.os, "cpu_count", lambda: 2)
+    monkeypatch.setattr(block_threads.os, "cpu_count", lambda: 2)
     done = []
     real = onsets._power_block
     monkeypatch.setattr(onsets, "_power_block", lambda *a: done.append(1) or real(*a))
@@ -188,4 +188,4 @@ def test_a_progress_that_cancels_stops_the_blocks(monkeypatch):
     with pytest.raises(KeyboardInterrupt):
         onsets.onset_bands(x, sr=sr, window_s=P.window_s, hop_s=P.hop_s, progress=cancel)
     n_blocks = -(-(int(x.size / 256) - 1) // 16)
-    assert len(done) <= onsets.MAX_THREADS + 1 < n_blocks
+    assert len(done) <= block_threads.MAX_THREADS + 1 < n_blocks
